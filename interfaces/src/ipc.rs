@@ -1,0 +1,260 @@
+//! Host transport over iceoryx2 (DESIGN §2-§3): one byte-buffer publish-subscribe service and one
+//! wake-up event service per direction, all named under the run id so parallel runs never meet.
+
+use core::time::Duration;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+use crate::frame::{self, Frame, WIRE_CAPACITY};
+
+/// One frame's bytes as carried by iceoryx2 (zero-copy sample).
+#[derive(Debug, ZeroCopySend)]
+#[repr(C)]
+pub struct WireFrame {
+    /// Bytes used in `bytes`.
+    pub len: u32,
+    /// Encoded frame (header, payload, CRC).
+    pub bytes: [u8; WIRE_CAPACITY],
+}
+
+impl Default for WireFrame {
+    fn default() -> Self {
+        Self {
+            len: 0,
+            bytes: [0; WIRE_CAPACITY],
+        }
+    }
+}
+
+impl WireFrame {
+    /// The encoded frame.
+    pub fn as_bytes(&self) -> &[u8] {
+        let len = usize::try_from(self.len)
+            .unwrap_or(usize::MAX)
+            .min(WIRE_CAPACITY);
+        self.bytes.get(..len).unwrap_or(&[])
+    }
+}
+
+/// Which end of the link this process is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// The simulator and test bench (time master in lockstep).
+    Bench,
+    /// The flight program.
+    Fsw,
+}
+
+/// Frames a subscriber keeps before the oldest is overwritten.
+pub const SUBSCRIBER_BUFFER: usize = 64;
+
+/// Why the transport failed, with iceoryx2's own description.
+#[derive(Debug)]
+pub struct IpcError(pub String);
+
+impl core::fmt::Display for IpcError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for IpcError {}
+
+fn err(context: &str, e: impl core::fmt::Debug) -> IpcError {
+    IpcError(format!("iceoryx2: {context}: {e:?}"))
+}
+
+/// Service name of one channel of a run: `tdsil/<run_id>/<channel>`.
+pub fn service_name(run_id: &str, channel: &str) -> String {
+    format!("tdsil/{run_id}/{channel}")
+}
+
+/// Checks a run id: 1 to 32 characters of `[A-Za-z0-9_-]`.
+pub fn valid_run_id(run_id: &str) -> bool {
+    (1..=32).contains(&run_id.len())
+        && run_id
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+}
+
+/// Silences iceoryx2's own console output below errors (it warns, for instance, when no config
+/// file is installed; the built-in defaults are what this project uses).
+pub fn quiet_logs() {
+    set_log_level(LogLevel::Error);
+}
+
+/// One process's end of the bench-fsw link.
+pub struct Link {
+    node: Node<ipc::Service>,
+    publisher: Publisher<ipc::Service, WireFrame, ()>,
+    subscriber: Subscriber<ipc::Service, WireFrame, ()>,
+    notifier: Notifier<ipc::Service>,
+    listener: Listener<ipc::Service>,
+    sequence: u32,
+    scratch: [u8; WIRE_CAPACITY],
+}
+
+impl Link {
+    /// Opens (or creates) the services of run `run_id` for `side`, cleaning up resources that
+    /// dead processes of earlier runs left behind.
+    pub fn open(run_id: &str, side: Side) -> Result<Self, IpcError> {
+        if !valid_run_id(run_id) {
+            return Err(IpcError(format!(
+                "run id {run_id:?} must be 1-32 characters of A-Z a-z 0-9 _ -"
+            )));
+        }
+        quiet_logs();
+        let node = NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| err("node", e))?;
+        let _ = node.try_cleanup_dead_nodes();
+        let (tx, rx) = match side {
+            Side::Bench => ("to_fsw", "to_bench"),
+            Side::Fsw => ("to_bench", "to_fsw"),
+        };
+        let open_pubsub = |channel: &str| {
+            let name = service_name(run_id, channel);
+            let name: ServiceName = name
+                .as_str()
+                .try_into()
+                .map_err(|e| err("service name", e))?;
+            retry(|| {
+                node.service_builder(&name)
+                    .publish_subscribe::<WireFrame>()
+                    .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+                    .history_size(0)
+                    .max_publishers(1)
+                    .max_subscribers(1)
+                    .max_nodes(2)
+                    .open_or_create()
+            })
+            .map_err(|e| err(channel, e))
+        };
+        let open_event = |channel: &str| {
+            let name = service_name(run_id, &format!("{channel}_wake"));
+            let name: ServiceName = name
+                .as_str()
+                .try_into()
+                .map_err(|e| err("service name", e))?;
+            retry(|| {
+                node.service_builder(&name)
+                    .event()
+                    .max_notifiers(1)
+                    .max_listeners(1)
+                    .max_nodes(2)
+                    .open_or_create()
+            })
+            .map_err(|e| err(channel, e))
+        };
+        let tx_service = open_pubsub(tx)?;
+        let rx_service = open_pubsub(rx)?;
+        let tx_event = open_event(tx)?;
+        let rx_event = open_event(rx)?;
+        let publisher = tx_service
+            .publisher_builder()
+            .max_loaned_samples(2)
+            .create()
+            .map_err(|e| err("publisher", e))?;
+        let subscriber = rx_service
+            .subscriber_builder()
+            .buffer_size(SUBSCRIBER_BUFFER)
+            .create()
+            .map_err(|e| err("subscriber", e))?;
+        let notifier = tx_event
+            .notifier_builder()
+            .create()
+            .map_err(|e| err("notifier", e))?;
+        let listener = rx_event
+            .listener_builder()
+            .create()
+            .map_err(|e| err("listener", e))?;
+        Ok(Self {
+            node,
+            publisher,
+            subscriber,
+            notifier,
+            listener,
+            sequence: 0,
+            scratch: [0; WIRE_CAPACITY],
+        })
+    }
+
+    /// Encodes and sends `payload` stamped with `sim_time_ns`, then wakes the peer.
+    pub fn send<T: Frame>(&mut self, payload: &T, sim_time_ns: u64) -> Result<(), IpcError> {
+        self.sequence = self.sequence.wrapping_add(1);
+        let len = frame::encode(payload, self.sequence, sim_time_ns, &mut self.scratch)
+            .map_err(|e| err("encode", e))?;
+        self.send_bytes(len)
+    }
+
+    /// Sends raw bytes as one frame (for fault-injection tests of the peer's decoder).
+    pub fn send_raw(&mut self, bytes: &[u8]) -> Result<(), IpcError> {
+        let len = bytes.len().min(WIRE_CAPACITY);
+        self.scratch[..len].copy_from_slice(&bytes[..len]);
+        self.send_bytes(len)
+    }
+
+    fn send_bytes(&mut self, len: usize) -> Result<(), IpcError> {
+        let mut sample = self.publisher.loan().map_err(|e| err("loan", e))?;
+        let wire = sample.payload_mut();
+        wire.len = u32::try_from(len).unwrap_or(0);
+        wire.bytes[..len].copy_from_slice(&self.scratch[..len]);
+        sample.send().map_err(|e| err("send", e))?;
+        self.notifier.notify().map_err(|e| err("notify", e))?;
+        Ok(())
+    }
+
+    /// Takes the oldest received frame and hands its bytes to `f`; `None` when none is waiting.
+    pub fn receive<R>(&self, f: impl FnOnce(&[u8]) -> R) -> Result<Option<R>, IpcError> {
+        match self.subscriber.receive().map_err(|e| err("receive", e))? {
+            Some(sample) => Ok(Some(f(sample.payload().as_bytes()))),
+            None => Ok(None),
+        }
+    }
+
+    /// Whether a frame is waiting.
+    pub fn has_frames(&self) -> Result<bool, IpcError> {
+        self.subscriber
+            .has_samples()
+            .map_err(|e| err("has_samples", e))
+    }
+
+    /// Blocks until the peer signals a new frame or `timeout` passes; true when woken.
+    /// Drains all pending wake-ups so the next call waits for a new one.
+    pub fn wait(&self, timeout: Duration) -> Result<bool, IpcError> {
+        let mut woken = false;
+        self.listener
+            .timed_wait(|_| woken = true, timeout)
+            .map_err(|e| err("wait", e))?;
+        if woken {
+            self.listener
+                .try_wait(|_| ())
+                .map_err(|e| err("drain", e))?;
+        }
+        Ok(woken)
+    }
+
+    /// The iceoryx2 node of this end.
+    pub fn node(&self) -> &Node<ipc::Service> {
+        &self.node
+    }
+}
+
+/// Retries an `open_or_create` that may race a peer creating, or a cleanup removing, the service.
+fn retry<T, E: core::fmt::Debug>(mut f: impl FnMut() -> Result<T, E>) -> Result<T, E> {
+    const ATTEMPTS: u32 = 20;
+    let mut last = f();
+    for _ in 1..ATTEMPTS {
+        if last.is_ok() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+        last = f();
+    }
+    last
+}

@@ -1,0 +1,26 @@
+//! Frames exchanged by the flight program (`fsw`) and the bench (`plant`), DESIGN §3.
+//!
+//! Every frame is a postcard payload in a fixed-size buffer behind a header (magic, version,
+//! kind, sequence, sim time) and a CRC-32 trailer; see [`frame`]. One file per frame kind.
+//! The decoder never panics: every malformed input is an error value.
+#![cfg_attr(not(any(test, feature = "std")), no_std)]
+#![deny(unsafe_code)]
+#![deny(missing_docs)]
+
+pub mod actuator;
+pub mod control;
+pub mod crc32;
+pub mod finite;
+pub mod frame;
+#[cfg(feature = "ipc")]
+pub mod ipc;
+pub mod params;
+pub mod sensor;
+pub mod telemetry;
+
+pub use actuator::{ActuatorFrame, RACS_THRUSTERS};
+pub use control::{ControlMessage, ParamAck};
+pub use frame::{DecodeError, EncodeError, Frame, FrameKind, Header, SequenceGate, WIRE_CAPACITY};
+pub use params::{GuidanceMode, ParamError, ParamField, ParamTable, TVC_GAIN_LEN, TensioningMode};
+pub use sensor::{EquipmentStatus, GnssFix, IrsSample, SensorFrame};
+pub use telemetry::{FlightMode, FswTelemetry};

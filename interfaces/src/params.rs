@@ -1,0 +1,314 @@
+//! Mission parameter table, uploaded by the bench at boot and range-checked by fsw before arming
+//! (DESIGN §1, STYLE 12). The ranges are defined once here, so the bench can refuse a scenario
+//! with the same rule the flight program applies.
+
+use postcard::experimental::max_size::MaxSize;
+use serde::{Deserialize, Serialize};
+
+use crate::all_finite_fields;
+use crate::frame::{Frame, FrameKind};
+
+/// Length of a TVC gain vector: state `z = [x, psi, theta, alpha, x', psi', theta', alpha']`
+/// of the planar model (§6.2), law `delta = -K z` per channel.
+pub const TVC_GAIN_LEN: usize = 8;
+
+/// Which GNC the flight program flies (§4 baseline, §5 the paper's).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, MaxSize)]
+pub enum GuidanceMode {
+    /// VEGA baseline: PD attitude + PD drift, cut-off on a delta-v condition (§4.3, §4.4).
+    #[default]
+    Baseline,
+    /// The paper's: debris-angle feedback (LQR gains), cut-off on the IIP (§5.2, §5.4).
+    Paper,
+}
+
+/// How the tether is brought to tension before the boost (§5.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, MaxSize)]
+pub enum TensioningMode {
+    /// By the main engine at ignition (acceleration steps 1 to 0.2 m/s^2).
+    #[default]
+    Engine,
+    /// By the RACS thrusters as a preliminary manoeuvre.
+    Racs,
+}
+
+/// The mission parameter table (version [`ParamTable::VERSION`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, MaxSize)]
+pub struct ParamTable {
+    /// Minor (control) cycle period, s.
+    pub minor_cycle_s: f64,
+    /// Minor cycles per guidance cycle (64 gives 1.28 s at 20 ms, §4.3).
+    pub guidance_divider: u32,
+    /// GNC flown.
+    pub guidance_mode: GuidanceMode,
+    /// Tether tensioning method.
+    pub tensioning: TensioningMode,
+    /// Sim time of the ignition command, s.
+    pub ignition_time_s: f64,
+    /// RACS tensioning: how long the aft-pulling RACS fire before ignition, s.
+    pub racs_tension_duration_s: f64,
+    /// Time allowed from ignition command to the engine reporting thrust, s.
+    pub ignition_timeout_s: f64,
+    /// Baseline cut-off: sensed delta-v since ignition, m/s (§4.3).
+    pub cutoff_delta_v_mps: f64,
+    /// Longest boost before a forced cut-off, s.
+    pub boost_max_duration_s: f64,
+    /// Delay from cut-off to the tether cut (§5.4), s.
+    pub tether_cut_delay_s: f64,
+    /// Nominal engine thrust, N (for the acceleration checks).
+    pub thrust_nominal_n: f64,
+    /// Baseline TVC gains (§4.4), `delta = -K z`.
+    pub tvc_gain_baseline: [f64; TVC_GAIN_LEN],
+    /// Paper's TVC gains (LQR, §6.3), `delta = -K z`.
+    pub tvc_gain_paper: [f64; TVC_GAIN_LEN],
+    /// Integral gain on attitude error, rad per (rad s) (§4.4).
+    pub tvc_integral_gain_per_s: f64,
+    /// TVC deflection limit per channel, rad.
+    pub tvc_limit_rad: f64,
+    /// RACS roll proportional gain, N m per rad.
+    pub racs_roll_kp_nm_per_rad: f64,
+    /// RACS roll derivative gain, N m per rad/s.
+    pub racs_roll_kd_nm_s_per_rad: f64,
+    /// RACS three-axis proportional gain (ballistic phase), N m per rad.
+    pub racs_att_kp_nm_per_rad: f64,
+    /// RACS three-axis derivative gain (ballistic phase), N m per rad/s.
+    pub racs_att_kd_nm_s_per_rad: f64,
+    /// Thrust of one RACS thruster, N.
+    pub racs_thrust_n: f64,
+    /// Moment arm of a RACS thruster about the roll axis, m.
+    pub racs_roll_arm_m: f64,
+    /// Moment arm of a RACS thruster about the pitch and yaw axes, m.
+    pub racs_pitch_arm_m: f64,
+    /// Minimum on-time of a RACS pulse, s.
+    pub racs_min_on_time_s: f64,
+    /// Southern edge of the admissible IIP latitude window, rad (§5.4).
+    pub iip_lat_min_rad: f64,
+    /// Northern edge of the admissible IIP latitude window, rad (§5.4).
+    pub iip_lat_max_rad: f64,
+    /// Cycles an input may be missing or rejected before the source is declared lost.
+    pub max_stale_cycles: u32,
+}
+
+all_finite_fields!(ParamTable {
+    minor_cycle_s,
+    ignition_time_s,
+    racs_tension_duration_s,
+    ignition_timeout_s,
+    cutoff_delta_v_mps,
+    boost_max_duration_s,
+    tether_cut_delay_s,
+    thrust_nominal_n,
+    tvc_gain_baseline,
+    tvc_gain_paper,
+    tvc_integral_gain_per_s,
+    tvc_limit_rad,
+    racs_roll_kp_nm_per_rad,
+    racs_roll_kd_nm_s_per_rad,
+    racs_att_kp_nm_per_rad,
+    racs_att_kd_nm_s_per_rad,
+    racs_thrust_n,
+    racs_roll_arm_m,
+    racs_pitch_arm_m,
+    racs_min_on_time_s,
+    iip_lat_min_rad,
+    iip_lat_max_rad,
+});
+
+impl Frame for ParamTable {
+    const KIND: FrameKind = FrameKind::ParamUpload;
+    const VERSION: u8 = 1;
+}
+
+/// A field of the parameter table, named in a refusal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, MaxSize)]
+pub enum ParamField {
+    /// [`ParamTable::minor_cycle_s`]
+    MinorCycle,
+    /// [`ParamTable::guidance_divider`]
+    GuidanceDivider,
+    /// [`ParamTable::ignition_time_s`]
+    IgnitionTime,
+    /// [`ParamTable::racs_tension_duration_s`]
+    RacsTensionDuration,
+    /// [`ParamTable::ignition_timeout_s`]
+    IgnitionTimeout,
+    /// [`ParamTable::cutoff_delta_v_mps`]
+    CutoffDeltaV,
+    /// [`ParamTable::boost_max_duration_s`]
+    BoostMaxDuration,
+    /// [`ParamTable::tether_cut_delay_s`]
+    TetherCutDelay,
+    /// [`ParamTable::thrust_nominal_n`]
+    ThrustNominal,
+    /// [`ParamTable::tvc_gain_baseline`]
+    TvcGainBaseline,
+    /// [`ParamTable::tvc_gain_paper`]
+    TvcGainPaper,
+    /// [`ParamTable::tvc_integral_gain_per_s`]
+    TvcIntegralGain,
+    /// [`ParamTable::tvc_limit_rad`]
+    TvcLimit,
+    /// [`ParamTable::racs_roll_kp_nm_per_rad`]
+    RacsRollKp,
+    /// [`ParamTable::racs_roll_kd_nm_s_per_rad`]
+    RacsRollKd,
+    /// [`ParamTable::racs_att_kp_nm_per_rad`]
+    RacsAttKp,
+    /// [`ParamTable::racs_att_kd_nm_s_per_rad`]
+    RacsAttKd,
+    /// [`ParamTable::racs_thrust_n`]
+    RacsThrust,
+    /// [`ParamTable::racs_roll_arm_m`]
+    RacsRollArm,
+    /// [`ParamTable::racs_pitch_arm_m`]
+    RacsPitchArm,
+    /// [`ParamTable::racs_min_on_time_s`]
+    RacsMinOnTime,
+    /// [`ParamTable::iip_lat_min_rad`]
+    IipLatMin,
+    /// [`ParamTable::iip_lat_max_rad`]
+    IipLatMax,
+    /// [`ParamTable::max_stale_cycles`]
+    MaxStaleCycles,
+}
+
+/// Why a parameter table was refused: the field and its allowed range, in the field's unit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, MaxSize)]
+pub struct ParamError {
+    /// Offending field.
+    pub field: ParamField,
+    /// Smallest allowed value.
+    pub min: f64,
+    /// Largest allowed value.
+    pub max: f64,
+}
+
+impl ParamField {
+    /// Name of the field in [`ParamTable`] (and in the scenario's `[fsw]` section).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::MinorCycle => "minor_cycle_s",
+            Self::GuidanceDivider => "guidance_divider",
+            Self::IgnitionTime => "ignition_time_s",
+            Self::RacsTensionDuration => "racs_tension_duration_s",
+            Self::IgnitionTimeout => "ignition_timeout_s",
+            Self::CutoffDeltaV => "cutoff_delta_v_mps",
+            Self::BoostMaxDuration => "boost_max_duration_s",
+            Self::TetherCutDelay => "tether_cut_delay_s",
+            Self::ThrustNominal => "thrust_nominal_n",
+            Self::TvcGainBaseline => "tvc_gain_baseline",
+            Self::TvcGainPaper => "tvc_gain_paper",
+            Self::TvcIntegralGain => "tvc_integral_gain_per_s",
+            Self::TvcLimit => "tvc_limit_rad",
+            Self::RacsRollKp => "racs_roll_kp_nm_per_rad",
+            Self::RacsRollKd => "racs_roll_kd_nm_s_per_rad",
+            Self::RacsAttKp => "racs_att_kp_nm_per_rad",
+            Self::RacsAttKd => "racs_att_kd_nm_s_per_rad",
+            Self::RacsThrust => "racs_thrust_n",
+            Self::RacsRollArm => "racs_roll_arm_m",
+            Self::RacsPitchArm => "racs_pitch_arm_m",
+            Self::RacsMinOnTime => "racs_min_on_time_s",
+            Self::IipLatMin => "iip_lat_min_rad",
+            Self::IipLatMax => "iip_lat_max_rad",
+            Self::MaxStaleCycles => "max_stale_cycles",
+        }
+    }
+}
+
+impl core::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "{} must be within [{}, {}]",
+            self.field.name(),
+            self.min,
+            self.max
+        )
+    }
+}
+
+fn in_range(field: ParamField, value: f64, min: f64, max: f64) -> Result<(), ParamError> {
+    // Written so that NaN fails.
+    if value >= min && value <= max {
+        Ok(())
+    } else {
+        Err(ParamError { field, min, max })
+    }
+}
+
+fn gains_in_range(field: ParamField, gains: &[f64; TVC_GAIN_LEN]) -> Result<(), ParamError> {
+    const GAIN_BOUND: f64 = 100.0;
+    gains
+        .iter()
+        .try_for_each(|&g| in_range(field, g, -GAIN_BOUND, GAIN_BOUND))
+}
+
+impl ParamTable {
+    /// Format version of the table (the frame version of [`FrameKind::ParamUpload`]).
+    pub const VERSION: u8 = <Self as Frame>::VERSION;
+
+    /// Checks every field against its range and the fields against each other.
+    /// The first violation found is returned.
+    pub fn check(&self) -> Result<(), ParamError> {
+        use ParamField as P;
+        in_range(P::MinorCycle, self.minor_cycle_s, 0.001, 0.1)?;
+        in_range(
+            P::GuidanceDivider,
+            f64::from(self.guidance_divider),
+            1.0,
+            1000.0,
+        )?;
+        in_range(P::IgnitionTime, self.ignition_time_s, 0.0, 86_400.0)?;
+        in_range(
+            P::RacsTensionDuration,
+            self.racs_tension_duration_s,
+            0.0,
+            600.0,
+        )?;
+        in_range(P::IgnitionTimeout, self.ignition_timeout_s, 0.1, 60.0)?;
+        in_range(P::CutoffDeltaV, self.cutoff_delta_v_mps, 1.0, 2000.0)?;
+        in_range(
+            P::BoostMaxDuration,
+            self.boost_max_duration_s,
+            1.0,
+            10_000.0,
+        )?;
+        in_range(P::TetherCutDelay, self.tether_cut_delay_s, 0.0, 60.0)?;
+        in_range(P::ThrustNominal, self.thrust_nominal_n, 10.0, 1.0e5)?;
+        gains_in_range(P::TvcGainBaseline, &self.tvc_gain_baseline)?;
+        gains_in_range(P::TvcGainPaper, &self.tvc_gain_paper)?;
+        in_range(P::TvcIntegralGain, self.tvc_integral_gain_per_s, 0.0, 10.0)?;
+        in_range(P::TvcLimit, self.tvc_limit_rad, 0.001, 0.3)?;
+        in_range(P::RacsRollKp, self.racs_roll_kp_nm_per_rad, 0.0, 1.0e5)?;
+        in_range(P::RacsRollKd, self.racs_roll_kd_nm_s_per_rad, 0.0, 1.0e5)?;
+        in_range(P::RacsAttKp, self.racs_att_kp_nm_per_rad, 0.0, 1.0e5)?;
+        in_range(P::RacsAttKd, self.racs_att_kd_nm_s_per_rad, 0.0, 1.0e5)?;
+        in_range(P::RacsThrust, self.racs_thrust_n, 0.1, 2000.0)?;
+        in_range(P::RacsRollArm, self.racs_roll_arm_m, 0.01, 10.0)?;
+        in_range(P::RacsPitchArm, self.racs_pitch_arm_m, 0.01, 10.0)?;
+        in_range(
+            P::RacsMinOnTime,
+            self.racs_min_on_time_s,
+            0.001,
+            self.minor_cycle_s,
+        )?;
+        let half_pi = core::f64::consts::FRAC_PI_2;
+        in_range(P::IipLatMin, self.iip_lat_min_rad, -half_pi, half_pi)?;
+        in_range(
+            P::IipLatMax,
+            self.iip_lat_max_rad,
+            self.iip_lat_min_rad,
+            half_pi,
+        )?;
+        in_range(
+            P::MaxStaleCycles,
+            f64::from(self.max_stale_cycles),
+            1.0,
+            10_000.0,
+        )?;
+        Ok(())
+    }
+}
+
+// The worst case of every field (postcard's maximum varint and option sizes) fits one wire buffer.
+const _: () = assert!(crate::frame::max_frame_len::<ParamTable>() <= crate::frame::WIRE_CAPACITY);

@@ -1,0 +1,159 @@
+//! Flight program telemetry, fsw to bench, once per minor cycle (DESIGN §3, STYLE 8).
+
+use postcard::experimental::max_size::MaxSize;
+use serde::{Deserialize, Serialize};
+
+use crate::all_finite_fields;
+use crate::frame::{Frame, FrameKind};
+
+/// Flight mode (DESIGN §6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, MaxSize)]
+pub enum FlightMode {
+    /// Waiting for a valid parameter table.
+    #[default]
+    Unarmed,
+    /// Armed, holding attitude at stand-off before the tensioning or ignition.
+    StandOff,
+    /// Bringing the tether to tension with the RACS (§5.3).
+    Tensioning,
+    /// Ignition commanded, waiting for thrust.
+    Ignition,
+    /// Thrusting with TVC control.
+    Boost,
+    /// Engine cut off, waiting for the tether cut.
+    CutOff,
+    /// Tether cut, three-axis RACS control.
+    Coast,
+    /// A fault ended the mission: engine off, RACS rates damped.
+    Safe,
+}
+
+impl FlightMode {
+    /// Short lower-case name, for logs and CSV.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Unarmed => "unarmed",
+            Self::StandOff => "stand_off",
+            Self::Tensioning => "tensioning",
+            Self::Ignition => "ignition",
+            Self::Boost => "boost",
+            Self::CutOff => "cut_off",
+            Self::Coast => "coast",
+            Self::Safe => "safe",
+        }
+    }
+}
+
+/// Event bits raised in the cycle they happen (`FswTelemetry::events`).
+pub mod event {
+    /// Parameter table accepted and flight program armed.
+    pub const ARMED: u32 = 1 << 0;
+    /// Parameter table refused.
+    pub const PARAMS_REFUSED: u32 = 1 << 1;
+    /// RACS tensioning started.
+    pub const TENSIONING: u32 = 1 << 2;
+    /// Engine ignition commanded.
+    pub const IGNITION_COMMAND: u32 = 1 << 3;
+    /// Thrust confirmed: boost started.
+    pub const BOOST: u32 = 1 << 4;
+    /// Engine cut-off commanded.
+    pub const CUTOFF: u32 = 1 << 5;
+    /// Tether cut commanded.
+    pub const TETHER_CUT: u32 = 1 << 6;
+    /// Coast entered.
+    pub const COAST: u32 = 1 << 7;
+    /// Safe mode entered.
+    pub const SAFE: u32 = 1 << 8;
+    /// A sensor frame was missing or rejected this cycle.
+    pub const INPUT_STALE: u32 = 1 << 9;
+    /// A timeout forced a transition.
+    pub const TIMEOUT: u32 = 1 << 10;
+}
+
+/// Health flag bits (`FswTelemetry::health`), set while the condition lasts.
+pub mod health {
+    /// IRS valid.
+    pub const IRS_OK: u32 = 1 << 0;
+    /// AVUM GNSS fixes arriving.
+    pub const GNSS_OK: u32 = 1 << 1;
+    /// Debris probe fixes arriving.
+    pub const PROBE_OK: u32 = 1 << 2;
+    /// Navigation estimate finite and consistent.
+    pub const NAV_OK: u32 = 1 << 3;
+    /// TVC saturated this cycle.
+    pub const TVC_SATURATED: u32 = 1 << 4;
+    /// Sensor inputs held from an earlier cycle.
+    pub const INPUTS_HELD: u32 = 1 << 5;
+}
+
+/// What the flight program reports each minor cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, MaxSize)]
+pub struct FswTelemetry {
+    /// Minor cycle index.
+    pub cycle: u32,
+    /// Flight mode at the end of the cycle.
+    pub mode: FlightMode,
+    /// Event bits of this cycle ([`event`]).
+    pub events: u32,
+    /// Health bits ([`health`]).
+    pub health: u32,
+    /// Navigated AVUM position, ECI, m.
+    pub pos_eci_m: [f64; 3],
+    /// Navigated AVUM velocity, ECI, m/s.
+    pub vel_eci_mps: [f64; 3],
+    /// Sensed delta-v since ignition, m/s.
+    pub delta_v_mps: f64,
+    /// Drift from the reference trajectory [in-plane, out-of-plane], m (§4.2).
+    pub drift_m: [f64; 2],
+    /// Drift rate [in-plane, out-of-plane], m/s.
+    pub drift_rate_mps: [f64; 2],
+    /// Attitude angle psi about the reference thrust axis [channel y, channel z], rad (§6.2).
+    pub attitude_angle_rad: [f64; 2],
+    /// Roll error, rad.
+    pub roll_error_rad: f64,
+    /// Tether (debris direction) angle theta [channel y, channel z], rad (§5.2).
+    pub tether_angle_rad: [f64; 2],
+    /// Rate of the tether angle [channel y, channel z], rad/s.
+    pub tether_angle_rate_rad_s: [f64; 2],
+    /// TVC commands [channel y, channel z], rad.
+    pub tvc_cmd_rad: [f64; 2],
+    /// IIP geodetic latitude, rad (meaningful when `iip_valid`).
+    pub iip_lat_rad: f64,
+    /// IIP longitude, rad (meaningful when `iip_valid`).
+    pub iip_lon_rad: f64,
+    /// An IIP was computed (the ballistic arc reaches the entry interface).
+    pub iip_valid: bool,
+    /// Sensor frames rejected or missing so far.
+    pub frames_rejected: u32,
+    /// Compute time of this cycle's core step, ns (0 where not measured).
+    pub compute_time_ns: u32,
+    /// Wake-up lateness of this cycle, ns (real time only).
+    pub wake_lateness_ns: u32,
+    /// Age of the sensor frame used at wake-up, ns (real time only).
+    pub frame_age_ns: u32,
+    /// Cycles that overran their period so far (real time only).
+    pub overruns: u32,
+}
+
+all_finite_fields!(FswTelemetry {
+    pos_eci_m,
+    vel_eci_mps,
+    delta_v_mps,
+    drift_m,
+    drift_rate_mps,
+    attitude_angle_rad,
+    roll_error_rad,
+    tether_angle_rad,
+    tether_angle_rate_rad_s,
+    tvc_cmd_rad,
+    iip_lat_rad,
+    iip_lon_rad,
+});
+
+impl Frame for FswTelemetry {
+    const KIND: FrameKind = FrameKind::Telemetry;
+    const VERSION: u8 = 1;
+}
+
+// The worst case of every field (postcard's maximum varint and option sizes) fits one wire buffer.
+const _: () = assert!(crate::frame::max_frame_len::<FswTelemetry>() <= crate::frame::WIRE_CAPACITY);
