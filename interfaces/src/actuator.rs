@@ -40,3 +40,20 @@ impl Frame for ActuatorFrame {
 // The worst case of every field (postcard's maximum varint and option sizes) fits one wire buffer.
 const _: () =
     assert!(crate::frame::max_frame_len::<ActuatorFrame>() <= crate::frame::WIRE_CAPACITY);
+
+/// RACS thruster layout (§2.3), the contract between the bench's thruster model and the flight
+/// program's allocation. Cluster A sits at `(-x_r, +y_a, 0)` and cluster B at `(-x_r, -y_a, 0)`
+/// in body axes from the AVUM centre of mass, `x_r` the pitch arm and `y_a` the roll arm
+/// (scenario and parameter table). Each entry: cluster sign of y (`+1` A, `-1` B) and the unit
+/// direction of the force the thruster exerts on the vehicle, body axes.
+///
+/// Pairs give pure torques: roll+ `{0, 3}`, roll- `{1, 4}`, pitch+ `{0, 4}`, pitch- `{1, 3}`;
+/// single thrusters give yaw: `2` yaw+ and `5` yaw- (with a net lateral force).
+pub const RACS_LAYOUT: [(f64, [f64; 3]); RACS_THRUSTERS] = [
+    (1.0, [0.0, 0.0, 1.0]),
+    (1.0, [0.0, 0.0, -1.0]),
+    (1.0, [0.0, -1.0, 0.0]),
+    (-1.0, [0.0, 0.0, -1.0]),
+    (-1.0, [0.0, 0.0, 1.0]),
+    (-1.0, [0.0, 1.0, 0.0]),
+];

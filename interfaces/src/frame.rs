@@ -445,11 +445,12 @@ mod tests {
             if i % 2 == 0 {
                 reseal(&mut b, n);
                 decode_all(&b[..n]);
-            } else {
+            } else if b != good {
                 unsealed_ok += decode_all(&b[..n]);
             }
         }
-        // CRC-32 detects every burst of up to 32 bits, so no unsealed mutant may pass. Resealed
+        // CRC-32 has Hamming distance 5 up to 2974 bits (Koopman), so every 1-4 bit error in
+        // a frame of this size is detected: no unsealed mutant (that differs) may pass. Resealed
         // ones may decode (a flipped mantissa bit is still a valid f64): they only must not panic.
         assert_eq!(unsealed_ok, 0);
     }

@@ -18,7 +18,7 @@ pub mod params;
 pub mod sensor;
 pub mod telemetry;
 
-pub use actuator::{ActuatorFrame, RACS_THRUSTERS};
+pub use actuator::{ActuatorFrame, RACS_LAYOUT, RACS_THRUSTERS};
 pub use control::{ControlMessage, ParamAck};
 pub use frame::{DecodeError, EncodeError, Frame, FrameKind, Header, SequenceGate, WIRE_CAPACITY};
 pub use params::{GuidanceMode, ParamError, ParamField, ParamTable, TVC_GAIN_LEN, TensioningMode};
