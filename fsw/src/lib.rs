@@ -1,1 +1,41 @@
-#![cfg_attr(not(feature = "std"), no_std)]
+//! Flight program core of the tethered debris de-orbiting mission (DESIGN §6).
+//!
+//! `#![no_std]`, no allocation, no panicking paths: the same code runs in the host binary
+//! (`src/bin/fsw`, over iceoryx2), in the unit tests (in-memory [`Ports`]) and in the
+//! Cortex-M4F firmware. Time comes only from the sensor frames and the parameter table; the
+//! core never reads a clock, so identical inputs give bit-identical outputs (transcendentals
+//! through `libm`, no fused multiply-add).
+//!
+//! Layout, one function per module:
+//! - [`schedule`]: which task runs at which divider (the only place that decides it);
+//! - [`executive`]: [`FlightProgram`], one minor cycle at a time;
+//! - [`inputs`]: frame acceptance, hold and loss of the sensor inputs;
+//! - [`params`]: the flight program's own consistency checks of the parameter table;
+//! - [`navigation`]: IRS propagation with [`gravity`], GNSS reset, debris track, drift;
+//! - [`reference`]: the boost reference frame (the OLG pitch law, §4.3) and the planar state;
+//! - [`guidance`]: the guidance-cycle outputs;
+//! - [`flight_manager`]: the mode machine;
+//! - [`control`]: TVC law (§4.4) and RACS laws with PWM (§4.5);
+//! - [`ports`]: the traits through which the core reaches its hardware.
+#![cfg_attr(not(any(test, feature = "std")), no_std)]
+#![deny(unsafe_code)]
+#![deny(missing_docs)]
+
+pub mod control;
+pub mod executive;
+pub mod flight_manager;
+pub mod gravity;
+pub mod guidance;
+pub mod inputs;
+pub mod math;
+pub mod navigation;
+pub mod params;
+pub mod ports;
+pub mod reference;
+pub mod schedule;
+
+#[cfg(test)]
+mod test_support;
+
+pub use executive::FlightProgram;
+pub use ports::{Ports, SensorInput};

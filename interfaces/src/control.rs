@@ -15,6 +15,16 @@ pub enum ControlMessage {
         /// Process id of the fsw process.
         pid: u32,
     },
+    /// Bench to fsw: run in real time, minor cycle k starting at CLOCK_MONOTONIC
+    /// `epoch_monotonic_ns + k * minor_cycle`; the fsw wakes `fsw_offset_ns` after that.
+    StartRealtime {
+        /// CLOCK_MONOTONIC of sim time 0, ns.
+        epoch_monotonic_ns: u64,
+        /// Wake-up offset of the fsw after each cycle start, ns.
+        fsw_offset_ns: u64,
+        /// Cycles to run.
+        cycles: u32,
+    },
     /// Either way: alive (real-time mode, and while waiting).
     Heartbeat,
     /// Bench to fsw: end the run and exit.

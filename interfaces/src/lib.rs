@@ -13,6 +13,8 @@ pub mod crc32;
 pub mod finite;
 pub mod frame;
 #[cfg(feature = "ipc")]
+pub mod host;
+#[cfg(feature = "ipc")]
 pub mod ipc;
 pub mod params;
 pub mod sensor;

@@ -70,14 +70,20 @@ pub fn balance(a: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
 /// iteration does not converge.
 pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, AnalysisError> {
     if !a.is_square() {
-        return Err(AnalysisError::Numerical("eigenvalues of a non-square matrix"));
+        return Err(AnalysisError::Numerical(
+            "eigenvalues of a non-square matrix",
+        ));
     }
     if a.iter().any(|v| !v.is_finite()) {
-        return Err(AnalysisError::Numerical("eigenvalues of a matrix with non-finite entries"));
+        return Err(AnalysisError::Numerical(
+            "eigenvalues of a matrix with non-finite entries",
+        ));
     }
     let (balanced, _) = balance(a);
     let schur = nalgebra::linalg::Schur::try_new(balanced, f64::EPSILON, MAX_SCHUR_ITERATIONS)
-        .ok_or(AnalysisError::Numerical("Schur QR iteration did not converge"))?;
+        .ok_or(AnalysisError::Numerical(
+            "Schur QR iteration did not converge",
+        ))?;
     let mut out: Vec<Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
     out.sort_by(|x, y| x.im.total_cmp(&y.im).then(x.re.total_cmp(&y.re)));
     Ok(out)
@@ -108,7 +114,11 @@ mod tests {
         let a = DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, 0.0, 0.0, 1.0, -0.36, -0.36, -1.0]);
         let ev = eigenvalues(&a).unwrap_or_default();
         assert_eq!(ev.len(), 3);
-        let expect = [Complex::new(0.0, -0.6), Complex::new(-1.0, 0.0), Complex::new(0.0, 0.6)];
+        let expect = [
+            Complex::new(0.0, -0.6),
+            Complex::new(-1.0, 0.0),
+            Complex::new(0.0, 0.6),
+        ];
         for (e, x) in ev.iter().zip(expect.iter()) {
             assert!((e - x).norm() < 1e-12, "{e} vs {x}");
             assert!(eigenvalue_backward_error(&a, *e) < 1e-13);
@@ -120,7 +130,9 @@ mod tests {
         let a = DMatrix::from_row_slice(2, 2, &[1.0, 1e6, 1e-6, 2.0]);
         let (b, d) = balance(&a);
         let db = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(d.clone()));
-        let dinv = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(d.iter().map(|x| 1.0 / x).collect()));
+        let dinv = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(
+            d.iter().map(|x| 1.0 / x).collect(),
+        ));
         let back = &db * &b * &dinv;
         assert!((back - &a).norm() < 1e-9);
         assert!(b[(0, 1)].abs() < 10.0);

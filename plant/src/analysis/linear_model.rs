@@ -13,8 +13,18 @@ use super::params::{COORD_DIM, PlanarModelParams, STATE_DIM};
 #[must_use]
 pub fn mass_matrix(p: &PlanarModelParams) -> DMatrix<f64> {
     let m2 = p.debris_mass_kg;
-    let v = [1.0, p.launcher_pivot_arm_m, p.tether_length_m, p.debris_attach_arm_m];
-    let own = [p.launcher_mass_kg, p.launcher_inertia_kg_m2, 0.0, p.debris_inertia_kg_m2];
+    let v = [
+        1.0,
+        p.launcher_pivot_arm_m,
+        p.tether_length_m,
+        p.debris_attach_arm_m,
+    ];
+    let own = [
+        p.launcher_mass_kg,
+        p.launcher_inertia_kg_m2,
+        0.0,
+        p.debris_inertia_kg_m2,
+    ];
     DMatrix::from_fn(COORD_DIM, COORD_DIM, |i, j| {
         m2 * v[i] * v[j] + if i == j { own[i] } else { 0.0 }
     })
@@ -92,13 +102,17 @@ pub fn state_space(p: &PlanarModelParams, damping_ratio: f64) -> Result<StateSpa
     let lu = m.lu();
     let minv_k = lu
         .solve(&stiffness_matrix(p))
-        .ok_or(AnalysisError::Numerical("mass matrix M (Eq. 1) is singular"))?;
-    let minv_c = lu
-        .solve(&hinge_damping_matrix(p, damping_ratio))
-        .ok_or(AnalysisError::Numerical("mass matrix M (Eq. 1) is singular"))?;
-    let minv_b = lu
-        .solve(&input_vector(p))
-        .ok_or(AnalysisError::Numerical("mass matrix M (Eq. 1) is singular"))?;
+        .ok_or(AnalysisError::Numerical(
+            "mass matrix M (Eq. 1) is singular",
+        ))?;
+    let minv_c =
+        lu.solve(&hinge_damping_matrix(p, damping_ratio))
+            .ok_or(AnalysisError::Numerical(
+                "mass matrix M (Eq. 1) is singular",
+            ))?;
+    let minv_b = lu.solve(&input_vector(p)).ok_or(AnalysisError::Numerical(
+        "mass matrix M (Eq. 1) is singular",
+    ))?;
     let n = COORD_DIM;
     let mut a = DMatrix::zeros(STATE_DIM, STATE_DIM);
     let mut b = DMatrix::zeros(STATE_DIM, 1);
@@ -146,7 +160,10 @@ mod tests {
             debris_mass_kg: -1.0,
             ..PlanarModelParams::nominal()
         };
-        let err = state_space(&p, 0.0).err().map(|e| e.to_string()).unwrap_or_default();
+        let err = state_space(&p, 0.0)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
         assert!(err.contains("debris_mass_kg"), "{err}");
     }
 }

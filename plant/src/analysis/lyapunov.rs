@@ -25,7 +25,9 @@ pub fn solve_lyapunov(a: &DMatrix<f64>, w: &DMatrix<f64>) -> Result<DMatrix<f64>
         return Err(AnalysisError::Numerical("Lyapunov: dimension mismatch"));
     }
     if n > MAX_LYAPUNOV_ORDER {
-        return Err(AnalysisError::Numerical("Lyapunov: matrix order too large for the dense solver"));
+        return Err(AnalysisError::Numerical(
+            "Lyapunov: matrix order too large for the dense solver",
+        ));
     }
     let nn = n * n;
     // vec(A^T X) = (I ⊗ A^T) vec X ; vec(X A) = (A^T ⊗ I) vec X ; vec is column-major.

@@ -1,10 +1,29 @@
-//! Ground analysis (DESIGN §7, issue 4)
+//! Ground analysis (DESIGN §7, issue 4): the linearized planar model of §6.2 (Eq. 1-7, corrected
+//! as in `shared/reference/paper-parameters.md`), LQR synthesis by the continuous algebraic Riccati
+//! equation (§6.3), open- and closed-loop poles for the baseline (§4.4) and LQR gains (§7.1), the
+//! Nichols plot of the TVC loop with its margins (Fig. 2), and a mass schedule over the boost.
+//!
+//! Self-contained: depends on nalgebra, serde, serde_json, plotters and dejavu (an embedded TTF for
+//! the plot labels) only, and on nothing else in the crate.
+//!
+//! Conventions: state `z = [x, psi, theta, alpha, x', psi', theta', alpha']` (m, rad, m/s, rad/s),
+//! TVC deflection `delta` (rad), `delta = -K z`.
 
 pub mod eigen;
 pub mod linear_model;
 pub mod lyapunov;
+pub mod nichols;
 pub mod params;
+pub mod plot;
+pub mod poles;
+pub mod report;
 pub mod riccati;
+pub mod schedule;
+
+pub use params::{GainVector, LqrWeights, PlanarModelParams, baseline_gain, paper_baseline_gain};
+pub use plot::{write_nichols_plots, write_plots};
+pub use report::{AnalysisOptions, AnalysisReport, analyze, analyze_with, format_report};
+pub use schedule::{LqrDesign, design_at_mass, design_lqr};
 
 /// Errors of the ground analysis.
 #[derive(Debug, Clone, PartialEq)]
@@ -20,15 +39,29 @@ pub enum AnalysisError {
     },
     /// A numerical step failed.
     Numerical(&'static str),
+    /// A plot could not be written.
+    Plot {
+        /// The file or directory.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        message: String,
+    },
 }
 
 impl core::fmt::Display for AnalysisError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
-            Self::InvalidParameter { field, value, reason } => {
+            Self::InvalidParameter {
+                field,
+                value,
+                reason,
+            } => {
                 write!(f, "invalid parameter `{field}` = {value}: {reason}")
             }
             Self::Numerical(what) => write!(f, "numerical failure: {what}"),
+            Self::Plot { path, message } => {
+                write!(f, "cannot write plot {}: {message}", path.display())
+            }
         }
     }
 }
@@ -36,24 +69,4 @@ impl core::fmt::Display for AnalysisError {
 impl std::error::Error for AnalysisError {}
 
 #[cfg(test)]
-mod explore {
-    use super::*;
-    use nalgebra::DMatrix;
-    #[test]
-    fn explore() {
-        let p = params::PlanarModelParams::nominal();
-        let ss = linear_model::state_space(&p, 0.0).unwrap();
-        println!("A={:.4e}B={:.4e}", ss.a, ss.b);
-        for s in eigen::eigenvalues(&ss.a).unwrap() { println!("OL {s:.6e}  be={:.2e}", eigen::eigenvalue_backward_error(&ss.a, s)); }
-        let kb = DMatrix::from_row_slice(1, 8, &params::paper_baseline_gain());
-        let acl = &ss.a - &ss.b * &kb;
-        for s in eigen::eigenvalues(&acl).unwrap() { println!("BL {s:.6e}  be={:.2e}", eigen::eigenvalue_backward_error(&acl, s)); }
-        let w = params::LqrWeights::paper();
-        let q = DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&w.q_diag));
-        let r = DMatrix::from_element(1, 1, w.r);
-        let sol = riccati::solve_care(&ss.a, &ss.b, &q, &r).unwrap();
-        println!("K={:.6e} res={:.3e} it={} beta={}", sol.k, sol.relative_residual, sol.iterations, sol.initial_shift);
-        let acl = &ss.a - &ss.b * &sol.k;
-        for s in eigen::eigenvalues(&acl).unwrap() { println!("LQR {s:.6e}  be={:.2e}", eigen::eigenvalue_backward_error(&acl, s)); }
-    }
-}
+mod tests;

@@ -94,7 +94,8 @@ impl PlanarModelParams {
     /// Approximate launcher pendulum frequency `w1 = sqrt(F eps l1 / J1)` (§6.2 Eq. 6), rad/s.
     #[must_use]
     pub fn launcher_frequency_rad_s(&self) -> f64 {
-        (self.thrust_n * self.eps() * self.launcher_pivot_arm_m / self.launcher_inertia_kg_m2).sqrt()
+        (self.thrust_n * self.eps() * self.launcher_pivot_arm_m / self.launcher_inertia_kg_m2)
+            .sqrt()
     }
 
     /// Approximate debris pendulum frequency `w2 = sqrt(F eps l2 / J2)` (§6.2 Eq. 7), rad/s.

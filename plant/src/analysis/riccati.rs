@@ -76,7 +76,11 @@ pub fn riccati_residual(
     let pbrbp = p * b * &rinv * b.transpose() * p;
     let res = &atp + &pa - &pbrbp + q;
     let scale = atp.norm() + pa.norm() + pbrbp.norm() + q.norm();
-    Ok(if scale > 0.0 { res.norm() / scale } else { res.norm() })
+    Ok(if scale > 0.0 {
+        res.norm() / scale
+    } else {
+        res.norm()
+    })
 }
 
 /// Largest real part among the eigenvalues of `m`.
@@ -98,7 +102,9 @@ fn bass_gain(a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64) -> Result<DMatrix<f6
         .cholesky()
         .map(|c| c.inverse())
         .or_else(|| z.try_inverse())
-        .ok_or(AnalysisError::Numerical("Bass: Gramian is singular (pair not controllable)"))?;
+        .ok_or(AnalysisError::Numerical(
+            "Bass: Gramian is singular (pair not controllable)",
+        ))?;
     Ok(b.transpose() * zinv)
 }
 
@@ -155,9 +161,9 @@ pub fn solve_care(
         let w = q + k.transpose() * r * &k;
         let p = solve_lyapunov(&ak, &w)?;
         k = &rinv * b.transpose() * &p;
-        let change = p_prev
-            .as_ref()
-            .map_or(f64::INFINITY, |prev| (&p - prev).norm() / p.norm().max(f64::MIN_POSITIVE));
+        let change = p_prev.as_ref().map_or(f64::INFINITY, |prev| {
+            (&p - prev).norm() / p.norm().max(f64::MIN_POSITIVE)
+        });
         // Converged, or stagnating at rounding level (the change no longer decreases).
         let stagnating = change < STAGNATION_TOLERANCE && change >= prev_change;
         p_prev = Some(p);
@@ -168,8 +174,10 @@ pub fn solve_care(
     }
     let p = p_prev.ok_or(AnalysisError::Numerical("CARE: no Newton iteration ran"))?;
     let relative_residual = riccati_residual(a, b, q, r, &p)?;
-    if !(relative_residual < ACCEPT_RESIDUAL) {
-        return Err(AnalysisError::Numerical("CARE: Newton-Kleinman did not converge"));
+    if relative_residual.is_nan() || relative_residual >= ACCEPT_RESIDUAL {
+        return Err(AnalysisError::Numerical(
+            "CARE: Newton-Kleinman did not converge",
+        ));
     }
     Ok(CareSolution {
         p,
@@ -178,6 +186,34 @@ pub fn solve_care(
         iterations,
         initial_shift,
     })
+}
+
+/// Smallest `|Re s|` over the eigenvalues of the Hamiltonian `[[A, -B R^-1 B^T], [-Q, -A^T]]`: how
+/// close the problem is to the imaginary axis (about 1.4e-6 for the nominal LQR, the debris mode).
+///
+/// # Errors
+/// [`AnalysisError::Numerical`] if `R` is singular or the eigenvalues fail.
+pub fn hamiltonian_min_abs_real(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<f64, AnalysisError> {
+    let n = a.nrows();
+    let rinv = r
+        .clone()
+        .try_inverse()
+        .ok_or(AnalysisError::Numerical("CARE: R is singular"))?;
+    let g = b * rinv * b.transpose();
+    let mut h = DMatrix::zeros(2 * n, 2 * n);
+    h.view_mut((0, 0), (n, n)).copy_from(a);
+    h.view_mut((0, n), (n, n)).copy_from(&(-g));
+    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
+    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+    Ok(eigenvalues(&h)?
+        .iter()
+        .map(|s| s.re.abs())
+        .fold(f64::INFINITY, f64::min))
 }
 
 #[cfg(test)]

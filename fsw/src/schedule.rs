@@ -1,0 +1,87 @@
+//! The rate-group table: what runs in which minor cycle (DESIGN §2, STYLE 6).
+//!
+//! Nothing else in the core decides when a task runs. Every minor cycle runs, in order:
+//! input acceptance, navigation, flight-management event checks, control, commands and
+//! telemetry. Every `guidance_divider`-th cycle (64 at 20 ms, the 1.28 s guidance cycle of
+//! §4.3), counted on the sensor frame's cycle index, guidance runs between navigation and the
+//! flight manager. The flight manager's event checks (thrust confirmation, the cut-off
+//! condition, timers) run at the minor rate so a transition is executed at the right minor
+//! cycle rather than rounded to the next guidance cycle (DESIGN §2).
+
+/// Minor cycles per guidance cycle used before a parameter table is loaded.
+pub const DEFAULT_GUIDANCE_DIVIDER: u32 = 64;
+
+/// Tasks due in one minor cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CycleTasks {
+    /// Navigation propagation and fix processing (every cycle).
+    pub navigation: bool,
+    /// Guidance (every `guidance_divider`-th cycle).
+    pub guidance: bool,
+    /// Flight-management event checks and mode transitions (every cycle).
+    pub flight_management: bool,
+    /// Control laws, commands and telemetry (every cycle).
+    pub control: bool,
+}
+
+/// The divider table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Schedule {
+    guidance_divider: u32,
+}
+
+impl Default for Schedule {
+    fn default() -> Self {
+        Self::new(DEFAULT_GUIDANCE_DIVIDER)
+    }
+}
+
+impl Schedule {
+    /// A schedule with guidance every `guidance_divider` minor cycles (0 is taken as 1).
+    pub const fn new(guidance_divider: u32) -> Self {
+        Self {
+            guidance_divider: if guidance_divider == 0 {
+                1
+            } else {
+                guidance_divider
+            },
+        }
+    }
+
+    /// Minor cycles per guidance cycle.
+    pub const fn guidance_divider(&self) -> u32 {
+        self.guidance_divider
+    }
+
+    /// The tasks due in minor cycle `cycle` (the sensor frame's index).
+    pub const fn tasks(&self, cycle: u32) -> CycleTasks {
+        CycleTasks {
+            navigation: true,
+            guidance: cycle % self.guidance_divider == 0,
+            flight_management: true,
+            control: true,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn guidance_every_64th_cycle() {
+        let s = Schedule::new(64);
+        let due: u32 = (0..640).map(|k| u32::from(s.tasks(k).guidance)).sum();
+        assert_eq!(due, 10);
+        assert!(s.tasks(0).guidance && s.tasks(64).guidance && s.tasks(128).guidance);
+        assert!(!s.tasks(1).guidance && !s.tasks(63).guidance && !s.tasks(65).guidance);
+        assert!((0..640).all(|k| s.tasks(k).navigation && s.tasks(k).control));
+    }
+
+    #[test]
+    fn zero_divider_is_every_cycle() {
+        let s = Schedule::new(0);
+        assert_eq!(s.guidance_divider(), 1);
+        assert!(s.tasks(7).guidance);
+    }
+}

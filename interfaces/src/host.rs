@@ -1,0 +1,125 @@
+//! Host-side runtime shared by both processes (DESIGN §2, §9): the monotonic clock, sleeping to
+//! absolute deadlines, real-time scheduling where permitted, CPU pinning, and percentiles.
+#![allow(unsafe_code)] // libc calls, each one a thin wrapper with its result checked.
+
+/// CLOCK_MONOTONIC now, ns.
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid out-pointer; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    (ts.tv_sec as u64) * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// Sleeps until the absolute CLOCK_MONOTONIC time `deadline_ns` (no drift accumulates), the
+/// last `spin_ns` of it spent polling the clock to cut the wake-up lateness. Returns the
+/// lateness of the wake-up, ns.
+pub fn sleep_until_ns(deadline_ns: u64, spin_ns: u64) -> u64 {
+    let sleep_to = deadline_ns.saturating_sub(spin_ns);
+    if monotonic_ns() < sleep_to {
+        let ts = libc::timespec {
+            tv_sec: (sleep_to / 1_000_000_000) as libc::time_t,
+            tv_nsec: (sleep_to % 1_000_000_000) as libc::c_long,
+        };
+        // SAFETY: valid timespec; interrupted sleeps are simply retried by the spin below.
+        unsafe {
+            libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, core::ptr::null_mut())
+        };
+    }
+    let mut now = monotonic_ns();
+    while now < deadline_ns {
+        core::hint::spin_loop();
+        now = monotonic_ns();
+    }
+    now - deadline_ns
+}
+
+/// Asks for SCHED_FIFO at `priority` and locks memory; returns one warning line per refusal.
+pub fn enter_realtime(priority: i32) -> Vec<String> {
+    let mut warnings = Vec::new();
+    let param = libc::sched_param { sched_priority: priority };
+    // SAFETY: plain syscalls on the calling process with valid arguments.
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } != 0 {
+        warnings.push(format!(
+            "warning: SCHED_FIFO refused ({}); running at normal priority",
+            std::io::Error::last_os_error()
+        ));
+    }
+    // SAFETY: as above.
+    if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } != 0 {
+        warnings.push(format!(
+            "warning: mlockall refused ({}); memory may page",
+            std::io::Error::last_os_error()
+        ));
+    }
+    warnings
+}
+
+/// Pins the calling process to CPU `cpu`.
+pub fn pin_to_cpu(cpu: usize) -> Result<(), String> {
+    // SAFETY: a zeroed cpu_set_t is the empty set; CPU_SET writes within it.
+    unsafe {
+        let mut set: libc::cpu_set_t = core::mem::zeroed();
+        libc::CPU_SET(cpu, &mut set);
+        if libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
+            return Err(format!("cannot pin to CPU {cpu}: {}", std::io::Error::last_os_error()));
+        }
+    }
+    Ok(())
+}
+
+/// Whether process `pid` exists.
+pub fn process_alive(pid: u32) -> bool {
+    let Ok(pid) = libc::pid_t::try_from(pid) else { return false };
+    // SAFETY: signal 0 only checks for existence and permission.
+    unsafe { libc::kill(pid, 0) == 0 }
+}
+
+/// p50, p99, p99.9 and maximum of a sample set, in the samples' unit.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Percentiles {
+    /// Median.
+    pub p50: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// 99.9th percentile.
+    pub p999: f64,
+    /// Largest sample.
+    pub max: f64,
+    /// Number of samples.
+    pub count: usize,
+}
+
+impl Percentiles {
+    /// Nearest-rank percentiles of `samples` (sorted in place); all zero when empty.
+    pub fn of(samples: &mut [f64]) -> Self {
+        if samples.is_empty() {
+            return Self::default();
+        }
+        samples.sort_by(f64::total_cmp);
+        let rank = |p: f64| {
+            let n = samples.len();
+            let i = ((p * n as f64).ceil() as usize).clamp(1, n) - 1;
+            samples[i]
+        };
+        Self {
+            p50: rank(0.50),
+            p99: rank(0.99),
+            p999: rank(0.999),
+            max: samples[samples.len() - 1],
+            count: samples.len(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_rank_percentiles() {
+        let mut v: Vec<f64> = (1..=1000).map(f64::from).collect();
+        let p = Percentiles::of(&mut v);
+        assert_eq!((p.p50, p.p99, p.p999, p.max, p.count), (500.0, 990.0, 999.0, 1000.0, 1000));
+        assert_eq!(Percentiles::of(&mut []).count, 0);
+    }
+}

@@ -1,0 +1,428 @@
+//! Scenario files (`config/*.toml`): loading, validation with errors that name the file, the key
+//! and the allowed range, and the translation into plant parameters and the fsw parameter table.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use interfaces::{GuidanceMode, ParamTable, TVC_GAIN_LEN, TensioningMode};
+use serde::Deserialize;
+
+use crate::dynamics::gravity::GravityModel;
+use crate::dynamics::tether::TetherModel;
+use crate::dynamics::PlantParams;
+
+/// A scenario as written in its TOML file (SI units unless the key says `_deg`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Run control.
+    pub run: RunSection,
+    /// Initial orbit and stand-off geometry.
+    pub orbit: OrbitSection,
+    /// AVUM upper stage.
+    pub avum: AvumSection,
+    /// Thrust vector control actuator.
+    pub tvc: TvcSection,
+    /// Roll and attitude control thrusters.
+    pub racs: RacsSection,
+    /// The debris.
+    pub debris: DebrisSection,
+    /// The tether.
+    pub tether: TetherSection,
+    /// Sensors.
+    pub sensors: SensorsSection,
+    /// Flight program parameters (the uploaded table).
+    pub fsw: FswSection,
+    /// Ground analysis (LQR weights).
+    pub analysis: AnalysisSection,
+}
+
+/// `[run]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSection {
+    /// Longest simulated time, s.
+    pub max_duration_s: f64,
+    /// Simulated time kept after the tether cut, s.
+    pub coast_duration_s: f64,
+    /// Largest integration step, s (chosen by a convergence test).
+    pub integrator_max_step_s: f64,
+    /// Minor cycles between an actuator frame and its application (bus transport delay).
+    pub command_delay_cycles: u32,
+    /// Default random seed (sensors), overridden by `--seed`.
+    pub seed: u64,
+}
+
+/// `[orbit]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrbitSection {
+    /// Circular orbit altitude above the equatorial radius, m.
+    pub altitude_m: f64,
+    /// Inclination, deg.
+    pub inclination_deg: f64,
+    /// Right ascension of the ascending node, deg.
+    pub raan_deg: f64,
+    /// AVUM argument of latitude at t = 0, deg.
+    pub arg_latitude_deg: f64,
+    /// Slack of the tether at t = 0 (attachment gap = length - slack), m.
+    pub tether_slack_m: f64,
+}
+
+/// `[avum]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AvumSection {
+    /// Mass at tether tension, propellant included, kg.
+    pub mass_kg: f64,
+    /// Usable propellant, kg.
+    pub propellant_kg: f64,
+    /// Vacuum thrust, N.
+    pub thrust_n: f64,
+    /// Specific impulse, s.
+    pub isp_s: f64,
+    /// Thrust build-up time constant, s.
+    pub engine_rise_time_s: f64,
+    /// Thrust tail-off time constant, s.
+    pub engine_tail_off_s: f64,
+    /// Centre of mass to nozzle pivot and tether attachment (l1), m.
+    pub pivot_arm_m: f64,
+    /// Roll inertia about the centre of mass, kg m^2.
+    pub inertia_roll_kg_m2: f64,
+    /// Pitch and yaw inertia about the centre of mass (J1), kg m^2.
+    pub inertia_pitch_kg_m2: f64,
+}
+
+/// `[tvc]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TvcSection {
+    /// Deflection limit, rad.
+    pub limit_rad: f64,
+    /// Rate limit, rad/s.
+    pub rate_limit_rad_s: f64,
+    /// Actuator natural frequency, rad/s.
+    pub natural_freq_rad_s: f64,
+    /// Actuator damping ratio.
+    pub damping: f64,
+}
+
+/// `[racs]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RacsSection {
+    /// Thrust of one thruster, N.
+    pub thrust_n: f64,
+    /// Roll arm, m.
+    pub roll_arm_m: f64,
+    /// Pitch arm (aft of the centre of mass), m.
+    pub pitch_arm_m: f64,
+    /// Minimum impulse bit expressed as the shortest pulse, s.
+    pub min_on_time_s: f64,
+}
+
+/// `[debris]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DebrisSection {
+    /// Mass, kg.
+    pub mass_kg: f64,
+    /// Attachment to centre of mass (l2), m.
+    pub attach_arm_m: f64,
+    /// Roll inertia, kg m^2.
+    pub inertia_roll_kg_m2: f64,
+    /// Pitch and yaw inertia (J2), kg m^2.
+    pub inertia_pitch_kg_m2: f64,
+    /// Residual tumble rate at t = 0, deg/s.
+    pub tumble_rate_deg_s: f64,
+}
+
+/// `[tether]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TetherSection {
+    /// Unstretched length, m.
+    pub length_m: f64,
+    /// Axial stiffness EA, N.
+    pub axial_stiffness_n: f64,
+    /// Damping ratio of the axial mode (on the reduced mass of the two bodies).
+    pub axial_damping_ratio: f64,
+}
+
+/// `[sensors]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorsSection {
+    /// AVUM GNSS fix period, s.
+    pub gnss_period_s: f64,
+    /// Probe GNSS fix period, s.
+    pub probe_period_s: f64,
+}
+
+/// `[fsw]`: the parameter table's mission fields (hardware fields come from the other sections).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FswSection {
+    /// Minor cycle, s.
+    pub minor_cycle_s: f64,
+    /// Minor cycles per guidance cycle.
+    pub guidance_divider: u32,
+    /// `"baseline"` or `"paper"`.
+    pub guidance: GuidanceName,
+    /// `"engine"` or `"racs"`.
+    pub tensioning: TensioningName,
+    /// Ignition command time, s.
+    pub ignition_time_s: f64,
+    /// RACS tensioning duration, s.
+    pub racs_tension_duration_s: f64,
+    /// Ignition confirmation timeout, s.
+    pub ignition_timeout_s: f64,
+    /// Baseline cut-off delta-v, m/s.
+    pub cutoff_delta_v_mps: f64,
+    /// Forced cut-off after this boost duration, s.
+    pub boost_max_duration_s: f64,
+    /// Cut-off to tether cut, s.
+    pub tether_cut_delay_s: f64,
+    /// Baseline TVC gains [Kp, Kd, Kz, Kzd] (§4.4) in rad/rad, s, rad/m, rad/(m/s).
+    pub baseline_gains: [f64; 4],
+    /// Paper's LQR gain vector (`delta = -K z`), as designed by `plant analyze`.
+    pub tvc_gain_paper: [f64; TVC_GAIN_LEN],
+    /// Integral gain on attitude, 1/s.
+    pub tvc_integral_gain_per_s: f64,
+    /// RACS roll gains [Kp N m/rad, Kd N m s/rad].
+    pub racs_roll_gains: [f64; 2],
+    /// RACS three-axis gains [Kp N m/rad, Kd N m s/rad].
+    pub racs_attitude_gains: [f64; 2],
+    /// IIP window southern edge, deg.
+    pub iip_lat_min_deg: f64,
+    /// IIP window northern edge, deg.
+    pub iip_lat_max_deg: f64,
+    /// Cycles an input may be missing before its source is declared lost.
+    pub max_stale_cycles: u32,
+}
+
+/// `guidance = ...`
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GuidanceName {
+    /// VEGA baseline.
+    Baseline,
+    /// The paper's.
+    Paper,
+}
+
+/// `tensioning = ...`
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TensioningName {
+    /// Main engine.
+    Engine,
+    /// RACS.
+    Racs,
+}
+
+/// `[analysis]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisSection {
+    /// LQR state weights on `[x, psi, theta, alpha, x', psi', theta', alpha']`.
+    pub lqr_q_diag: [f64; TVC_GAIN_LEN],
+    /// LQR input weight.
+    pub lqr_r: f64,
+}
+
+/// A scenario that could not be used, with the file and the reason.
+#[derive(Debug)]
+pub struct ScenarioError {
+    /// File read.
+    pub path: PathBuf,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.path.display(), self.message)
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+/// Accumulates the range check of each key.
+struct Checker<'a> {
+    path: &'a Path,
+}
+
+impl Checker<'_> {
+    fn range(&self, key: &str, value: f64, min: f64, max: f64, unit: &str) -> Result<(), ScenarioError> {
+        if value >= min && value <= max {
+            return Ok(());
+        }
+        Err(ScenarioError {
+            path: self.path.to_path_buf(),
+            message: format!("{key} = {value}: out of range, allowed [{min}, {max}] {unit}"),
+        })
+    }
+}
+
+impl Scenario {
+    /// Reads and validates `path`.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError { path: path.to_path_buf(), message: format!("cannot read: {e}") })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses and validates scenario text; `path` is named in errors.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().replace('\n', "\n    "),
+        })?;
+        scenario.validate(path)?;
+        Ok(scenario)
+    }
+
+    fn validate(&self, path: &Path) -> Result<(), ScenarioError> {
+        let c = Checker { path };
+        let r = &self.run;
+        c.range("run.max_duration_s", r.max_duration_s, 1.0, 86_400.0, "s")?;
+        c.range("run.coast_duration_s", r.coast_duration_s, 0.0, 3600.0, "s")?;
+        c.range("run.integrator_max_step_s", r.integrator_max_step_s, 1e-4, self.fsw.minor_cycle_s, "s")?;
+        c.range("run.command_delay_cycles", f64::from(r.command_delay_cycles), 0.0, 10.0, "cycles")?;
+        let o = &self.orbit;
+        c.range("orbit.altitude_m", o.altitude_m, 150e3, 2000e3, "m")?;
+        c.range("orbit.inclination_deg", o.inclination_deg, 0.0, 180.0, "deg")?;
+        c.range("orbit.raan_deg", o.raan_deg, -360.0, 360.0, "deg")?;
+        c.range("orbit.arg_latitude_deg", o.arg_latitude_deg, -360.0, 360.0, "deg")?;
+        c.range("orbit.tether_slack_m", o.tether_slack_m, 0.0, 0.5 * self.tether.length_m, "m")?;
+        let a = &self.avum;
+        c.range("avum.mass_kg", a.mass_kg, 100.0, 1e5, "kg")?;
+        c.range("avum.propellant_kg", a.propellant_kg, 0.0, 0.95 * a.mass_kg, "kg")?;
+        c.range("avum.thrust_n", a.thrust_n, 10.0, 1e5, "N")?;
+        c.range("avum.isp_s", a.isp_s, 50.0, 500.0, "s")?;
+        c.range("avum.engine_rise_time_s", a.engine_rise_time_s, 1e-3, 10.0, "s")?;
+        c.range("avum.engine_tail_off_s", a.engine_tail_off_s, 1e-3, 10.0, "s")?;
+        c.range("avum.pivot_arm_m", a.pivot_arm_m, 0.05, 10.0, "m")?;
+        c.range("avum.inertia_roll_kg_m2", a.inertia_roll_kg_m2, 1.0, 1e7, "kg m^2")?;
+        c.range("avum.inertia_pitch_kg_m2", a.inertia_pitch_kg_m2, 1.0, 1e7, "kg m^2")?;
+        let t = &self.tvc;
+        c.range("tvc.limit_rad", t.limit_rad, 0.001, 0.3, "rad")?;
+        c.range("tvc.rate_limit_rad_s", t.rate_limit_rad_s, 0.01, 10.0, "rad/s")?;
+        c.range("tvc.natural_freq_rad_s", t.natural_freq_rad_s, 1.0, 200.0, "rad/s")?;
+        c.range("tvc.damping", t.damping, 0.1, 2.0, "")?;
+        let rc = &self.racs;
+        c.range("racs.thrust_n", rc.thrust_n, 0.1, 2000.0, "N")?;
+        c.range("racs.roll_arm_m", rc.roll_arm_m, 0.01, 10.0, "m")?;
+        c.range("racs.pitch_arm_m", rc.pitch_arm_m, 0.01, 10.0, "m")?;
+        c.range("racs.min_on_time_s", rc.min_on_time_s, 0.001, self.fsw.minor_cycle_s, "s")?;
+        let d = &self.debris;
+        c.range("debris.mass_kg", d.mass_kg, 1.0, 1e6, "kg")?;
+        c.range("debris.attach_arm_m", d.attach_arm_m, 0.0, 50.0, "m")?;
+        c.range("debris.inertia_roll_kg_m2", d.inertia_roll_kg_m2, 1.0, 1e9, "kg m^2")?;
+        c.range("debris.inertia_pitch_kg_m2", d.inertia_pitch_kg_m2, 1.0, 1e9, "kg m^2")?;
+        c.range("debris.tumble_rate_deg_s", d.tumble_rate_deg_s, 0.0, 10.0, "deg/s")?;
+        let te = &self.tether;
+        c.range("tether.length_m", te.length_m, 10.0, 1e5, "m")?;
+        c.range("tether.axial_stiffness_n", te.axial_stiffness_n, 1e3, 1e9, "N")?;
+        c.range("tether.axial_damping_ratio", te.axial_damping_ratio, 0.0, 1.0, "")?;
+        let s = &self.sensors;
+        c.range("sensors.gnss_period_s", s.gnss_period_s, self.fsw.minor_cycle_s, 60.0, "s")?;
+        c.range("sensors.probe_period_s", s.probe_period_s, self.fsw.minor_cycle_s, 60.0, "s")?;
+        let f = &self.fsw;
+        c.range("fsw.minor_cycle_s", f.minor_cycle_s, 0.001, 0.1, "s")?;
+        for (i, g) in f.baseline_gains.iter().enumerate() {
+            c.range(&format!("fsw.baseline_gains[{i}]"), *g, 0.0, 100.0, "")?;
+        }
+        for (i, g) in self.analysis.lqr_q_diag.iter().enumerate() {
+            c.range(&format!("analysis.lqr_q_diag[{i}]"), *g, 0.0, 1e12, "")?;
+        }
+        c.range("analysis.lqr_r", self.analysis.lqr_r, 1e-12, 1e12, "")?;
+        // The flight program's own rule on the table, named by its scenario key.
+        self.param_table().check().map_err(|e| ScenarioError {
+            path: path.to_path_buf(),
+            message: format!("the parameter table built from it is refused by the flight program's check: {e}"),
+        })?;
+        Ok(())
+    }
+
+    /// Baseline gain vector (`delta = -K z`) from `[Kp, Kd, Kz, Kzd]` (§4.4, paper-parameters.md).
+    pub fn baseline_gain_vector(&self) -> [f64; TVC_GAIN_LEN] {
+        let [kp, kd, kz, kzd] = self.fsw.baseline_gains;
+        [kz, -kp, 0.0, 0.0, kzd, -kd, 0.0, 0.0]
+    }
+
+    /// The parameter table uploaded to the flight program.
+    pub fn param_table(&self) -> ParamTable {
+        let f = &self.fsw;
+        ParamTable {
+            minor_cycle_s: f.minor_cycle_s,
+            guidance_divider: f.guidance_divider,
+            guidance_mode: match f.guidance {
+                GuidanceName::Baseline => GuidanceMode::Baseline,
+                GuidanceName::Paper => GuidanceMode::Paper,
+            },
+            tensioning: match f.tensioning {
+                TensioningName::Engine => TensioningMode::Engine,
+                TensioningName::Racs => TensioningMode::Racs,
+            },
+            ignition_time_s: f.ignition_time_s,
+            racs_tension_duration_s: f.racs_tension_duration_s,
+            ignition_timeout_s: f.ignition_timeout_s,
+            cutoff_delta_v_mps: f.cutoff_delta_v_mps,
+            boost_max_duration_s: f.boost_max_duration_s,
+            tether_cut_delay_s: f.tether_cut_delay_s,
+            thrust_nominal_n: self.avum.thrust_n,
+            tvc_gain_baseline: self.baseline_gain_vector(),
+            tvc_gain_paper: f.tvc_gain_paper,
+            tvc_integral_gain_per_s: f.tvc_integral_gain_per_s,
+            tvc_limit_rad: self.tvc.limit_rad,
+            racs_roll_kp_nm_per_rad: f.racs_roll_gains[0],
+            racs_roll_kd_nm_s_per_rad: f.racs_roll_gains[1],
+            racs_att_kp_nm_per_rad: f.racs_attitude_gains[0],
+            racs_att_kd_nm_s_per_rad: f.racs_attitude_gains[1],
+            racs_thrust_n: self.racs.thrust_n,
+            racs_roll_arm_m: self.racs.roll_arm_m,
+            racs_pitch_arm_m: self.racs.pitch_arm_m,
+            racs_min_on_time_s: self.racs.min_on_time_s,
+            iip_lat_min_rad: f.iip_lat_min_deg.to_radians(),
+            iip_lat_max_rad: f.iip_lat_max_deg.to_radians(),
+            max_stale_cycles: f.max_stale_cycles,
+        }
+    }
+
+    /// Physical parameters of the plant.
+    pub fn plant_params(&self) -> PlantParams {
+        let a = &self.avum;
+        let d = &self.debris;
+        let te = &self.tether;
+        let k = te.axial_stiffness_n / te.length_m;
+        let reduced_mass = a.mass_kg * d.mass_kg / (a.mass_kg + d.mass_kg);
+        PlantParams {
+            gravity: GravityModel { j2: true },
+            avum_mass_kg: a.mass_kg,
+            avum_dry_mass_kg: a.mass_kg - a.propellant_kg,
+            avum_inertia_kg_m2: [a.inertia_roll_kg_m2, a.inertia_pitch_kg_m2, a.inertia_pitch_kg_m2],
+            pivot_arm_m: a.pivot_arm_m,
+            thrust_n: a.thrust_n,
+            isp_s: a.isp_s,
+            engine_rise_time_s: a.engine_rise_time_s,
+            engine_tail_off_s: a.engine_tail_off_s,
+            tvc_limit_rad: self.tvc.limit_rad,
+            tvc_rate_limit_rad_s: self.tvc.rate_limit_rad_s,
+            tvc_natural_freq_rad_s: self.tvc.natural_freq_rad_s,
+            tvc_damping: self.tvc.damping,
+            racs_thrust_n: self.racs.thrust_n,
+            racs_roll_arm_m: self.racs.roll_arm_m,
+            racs_pitch_arm_m: self.racs.pitch_arm_m,
+            debris_mass_kg: d.mass_kg,
+            debris_inertia_kg_m2: [d.inertia_roll_kg_m2, d.inertia_pitch_kg_m2, d.inertia_pitch_kg_m2],
+            debris_attach_arm_m: d.attach_arm_m,
+            tether: TetherModel {
+                length_m: te.length_m,
+                stiffness_n_per_m: k,
+                damping_n_s_per_m: 2.0 * te.axial_damping_ratio * (k * reduced_mass).sqrt(),
+            },
+        }
+    }
+}
