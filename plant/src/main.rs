@@ -1,1 +1,102 @@
-fn main() {}
+//! `plant`: the bench's command line.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use plant::bench::{RunOptions, run};
+
+#[derive(Parser)]
+#[command(name = "plant", about = "SIL bench of the tethered-debris de-orbit: simulator, test bench, ground analysis")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Fly a scenario with the flight program as a second process.
+    Run {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Output directory (default runs/<timestamp>-<pid>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Pace both processes on the wall clock instead of lockstep.
+        #[arg(long)]
+        realtime: bool,
+        /// Stop after this much simulated time, s.
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Random seed (sensor noise); default from the scenario.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Wait for an fsw started by hand (`fsw --run-id ID`).
+        #[arg(long)]
+        attach: bool,
+        /// Run id used in the iceoryx2 service names.
+        #[arg(long)]
+        run_id: Option<String>,
+        /// Path of the fsw binary (default: next to plant).
+        #[arg(long)]
+        fsw: Option<PathBuf>,
+        /// Busy-poll the link (fastest lockstep; uses a core per process).
+        #[arg(long)]
+        spin: bool,
+        /// Pin processes to CPUs (lockstep: both on CPU 0; real time: bench 0, fsw 1).
+        #[arg(long)]
+        pin: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run { scenario, out, realtime, duration, seed, attach, run_id, fsw, spin, pin } => {
+            let opts = RunOptions { scenario, out_dir: out, realtime, duration_s: duration, seed, attach, run_id, fsw_exe: fsw, spin, pin };
+            match run(&opts) {
+                Ok(result) => {
+                    let s = &result.summary;
+                    println!("plant: {} ({}, {}) in {}", s.outcome, s.guidance, s.pacing, result.out_dir.display());
+                    println!(
+                        "  sim {:.1} s in {:.2} s wall ({:.0}x), {} cycles, cut-off at {}, tether cut at {}",
+                        s.sim_time_s,
+                        s.wall_time_s,
+                        s.sim_to_wall_ratio,
+                        s.cycles,
+                        opt_s(s.cutoff_time_s),
+                        opt_s(s.tether_cut_time_s)
+                    );
+                    println!(
+                        "  delta-v {:.2} m/s, propellant {:.1} kg, max tension {:.0} N, slack {:.2} s",
+                        s.delta_v_mps, s.propellant_used_kg, s.max_tether_tension_n, s.tether_slack_time_s
+                    );
+                    println!(
+                        "  max tether angle {:.2} deg, max attitude error {:.2} deg, frames rejected {}",
+                        s.max_tether_angle_deg, s.max_attitude_error_deg, s.frames_rejected
+                    );
+                    let t = &s.timing;
+                    println!(
+                        "  fsw cycle compute p50 {:.1} us, p99 {:.1} us, max {:.1} us",
+                        t.fsw_cycle_compute_us.p50, t.fsw_cycle_compute_us.p99, t.fsw_cycle_compute_us.max
+                    );
+                    if let (Some(l), Some(a)) = (&t.wake_lateness_us, &t.frame_age_us) {
+                        println!(
+                            "  wake-up lateness p50 {:.1} / p99 {:.1} / p99.9 {:.1} / max {:.1} us; frame age p99 {:.1} us; overruns {}",
+                            l.p50, l.p99, l.p99_9, l.max, a.p99, t.overruns.unwrap_or(0)
+                        );
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("{}", e.message);
+                    ExitCode::from(u8::try_from(e.code).unwrap_or(1))
+                }
+            }
+        }
+    }
+}
+
+fn opt_s(t: Option<f64>) -> String {
+    t.map(|t| format!("{t:.2} s")).unwrap_or_else(|| "-".into())
+}

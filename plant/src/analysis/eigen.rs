@@ -1,7 +1,7 @@
 //! Eigenvalues of small dense nonsymmetric real matrices: diagonal balancing (Parlett-Reinsch) then
 //! nalgebra's real Schur decomposition (Francis double-shift QR), with a backward-error check.
 
-use nalgebra::{Complex, DMatrix};
+use nalgebra::{Complex, DMatrix, DVector};
 
 use super::AnalysisError;
 
@@ -89,19 +89,51 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, AnalysisError>
     Ok(out)
 }
 
-/// Relative backward error of an eigenvalue estimate: `sigma_min(A - s I) / ||A||_F`, the smallest
-/// relative perturbation of `A` that makes `s` an exact eigenvalue. About machine epsilon for an
-/// eigenvalue computed by a backward-stable method.
+/// Inverse-iteration steps used by [`eigenvalue_backward_error`].
+const INVERSE_ITERATIONS: usize = 4;
+
+/// Relative backward error of an eigenvalue estimate `s`: `sigma_min(A - s I) / ||A||_F`, the
+/// smallest perturbation of `A`, relative to `A`, that makes `s` an exact eigenvalue; about machine
+/// epsilon for an eigenvalue computed by a backward-stable method. `sigma_min` is estimated by
+/// inverse iteration on `(A - sI)^H (A - sI)` (four steps from a fixed start), which also handles
+/// the defective rigid cluster where an eigenvector residual would not be small.
 #[must_use]
 pub fn eigenvalue_backward_error(a: &DMatrix<f64>, s: Complex<f64>) -> f64 {
     let n = a.nrows();
-    let shifted = DMatrix::from_fn(n, n, |i, j| {
-        Complex::new(a[(i, j)], 0.0) - if i == j { s } else { Complex::new(0.0, 0.0) }
-    });
-    let sv = shifted.singular_values();
-    let smin = sv.iter().copied().fold(f64::INFINITY, f64::min);
-    let norm = a.norm();
-    if norm > 0.0 { smin / norm } else { smin }
+    let norm = a.norm().max(f64::MIN_POSITIVE);
+    let shifted = |shift: Complex<f64>| {
+        DMatrix::from_fn(n, n, |i, j| {
+            Complex::new(a[(i, j)], 0.0)
+                - if i == j {
+                    shift
+                } else {
+                    Complex::new(0.0, 0.0)
+                }
+        })
+    };
+    let m = shifted(s);
+    // An exactly singular shifted matrix has no LU solve: nudge the shift by a rounding-sized amount.
+    let nudge = Complex::new(f64::EPSILON * norm, f64::EPSILON * norm);
+    let m_solve = if m.clone().lu().is_invertible() {
+        m.clone()
+    } else {
+        shifted(s + nudge)
+    };
+    let lu = m_solve.clone().lu();
+    let lu_h = m_solve.adjoint().lu();
+    let mut x = DVector::from_fn(n, |i, _| Complex::new(1.0, 0.1 * i as f64));
+    x.unscale_mut(x.norm());
+    for _ in 0..INVERSE_ITERATIONS {
+        let Some(z) = lu_h.solve(&x).and_then(|y| lu.solve(&y)) else {
+            return f64::INFINITY;
+        };
+        let nz = z.norm();
+        if !(nz.is_finite() && nz > 0.0) {
+            break;
+        }
+        x = z.unscale(nz);
+    }
+    (&m * &x).norm() / norm
 }
 
 #[cfg(test)]

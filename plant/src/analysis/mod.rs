@@ -3,8 +3,15 @@
 //! equation (§6.3), open- and closed-loop poles for the baseline (§4.4) and LQR gains (§7.1), the
 //! Nichols plot of the TVC loop with its margins (Fig. 2), and a mass schedule over the boost.
 //!
-//! Self-contained: depends on nalgebra, serde, serde_json, plotters and dejavu (an embedded TTF for
-//! the plot labels) only, and on nothing else in the crate.
+//! Self-contained: depends on nalgebra (`std`), serde (derive), serde_json (tests), plotters
+//! (`bitmap_backend`, `bitmap_encoder`, `svg_backend`, `line_series`, `point_series`, `ab_glyph`) and
+//! dejavu (the TTF embedded for the plot labels, so no system font is needed), and on nothing else in
+//! the crate.
+//!
+//! Entry points: [`analyze`] / [`analyze_with`] build an [`AnalysisReport`] (serde `Serialize`; its
+//! JSON starts with `open_loop`, `baseline`, `lqr`, `lqr_gain`, `riccati_residual`), [`format_report`]
+//! prints it, [`write_plots`] writes the Nichols charts, [`design_at_mass`] redesigns the LQR at
+//! another launcher mass.
 //!
 //! Conventions: state `z = [x, psi, theta, alpha, x', psi', theta', alpha']` (m, rad, m/s, rad/s),
 //! TVC deflection `delta` (rad), `delta = -K z`.

@@ -18,7 +18,7 @@ use super::eigen::eigenvalues;
 use super::linear_model::{StateSpace, state_space};
 use super::nichols::{LoopMargins, NicholsPoint, frequency_grid, loop_transfer, nichols_curve};
 use super::params::{GainVector, PlanarModelParams};
-use super::report::AnalysisReport;
+use super::report::{AnalysisReport, fmt_sig};
 
 /// Plot size in pixels.
 const PLOT_SIZE_PX: (u32, u32) = (1100, 800);
@@ -58,17 +58,6 @@ struct NicholsChart<'a> {
 
 fn fmt_opt(x: Option<f64>, unit: &str) -> String {
     x.map_or_else(|| "none".to_string(), |v| format!("{v:.1} {unit}"))
-}
-
-/// Three significant digits, for frequencies.
-fn fmt_sig(x: Option<f64>, unit: &str) -> String {
-    x.map_or_else(
-        || "none".to_string(),
-        |v| {
-            let digits = (2 - v.abs().log10().floor() as i32).clamp(0, 8) as usize;
-            format!("{v:.digits$} {unit}")
-        },
-    )
 }
 
 fn draw<DB: DrawingBackend>(

@@ -273,20 +273,75 @@ fn opt(x: Option<f64>, unit: &str) -> String {
     x.map_or_else(|| "none".to_string(), |v| format!("{v:.2} {unit}"))
 }
 
-fn format_margins(name: &str, m: &LoopMargins) -> String {
-    let range = m.stable_gain_range_db.map_or_else(
-        || "closed loop unstable".to_string(),
-        |[lo, hi]| format!("[{lo:+.2}, {hi:+.2}] dB"),
-    );
-    format!(
-        "{name:<9} GM increase {} at {}, GM reduction {} at {}, PM {} at {}; stable gain range {range}\n",
-        opt(m.gain_increase_margin_db, "dB"),
-        opt(m.gain_increase_margin_freq_rad_s, "rad/s"),
-        opt(m.gain_reduction_margin_db, "dB"),
-        opt(m.gain_reduction_margin_freq_rad_s, "rad/s"),
-        opt(m.phase_margin_deg, "deg"),
-        opt(m.phase_margin_freq_rad_s, "rad/s"),
+/// Three significant digits (frequencies), `none` if absent.
+pub(super) fn fmt_sig(x: Option<f64>, unit: &str) -> String {
+    x.map_or_else(
+        || "none".to_string(),
+        |v| {
+            let digits = if v == 0.0 || !v.is_finite() {
+                0
+            } else {
+                (2 - v.abs().log10().floor() as i32).clamp(0, 8) as usize
+            };
+            format!("{v:.digits$} {unit}")
+        },
     )
+}
+
+fn format_margins(name: &str, m: &LoopMargins) -> String {
+    let mut out = format!(
+        "{name}:
+"
+    );
+    let _ = writeln!(
+        out,
+        "  phase margin {} at {}",
+        opt(m.phase_margin_deg, "deg"),
+        fmt_sig(m.phase_margin_freq_rad_s, "rad/s")
+    );
+    let _ = writeln!(
+        out,
+        "  gain reduction margin {}",
+        m.gain_reduction_margin_db.map_or_else(
+            || "none (no (2k+1)180° crossing above 0 dB)".to_string(),
+            |g| format!(
+                "{g:.2} dB at {}",
+                fmt_sig(m.gain_reduction_margin_freq_rad_s, "rad/s")
+            ),
+        )
+    );
+    let _ = writeln!(
+        out,
+        "  gain increase margin {}",
+        m.gain_increase_margin_db.map_or_else(
+            || "infinite (no (2k+1)180° crossing below 0 dB)".to_string(),
+            |g| format!(
+                "{g:.2} dB at {}",
+                fmt_sig(m.gain_increase_margin_freq_rad_s, "rad/s")
+            ),
+        )
+    );
+    let crossings: Vec<String> = m
+        .gain_crossings
+        .iter()
+        .map(|c| {
+            format!(
+                "{} PM {:+.1}°",
+                fmt_sig(Some(c.freq_rad_s), "rad/s"),
+                c.phase_margin_deg
+            )
+        })
+        .collect();
+    let _ = writeln!(out, "  all gain crossovers: {}", crossings.join(", "));
+    let _ = writeln!(
+        out,
+        "  closed-loop stable gain factors (eigenvalues): {}",
+        m.stable_gain_range_db.map_or_else(
+            || "none: the closed loop is unstable at the nominal gain".to_string(),
+            |[lo, hi]| format!("[{lo:+.2}, {hi:+.2}] dB (±60 dB = end of scan)"),
+        )
+    );
+    out
 }
 
 fn gain_line(g: &GainVector) -> String {

@@ -121,6 +121,12 @@ fn riccati_nominal_residual_and_stability() {
     let r = nominal_report();
     assert!(r.riccati_residual < 1e-9, "residual {}", r.riccati_residual);
     assert!(r.riccati.lqr_spectral_abscissa < 0.0);
+    // nalgebra's Schur eigenvalues, after balancing, are accurate to rounding (backward error).
+    assert!(
+        r.riccati.max_pole_backward_error < 1e-13,
+        "{}",
+        r.riccati.max_pole_backward_error
+    );
     // The debris mode: barely moved (paper-parameters "numerical trap"), Re about -1.4e-6.
     let debris_re = r
         .modes
@@ -270,4 +276,23 @@ fn baseline_gain_convention() {
     let delta: f64 = -k.iter().zip(z.iter()).map(|(a, b)| a * b).sum::<f64>();
     let expect = 1.76 * 0.02 + 1.425 * 0.01 - 0.004 * 10.0 - 0.064 * 0.5;
     assert!((delta - expect).abs() < 1e-15);
+}
+
+#[test]
+fn common_weight_scale_gives_the_same_controller() {
+    let p = PlanarModelParams::nominal();
+    let w = LqrWeights::paper();
+    let scaled = LqrWeights {
+        q_diag: w.q_diag.map(|q| q * 1e-4),
+        r: w.r * 1e-4,
+    };
+    let (Ok(a), Ok(b)) = (
+        super::schedule::design_lqr(&p, &w),
+        super::schedule::design_lqr(&p, &scaled),
+    ) else {
+        panic!("LQR design failed");
+    };
+    for (x, y) in a.gain.iter().zip(b.gain.iter()) {
+        assert!((x - y).abs() <= 1e-8 * x.abs().max(1e-6), "{x} vs {y}");
+    }
 }

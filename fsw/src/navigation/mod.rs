@@ -1,0 +1,276 @@
+//! Navigation (§4.2, §5.1, DESIGN §6): the AVUM state by integration of the IRS sensed
+//! velocity increments (body increments rotated to ECI by the IRS attitude) with the gravity
+//! model, corrected by the AVUM GNSS fixes; the debris track from the probe fixes; the sensed
+//! delta-v; health flags.
+//!
+//! The correction is a separate type, [`GnssReset`], with a `predict` / `correct` pair: issue 5
+//! swaps in a Kalman filter with the same two calls, the rest of the navigation unchanged.
+
+pub mod debris;
+pub mod drift;
+pub mod history;
+
+use interfaces::GnssFix;
+
+use crate::gravity;
+use crate::math::{Quat, Vec3, arr3, finite3, v3};
+use debris::DebrisTrack;
+use history::{DvHistory, HistoryError, Increment};
+
+/// A source is lost when no fix was accepted for this long, s (three 1 Hz fixes missed).
+pub const FIX_TIMEOUT_S: f64 = 3.0;
+
+/// The inputs of one minor cycle, after input acceptance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NavInput<'a> {
+    /// Time at the end of the propagation interval (the frame's `t_s`), s.
+    pub t_s: f64,
+    /// Length of the interval since the previous cycle, s (0 on the first frame).
+    pub dt_s: f64,
+    /// IRS attitude and sensed increment over the interval (body axes, m/s), if usable.
+    pub irs: Option<(Quat, Vec3)>,
+    /// AVUM GNSS fix arrived this cycle.
+    pub gnss: Option<&'a GnssFix>,
+    /// Probe GNSS fix arrived this cycle.
+    pub probe: Option<&'a GnssFix>,
+}
+
+/// Health of the navigation sources after a cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct NavHealth {
+    /// AVUM estimate initialized and finite.
+    pub nav_ok: bool,
+    /// An AVUM GNSS fix was accepted within [`FIX_TIMEOUT_S`].
+    pub gnss_ok: bool,
+    /// A probe fix was accepted within [`FIX_TIMEOUT_S`] and the debris track is usable.
+    pub probe_ok: bool,
+}
+
+/// Position and velocity of one body, ECI.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct InertialState {
+    /// Initialized and finite.
+    pub valid: bool,
+    /// Position, ECI, m.
+    pub pos_eci_m: [f64; 3],
+    /// Velocity, ECI, m/s.
+    pub vel_eci_mps: [f64; 3],
+}
+
+impl InertialState {
+    /// Not initialized.
+    pub const fn new() -> Self {
+        Self {
+            valid: false,
+            pos_eci_m: [0.0; 3],
+            vel_eci_mps: [0.0; 3],
+        }
+    }
+}
+
+/// The GNSS hybridization of issue 2: each fix, carried from its epoch to the present through
+/// the increment history, replaces the estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GnssReset;
+
+impl GnssReset {
+    /// Covariance propagation hook (nothing to do for a reset).
+    pub fn predict(&mut self, _dt_s: f64) {}
+
+    /// Applies `fix` to `state` at the end of the newest history increment.
+    pub fn correct(
+        &mut self,
+        state: &mut InertialState,
+        fix: &GnssFix,
+        history: &DvHistory,
+    ) -> Result<(), HistoryError> {
+        let (r, v) = history.propagate(&v3(&fix.pos_eci_m), &v3(&fix.vel_eci_mps), fix.t_fix_s)?;
+        state.valid = true;
+        state.pos_eci_m = arr3(&r);
+        state.vel_eci_mps = arr3(&v);
+        Ok(())
+    }
+}
+
+/// The navigation function.
+#[derive(Debug, Clone, Copy)]
+pub struct Navigation {
+    avum: InertialState,
+    history: DvHistory,
+    hybrid: GnssReset,
+    debris: DebrisTrack,
+    /// Time of the estimate, s.
+    t_s: f64,
+    /// Time the last GNSS fix was accepted, s (meaningful when `gnss_seen`).
+    last_gnss_t_s: f64,
+    gnss_seen: bool,
+    /// Sensed increments along the body x axis summed since start, m/s.
+    axial_dv_total_mps: f64,
+    /// Sensed increment of the last cycle, ECI, m/s.
+    last_dv_eci_mps: [f64; 3],
+}
+
+impl Default for Navigation {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Navigation {
+    /// Uninitialized navigation: waits for the first GNSS fix.
+    pub const fn new() -> Self {
+        Self {
+            avum: InertialState::new(),
+            history: DvHistory::new(),
+            hybrid: GnssReset,
+            debris: DebrisTrack::new(),
+            t_s: 0.0,
+            last_gnss_t_s: 0.0,
+            gnss_seen: false,
+            axial_dv_total_mps: 0.0,
+            last_dv_eci_mps: [0.0; 3],
+        }
+    }
+
+    /// One minor cycle: propagate to `input.t_s`, then apply the fixes that arrived.
+    pub fn step(&mut self, input: &NavInput<'_>) -> NavHealth {
+        let dt = if input.dt_s.is_finite() && input.dt_s > 0.0 {
+            input.dt_s
+        } else {
+            0.0
+        };
+        let dv_eci = match input.irs {
+            Some((q, dv_body)) if finite3(&dv_body) => {
+                self.axial_dv_total_mps += dv_body.x;
+                q * dv_body
+            }
+            _ => Vec3::zeros(),
+        };
+        self.last_dv_eci_mps = arr3(&dv_eci);
+        if dt > 0.0 {
+            self.history.push(Increment {
+                t_start_s: input.t_s - dt,
+                t_end_s: input.t_s,
+                dv_eci_mps: arr3(&dv_eci),
+            });
+            self.hybrid.predict(dt);
+            if self.avum.valid {
+                match gravity::step(
+                    &v3(&self.avum.pos_eci_m),
+                    &v3(&self.avum.vel_eci_mps),
+                    &dv_eci,
+                    dt,
+                ) {
+                    Ok((r, v)) => {
+                        self.avum.pos_eci_m = arr3(&r);
+                        self.avum.vel_eci_mps = arr3(&v);
+                    }
+                    Err(_) => self.avum.valid = false,
+                }
+            }
+            self.debris.propagate(dt);
+        }
+        self.t_s = input.t_s;
+        if let Some(fix) = input.gnss {
+            if self.hybrid.correct(&mut self.avum, fix, &self.history).is_ok() {
+                self.gnss_seen = true;
+                self.last_gnss_t_s = input.t_s;
+            }
+        }
+        if let Some(fix) = input.probe {
+            self.debris.accept_fix(fix, input.t_s);
+        }
+        self.health()
+    }
+
+    /// Health flags at the current time.
+    pub fn health(&self) -> NavHealth {
+        let nav_ok = self.avum.valid
+            && finite3(&v3(&self.avum.pos_eci_m))
+            && finite3(&v3(&self.avum.vel_eci_mps));
+        NavHealth {
+            nav_ok,
+            gnss_ok: self.gnss_seen && self.t_s - self.last_gnss_t_s <= FIX_TIMEOUT_S,
+            probe_ok: self.debris.valid && self.t_s - self.debris.last_fix_t_s <= FIX_TIMEOUT_S,
+        }
+    }
+
+    /// The AVUM estimate.
+    pub fn avum(&self) -> &InertialState {
+        &self.avum
+    }
+
+    /// The debris track.
+    pub fn debris(&self) -> &DebrisTrack {
+        &self.debris
+    }
+
+    /// Sensed increments along the body x (thrust) axis summed since start, m/s.
+    pub fn axial_dv_total_mps(&self) -> f64 {
+        self.axial_dv_total_mps
+    }
+
+    /// Sensed increment of the last cycle, ECI, m/s.
+    pub fn last_dv_eci_mps(&self) -> Vec3 {
+        v3(&self.last_dv_eci_mps)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gravity::{MU_M3_S2, RE_M};
+
+    fn orbit(t: f64) -> (Vec3, Vec3) {
+        // Equatorial circular orbit (no J2 along-track effect on the radius).
+        let r0 = RE_M + 800.0e3;
+        let g = gravity::accel_eci(&Vec3::new(r0, 0.0, 0.0)).unwrap().norm();
+        let v0 = libm::sqrt(g * r0);
+        let w = v0 / r0;
+        let (s, c) = (libm::sin(w * t), libm::cos(w * t));
+        (
+            Vec3::new(r0 * c, r0 * s, 0.0),
+            Vec3::new(-v0 * s, v0 * c, 0.0),
+        )
+    }
+
+    #[test]
+    fn waits_for_gnss_then_tracks_the_orbit() {
+        let _ = MU_M3_S2;
+        let mut nav = Navigation::new();
+        let q = Quat::identity();
+        let mut t = 0.0;
+        let h = nav.step(&NavInput { t_s: t, dt_s: 0.0, irs: Some((q, Vec3::zeros())), gnss: None, probe: None });
+        assert!(!h.nav_ok && !h.gnss_ok);
+        for k in 1..=3000 {
+            t = f64::from(k) * 0.02;
+            let fix = (k == 50).then(|| {
+                let (r, v) = orbit(t - 0.1);
+                GnssFix { t_fix_s: t - 0.1, pos_eci_m: arr3(&r), vel_eci_mps: arr3(&v) }
+            });
+            let h = nav.step(&NavInput { t_s: t, dt_s: 0.02, irs: Some((q, Vec3::zeros())), gnss: fix.as_ref(), probe: None });
+            assert_eq!(h.nav_ok, k >= 50);
+        }
+        let (r, v) = orbit(t);
+        assert!((v3(&nav.avum().pos_eci_m) - r).norm() < 0.5);
+        assert!((v3(&nav.avum().vel_eci_mps) - v).norm() < 1e-3);
+        assert!(!nav.health().gnss_ok, "59 s without a fix");
+    }
+
+    #[test]
+    fn sensed_increments_are_rotated_to_eci_and_summed_axially() {
+        let mut nav = Navigation::new();
+        let (r, v) = orbit(0.0);
+        let fix = GnssFix { t_fix_s: 0.0, pos_eci_m: arr3(&r), vel_eci_mps: arr3(&v) };
+        // Body x along ECI -y (retrograde at t = 0).
+        let q = crate::math::quat_from_axes(&-Vec3::y(), &Vec3::x(), &Vec3::z());
+        nav.step(&NavInput { t_s: 0.0, dt_s: 0.0, irs: Some((q, Vec3::zeros())), gnss: None, probe: None });
+        nav.step(&NavInput { t_s: 0.02, dt_s: 0.02, irs: Some((q, Vec3::zeros())), gnss: Some(&fix), probe: None });
+        let v_before = v3(&nav.avum().vel_eci_mps);
+        nav.step(&NavInput { t_s: 0.04, dt_s: 0.02, irs: Some((q, Vec3::new(0.1, 0.0, 0.0))), gnss: None, probe: None });
+        let dv = v3(&nav.avum().vel_eci_mps) - v_before;
+        assert!((dv.y + 0.1).abs() < 1e-3, "{dv:?}");
+        assert!((nav.axial_dv_total_mps() - 0.1).abs() < 1e-15);
+        assert!((nav.last_dv_eci_mps() - Vec3::new(0.0, -0.1, 0.0)).norm() < 1e-15);
+    }
+}

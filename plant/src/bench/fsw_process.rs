@@ -1,0 +1,98 @@
+//! The flight program's process as the bench sees it: a child it started, or one started by
+//! hand in another terminal (`--attach`).
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+use interfaces::host::process_alive;
+
+/// The fsw process.
+pub enum FswProcess {
+    /// Started by the bench.
+    Child(Child),
+    /// Started by hand; its pid is learnt from its boot message.
+    Attached {
+        /// Pid from the boot message.
+        pid: Option<u32>,
+    },
+}
+
+/// Where the `fsw` binary is: `explicit`, else next to the running `plant` binary.
+pub fn locate_fsw(explicit: Option<&Path>) -> Result<PathBuf, String> {
+    if let Some(p) = explicit {
+        return Ok(p.to_path_buf());
+    }
+    let me = std::env::current_exe().map_err(|e| format!("cannot locate the plant binary: {e}"))?;
+    let candidate = me.with_file_name(format!("fsw{}", std::env::consts::EXE_SUFFIX));
+    if candidate.is_file() {
+        Ok(candidate)
+    } else {
+        Err(format!(
+            "fsw binary not found at {} (build it with `cargo build --release -p fsw`, or pass --fsw PATH)",
+            candidate.display()
+        ))
+    }
+}
+
+impl FswProcess {
+    /// Starts `exe` for run `run_id` with extra arguments.
+    pub fn spawn(exe: &Path, run_id: &str, extra: &[String]) -> Result<Self, String> {
+        let child = Command::new(exe)
+            .arg("--run-id")
+            .arg(run_id)
+            .args(extra)
+            .stdin(Stdio::null())
+            .spawn()
+            .map_err(|e| format!("cannot start {}: {e}", exe.display()))?;
+        Ok(Self::Child(child))
+    }
+
+    /// Pid, if known.
+    pub fn pid(&self) -> Option<u32> {
+        match self {
+            Self::Child(c) => Some(c.id()),
+            Self::Attached { pid } => *pid,
+        }
+    }
+
+    /// `Err` with how it ended when the process is gone.
+    pub fn check_alive(&mut self) -> Result<(), String> {
+        match self {
+            Self::Child(c) => match c.try_wait() {
+                Ok(None) => Ok(()),
+                Ok(Some(status)) => Err(describe_exit(status)),
+                Err(e) => Err(format!("cannot query: {e}")),
+            },
+            Self::Attached { pid: Some(pid) } => {
+                if process_alive(*pid) { Ok(()) } else { Err("exited".into()) }
+            }
+            Self::Attached { pid: None } => Ok(()),
+        }
+    }
+
+    /// Waits up to `timeout` for the process to exit; kills a child that does not.
+    pub fn finish(&mut self, timeout: std::time::Duration) -> Option<String> {
+        let Self::Child(c) = self else { return None };
+        let start = std::time::Instant::now();
+        while start.elapsed() < timeout {
+            match c.try_wait() {
+                Ok(Some(status)) if status.success() => return None,
+                Ok(Some(status)) => return Some(describe_exit(status)),
+                Ok(None) => std::thread::sleep(std::time::Duration::from_millis(5)),
+                Err(e) => return Some(format!("cannot query: {e}")),
+            }
+        }
+        let _ = c.kill();
+        let _ = c.wait();
+        Some(format!("did not exit within {:.1} s and was killed", timeout.as_secs_f64()))
+    }
+}
+
+fn describe_exit(status: std::process::ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match (status.code(), status.signal()) {
+        (Some(code), _) => format!("exited with status {code}"),
+        (None, Some(sig)) => format!("was killed by signal {sig}"),
+        _ => "ended".into(),
+    }
+}

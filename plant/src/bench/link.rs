@@ -1,0 +1,140 @@
+//! The bench's end of the link: typed frames in, with the dead- and silent-peer watch.
+
+use std::time::{Duration, Instant};
+
+use interfaces::frame::{self, peek_header};
+use interfaces::ipc::{IpcError, Link, Side};
+use interfaces::{ActuatorFrame, ControlMessage, DecodeError, Frame, FrameKind, FswTelemetry, ParamAck, SequenceGate};
+
+use super::fsw_process::FswProcess;
+
+/// A frame from the fsw.
+#[derive(Debug, Clone)]
+pub enum Incoming {
+    /// Actuator commands.
+    Actuator(ActuatorFrame),
+    /// Telemetry.
+    Telemetry(FswTelemetry),
+    /// Boot, heartbeat, goodbye.
+    Control(ControlMessage),
+    /// Verdict on the parameter table.
+    Ack(ParamAck),
+}
+
+/// A fault of the link or of the peer, with the message the user sees.
+#[derive(Debug)]
+pub struct LinkFault(pub String);
+
+impl From<IpcError> for LinkFault {
+    fn from(e: IpcError) -> Self {
+        Self(e.to_string())
+    }
+}
+
+/// Longest silence of the fsw before it is declared not answering.
+pub const PEER_TIMEOUT: Duration = Duration::from_millis(1500);
+/// Poll period of the child's liveness while waiting.
+const LIVENESS_POLL: Duration = Duration::from_millis(20);
+
+/// The bench end.
+pub struct BenchLink {
+    link: Link,
+    gate: SequenceGate,
+    /// Frames rejected (decode failures and stale sequence numbers).
+    pub rejected: u32,
+    /// Busy-poll instead of blocking waits.
+    pub spin: bool,
+}
+
+fn decode_as<T: Frame>(bytes: &[u8], wrap: fn(T) -> Incoming) -> Result<(u32, Incoming), DecodeError> {
+    frame::decode::<T>(bytes).map(|(h, v)| (h.sequence, wrap(v)))
+}
+
+fn decode_incoming(bytes: &[u8]) -> Result<(u32, Incoming), DecodeError> {
+    let (header, _, _) = peek_header(bytes)?;
+    match header.kind {
+        FrameKind::Actuator => decode_as(bytes, Incoming::Actuator),
+        FrameKind::Telemetry => decode_as(bytes, Incoming::Telemetry),
+        FrameKind::Control => decode_as(bytes, Incoming::Control),
+        FrameKind::ParamAck => decode_as(bytes, Incoming::Ack),
+        other => Err(DecodeError::WrongKind { found: other as u8 }),
+    }
+}
+
+impl BenchLink {
+    /// Opens the bench side of run `run_id`.
+    pub fn open(run_id: &str, spin: bool) -> Result<Self, LinkFault> {
+        Ok(Self { link: Link::open(run_id, Side::Bench)?, gate: SequenceGate::default(), rejected: 0, spin })
+    }
+
+    /// Sends a frame.
+    pub fn send<T: Frame>(&mut self, payload: &T, sim_time_ns: u64) -> Result<(), LinkFault> {
+        Ok(self.link.send(payload, sim_time_ns)?)
+    }
+
+    /// The next good frame already received, if any; bad ones are counted and skipped.
+    pub fn try_next(&mut self) -> Result<Option<Incoming>, LinkFault> {
+        loop {
+            let Some(decoded) = self.link.receive(decode_incoming)? else { return Ok(None) };
+            match decoded {
+                Ok((seq, incoming)) if self.gate.accept(seq) => return Ok(Some(incoming)),
+                _ => self.rejected += 1,
+            }
+        }
+    }
+
+    /// Waits for the first frame `pick` accepts, handing the others to `other`; fails when the
+    /// fsw dies or stays silent for `timeout`. `what` and `cycle` go into the message.
+    pub fn await_frame<T>(
+        &mut self,
+        fsw: &mut FswProcess,
+        timeout: Duration,
+        what: &str,
+        cycle: Option<u32>,
+        mut pick: impl FnMut(Incoming) -> Result<Option<T>, Incoming>,
+        mut other: impl FnMut(Incoming),
+    ) -> Result<T, LinkFault> {
+        let start = Instant::now();
+        let mut last_liveness = start;
+        loop {
+            while let Some(incoming) = self.try_next()? {
+                match pick(incoming) {
+                    Ok(Some(v)) => return Ok(v),
+                    Ok(None) => {}
+                    Err(rest) => other(rest),
+                }
+            }
+            let now = Instant::now();
+            if now.duration_since(last_liveness) >= LIVENESS_POLL {
+                last_liveness = now;
+                if let Err(how) = fsw.check_alive() {
+                    return Err(LinkFault(format!("fsw{} {how} {}", pid_text(fsw), after(cycle))));
+                }
+            }
+            if now.duration_since(start) >= timeout {
+                return Err(LinkFault(format!(
+                    "fsw{} stopped answering: no {what} within {:.1} s {}",
+                    pid_text(fsw),
+                    timeout.as_secs_f64(),
+                    after(cycle)
+                )));
+            }
+            if self.spin {
+                std::hint::spin_loop();
+            } else {
+                self.link.wait(LIVENESS_POLL)?;
+            }
+        }
+    }
+}
+
+fn pid_text(fsw: &FswProcess) -> String {
+    fsw.pid().map(|p| format!(" (pid {p})")).unwrap_or_default()
+}
+
+fn after(cycle: Option<u32>) -> String {
+    match cycle {
+        Some(c) => format!("after cycle {c}"),
+        None => "before the first cycle".into(),
+    }
+}

@@ -1,0 +1,454 @@
+//! `plant run`: boots the flight program, uploads its table, steps it in lockstep or real time
+//! against the plant, logs and judges the run, and shuts the flight program down (DESIGN §2).
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use interfaces::host::{enter_realtime, monotonic_ns, pin_to_cpu, sleep_until_ns};
+use interfaces::{ActuatorFrame, ControlMessage, FlightMode, FswTelemetry, ParamTable, SensorFrame};
+use serde::Serialize;
+
+use super::fsw_process::{FswProcess, locate_fsw};
+use super::judge::{Judge, Timing};
+use super::link::{BenchLink, Incoming, LinkFault, PEER_TIMEOUT};
+use super::telemetry_log::{TelemetryLog, tether_angle_rad};
+use crate::dynamics::{HeldCommands, World};
+use crate::initial::initial_world;
+use crate::scenario::Scenario;
+use crate::sensors::{EquipmentEcho, Sensors};
+
+/// Options of `plant run`.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Scenario file.
+    pub scenario: PathBuf,
+    /// Output directory (default `runs/<timestamp>`).
+    pub out_dir: Option<PathBuf>,
+    /// Real-time pacing instead of lockstep.
+    pub realtime: bool,
+    /// Stop after this much simulated time, s.
+    pub duration_s: Option<f64>,
+    /// Random seed (overrides the scenario's).
+    pub seed: Option<u64>,
+    /// Wait for an fsw started by hand.
+    pub attach: bool,
+    /// Run id (default: made from the pid and the clock).
+    pub run_id: Option<String>,
+    /// Path of the fsw binary.
+    pub fsw_exe: Option<PathBuf>,
+    /// Busy-poll the link instead of blocking (both processes).
+    pub spin: bool,
+    /// Pin the bench to CPU 0 and the fsw to CPU 1 (real time) or both to CPU 0 (lockstep).
+    pub pin: bool,
+}
+
+/// A run that could not complete, with the exit code to return.
+#[derive(Debug)]
+pub struct BenchError {
+    /// Message for the user.
+    pub message: String,
+    /// Process exit code: 2 bad input, 3 peer fault, 4 refused table, 5 I/O.
+    pub code: i32,
+}
+
+fn fail(code: i32) -> impl Fn(String) -> BenchError {
+    move |message| BenchError { message, code }
+}
+
+/// `summary.json`.
+#[derive(Debug, Serialize)]
+pub struct Summary {
+    /// `cut_off_and_tether_cut`, `safe`, `stopped_early`, `max_duration`, or `fault`.
+    pub outcome: String,
+    /// Fault message when `outcome` is `fault`.
+    pub fault: Option<String>,
+    /// Scenario file.
+    pub scenario: String,
+    /// `baseline` or `paper`.
+    pub guidance: String,
+    /// `lockstep` or `realtime`.
+    pub pacing: String,
+    /// Run id (iceoryx2 service prefix).
+    pub run_id: String,
+    /// Seed.
+    pub seed: u64,
+    /// Simulated time at the end, s.
+    pub sim_time_s: f64,
+    /// Minor cycles run.
+    pub cycles: u32,
+    /// Ignition command time, s.
+    pub ignition_time_s: Option<f64>,
+    /// Cut-off command time, s.
+    pub cutoff_time_s: Option<f64>,
+    /// Tether cut time, s.
+    pub tether_cut_time_s: Option<f64>,
+    /// True sensed delta-v from ignition to cut-off, m/s.
+    pub delta_v_mps: f64,
+    /// Propellant used, kg.
+    pub propellant_used_kg: f64,
+    /// Largest tether tension, N.
+    pub max_tether_tension_n: f64,
+    /// Slack time after the tether first took the load, s.
+    pub tether_slack_time_s: f64,
+    /// Largest tether angle to the AVUM aft axis during the boost, deg.
+    pub max_tether_angle_deg: f64,
+    /// Largest thrust-axis error from the boost reference during the boost, deg.
+    pub max_attitude_error_deg: f64,
+    /// Flight mode at the end.
+    pub final_mode: String,
+    /// Frames rejected, both sides.
+    pub frames_rejected: u32,
+    /// Frames the bench rejected.
+    pub frames_rejected_by_bench: u32,
+    /// Sensor frames the fsw found missing or rejected.
+    pub frames_rejected_by_fsw: u32,
+    /// Pid of the fsw process.
+    pub fsw_pid: Option<u32>,
+    /// Pid of this process.
+    pub plant_pid: u32,
+    /// Wall-clock duration of the run (boot to shutdown), s.
+    pub wall_time_s: f64,
+    /// Simulated time over wall time.
+    pub sim_to_wall_ratio: f64,
+    /// Cycle timing.
+    pub timing: Timing,
+}
+
+/// What a completed run produced.
+pub struct RunResult {
+    /// The summary written.
+    pub summary: Summary,
+    /// Output directory.
+    pub out_dir: PathBuf,
+}
+
+fn default_out_dir() -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    PathBuf::from("runs").join(format!(
+        "{y:04}{m:02}{d:02}-{:02}{:02}{:02}-{}",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60,
+        std::process::id()
+    ))
+}
+
+fn default_run_id() -> String {
+    format!("r{}-{}", std::process::id(), monotonic_ns() % 1_000_000)
+}
+
+/// The plant side of a run in progress.
+struct Bench {
+    world: World,
+    sensors: Sensors,
+    judge: Judge,
+    log: TelemetryLog,
+    link: BenchLink,
+    fsw: FswProcess,
+    minor_cycle_s: f64,
+    delay_cycles: usize,
+    pending: VecDeque<ActuatorFrame>,
+    applied: ActuatorFrame,
+    last_telemetry: FswTelemetry,
+    stale_frames_rt: u32,
+}
+
+fn sim_ns(t_s: f64) -> u64 {
+    (t_s * 1e9).round().max(0.0) as u64
+}
+
+impl Bench {
+    fn echo(&self) -> EquipmentEcho {
+        EquipmentEcho { engine_on: self.applied.engine_on }
+    }
+
+    /// Applies `frame` after the transport delay and integrates one minor cycle.
+    fn integrate_cycle(&mut self, frame: ActuatorFrame) {
+        self.pending.push_back(frame);
+        while self.pending.len() > self.delay_cycles {
+            if let Some(f) = self.pending.pop_front() {
+                self.applied = f;
+            }
+        }
+        let a = self.applied;
+        self.world.tether_cut |= a.tether_cut;
+        let held = HeldCommands { tvc_cmd_rad: a.tvc_cmd_rad, engine_on: a.engine_on, racs_on: [false; 6] };
+        self.world.advance(self.minor_cycle_s, &held, &a.racs_on_time_s);
+    }
+
+    fn log_cycle(&mut self, sensor: &SensorFrame, tm: &FswTelemetry, cmd: &ActuatorFrame) -> Result<(), BenchError> {
+        let tension = self.world.derived().tension_n;
+        let angle = tether_angle_rad(&self.world);
+        self.judge.cycle(&self.world, tm, tension, angle);
+        let dv = nalgebra::Vector3::from(sensor.irs.dv_body_mps).norm();
+        self.judge.add_sensed_dv(dv, tm.mode);
+        self.log.row(&self.world, tm, cmd, tension).map_err(|e| fail(5)(format!("writing telemetry.csv: {e}")))
+    }
+
+    fn boot(&mut self, table: &ParamTable, scenario_path: &Path, boot_timeout: Duration) -> Result<(), LinkFault> {
+        let booted = self.link.await_frame(&mut self.fsw, boot_timeout, "boot message", None, |m| match m {
+            Incoming::Control(ControlMessage::Booted { pid }) => Ok(Some(pid)),
+            other => Err(other),
+        }, |_| ())?;
+        if let FswProcess::Attached { pid } = &mut self.fsw {
+            *pid = Some(booted);
+        }
+        self.link.send(table, 0)?;
+        let ack = self.link.await_frame(&mut self.fsw, PEER_TIMEOUT, "parameter acknowledgement", None, |m| match m {
+            Incoming::Ack(a) => Ok(Some(a)),
+            other => Err(other),
+        }, |_| ())?;
+        if let Some(refusal) = ack.refusal {
+            return Err(LinkFault(format!(
+                "the flight program refused the parameter table of {}: {refusal}",
+                scenario_path.display()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Lockstep: one sensor frame out, that cycle's actuator and telemetry frames back, integrate.
+    fn run_lockstep(&mut self, cycles: u32, coast_cycles: u32) -> Result<EndReason, LinkFault> {
+        let mut end_countdown: Option<u32> = None;
+        for k in 0..cycles {
+            let echo = self.echo();
+            let sensor = self.sensors.sample(k, &mut self.world, echo);
+            self.link.send(&sensor, sim_ns(self.world.t_s))?;
+            let mut telemetry: Option<FswTelemetry> = None;
+            let cmd = self.link.await_frame(&mut self.fsw, PEER_TIMEOUT, "actuator frame", Some(k), |m| match m {
+                Incoming::Actuator(a) if a.cycle == k => Ok(Some(a)),
+                Incoming::Telemetry(t) if t.cycle == k => {
+                    telemetry = Some(t);
+                    Ok(None)
+                }
+                other => Err(other),
+            }, |_| ())?;
+            let tm = match telemetry {
+                Some(t) => t,
+                None => self.link.await_frame(&mut self.fsw, PEER_TIMEOUT, "telemetry frame", Some(k), |m| match m {
+                    Incoming::Telemetry(t) if t.cycle == k => Ok(Some(t)),
+                    other => Err(other),
+                }, |_| ())?,
+            };
+            self.log_cycle(&sensor, &tm, &cmd).map_err(|e| LinkFault(e.message))?;
+            self.last_telemetry = tm;
+            self.integrate_cycle(cmd);
+            if let Some(reason) = self.check_end(&tm, coast_cycles, &mut end_countdown) {
+                return Ok(reason);
+            }
+        }
+        Ok(EndReason::Duration)
+    }
+
+    fn check_end(&self, tm: &FswTelemetry, coast_cycles: u32, countdown: &mut Option<u32>) -> Option<EndReason> {
+        if countdown.is_none() && (tm.mode == FlightMode::Coast || tm.mode == FlightMode::Safe) {
+            *countdown = Some(coast_cycles);
+        }
+        match countdown {
+            Some(0) => Some(if tm.mode == FlightMode::Safe { EndReason::Safe } else { EndReason::Complete }),
+            Some(n) => {
+                *n -= 1;
+                None
+            }
+            None => None,
+        }
+    }
+
+    /// Real time: the bench publishes on its own absolute deadlines; the fsw wakes on its own.
+    fn run_realtime(&mut self, cycles: u32, coast_cycles: u32) -> Result<EndReason, LinkFault> {
+        let period_ns = sim_ns(self.minor_cycle_s);
+        let epoch = monotonic_ns() + 200_000_000;
+        let fsw_offset_ns = period_ns / 10;
+        self.link.send(&ControlMessage::StartRealtime { epoch_monotonic_ns: epoch, fsw_offset_ns, cycles }, 0)?;
+        let mut end_countdown = None;
+        let mut last_heard = Instant::now();
+        let mut latest_cmd = ActuatorFrame::default();
+        let mut latest_tm = FswTelemetry::default();
+        for k in 0..cycles {
+            sleep_until_ns(epoch + u64::from(k) * period_ns, 300_000);
+            let echo = self.echo();
+            let sensor = self.sensors.sample(k, &mut self.world, echo);
+            self.link.send(&sensor, sim_ns(self.world.t_s))?;
+            // Collect what the fsw sent during the last cycle.
+            let mut heard = false;
+            while let Some(m) = self.link.try_next()? {
+                heard = true;
+                match m {
+                    Incoming::Actuator(a) => latest_cmd = a,
+                    Incoming::Telemetry(t) => latest_tm = t,
+                    _ => {}
+                }
+            }
+            if heard {
+                last_heard = Instant::now();
+            } else if k > 0 {
+                self.stale_frames_rt += 1;
+            }
+            if let Err(how) = self.fsw.check_alive() {
+                return Err(LinkFault(format!("fsw{} {how} after cycle {k}", pid_suffix(&self.fsw))));
+            }
+            if last_heard.elapsed() > PEER_TIMEOUT {
+                return Err(LinkFault(format!(
+                    "fsw{} stopped answering: nothing received for {:.1} s after cycle {k}",
+                    pid_suffix(&self.fsw),
+                    PEER_TIMEOUT.as_secs_f64()
+                )));
+            }
+            let tm = latest_tm;
+            self.log_cycle(&sensor, &tm, &latest_cmd).map_err(|e| LinkFault(e.message))?;
+            self.integrate_cycle(latest_cmd);
+            if let Some(reason) = self.check_end(&tm, coast_cycles, &mut end_countdown) {
+                return Ok(reason);
+            }
+        }
+        Ok(EndReason::Duration)
+    }
+}
+
+fn pid_suffix(fsw: &FswProcess) -> String {
+    fsw.pid().map(|p| format!(" (pid {p})")).unwrap_or_default()
+}
+
+/// Why the loop ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum EndReason {
+    Complete,
+    Safe,
+    Duration,
+}
+
+/// Runs a scenario; writes `telemetry.csv` and `summary.json` into the output directory.
+pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
+    let scenario = Scenario::load(&opts.scenario).map_err(|e| fail(2)(e.to_string()))?;
+    let table = scenario.param_table();
+    let out_dir = opts.out_dir.clone().unwrap_or_else(default_out_dir);
+    std::fs::create_dir_all(&out_dir).map_err(|e| fail(5)(format!("cannot create {}: {e}", out_dir.display())))?;
+    let run_id = opts.run_id.clone().unwrap_or_else(default_run_id);
+    let seed = opts.seed.unwrap_or(scenario.run.seed);
+    if opts.realtime {
+        for w in enter_realtime(50) {
+            eprintln!("plant: {w}");
+        }
+    }
+    if opts.pin {
+        pin_to_cpu(0).map_err(fail(2))?;
+    }
+    let link = BenchLink::open(&run_id, opts.spin).map_err(|e| fail(3)(e.0))?;
+    let fsw = if opts.attach {
+        eprintln!("plant: waiting for a flight program: start `fsw --run-id {run_id}` in another terminal");
+        FswProcess::Attached { pid: None }
+    } else {
+        let exe = locate_fsw(opts.fsw_exe.as_deref()).map_err(fail(2))?;
+        let mut extra = Vec::new();
+        if opts.spin {
+            extra.push("--spin".to_string());
+        }
+        if opts.pin {
+            extra.push("--cpu".to_string());
+            extra.push(if opts.realtime { "1" } else { "0" }.to_string());
+        }
+        FswProcess::spawn(&exe, &run_id, &extra).map_err(fail(2))?
+    };
+    let minor_cycle_s = scenario.fsw.minor_cycle_s;
+    let log = TelemetryLog::create(&out_dir.join("telemetry.csv"))
+        .map_err(|e| fail(5)(format!("cannot create telemetry.csv in {}: {e}", out_dir.display())))?;
+    let mut bench = Bench {
+        world: initial_world(&scenario),
+        sensors: Sensors::new(scenario.sensors.gnss_period_s, scenario.sensors.probe_period_s, minor_cycle_s),
+        judge: Judge::new(minor_cycle_s),
+        log,
+        link,
+        fsw,
+        minor_cycle_s,
+        delay_cycles: scenario.run.command_delay_cycles as usize,
+        pending: VecDeque::new(),
+        applied: ActuatorFrame::default(),
+        last_telemetry: FswTelemetry::default(),
+        stale_frames_rt: 0,
+    };
+    let started = Instant::now();
+    let boot_timeout = if opts.attach { Duration::from_secs(300) } else { Duration::from_secs(10) };
+    let duration_s = opts.duration_s.unwrap_or(scenario.run.max_duration_s).min(scenario.run.max_duration_s);
+    let cycles = (duration_s / minor_cycle_s).round() as u32;
+    let coast_cycles = (scenario.run.coast_duration_s / minor_cycle_s).round() as u32;
+
+    let flown = bench.boot(&table, &opts.scenario, boot_timeout).and_then(|()| {
+        if opts.realtime { bench.run_realtime(cycles, coast_cycles) } else { bench.run_lockstep(cycles, coast_cycles) }
+    });
+    let refused = matches!(&flown, Err(f) if f.0.contains("refused the parameter table"));
+    // Orderly shutdown whatever happened; a dead fsw simply does not answer.
+    let _ = bench.link.send(&ControlMessage::Shutdown, sim_ns(bench.world.t_s));
+    if flown.is_ok() {
+        let _ = bench.link.await_frame(&mut bench.fsw, Duration::from_secs(1), "goodbye", None, |m| match m {
+            Incoming::Control(ControlMessage::Goodbye { .. }) => Ok(Some(())),
+            other => Err(other),
+        }, |_| ());
+    }
+    let fsw_exit = bench.fsw.finish(Duration::from_secs(2));
+    let wall_time_s = started.elapsed().as_secs_f64();
+
+    let (outcome, fault) = match &flown {
+        Ok(EndReason::Complete) => ("cut_off_and_tether_cut".to_string(), None),
+        Ok(EndReason::Safe) => ("safe".to_string(), None),
+        Ok(EndReason::Duration) if opts.duration_s.is_some() => ("stopped_early".to_string(), None),
+        Ok(EndReason::Duration) => ("max_duration".to_string(), None),
+        Err(f) => ("fault".to_string(), Some(f.0.clone())),
+    };
+    let judge = &mut bench.judge;
+    let propellant_used_kg = judge.propellant_used_kg(&bench.world);
+    let summary = Summary {
+        outcome,
+        fault: fault.clone(),
+        scenario: opts.scenario.display().to_string(),
+        guidance: format!("{:?}", scenario.fsw.guidance).to_lowercase(),
+        pacing: if opts.realtime { "realtime" } else { "lockstep" }.into(),
+        run_id,
+        seed,
+        sim_time_s: bench.world.t_s,
+        cycles: judge.cycles,
+        ignition_time_s: judge.ignition_time_s(),
+        cutoff_time_s: judge.cutoff_time_s,
+        tether_cut_time_s: judge.tether_cut_time_s,
+        delta_v_mps: judge.delta_v_mps,
+        propellant_used_kg,
+        max_tether_tension_n: judge.max_tether_tension_n,
+        tether_slack_time_s: judge.tether_slack_time_s,
+        max_tether_angle_deg: judge.max_tether_angle_deg,
+        max_attitude_error_deg: judge.max_attitude_error_deg,
+        final_mode: judge.last_mode.name().into(),
+        frames_rejected: bench.link.rejected + judge.fsw_frames_rejected,
+        frames_rejected_by_bench: bench.link.rejected,
+        frames_rejected_by_fsw: judge.fsw_frames_rejected,
+        fsw_pid: bench.fsw.pid(),
+        plant_pid: std::process::id(),
+        wall_time_s,
+        sim_to_wall_ratio: bench.world.t_s / wall_time_s.max(1e-9),
+        timing: judge.timing(opts.realtime, bench.stale_frames_rt),
+    };
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| fail(5)(e.to_string()))?;
+    std::fs::write(out_dir.join("summary.json"), json + "\n")
+        .map_err(|e| fail(5)(format!("cannot write summary.json: {e}")))?;
+    if let Some(f) = fault {
+        let mut message = format!("plant: {f}; telemetry up to that cycle is in {}", out_dir.display());
+        if let Some(exit) = fsw_exit.filter(|_| !refused) {
+            message.push_str(&format!(" (fsw {exit})"));
+        }
+        return Err(BenchError { message, code: if refused { 4 } else { 3 } });
+    }
+    Ok(RunResult { summary, out_dir })
+}

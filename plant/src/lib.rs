@@ -1,0 +1,9 @@
+//! The bench process: plant dynamics, sensors and actuators, the two-process run with the flight
+//! program, and the ground analysis (DESIGN §1, §5, §7).
+
+pub mod analysis;
+pub mod bench;
+pub mod dynamics;
+pub mod initial;
+pub mod scenario;
+pub mod sensors;
