@@ -4,9 +4,7 @@
 //! commands and telemetry. Time comes only from the sensor frames and the parameter table.
 
 use interfaces::telemetry::{event, health};
-use interfaces::{
-    ActuatorFrame, FlightMode, FswTelemetry, GuidanceMode, ParamError, ParamTable,
-};
+use interfaces::{ActuatorFrame, FlightMode, FswTelemetry, GuidanceMode, ParamError, ParamTable};
 
 use crate::control::pwm::{PwmConfig, modulate};
 use crate::control::racs::{rate_damping, retrograde_target, roll_pd, three_axis};
@@ -115,18 +113,31 @@ impl FlightProgram {
         let mut events = core::mem::take(&mut self.pending_events);
         let Some(p) = self.params else {
             // Unarmed: nothing to fly; everything off, inputs still counted.
-            let input = self.inputs.accept(&raw, DEFAULT_MINOR_CYCLE_S, UNARMED_MAX_STALE_CYCLES);
+            let input = self
+                .inputs
+                .accept(&raw, DEFAULT_MINOR_CYCLE_S, UNARMED_MAX_STALE_CYCLES);
             self.cycle = input.cycle;
             if input.stale {
                 events |= event::INPUT_STALE;
             }
-            let cmd = ActuatorFrame { cycle: input.cycle, ..ActuatorFrame::default() };
+            let cmd = ActuatorFrame {
+                cycle: input.cycle,
+                ..ActuatorFrame::default()
+            };
             ports.command(&cmd);
-            let tm = self.telemetry(&input, events, 0, &ControlOut::default(), &NavHealth::default());
+            let tm = self.telemetry(
+                &input,
+                events,
+                0,
+                &ControlOut::default(),
+                &NavHealth::default(),
+            );
             ports.telemetry(&tm);
             return;
         };
-        let input = self.inputs.accept(&raw, p.minor_cycle_s, p.max_stale_cycles);
+        let input = self
+            .inputs
+            .accept(&raw, p.minor_cycle_s, p.max_stale_cycles);
         self.cycle = input.cycle;
         if input.stale {
             events |= event::INPUT_STALE;
@@ -140,10 +151,11 @@ impl FlightProgram {
             gnss: input.gnss.as_ref(),
             probe: input.probe.as_ref(),
         });
-        if self.fm.mode() == FlightMode::Boost {
-            if let Some(f) = self.guidance.reference_at(input.t_s) {
-                self.drift.step(&self.nav.last_dv_eci_mps(), &f.lateral(), input.dt_s);
-            }
+        if self.fm.mode() == FlightMode::Boost
+            && let Some(f) = self.guidance.reference_at(input.t_s)
+        {
+            self.drift
+                .step(&self.nav.last_dv_eci_mps(), &f.lateral(), input.dt_s);
         }
 
         // Guidance, on its divider.
@@ -229,7 +241,13 @@ impl FlightProgram {
         let three_axis_torque = |out: &mut ControlOut| -> Vec3 {
             match retrograde_target(&v3(&avum.pos_eci_m), &v3(&avum.vel_eci_mps)) {
                 Some(t) if nav.nav_ok => {
-                    let r = three_axis(q, w, &t, p.racs_att_kp_nm_per_rad, p.racs_att_kd_nm_s_per_rad);
+                    let r = three_axis(
+                        q,
+                        w,
+                        &t,
+                        p.racs_att_kp_nm_per_rad,
+                        p.racs_att_kd_nm_s_per_rad,
+                    );
                     out.planar.roll_error_rad = r.roll_error_rad;
                     r.torque_body_nm
                 }
@@ -324,7 +342,13 @@ impl FlightProgram {
         let z = &ctl.planar.z;
         use crate::reference::state::{PSI, THETA, THETA_DOT};
         let boost_like = matches!(self.fm.mode(), FlightMode::Boost);
-        let pick = |i: usize| if boost_like { [z[0][i], z[1][i]] } else { [0.0; 2] };
+        let pick = |i: usize| {
+            if boost_like {
+                [z[0][i], z[1][i]]
+            } else {
+                [0.0; 2]
+            }
+        };
         FswTelemetry {
             cycle: input.cycle,
             mode: self.fm.mode(),
@@ -349,5 +373,400 @@ impl FlightProgram {
             frame_age_ns: 0,
             overruns: 0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support::{Fault, SimPorts, nominal_params};
+    use interfaces::TensioningMode;
+    use std::format;
+    use std::vec::Vec;
+
+    fn armed(p: &ParamTable) -> FlightProgram {
+        let mut fp = FlightProgram::new();
+        fp.load_params(p).unwrap();
+        fp
+    }
+
+    fn modes(sim: &SimPorts) -> Vec<FlightMode> {
+        let mut m: Vec<FlightMode> = Vec::new();
+        for t in &sim.telemetry {
+            if m.last() != Some(&t.mode) {
+                m.push(t.mode);
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn refused_table_keeps_unarmed_and_reports() {
+        let mut fp = FlightProgram::new();
+        let mut p = nominal_params();
+        p.tvc_limit_rad = 1.0;
+        let err = fp.load_params(&p).unwrap_err();
+        assert_eq!(err.field, interfaces::ParamField::TvcLimit);
+        assert_eq!(fp.mode(), FlightMode::Unarmed);
+        let mut sim = SimPorts::new();
+        sim.run(&mut fp, 600);
+        assert_eq!(fp.mode(), FlightMode::Unarmed);
+        assert!(sim.telemetry[0].events & event::PARAMS_REFUSED != 0);
+        assert!(
+            sim.telemetry[1..]
+                .iter()
+                .all(|t| t.events & event::PARAMS_REFUSED == 0)
+        );
+        assert!(sim.commands.iter().all(|c| *c
+            == ActuatorFrame {
+                cycle: c.cycle,
+                ..Default::default()
+            }));
+    }
+
+    #[test]
+    fn nominal_sequence_to_coast() {
+        let p = nominal_params();
+        let mut fp = armed(&p);
+        let mut sim = SimPorts::new();
+        sim.run(&mut fp, 2500);
+        assert_eq!(
+            modes(&sim),
+            [
+                FlightMode::StandOff,
+                FlightMode::Ignition,
+                FlightMode::Boost,
+                FlightMode::CutOff,
+                FlightMode::Coast
+            ]
+        );
+        let once = |e: u32| sim.telemetry.iter().filter(|t| t.events & e != 0).count();
+        for e in [
+            event::ARMED,
+            event::IGNITION_COMMAND,
+            event::BOOST,
+            event::CUTOFF,
+            event::TETHER_CUT,
+            event::COAST,
+        ] {
+            assert_eq!(once(e), 1, "event {e:#x}");
+        }
+        assert_eq!(
+            once(event::SAFE) + once(event::TIMEOUT) + once(event::TENSIONING),
+            0
+        );
+        assert!(sim.telemetry[0].events & event::ARMED != 0);
+        let ign = sim.first_event(event::IGNITION_COMMAND).unwrap().cycle;
+        assert_eq!(ign, 500, "ignition at t = 10 s");
+        let boost = sim.first_event(event::BOOST).unwrap().cycle;
+        assert!(
+            boost > ign && boost < ign + 20,
+            "thrust confirmed in {} cycles",
+            boost - ign
+        );
+        let cut = sim.first_event(event::CUTOFF).unwrap();
+        assert!(
+            cut.delta_v_mps >= 5.0 && cut.delta_v_mps < 5.0 + 0.24 * 0.02 + 1e-9,
+            "{}",
+            cut.delta_v_mps
+        );
+        let coast = sim.first_event(event::COAST).unwrap();
+        assert_eq!(coast.cycle - cut.cycle, 50, "tether cut 1 s after cut-off");
+        for (c, t) in sim.commands.iter().zip(sim.telemetry.iter()) {
+            assert_eq!(
+                c.engine_on,
+                matches!(t.mode, FlightMode::Ignition | FlightMode::Boost)
+            );
+            assert_eq!(c.tether_cut, t.mode == FlightMode::Coast);
+        }
+        // Ideal attitude: the boost flies with small deflections, no saturation.
+        let boost_tm: Vec<_> = sim
+            .telemetry
+            .iter()
+            .filter(|t| t.mode == FlightMode::Boost)
+            .collect();
+        assert!(
+            boost_tm
+                .iter()
+                .all(|t| t.tvc_cmd_rad.iter().all(|d| d.abs() < 0.01))
+        );
+        assert!(
+            boost_tm
+                .iter()
+                .all(|t| t.health & health::TVC_SATURATED == 0)
+        );
+        assert!(boost_tm.iter().all(|t| t.health & health::NAV_OK != 0));
+        // Drift stays small with no lateral acceleration.
+        // (The bench's body follows the true -v of a slightly eccentric J2 orbit, the reference
+        // the linear law: they part by about 3e-5 rad in 20 s.)
+        assert!(
+            boost_tm
+                .iter()
+                .all(|t| t.drift_m.iter().all(|x| x.abs() < 0.01))
+        );
+        assert!(
+            boost_tm
+                .iter()
+                .all(|t| t.attitude_angle_rad.iter().all(|x| x.abs() < 1e-4))
+        );
+        // The tether direction (debris ahead, along +v) is about the reference.
+        let last = boost_tm.last().unwrap();
+        assert!(
+            last.tether_angle_rad.iter().all(|a| a.abs() < 0.01),
+            "{:?}",
+            last.tether_angle_rad
+        );
+    }
+
+    #[test]
+    fn racs_tensioning_is_flown_as_engine_tensioning() {
+        let mut p = nominal_params();
+        p.tensioning = TensioningMode::Racs;
+        p.racs_tension_duration_s = 5.0;
+        let mut fp = armed(&p);
+        let mut sim = SimPorts::new();
+        sim.run(&mut fp, 600);
+        assert_eq!(sim.first_event(event::IGNITION_COMMAND).unwrap().cycle, 500);
+        assert!(sim.first_event(event::TENSIONING).is_none());
+    }
+
+    #[test]
+    fn ignition_timeout_goes_safe() {
+        let p = nominal_params();
+        let mut fp = armed(&p);
+        let mut sim = SimPorts::new();
+        sim.engine_works = false;
+        sim.run(&mut fp, 800);
+        assert_eq!(fp.mode(), FlightMode::Safe);
+        let safe = sim.first_event(event::SAFE).unwrap();
+        assert!(safe.events & event::TIMEOUT != 0);
+        assert_eq!(safe.cycle, 600, "2 s after the ignition command");
+        assert!(
+            sim.commands
+                .iter()
+                .skip(601)
+                .all(|c| !c.engine_on && c.tvc_cmd_rad == [0.0; 2])
+        );
+    }
+
+    #[test]
+    fn boost_timeout_forces_cutoff() {
+        let mut p = nominal_params();
+        p.cutoff_delta_v_mps = 1000.0;
+        p.boost_max_duration_s = 5.0;
+        let mut fp = armed(&p);
+        let mut sim = SimPorts::new();
+        sim.run(&mut fp, 1000);
+        let boost = sim.first_event(event::BOOST).unwrap().cycle;
+        let cut = sim.first_event(event::CUTOFF).unwrap();
+        assert!(cut.events & event::TIMEOUT != 0);
+        assert_eq!(cut.cycle - boost, 250);
+        assert_eq!(fp.mode(), FlightMode::Coast);
+    }
+
+    #[test]
+    fn guidance_runs_on_its_divider() {
+        let mut fp = armed(&nominal_params());
+        let mut sim = SimPorts::new();
+        sim.run(&mut fp, 640);
+        // Cycles 0, 64, ..., 576.
+        assert_eq!(fp.guidance_runs(), 10);
+        sim.run(&mut fp, 1);
+        assert_eq!(fp.guidance_runs(), 11);
+        sim.run(&mut fp, 63);
+        assert_eq!(fp.guidance_runs(), 11);
+        assert_eq!(fp.guidance.output().cycle, 640);
+    }
+
+    #[test]
+    fn short_outage_is_held_long_one_goes_safe() {
+        let p = nominal_params();
+        let mut fp = armed(&p);
+        let mut sim = SimPorts::new();
+        // In the boost: 5 missing (held), then 6 rejected (lost).
+        sim.faults = (600..605).map(|k| (k, Fault::Missing)).collect();
+        sim.faults.extend((700..706).map(|k| (k, Fault::Rejected)));
+        sim.run(&mut fp, 620);
+        assert_eq!(fp.mode(), FlightMode::Boost);
+        for t in &sim.telemetry[600..605] {
+            assert!(t.events & event::INPUT_STALE != 0 && t.health & health::INPUTS_HELD != 0);
+            assert!(t.health & health::IRS_OK == 0);
+        }
+        assert_eq!(
+            sim.telemetry[605].health & (health::INPUTS_HELD | health::IRS_OK),
+            health::IRS_OK
+        );
+        // Held cycles keep the cycle count going.
+        assert!(
+            sim.telemetry
+                .iter()
+                .enumerate()
+                .all(|(k, t)| t.cycle == k as u32)
+        );
+        sim.run(&mut fp, 100);
+        assert_eq!(fp.mode(), FlightMode::Safe);
+        assert_eq!(sim.first_event(event::SAFE).unwrap().cycle, 705);
+        assert_eq!(sim.telemetry.last().unwrap().frames_rejected, 11);
+        assert!(!sim.commands.last().unwrap().engine_on);
+    }
+
+    #[test]
+    fn non_finite_inputs_never_panic() {
+        let p = nominal_params();
+        let mut fp = armed(&p);
+        let mut sim = SimPorts::new();
+        sim.faults = vec![
+            (505, Fault::InfGnss),
+            (550, Fault::NanRate),
+            (555, Fault::InfGnss),
+        ];
+        sim.run(&mut fp, 700);
+        assert_eq!(fp.mode(), FlightMode::Boost);
+        assert_eq!(sim.telemetry.last().unwrap().frames_rejected, 3);
+        // A frame full of NaN and infinities, many times over, in every mode.
+        let mut bad = interfaces::SensorFrame {
+            t_s: f64::NAN,
+            ..Default::default()
+        };
+        bad.irs.q_eci_from_body = [f64::NAN; 4];
+        bad.irs.dv_body_mps = [f64::INFINITY; 3];
+        bad.irs.valid = true;
+        bad.gnss = Some(interfaces::GnssFix {
+            t_fix_s: f64::NAN,
+            pos_eci_m: [f64::NAN; 3],
+            vel_eci_mps: [1e308; 3],
+        });
+        struct Bad(interfaces::SensorFrame, Vec<FswTelemetry>);
+        impl Ports for Bad {
+            fn read_sensors(&mut self) -> crate::SensorInput {
+                crate::SensorInput::Fresh(self.0)
+            }
+            fn command(&mut self, f: &ActuatorFrame) {
+                assert!(interfaces::finite::AllFinite::all_finite(f));
+            }
+            fn telemetry(&mut self, tm: &FswTelemetry) {
+                self.1.push(*tm);
+            }
+        }
+        let mut ports = Bad(bad, Vec::new());
+        for _ in 0..100 {
+            fp.run_cycle(&mut ports);
+        }
+        assert_eq!(fp.mode(), FlightMode::Safe);
+        assert!(
+            ports
+                .1
+                .iter()
+                .all(interfaces::finite::AllFinite::all_finite)
+        );
+        let mut fresh = FlightProgram::new();
+        for _ in 0..10 {
+            fresh.run_cycle(&mut ports);
+        }
+        assert_eq!(fresh.mode(), FlightMode::Unarmed);
+    }
+
+    #[test]
+    fn identical_runs_are_bit_identical() {
+        let run = || {
+            let mut p = nominal_params();
+            p.tvc_integral_gain_per_s = 0.1;
+            let mut fp = armed(&p);
+            let mut sim = SimPorts::new();
+            sim.tilt_rad = 0.01;
+            sim.faults = vec![(520, Fault::Missing), (900, Fault::Rejected)];
+            sim.run(&mut fp, 2200);
+            (
+                format!("{:?}", sim.commands),
+                format!("{:?}", sim.telemetry),
+            )
+        };
+        let (a, b) = (run(), run());
+        assert!(a.0 == b.0 && a.1 == b.1);
+    }
+
+    #[test]
+    fn stand_off_hold_fires_the_right_pair() {
+        let mut fp = armed(&nominal_params());
+        let mut sim = SimPorts::new();
+        // Body rotated +0.2 rad about body y: the law wants a negative pitch torque.
+        sim.tilt_rad = 0.2;
+        sim.run(&mut fp, 100);
+        let c = sim.commands.last().unwrap();
+        assert!(
+            c.racs_on_time_s[1] > 0.0 && c.racs_on_time_s[3] > 0.0,
+            "{:?}",
+            c.racs_on_time_s
+        );
+        assert_eq!(c.racs_on_time_s[0], 0.0);
+        assert_eq!(c.racs_on_time_s[4], 0.0);
+        // Before the first GNSS fix (cycle 5) only rate damping: nothing at zero rates error.
+        assert_eq!(sim.commands[0].racs_on_time_s, [0.0; 6]);
+    }
+
+    #[test]
+    fn boost_tilt_commands_tvc_against_it() {
+        let mut fp = armed(&nominal_params());
+        let mut sim = SimPorts::new();
+        // Body rotated +0.02 rad about body y = e2: nose toward -e3, aft toward +e3: psi_z > 0.
+        sim.tilt_rad = 0.02;
+        sim.run(&mut fp, 560);
+        let t = sim.telemetry.last().unwrap();
+        assert_eq!(t.mode, FlightMode::Boost);
+        assert!(
+            (t.attitude_angle_rad[1] - 0.02).abs() < 1e-4,
+            "{:?}",
+            t.attitude_angle_rad
+        );
+        assert!(t.attitude_angle_rad[0].abs() < 1e-4);
+        assert!(
+            (t.tvc_cmd_rad[1] - 1.76 * 0.02).abs() < 1e-3,
+            "{:?}",
+            t.tvc_cmd_rad
+        );
+    }
+
+    #[test]
+    fn paper_gains_fly_with_the_probe_and_baseline_without() {
+        let mut p = nominal_params();
+        p.guidance_mode = GuidanceMode::Paper;
+        for (probe, kp) in [(true, 1.5), (false, 1.76)] {
+            let mut fp = armed(&p);
+            let mut sim = SimPorts::new();
+            sim.tilt_rad = 0.02;
+            sim.probe_enabled = probe;
+            sim.run(&mut fp, 560);
+            let t = sim.telemetry.last().unwrap();
+            assert_eq!(t.mode, FlightMode::Boost);
+            assert_eq!(t.health & health::PROBE_OK != 0, probe);
+            assert!(t.health & health::GNSS_OK != 0 && t.health & health::IRS_OK != 0);
+            assert!(
+                (t.tvc_cmd_rad[1] - kp * 0.02).abs() < 1e-3,
+                "{probe}: {:?}",
+                t.tvc_cmd_rad
+            );
+        }
+    }
+
+    #[test]
+    fn tables_are_refused_in_flight() {
+        let p = nominal_params();
+        let mut fp = armed(&p);
+        let mut sim = SimPorts::new();
+        sim.run(&mut fp, 100);
+        assert_eq!(fp.load_params(&p), Ok(()), "re-arming in stand-off");
+        sim.run(&mut fp, 460);
+        assert_eq!(fp.mode(), FlightMode::Boost);
+        assert_eq!(fp.load_params(&p), Err(IN_FLIGHT_REFUSAL));
+        assert_eq!(fp.mode(), FlightMode::Boost);
+        sim.run(&mut fp, 1);
+        assert!(sim.telemetry.last().unwrap().events & event::PARAMS_REFUSED != 0);
+    }
+
+    #[test]
+    fn flight_program_fits_the_ram_budget() {
+        let size = core::mem::size_of::<FlightProgram>();
+        std::println!("size_of::<FlightProgram>() = {size} bytes");
+        assert!(size < 4096, "FlightProgram is {size} bytes");
     }
 }

@@ -167,7 +167,11 @@ impl FlightManager {
             FlightMode::Ignition => {
                 let lit = i.thrust_fraction > IGNITION_THRUST_FRACTION
                     || i.axial_accel_mps2 > IGNITION_ACCEL_MPS2;
-                self.confirm_count = if lit { self.confirm_count.saturating_add(1) } else { 0 };
+                self.confirm_count = if lit {
+                    self.confirm_count.saturating_add(1)
+                } else {
+                    0
+                };
                 if self.confirm_count >= IGNITION_CONFIRM_CYCLES {
                     self.enter(FlightMode::Boost, Some(i.t_s));
                     out.events = event::BOOST;

@@ -92,12 +92,19 @@ mod tests {
         for _ in 0..(6000 * 50) {
             (r, v) = step(&r, &v, &Vec3::zeros(), 0.02).unwrap();
         }
-        assert!((r.norm() - r0).abs() < 0.5, "radius drift {}", r.norm() - r0);
+        assert!(
+            (r.norm() - r0).abs() < 0.5,
+            "radius drift {}",
+            r.norm() - r0
+        );
     }
 
     #[test]
     fn refuses_nonsense() {
-        assert_eq!(accel_eci(&Vec3::zeros()), Err(GravityError::BelowMinimumRadius));
+        assert_eq!(
+            accel_eci(&Vec3::zeros()),
+            Err(GravityError::BelowMinimumRadius)
+        );
         assert_eq!(
             accel_eci(&Vec3::new(f64::NAN, 0.0, 0.0)),
             Err(GravityError::NonFinite)

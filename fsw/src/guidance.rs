@@ -107,7 +107,7 @@ mod tests {
         .unwrap();
         let mut g = Guidance::new();
         g.start_boost(law, 5.0, 250);
-        g.step(6.28, 314);
+        g.step(6.25, 312);
         let f = g.reference_at(7.0).unwrap();
         assert!((f.e1 - law.frame_at(7.0).e1).norm() < 1e-14);
         assert_eq!(g.runs(), 1);

@@ -117,7 +117,12 @@ impl InputMonitor {
     }
 
     /// The inputs of this cycle from what the port delivered.
-    pub fn accept(&mut self, input: &SensorInput, minor_cycle_s: f64, max_stale: u32) -> CycleInput {
+    pub fn accept(
+        &mut self,
+        input: &SensorInput,
+        minor_cycle_s: f64,
+        max_stale: u32,
+    ) -> CycleInput {
         self.cycles_seen = self.cycles_seen.wrapping_add(1);
         let fresh = match input {
             SensorInput::Fresh(f) if self.usable(f, minor_cycle_s, max_stale) => Some(f),
@@ -154,7 +159,11 @@ impl InputMonitor {
             out.equipment = f.equipment;
             out.gnss = f.gnss;
             out.probe = f.probe;
-            let q = if f.irs.valid { quat_from_wire(&f.irs.q_eci_from_body) } else { None };
+            let q = if f.irs.valid {
+                quat_from_wire(&f.irs.q_eci_from_body)
+            } else {
+                None
+            };
             if let Some(q) = q {
                 let irs = IrsData {
                     q_eci_from_body: q,
@@ -188,7 +197,11 @@ mod tests {
     use super::*;
 
     fn frame(k: u32) -> SensorFrame {
-        let mut f = SensorFrame { cycle: k, t_s: f64::from(k) * 0.02, ..Default::default() };
+        let mut f = SensorFrame {
+            cycle: k,
+            t_s: f64::from(k) * 0.02,
+            ..Default::default()
+        };
         f.irs.valid = true;
         f.irs.q_eci_from_body = [1.0, 0.0, 0.0, 0.0];
         f.irs.dv_body_mps = [0.01, 0.0, 0.0];

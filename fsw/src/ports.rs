@@ -7,6 +7,8 @@
 use interfaces::{ActuatorFrame, FswTelemetry, SensorFrame};
 
 /// What arrived on the sensor port this minor cycle.
+// No allocation in the core: the frame travels by value, once per cycle.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SensorInput {
     /// A frame that passed the transport's checks (magic, version, CRC, sequence).

@@ -103,7 +103,11 @@ impl RefFrame {
             let s_dot = a_dot.dot(e) + a.dot(ed);
             let c_dot = -(a_dot.dot(&self.e1) + a.dot(&e1_dot));
             let den = s * s + c * c;
-            let rate = if den > 0.0 { (c * s_dot - s * c_dot) / den } else { 0.0 };
+            let rate = if den > 0.0 {
+                (c * s_dot - s * c_dot) / den
+            } else {
+                0.0
+            };
             *o = (libm::atan2(s, c), rate);
         }
         out
@@ -228,7 +232,9 @@ mod tests {
     fn frame() -> RefFrame {
         let r = Vec3::new(7.178e6, 0.0, 0.0);
         let v = Vec3::new(0.0, 7.45e3, 0.0);
-        BoostReference::capture(&r, &v, 100.0).unwrap().frame_at(100.0)
+        BoostReference::capture(&r, &v, 100.0)
+            .unwrap()
+            .frame_at(100.0)
     }
 
     #[test]
@@ -256,25 +262,45 @@ mod tests {
         let drift = Drift::new();
         let zero = Vec3::zeros();
         let q = quat_from_axes(&f.e1, &f.e2, &f.e3);
-        let s = f.measure(&Measurement { q_eci_from_body: &q, rate_body_rad_s: &zero, drift: &drift, tether: None });
+        let s = f.measure(&Measurement {
+            q_eci_from_body: &q,
+            rate_body_rad_s: &zero,
+            drift: &drift,
+            tether: None,
+        });
         assert!(s.z[0][state::PSI].abs() < 1e-15 && s.z[1][state::PSI].abs() < 1e-15);
         assert!(s.roll_error_rad.abs() < 1e-15);
         // Body co-rotating with the reference: zero attitude rate in channel y.
         let w = Vec3::new(0.0, 0.0, f.w0_rad_s);
-        let s = f.measure(&Measurement { q_eci_from_body: &q, rate_body_rad_s: &w, drift: &drift, tether: None });
+        let s = f.measure(&Measurement {
+            q_eci_from_body: &q,
+            rate_body_rad_s: &w,
+            drift: &drift,
+            tether: None,
+        });
         assert!(s.z[0][state::PSI_DOT].abs() < 1e-15);
 
         // Aft end tilted toward +e2 by 0.1 rad: nose toward -e2.
         let a = 0.1_f64;
         let x_b = f.e1 * libm::cos(a) - f.e2 * libm::sin(a);
         let q = quat_from_axes(&x_b, &f.e3.cross(&x_b), &f.e3);
-        let s = f.measure(&Measurement { q_eci_from_body: &q, rate_body_rad_s: &zero, drift: &drift, tether: None });
+        let s = f.measure(&Measurement {
+            q_eci_from_body: &q,
+            rate_body_rad_s: &zero,
+            drift: &drift,
+            tether: None,
+        });
         assert!((s.z[0][state::PSI] - a).abs() < 1e-12);
         assert!(s.z[1][state::PSI].abs() < 1e-12);
 
         // Debris behind and 10 m toward +e3 at 1 km: theta_z = 0.01.
         let d = -f.e1 * 1000.0 + f.e3 * 10.0;
-        let s = f.measure(&Measurement { q_eci_from_body: &q, rate_body_rad_s: &zero, drift: &drift, tether: Some((d, f.e3 * 1.0)) });
+        let s = f.measure(&Measurement {
+            q_eci_from_body: &q,
+            rate_body_rad_s: &zero,
+            drift: &drift,
+            tether: Some((d, f.e3 * 1.0)),
+        });
         assert!((s.z[1][state::THETA] - libm::atan2(10.0, 1000.0)).abs() < 1e-12);
         assert!((s.z[1][state::THETA_DOT] - 1000.0 / (1000.0 * 1000.0 + 100.0)).abs() < 1e-9);
     }

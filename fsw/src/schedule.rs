@@ -57,7 +57,7 @@ impl Schedule {
     pub const fn tasks(&self, cycle: u32) -> CycleTasks {
         CycleTasks {
             navigation: true,
-            guidance: cycle % self.guidance_divider == 0,
+            guidance: cycle.is_multiple_of(self.guidance_divider),
             flight_management: true,
             control: true,
         }

@@ -76,6 +76,8 @@ pub struct SimPorts {
     /// (rad), constant.
     pub tilt_rad: f64,
     last_cmd: ActuatorFrame,
+    /// Probe fixes relayed.
+    pub probe_enabled: bool,
     /// Faults by cycle.
     pub faults: Vec<(u32, Fault)>,
     /// Commands received.
@@ -98,6 +100,7 @@ impl SimPorts {
             v,
             past: VecDeque::new(),
             engine_works: true,
+            probe_enabled: true,
             engine_on_since: None,
             accel_mps2: 0.24,
             tilt_rad: 0.0,
@@ -129,7 +132,11 @@ impl SimPorts {
     fn fix_from_past(&self, lag: usize) -> GnssFix {
         let i = self.past.len().saturating_sub(1 + lag);
         let (t, r, v) = self.past[i];
-        GnssFix { t_fix_s: t, pos_eci_m: arr3(&r), vel_eci_mps: arr3(&v) }
+        GnssFix {
+            t_fix_s: t,
+            pos_eci_m: arr3(&r),
+            vel_eci_mps: arr3(&v),
+        }
     }
 
     /// Runs `n` cycles of `fp`.
@@ -164,7 +171,7 @@ impl Ports for SimPorts {
         }
         let (q, w) = self.attitude();
         let gnss = (self.k % 50 == 5).then(|| self.fix_from_past(5));
-        let probe = (self.k % 50 == 30).then(|| {
+        let probe = (self.probe_enabled && self.k % 50 == 30).then(|| {
             let mut f = self.fix_from_past(10);
             let (_, r, v) = self.past[self.past.len().saturating_sub(11)];
             f.pos_eci_m = arr3(&(r + unit(&v).unwrap() * 1000.0));
@@ -188,7 +195,11 @@ impl Ports for SimPorts {
                 tether_cut: self.last_cmd.tether_cut,
             },
         };
-        let fault = self.faults.iter().find(|(k, _)| *k == self.k).map(|(_, f)| *f);
+        let fault = self
+            .faults
+            .iter()
+            .find(|(k, _)| *k == self.k)
+            .map(|(_, f)| *f);
         self.k += 1;
         match fault {
             None => SensorInput::Fresh(frame),
@@ -199,7 +210,11 @@ impl Ports for SimPorts {
                 SensorInput::Fresh(frame)
             }
             Some(Fault::InfGnss) => {
-                frame.gnss = Some(GnssFix { t_fix_s: t, pos_eci_m: [f64::INFINITY; 3], vel_eci_mps: [0.0; 3] });
+                frame.gnss = Some(GnssFix {
+                    t_fix_s: t,
+                    pos_eci_m: [f64::INFINITY; 3],
+                    vel_eci_mps: [0.0; 3],
+                });
                 SensorInput::Fresh(frame)
             }
         }

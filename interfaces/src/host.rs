@@ -4,7 +4,10 @@
 
 /// CLOCK_MONOTONIC now, ns.
 pub fn monotonic_ns() -> u64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
     // SAFETY: `ts` is a valid out-pointer; CLOCK_MONOTONIC always exists on Linux.
     unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
     (ts.tv_sec as u64) * 1_000_000_000 + ts.tv_nsec as u64
@@ -22,7 +25,12 @@ pub fn sleep_until_ns(deadline_ns: u64, spin_ns: u64) -> u64 {
         };
         // SAFETY: valid timespec; interrupted sleeps are simply retried by the spin below.
         unsafe {
-            libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, core::ptr::null_mut())
+            libc::clock_nanosleep(
+                libc::CLOCK_MONOTONIC,
+                libc::TIMER_ABSTIME,
+                &ts,
+                core::ptr::null_mut(),
+            )
         };
     }
     let mut now = monotonic_ns();
@@ -36,7 +44,9 @@ pub fn sleep_until_ns(deadline_ns: u64, spin_ns: u64) -> u64 {
 /// Asks for SCHED_FIFO at `priority` and locks memory; returns one warning line per refusal.
 pub fn enter_realtime(priority: i32) -> Vec<String> {
     let mut warnings = Vec::new();
-    let param = libc::sched_param { sched_priority: priority };
+    let param = libc::sched_param {
+        sched_priority: priority,
+    };
     // SAFETY: plain syscalls on the calling process with valid arguments.
     if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } != 0 {
         warnings.push(format!(
@@ -61,7 +71,10 @@ pub fn pin_to_cpu(cpu: usize) -> Result<(), String> {
         let mut set: libc::cpu_set_t = core::mem::zeroed();
         libc::CPU_SET(cpu, &mut set);
         if libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
-            return Err(format!("cannot pin to CPU {cpu}: {}", std::io::Error::last_os_error()));
+            return Err(format!(
+                "cannot pin to CPU {cpu}: {}",
+                std::io::Error::last_os_error()
+            ));
         }
     }
     Ok(())
@@ -69,7 +82,9 @@ pub fn pin_to_cpu(cpu: usize) -> Result<(), String> {
 
 /// Whether process `pid` exists.
 pub fn process_alive(pid: u32) -> bool {
-    let Ok(pid) = libc::pid_t::try_from(pid) else { return false };
+    let Ok(pid) = libc::pid_t::try_from(pid) else {
+        return false;
+    };
     // SAFETY: signal 0 only checks for existence and permission.
     unsafe { libc::kill(pid, 0) == 0 }
 }
@@ -119,7 +134,10 @@ mod tests {
     fn nearest_rank_percentiles() {
         let mut v: Vec<f64> = (1..=1000).map(f64::from).collect();
         let p = Percentiles::of(&mut v);
-        assert_eq!((p.p50, p.p99, p.p999, p.max, p.count), (500.0, 990.0, 999.0, 1000.0, 1000));
+        assert_eq!(
+            (p.p50, p.p99, p.p999, p.max, p.count),
+            (500.0, 990.0, 999.0, 1000.0, 1000)
+        );
         assert_eq!(Percentiles::of(&mut []).count, 0);
     }
 }

@@ -7,7 +7,10 @@ use clap::{Parser, Subcommand};
 use plant::bench::{RunOptions, run};
 
 #[derive(Parser)]
-#[command(name = "plant", about = "SIL bench of the tethered-debris de-orbit: simulator, test bench, ground analysis")]
+#[command(
+    name = "plant",
+    about = "SIL bench of the tethered-debris de-orbit: simulator, test bench, ground analysis"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -52,12 +55,40 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scenario, out, realtime, duration, seed, attach, run_id, fsw, spin, pin } => {
-            let opts = RunOptions { scenario, out_dir: out, realtime, duration_s: duration, seed, attach, run_id, fsw_exe: fsw, spin, pin };
+        Command::Run {
+            scenario,
+            out,
+            realtime,
+            duration,
+            seed,
+            attach,
+            run_id,
+            fsw,
+            spin,
+            pin,
+        } => {
+            let opts = RunOptions {
+                scenario,
+                out_dir: out,
+                realtime,
+                duration_s: duration,
+                seed,
+                attach,
+                run_id,
+                fsw_exe: fsw,
+                spin,
+                pin,
+            };
             match run(&opts) {
                 Ok(result) => {
                     let s = &result.summary;
-                    println!("plant: {} ({}, {}) in {}", s.outcome, s.guidance, s.pacing, result.out_dir.display());
+                    println!(
+                        "plant: {} ({}, {}) in {}",
+                        s.outcome,
+                        s.guidance,
+                        s.pacing,
+                        result.out_dir.display()
+                    );
                     println!(
                         "  sim {:.1} s in {:.2} s wall ({:.0}x), {} cycles, cut-off at {}, tether cut at {}",
                         s.sim_time_s,
@@ -69,7 +100,10 @@ fn main() -> ExitCode {
                     );
                     println!(
                         "  delta-v {:.2} m/s, propellant {:.1} kg, max tension {:.0} N, slack {:.2} s",
-                        s.delta_v_mps, s.propellant_used_kg, s.max_tether_tension_n, s.tether_slack_time_s
+                        s.delta_v_mps,
+                        s.propellant_used_kg,
+                        s.max_tether_tension_n,
+                        s.tether_slack_time_s
                     );
                     println!(
                         "  max tether angle {:.2} deg, max attitude error {:.2} deg, frames rejected {}",
@@ -78,12 +112,19 @@ fn main() -> ExitCode {
                     let t = &s.timing;
                     println!(
                         "  fsw cycle compute p50 {:.1} us, p99 {:.1} us, max {:.1} us",
-                        t.fsw_cycle_compute_us.p50, t.fsw_cycle_compute_us.p99, t.fsw_cycle_compute_us.max
+                        t.fsw_cycle_compute_us.p50,
+                        t.fsw_cycle_compute_us.p99,
+                        t.fsw_cycle_compute_us.max
                     );
                     if let (Some(l), Some(a)) = (&t.wake_lateness_us, &t.frame_age_us) {
                         println!(
                             "  wake-up lateness p50 {:.1} / p99 {:.1} / p99.9 {:.1} / max {:.1} us; frame age p99 {:.1} us; overruns {}",
-                            l.p50, l.p99, l.p99_9, l.max, a.p99, t.overruns.unwrap_or(0)
+                            l.p50,
+                            l.p99,
+                            l.p99_9,
+                            l.max,
+                            a.p99,
+                            t.overruns.unwrap_or(0)
                         );
                     }
                     ExitCode::SUCCESS

@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use interfaces::{GuidanceMode, ParamTable, TVC_GAIN_LEN, TensioningMode};
 use serde::Deserialize;
 
+use crate::dynamics::PlantParams;
 use crate::dynamics::gravity::GravityModel;
 use crate::dynamics::tether::TetherModel;
-use crate::dynamics::PlantParams;
 
 /// A scenario as written in its TOML file (SI units unless the key says `_deg`).
 #[derive(Debug, Clone, Deserialize)]
@@ -254,7 +254,14 @@ struct Checker<'a> {
 }
 
 impl Checker<'_> {
-    fn range(&self, key: &str, value: f64, min: f64, max: f64, unit: &str) -> Result<(), ScenarioError> {
+    fn range(
+        &self,
+        key: &str,
+        value: f64,
+        min: f64,
+        max: f64,
+        unit: &str,
+    ) -> Result<(), ScenarioError> {
         if value >= min && value <= max {
             return Ok(());
         }
@@ -268,8 +275,10 @@ impl Checker<'_> {
 impl Scenario {
     /// Reads and validates `path`.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ScenarioError { path: path.to_path_buf(), message: format!("cannot read: {e}") })?;
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            path: path.to_path_buf(),
+            message: format!("cannot read: {e}"),
+        })?;
         Self::parse(&text, path)
     }
 
@@ -288,47 +297,167 @@ impl Scenario {
         let r = &self.run;
         c.range("run.max_duration_s", r.max_duration_s, 1.0, 86_400.0, "s")?;
         c.range("run.coast_duration_s", r.coast_duration_s, 0.0, 3600.0, "s")?;
-        c.range("run.integrator_max_step_s", r.integrator_max_step_s, 1e-4, self.fsw.minor_cycle_s, "s")?;
-        c.range("run.command_delay_cycles", f64::from(r.command_delay_cycles), 0.0, 10.0, "cycles")?;
+        c.range(
+            "run.integrator_max_step_s",
+            r.integrator_max_step_s,
+            1e-4,
+            self.fsw.minor_cycle_s,
+            "s",
+        )?;
+        c.range(
+            "run.command_delay_cycles",
+            f64::from(r.command_delay_cycles),
+            0.0,
+            10.0,
+            "cycles",
+        )?;
         let o = &self.orbit;
         c.range("orbit.altitude_m", o.altitude_m, 150e3, 2000e3, "m")?;
-        c.range("orbit.inclination_deg", o.inclination_deg, 0.0, 180.0, "deg")?;
+        c.range(
+            "orbit.inclination_deg",
+            o.inclination_deg,
+            0.0,
+            180.0,
+            "deg",
+        )?;
         c.range("orbit.raan_deg", o.raan_deg, -360.0, 360.0, "deg")?;
-        c.range("orbit.arg_latitude_deg", o.arg_latitude_deg, -360.0, 360.0, "deg")?;
-        c.range("orbit.tether_slack_m", o.tether_slack_m, 0.0, 0.5 * self.tether.length_m, "m")?;
+        c.range(
+            "orbit.arg_latitude_deg",
+            o.arg_latitude_deg,
+            -360.0,
+            360.0,
+            "deg",
+        )?;
+        c.range(
+            "orbit.tether_slack_m",
+            o.tether_slack_m,
+            0.0,
+            0.5 * self.tether.length_m,
+            "m",
+        )?;
         let a = &self.avum;
         c.range("avum.mass_kg", a.mass_kg, 100.0, 1e5, "kg")?;
-        c.range("avum.propellant_kg", a.propellant_kg, 0.0, 0.95 * a.mass_kg, "kg")?;
+        c.range(
+            "avum.propellant_kg",
+            a.propellant_kg,
+            0.0,
+            0.95 * a.mass_kg,
+            "kg",
+        )?;
         c.range("avum.thrust_n", a.thrust_n, 10.0, 1e5, "N")?;
         c.range("avum.isp_s", a.isp_s, 50.0, 500.0, "s")?;
-        c.range("avum.engine_rise_time_s", a.engine_rise_time_s, 1e-3, 10.0, "s")?;
-        c.range("avum.engine_tail_off_s", a.engine_tail_off_s, 1e-3, 10.0, "s")?;
+        c.range(
+            "avum.engine_rise_time_s",
+            a.engine_rise_time_s,
+            1e-3,
+            10.0,
+            "s",
+        )?;
+        c.range(
+            "avum.engine_tail_off_s",
+            a.engine_tail_off_s,
+            1e-3,
+            10.0,
+            "s",
+        )?;
         c.range("avum.pivot_arm_m", a.pivot_arm_m, 0.05, 10.0, "m")?;
-        c.range("avum.inertia_roll_kg_m2", a.inertia_roll_kg_m2, 1.0, 1e7, "kg m^2")?;
-        c.range("avum.inertia_pitch_kg_m2", a.inertia_pitch_kg_m2, 1.0, 1e7, "kg m^2")?;
+        c.range(
+            "avum.inertia_roll_kg_m2",
+            a.inertia_roll_kg_m2,
+            1.0,
+            1e7,
+            "kg m^2",
+        )?;
+        c.range(
+            "avum.inertia_pitch_kg_m2",
+            a.inertia_pitch_kg_m2,
+            1.0,
+            1e7,
+            "kg m^2",
+        )?;
         let t = &self.tvc;
         c.range("tvc.limit_rad", t.limit_rad, 0.001, 0.3, "rad")?;
-        c.range("tvc.rate_limit_rad_s", t.rate_limit_rad_s, 0.01, 10.0, "rad/s")?;
-        c.range("tvc.natural_freq_rad_s", t.natural_freq_rad_s, 1.0, 200.0, "rad/s")?;
+        c.range(
+            "tvc.rate_limit_rad_s",
+            t.rate_limit_rad_s,
+            0.01,
+            10.0,
+            "rad/s",
+        )?;
+        c.range(
+            "tvc.natural_freq_rad_s",
+            t.natural_freq_rad_s,
+            1.0,
+            200.0,
+            "rad/s",
+        )?;
         c.range("tvc.damping", t.damping, 0.1, 2.0, "")?;
         let rc = &self.racs;
         c.range("racs.thrust_n", rc.thrust_n, 0.1, 2000.0, "N")?;
         c.range("racs.roll_arm_m", rc.roll_arm_m, 0.01, 10.0, "m")?;
         c.range("racs.pitch_arm_m", rc.pitch_arm_m, 0.01, 10.0, "m")?;
-        c.range("racs.min_on_time_s", rc.min_on_time_s, 0.001, self.fsw.minor_cycle_s, "s")?;
+        c.range(
+            "racs.min_on_time_s",
+            rc.min_on_time_s,
+            0.001,
+            self.fsw.minor_cycle_s,
+            "s",
+        )?;
         let d = &self.debris;
         c.range("debris.mass_kg", d.mass_kg, 1.0, 1e6, "kg")?;
         c.range("debris.attach_arm_m", d.attach_arm_m, 0.0, 50.0, "m")?;
-        c.range("debris.inertia_roll_kg_m2", d.inertia_roll_kg_m2, 1.0, 1e9, "kg m^2")?;
-        c.range("debris.inertia_pitch_kg_m2", d.inertia_pitch_kg_m2, 1.0, 1e9, "kg m^2")?;
-        c.range("debris.tumble_rate_deg_s", d.tumble_rate_deg_s, 0.0, 10.0, "deg/s")?;
+        c.range(
+            "debris.inertia_roll_kg_m2",
+            d.inertia_roll_kg_m2,
+            1.0,
+            1e9,
+            "kg m^2",
+        )?;
+        c.range(
+            "debris.inertia_pitch_kg_m2",
+            d.inertia_pitch_kg_m2,
+            1.0,
+            1e9,
+            "kg m^2",
+        )?;
+        c.range(
+            "debris.tumble_rate_deg_s",
+            d.tumble_rate_deg_s,
+            0.0,
+            10.0,
+            "deg/s",
+        )?;
         let te = &self.tether;
         c.range("tether.length_m", te.length_m, 10.0, 1e5, "m")?;
-        c.range("tether.axial_stiffness_n", te.axial_stiffness_n, 1e3, 1e9, "N")?;
-        c.range("tether.axial_damping_ratio", te.axial_damping_ratio, 0.0, 1.0, "")?;
+        c.range(
+            "tether.axial_stiffness_n",
+            te.axial_stiffness_n,
+            1e3,
+            1e9,
+            "N",
+        )?;
+        c.range(
+            "tether.axial_damping_ratio",
+            te.axial_damping_ratio,
+            0.0,
+            1.0,
+            "",
+        )?;
         let s = &self.sensors;
-        c.range("sensors.gnss_period_s", s.gnss_period_s, self.fsw.minor_cycle_s, 60.0, "s")?;
-        c.range("sensors.probe_period_s", s.probe_period_s, self.fsw.minor_cycle_s, 60.0, "s")?;
+        c.range(
+            "sensors.gnss_period_s",
+            s.gnss_period_s,
+            self.fsw.minor_cycle_s,
+            60.0,
+            "s",
+        )?;
+        c.range(
+            "sensors.probe_period_s",
+            s.probe_period_s,
+            self.fsw.minor_cycle_s,
+            60.0,
+            "s",
+        )?;
         let f = &self.fsw;
         c.range("fsw.minor_cycle_s", f.minor_cycle_s, 0.001, 0.1, "s")?;
         for (i, g) in f.baseline_gains.iter().enumerate() {
@@ -341,7 +470,9 @@ impl Scenario {
         // The flight program's own rule on the table, named by its scenario key.
         self.param_table().check().map_err(|e| ScenarioError {
             path: path.to_path_buf(),
-            message: format!("the parameter table built from it is refused by the flight program's check: {e}"),
+            message: format!(
+                "the parameter table built from it is refused by the flight program's check: {e}"
+            ),
         })?;
         Ok(())
     }
@@ -402,7 +533,11 @@ impl Scenario {
             gravity: GravityModel { j2: true },
             avum_mass_kg: a.mass_kg,
             avum_dry_mass_kg: a.mass_kg - a.propellant_kg,
-            avum_inertia_kg_m2: [a.inertia_roll_kg_m2, a.inertia_pitch_kg_m2, a.inertia_pitch_kg_m2],
+            avum_inertia_kg_m2: [
+                a.inertia_roll_kg_m2,
+                a.inertia_pitch_kg_m2,
+                a.inertia_pitch_kg_m2,
+            ],
             pivot_arm_m: a.pivot_arm_m,
             thrust_n: a.thrust_n,
             isp_s: a.isp_s,
@@ -416,7 +551,11 @@ impl Scenario {
             racs_roll_arm_m: self.racs.roll_arm_m,
             racs_pitch_arm_m: self.racs.pitch_arm_m,
             debris_mass_kg: d.mass_kg,
-            debris_inertia_kg_m2: [d.inertia_roll_kg_m2, d.inertia_pitch_kg_m2, d.inertia_pitch_kg_m2],
+            debris_inertia_kg_m2: [
+                d.inertia_roll_kg_m2,
+                d.inertia_pitch_kg_m2,
+                d.inertia_pitch_kg_m2,
+            ],
             debris_attach_arm_m: d.attach_arm_m,
             tether: TetherModel {
                 length_m: te.length_m,

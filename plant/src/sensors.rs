@@ -24,7 +24,10 @@ impl Sensors {
     /// Sensors with fix periods given in seconds, for a minor cycle `minor_cycle_s`.
     pub fn new(gnss_period_s: f64, probe_period_s: f64, minor_cycle_s: f64) -> Self {
         let every = |p: f64| ((p / minor_cycle_s).round() as u32).max(1);
-        Self { gnss_every_cycles: every(gnss_period_s), probe_every_cycles: every(probe_period_s) }
+        Self {
+            gnss_every_cycles: every(gnss_period_s),
+            probe_every_cycles: every(probe_period_s),
+        }
     }
 
     /// The frame opening minor cycle `cycle` at the world's current time; consumes the

@@ -84,8 +84,16 @@ pub fn modulate(torque_body_nm: &Vec3, c: &PwmConfig) -> [f64; RACS_THRUSTERS] {
             (t_roll, t_pitch) = (r, p);
         }
     }
-    let roll = if torque_body_nm.x >= 0.0 { ROLL_POS } else { ROLL_NEG };
-    let pitch = if torque_body_nm.y >= 0.0 { PITCH_POS } else { PITCH_NEG };
+    let roll = if torque_body_nm.x >= 0.0 {
+        ROLL_POS
+    } else {
+        ROLL_NEG
+    };
+    let pitch = if torque_body_nm.y >= 0.0 {
+        PITCH_POS
+    } else {
+        PITCH_NEG
+    };
     for i in roll {
         if let Some(o) = on.get_mut(i) {
             *o += t_roll;
@@ -96,7 +104,11 @@ pub fn modulate(torque_body_nm: &Vec3, c: &PwmConfig) -> [f64; RACS_THRUSTERS] {
             *o += t_pitch;
         }
     }
-    let yaw = if torque_body_nm.z >= 0.0 { YAW_POS } else { YAW_NEG };
+    let yaw = if torque_body_nm.z >= 0.0 {
+        YAW_POS
+    } else {
+        YAW_NEG
+    };
     if let Some(o) = on.get_mut(yaw) {
         *o += t_yaw;
     }
@@ -109,7 +121,13 @@ mod tests {
     use interfaces::RACS_LAYOUT;
 
     fn cfg(min_on: f64) -> PwmConfig {
-        PwmConfig { thrust_n: 10.0, roll_arm_m: 1.0, pitch_arm_m: 2.0, min_on_time_s: min_on, cycle_s: 0.02 }
+        PwmConfig {
+            thrust_n: 10.0,
+            roll_arm_m: 1.0,
+            pitch_arm_m: 2.0,
+            min_on_time_s: min_on,
+            cycle_s: 0.02,
+        }
     }
 
     /// Mean torque over the cycle from the layout (independent check of the pairs).
@@ -135,7 +153,10 @@ mod tests {
             Vec3::new(4.0, -8.0, 3.0),
         ] {
             let on = modulate(&tq, &c);
-            assert!((mean_torque(&on, &c) - tq).norm() < 1e-9, "{tq:?} -> {on:?}");
+            assert!(
+                (mean_torque(&on, &c) - tq).norm() < 1e-9,
+                "{tq:?} -> {on:?}"
+            );
             assert!(on.iter().all(|&o| (0.0..=c.cycle_s).contains(&o)));
         }
     }
@@ -150,9 +171,17 @@ mod tests {
         // Any combination: every pulse is zero or at least the minimum.
         for k in 0..200 {
             let f = f64::from(k);
-            let tq = Vec3::new(libm::sin(f) * 30.0, libm::cos(1.3 * f) * 50.0, libm::sin(0.7 * f) * 25.0);
+            let tq = Vec3::new(
+                libm::sin(f) * 30.0,
+                libm::cos(1.3 * f) * 50.0,
+                libm::sin(0.7 * f) * 25.0,
+            );
             let on = modulate(&tq, &c);
-            assert!(on.iter().all(|&o| o == 0.0 || (o >= c.min_on_time_s && o <= c.cycle_s + 1e-15)), "{on:?}");
+            assert!(
+                on.iter()
+                    .all(|&o| o == 0.0 || (o >= c.min_on_time_s && o <= c.cycle_s + 1e-15)),
+                "{on:?}"
+            );
         }
     }
 

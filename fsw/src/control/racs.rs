@@ -92,13 +92,20 @@ mod tests {
 
     #[test]
     fn small_error_gives_restoring_torque_per_radian() {
-        let target = AttitudeTarget { q_eci_from_target: Quat::identity(), rate_eci_rad_s: Vec3::zeros() };
+        let target = AttitudeTarget {
+            q_eci_from_target: Quat::identity(),
+            rate_eci_rad_s: Vec3::zeros(),
+        };
         // Body rotated by +0.01 rad about body y.
         let x = rotate_about(&Vec3::x(), &Vec3::y(), 0.01);
         let z = rotate_about(&Vec3::z(), &Vec3::y(), 0.01);
         let q = quat_from_axes(&x, &Vec3::y(), &z);
         let out = three_axis(&q, &Vec3::zeros(), &target, 100.0, 0.0);
-        assert!((out.torque_body_nm.y + 1.0).abs() < 1e-4, "{:?}", out.torque_body_nm);
+        assert!(
+            (out.torque_body_nm.y + 1.0).abs() < 1e-4,
+            "{:?}",
+            out.torque_body_nm
+        );
         assert!(out.torque_body_nm.x.abs() < 1e-12 && out.torque_body_nm.z.abs() < 1e-12);
         // Same attitude with the opposite quaternion sign: same torque.
         let neg = Quat::new_unchecked(-q.into_inner());

@@ -106,7 +106,12 @@ mod tests {
     const BASELINE: [f64; 8] = [0.004, -1.76, 0.0, 0.0, 0.064, -1.425, 0.0, 0.0];
 
     fn cfg(ki: f64) -> TvcConfig<'static> {
-        TvcConfig { gains: &BASELINE, ki_per_s: ki, limit_rad: 0.1, dt_s: 0.02 }
+        TvcConfig {
+            gains: &BASELINE,
+            ki_per_s: ki,
+            limit_rad: 0.1,
+            dt_s: 0.02,
+        }
     }
 
     #[test]
@@ -129,7 +134,10 @@ mod tests {
     #[test]
     fn saturates_at_the_limit() {
         let mut law = TvcLaw::new();
-        let z = [[0.0, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, -0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]];
+        let z = [
+            [0.0, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [0.0, -0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        ];
         let out = law.step(&z, &cfg(0.0));
         assert_eq!(out.delta_rad, [0.1, -0.1]);
         assert!(out.saturated);
@@ -153,6 +161,69 @@ mod tests {
         let back = [[0.0, -0.01, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]; 2];
         let out = law.step(&back, &cfg(0.5));
         assert!(out.delta_rad[0] < 0.0 && !out.saturated);
+    }
+
+    /// The whole chain: attitude -> measured psi -> law -> thrust by the ActuatorFrame
+    /// convention (component along -y_body is F sin(delta_y), along -z_body F sin(delta_z), at
+    /// the pivot l1 aft) -> the torque turns the aft end back, the force is -F delta along e_lat.
+    #[test]
+    fn tvc_sign_turns_the_aft_end_back() {
+        use crate::math::{Quat, Vec3, quat_from_axes};
+        use crate::navigation::drift::Drift;
+        use crate::reference::{BoostReference, Measurement};
+        let f = BoostReference::capture(
+            &Vec3::new(7.0e6, 1.0e6, 3.0e5),
+            &Vec3::new(-900.0, 7.4e3, 800.0),
+            0.0,
+        )
+        .unwrap()
+        .frame_at(3.0);
+        let (thrust, l1) = (2400.0, 1.0);
+        let drift = Drift::new();
+        let zero = Vec3::zeros();
+        for ch in [0usize, 1] {
+            for psi in [0.05_f64, -0.05] {
+                let e_lat = f.lateral()[ch];
+                // Aft vector a = cos(psi)(-e1) + sin(psi) e_lat, nose x_b = -a.
+                let x_b = f.e1 * libm::cos(psi) - e_lat * libm::sin(psi);
+                let q = if ch == 0 {
+                    quat_from_axes(&x_b, &f.e3.cross(&x_b), &f.e3)
+                } else {
+                    quat_from_axes(&x_b, &f.e2, &x_b.cross(&f.e2))
+                };
+                let meas = |q: &Quat| {
+                    f.measure(&Measurement {
+                        q_eci_from_body: q,
+                        rate_body_rad_s: &zero,
+                        drift: &drift,
+                        tether: None,
+                    })
+                };
+                let s = meas(&q);
+                assert!((s.z[ch][state::PSI] - psi).abs() < 1e-12);
+                let out = TvcLaw::new().step(&s.z, &cfg(0.0));
+                let delta = out.delta_rad[ch];
+                assert!(delta * psi > 0.0, "psi {psi} gives delta {delta}");
+                let force_body = if ch == 0 {
+                    Vec3::new(libm::cos(delta), -libm::sin(delta), 0.0) * thrust
+                } else {
+                    Vec3::new(libm::cos(delta), 0.0, -libm::sin(delta)) * thrust
+                };
+                // The deflection's lateral force is -F sin(delta) along e_lat (B = -F [1, l1]),
+                // cos(psi) for the body's tilt.
+                let deflected = force_body - Vec3::x() * (thrust * libm::cos(delta));
+                let lateral = (q * deflected).dot(&e_lat);
+                assert!((lateral + thrust * libm::sin(delta) * libm::cos(psi)).abs() < 1e-9);
+                let torque_body = Vec3::new(-l1, 0.0, 0.0).cross(&force_body);
+                // A small rotation about the torque axis (from rest) reduces |psi|.
+                let q2 = q * Quat::from_scaled_axis(torque_body * 1.0e-6);
+                let psi2 = meas(&q2).z[ch][state::PSI];
+                assert!(
+                    psi2.abs() < psi.abs() && psi2 * psi > 0.0,
+                    "channel {ch}: psi {psi} -> {psi2}"
+                );
+            }
+        }
     }
 
     #[test]

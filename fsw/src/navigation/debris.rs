@@ -43,7 +43,12 @@ impl DebrisTrack {
         if !self.valid {
             return;
         }
-        match gravity::step(&v3(&self.pos_eci_m), &v3(&self.vel_eci_mps), &Vec3::zeros(), dt_s) {
+        match gravity::step(
+            &v3(&self.pos_eci_m),
+            &v3(&self.vel_eci_mps),
+            &Vec3::zeros(),
+            dt_s,
+        ) {
             Ok((r, v)) => {
                 self.pos_eci_m = arr3(&r);
                 self.vel_eci_mps = arr3(&v);
@@ -55,13 +60,17 @@ impl DebrisTrack {
     /// Resets the track to `fix` carried to `t_now_s`. Returns whether the fix was used.
     pub fn accept_fix(&mut self, fix: &GnssFix, t_now_s: f64) -> bool {
         let age = t_now_s - fix.t_fix_s;
-        if !(age >= -1e-9 && age <= PROBE_FIX_MAX_AGE_S) {
+        if !(-1e-9..=PROBE_FIX_MAX_AGE_S).contains(&age) {
             return false;
         }
         let (mut r, mut v) = (v3(&fix.pos_eci_m), v3(&fix.vel_eci_mps));
         let mut t = fix.t_fix_s;
         for _ in 0..MAX_SUBSTEPS {
-            let h = if t_now_s - t > PROBE_SUBSTEP_S { PROBE_SUBSTEP_S } else { t_now_s - t };
+            let h = if t_now_s - t > PROBE_SUBSTEP_S {
+                PROBE_SUBSTEP_S
+            } else {
+                t_now_s - t
+            };
             if h <= 0.0 {
                 break;
             }

@@ -81,14 +81,25 @@ impl DvHistory {
     /// The `i`-th increment, oldest first.
     fn get(&self, i: usize) -> Option<&Increment> {
         let idx = (self.next + DV_HISTORY_LEN - self.len + i) % DV_HISTORY_LEN;
-        if i < self.len { self.buf.get(idx) } else { None }
+        if i < self.len {
+            self.buf.get(idx)
+        } else {
+            None
+        }
     }
 
     /// The state `(r, v)` valid at `t_from_s` carried to the end of the newest increment with
     /// gravity and the sensed increments after `t_from_s` (pro rata for a partly covered one).
-    pub fn propagate(&self, r: &Vec3, v: &Vec3, t_from_s: f64) -> Result<(Vec3, Vec3), HistoryError> {
+    pub fn propagate(
+        &self,
+        r: &Vec3,
+        v: &Vec3,
+        t_from_s: f64,
+    ) -> Result<(Vec3, Vec3), HistoryError> {
         let first = self.get(0).ok_or(HistoryError::TooOld)?;
-        let last = self.get(self.len.saturating_sub(1)).ok_or(HistoryError::TooOld)?;
+        let last = self
+            .get(self.len.saturating_sub(1))
+            .ok_or(HistoryError::TooOld)?;
         // A fix stamped at the very end of the newest cycle is current.
         if t_from_s > last.t_end_s + 1e-9 {
             return Err(HistoryError::InFuture);
@@ -102,9 +113,17 @@ impl DvHistory {
             if inc.t_end_s <= t_from_s {
                 continue;
             }
-            let a = if inc.t_start_s > t_from_s { inc.t_start_s } else { t_from_s };
+            let a = if inc.t_start_s > t_from_s {
+                inc.t_start_s
+            } else {
+                t_from_s
+            };
             let span = inc.t_end_s - inc.t_start_s;
-            let frac = if span > 0.0 { (inc.t_end_s - a) / span } else { 0.0 };
+            let frac = if span > 0.0 {
+                (inc.t_end_s - a) / span
+            } else {
+                0.0
+            };
             let dv = v3(&inc.dv_eci_mps) * frac;
             (r, v) = gravity::step(&r, &v, &dv, inc.t_end_s - a).map_err(HistoryError::Gravity)?;
         }
@@ -149,6 +168,9 @@ mod tests {
         assert!(((v1 - v0).x - 0.045).abs() < 1e-9);
         assert_eq!(h.propagate(&r, &v, 0.1), Err(HistoryError::TooOld));
         assert_eq!(h.propagate(&r, &v, 0.9), Err(HistoryError::InFuture));
-        assert_eq!(DvHistory::new().propagate(&r, &v, 0.0), Err(HistoryError::TooOld));
+        assert_eq!(
+            DvHistory::new().propagate(&r, &v, 0.0),
+            Err(HistoryError::TooOld)
+        );
     }
 }

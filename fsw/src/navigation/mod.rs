@@ -171,11 +171,14 @@ impl Navigation {
             self.debris.propagate(dt);
         }
         self.t_s = input.t_s;
-        if let Some(fix) = input.gnss {
-            if self.hybrid.correct(&mut self.avum, fix, &self.history).is_ok() {
-                self.gnss_seen = true;
-                self.last_gnss_t_s = input.t_s;
-            }
+        if let Some(fix) = input.gnss
+            && self
+                .hybrid
+                .correct(&mut self.avum, fix, &self.history)
+                .is_ok()
+        {
+            self.gnss_seen = true;
+            self.last_gnss_t_s = input.t_s;
         }
         if let Some(fix) = input.probe {
             self.debris.accept_fix(fix, input.t_s);
@@ -240,15 +243,31 @@ mod tests {
         let mut nav = Navigation::new();
         let q = Quat::identity();
         let mut t = 0.0;
-        let h = nav.step(&NavInput { t_s: t, dt_s: 0.0, irs: Some((q, Vec3::zeros())), gnss: None, probe: None });
+        let h = nav.step(&NavInput {
+            t_s: t,
+            dt_s: 0.0,
+            irs: Some((q, Vec3::zeros())),
+            gnss: None,
+            probe: None,
+        });
         assert!(!h.nav_ok && !h.gnss_ok);
         for k in 1..=3000 {
             t = f64::from(k) * 0.02;
             let fix = (k == 50).then(|| {
                 let (r, v) = orbit(t - 0.1);
-                GnssFix { t_fix_s: t - 0.1, pos_eci_m: arr3(&r), vel_eci_mps: arr3(&v) }
+                GnssFix {
+                    t_fix_s: t - 0.1,
+                    pos_eci_m: arr3(&r),
+                    vel_eci_mps: arr3(&v),
+                }
             });
-            let h = nav.step(&NavInput { t_s: t, dt_s: 0.02, irs: Some((q, Vec3::zeros())), gnss: fix.as_ref(), probe: None });
+            let h = nav.step(&NavInput {
+                t_s: t,
+                dt_s: 0.02,
+                irs: Some((q, Vec3::zeros())),
+                gnss: fix.as_ref(),
+                probe: None,
+            });
             assert_eq!(h.nav_ok, k >= 50);
         }
         let (r, v) = orbit(t);
@@ -261,13 +280,35 @@ mod tests {
     fn sensed_increments_are_rotated_to_eci_and_summed_axially() {
         let mut nav = Navigation::new();
         let (r, v) = orbit(0.0);
-        let fix = GnssFix { t_fix_s: 0.0, pos_eci_m: arr3(&r), vel_eci_mps: arr3(&v) };
+        let fix = GnssFix {
+            t_fix_s: 0.0,
+            pos_eci_m: arr3(&r),
+            vel_eci_mps: arr3(&v),
+        };
         // Body x along ECI -y (retrograde at t = 0).
         let q = crate::math::quat_from_axes(&-Vec3::y(), &Vec3::x(), &Vec3::z());
-        nav.step(&NavInput { t_s: 0.0, dt_s: 0.0, irs: Some((q, Vec3::zeros())), gnss: None, probe: None });
-        nav.step(&NavInput { t_s: 0.02, dt_s: 0.02, irs: Some((q, Vec3::zeros())), gnss: Some(&fix), probe: None });
+        nav.step(&NavInput {
+            t_s: 0.0,
+            dt_s: 0.0,
+            irs: Some((q, Vec3::zeros())),
+            gnss: None,
+            probe: None,
+        });
+        nav.step(&NavInput {
+            t_s: 0.02,
+            dt_s: 0.02,
+            irs: Some((q, Vec3::zeros())),
+            gnss: Some(&fix),
+            probe: None,
+        });
         let v_before = v3(&nav.avum().vel_eci_mps);
-        nav.step(&NavInput { t_s: 0.04, dt_s: 0.02, irs: Some((q, Vec3::new(0.1, 0.0, 0.0))), gnss: None, probe: None });
+        nav.step(&NavInput {
+            t_s: 0.04,
+            dt_s: 0.02,
+            irs: Some((q, Vec3::new(0.1, 0.0, 0.0))),
+            gnss: None,
+            probe: None,
+        });
         let dv = v3(&nav.avum().vel_eci_mps) - v_before;
         assert!((dv.y + 0.1).abs() < 1e-3, "{dv:?}");
         assert!((nav.axial_dv_total_mps() - 0.1).abs() < 1e-15);

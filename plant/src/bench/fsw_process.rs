@@ -64,7 +64,11 @@ impl FswProcess {
                 Err(e) => Err(format!("cannot query: {e}")),
             },
             Self::Attached { pid: Some(pid) } => {
-                if process_alive(*pid) { Ok(()) } else { Err("exited".into()) }
+                if process_alive(*pid) {
+                    Ok(())
+                } else {
+                    Err("exited".into())
+                }
             }
             Self::Attached { pid: None } => Ok(()),
         }
@@ -84,7 +88,10 @@ impl FswProcess {
         }
         let _ = c.kill();
         let _ = c.wait();
-        Some(format!("did not exit within {:.1} s and was killed", timeout.as_secs_f64()))
+        Some(format!(
+            "did not exit within {:.1} s and was killed",
+            timeout.as_secs_f64()
+        ))
     }
 }
 

@@ -28,7 +28,13 @@ impl PercentilesUs {
     /// From samples in ns.
     pub fn from_ns(samples_ns: &mut [f64]) -> Self {
         let p = Percentiles::of(samples_ns);
-        Self { p50: p.p50 / 1e3, p99: p.p99 / 1e3, p99_9: p.p999 / 1e3, max: p.max / 1e3, samples: p.count }
+        Self {
+            p50: p.p50 / 1e3,
+            p99: p.p99 / 1e3,
+            p99_9: p.p999 / 1e3,
+            max: p.max / 1e3,
+            samples: p.count,
+        }
     }
 }
 
@@ -100,22 +106,39 @@ impl BoostReference {
         let r = AVUM.pos_eci_m(&world.y);
         let v = AVUM.vel_eci_mps(&world.y);
         let h = r.cross(&v);
-        Self { t0_s: world.t_s, e1_0: -v.normalize(), normal: h.normalize(), rate_rad_s: h.norm() / r.norm_squared() }
+        Self {
+            t0_s: world.t_s,
+            e1_0: -v.normalize(),
+            normal: h.normalize(),
+            rate_rad_s: h.norm() / r.norm_squared(),
+        }
     }
     fn thrust_axis(&self, t_s: f64) -> Vector3<f64> {
         let angle = self.rate_rad_s * (t_s - self.t0_s);
-        nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(self.normal), angle) * self.e1_0
+        nalgebra::UnitQuaternion::from_axis_angle(
+            &nalgebra::Unit::new_unchecked(self.normal),
+            angle,
+        ) * self.e1_0
     }
 }
 
 impl Judge {
     /// A judge for cycles of `minor_cycle_s`.
     pub fn new(minor_cycle_s: f64) -> Self {
-        Self { minor_cycle_s, ..Self::default() }
+        Self {
+            minor_cycle_s,
+            ..Self::default()
+        }
     }
 
     /// Takes one cycle: the world at its start, the fsw's telemetry, the tension and tether angle.
-    pub fn cycle(&mut self, world: &World, tm: &FswTelemetry, tension_n: f64, tether_angle_rad: f64) {
+    pub fn cycle(
+        &mut self,
+        world: &World,
+        tm: &FswTelemetry,
+        tension_n: f64,
+        tether_angle_rad: f64,
+    ) {
         self.cycles += 1;
         let t = world.t_s;
         let mass = world.y[state::MASS];
@@ -145,7 +168,8 @@ impl Judge {
             }
         }
         if tm.mode == FlightMode::Boost {
-            self.max_tether_angle_deg = self.max_tether_angle_deg.max(tether_angle_rad.to_degrees());
+            self.max_tether_angle_deg =
+                self.max_tether_angle_deg.max(tether_angle_rad.to_degrees());
             if let Some(reference) = &self.reference {
                 let x_b = AVUM.q_eci_from_body(&world.y) * Vector3::x();
                 let err = x_b.dot(&reference.thrust_axis(t)).clamp(-1.0, 1.0).acos();
@@ -161,7 +185,10 @@ impl Judge {
 
     /// Adds the sensed delta-v of one cycle (true, |dv| of the IRS increment).
     pub fn add_sensed_dv(&mut self, dv_mps: f64, mode: FlightMode) {
-        if self.ignition_time_s.is_some() && self.cutoff_time_s.is_none() && mode != FlightMode::Unarmed {
+        if self.ignition_time_s.is_some()
+            && self.cutoff_time_s.is_none()
+            && mode != FlightMode::Unarmed
+        {
             self.delta_v_mps += dv_mps;
         }
     }
@@ -190,4 +217,3 @@ impl Judge {
         }
     }
 }
-

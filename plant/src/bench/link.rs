@@ -4,7 +4,10 @@ use std::time::{Duration, Instant};
 
 use interfaces::frame::{self, peek_header};
 use interfaces::ipc::{IpcError, Link, Side};
-use interfaces::{ActuatorFrame, ControlMessage, DecodeError, Frame, FrameKind, FswTelemetry, ParamAck, SequenceGate};
+use interfaces::{
+    ActuatorFrame, ControlMessage, DecodeError, Frame, FrameKind, FswTelemetry, ParamAck,
+    SequenceGate,
+};
 
 use super::fsw_process::FswProcess;
 
@@ -46,7 +49,10 @@ pub struct BenchLink {
     pub spin: bool,
 }
 
-fn decode_as<T: Frame>(bytes: &[u8], wrap: fn(T) -> Incoming) -> Result<(u32, Incoming), DecodeError> {
+fn decode_as<T: Frame>(
+    bytes: &[u8],
+    wrap: fn(T) -> Incoming,
+) -> Result<(u32, Incoming), DecodeError> {
     frame::decode::<T>(bytes).map(|(h, v)| (h.sequence, wrap(v)))
 }
 
@@ -64,7 +70,12 @@ fn decode_incoming(bytes: &[u8]) -> Result<(u32, Incoming), DecodeError> {
 impl BenchLink {
     /// Opens the bench side of run `run_id`.
     pub fn open(run_id: &str, spin: bool) -> Result<Self, LinkFault> {
-        Ok(Self { link: Link::open(run_id, Side::Bench)?, gate: SequenceGate::default(), rejected: 0, spin })
+        Ok(Self {
+            link: Link::open(run_id, Side::Bench)?,
+            gate: SequenceGate::default(),
+            rejected: 0,
+            spin,
+        })
     }
 
     /// Sends a frame.
@@ -75,7 +86,9 @@ impl BenchLink {
     /// The next good frame already received, if any; bad ones are counted and skipped.
     pub fn try_next(&mut self) -> Result<Option<Incoming>, LinkFault> {
         loop {
-            let Some(decoded) = self.link.receive(decode_incoming)? else { return Ok(None) };
+            let Some(decoded) = self.link.receive(decode_incoming)? else {
+                return Ok(None);
+            };
             match decoded {
                 Ok((seq, incoming)) if self.gate.accept(seq) => return Ok(Some(incoming)),
                 _ => self.rejected += 1,
@@ -108,7 +121,11 @@ impl BenchLink {
             if now.duration_since(last_liveness) >= LIVENESS_POLL {
                 last_liveness = now;
                 if let Err(how) = fsw.check_alive() {
-                    return Err(LinkFault(format!("fsw{} {how} {}", pid_text(fsw), after(cycle))));
+                    return Err(LinkFault(format!(
+                        "fsw{} {how} {}",
+                        pid_text(fsw),
+                        after(cycle)
+                    )));
                 }
             }
             if now.duration_since(start) >= timeout {

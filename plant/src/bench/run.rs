@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use interfaces::host::{enter_realtime, monotonic_ns, pin_to_cpu, sleep_until_ns};
-use interfaces::{ActuatorFrame, ControlMessage, FlightMode, FswTelemetry, ParamTable, SensorFrame};
+use interfaces::{
+    ActuatorFrame, ControlMessage, FlightMode, FswTelemetry, ParamTable, SensorFrame,
+};
 use serde::Serialize;
 
 use super::fsw_process::{FswProcess, locate_fsw};
@@ -174,11 +176,13 @@ fn sim_ns(t_s: f64) -> u64 {
 
 impl Bench {
     fn echo(&self) -> EquipmentEcho {
-        EquipmentEcho { engine_on: self.applied.engine_on }
+        EquipmentEcho {
+            engine_on: self.applied.engine_on,
+        }
     }
 
     /// Applies `frame` after the transport delay and integrates one minor cycle.
-    fn integrate_cycle(&mut self, frame: ActuatorFrame) {
+    fn integrate_cycle(&mut self, cycle: u32, frame: ActuatorFrame) {
         self.pending.push_back(frame);
         while self.pending.len() > self.delay_cycles {
             if let Some(f) = self.pending.pop_front() {
@@ -187,32 +191,66 @@ impl Bench {
         }
         let a = self.applied;
         self.world.tether_cut |= a.tether_cut;
-        let held = HeldCommands { tvc_cmd_rad: a.tvc_cmd_rad, engine_on: a.engine_on, racs_on: [false; 6] };
-        self.world.advance(self.minor_cycle_s, &held, &a.racs_on_time_s);
+        let held = HeldCommands {
+            tvc_cmd_rad: a.tvc_cmd_rad,
+            engine_on: a.engine_on,
+            racs_on: [false; 6],
+        };
+        self.world
+            .advance(self.minor_cycle_s, &held, &a.racs_on_time_s);
+        // Sim time from the cycle count, so no rounding accumulates over a run.
+        self.world.t_s = f64::from(cycle + 1) * self.minor_cycle_s;
     }
 
-    fn log_cycle(&mut self, sensor: &SensorFrame, tm: &FswTelemetry, cmd: &ActuatorFrame) -> Result<(), BenchError> {
+    fn log_cycle(
+        &mut self,
+        sensor: &SensorFrame,
+        tm: &FswTelemetry,
+        cmd: &ActuatorFrame,
+    ) -> Result<(), BenchError> {
         let tension = self.world.derived().tension_n;
         let angle = tether_angle_rad(&self.world);
         self.judge.cycle(&self.world, tm, tension, angle);
-        let dv = nalgebra::Vector3::from(sensor.irs.dv_body_mps).norm();
+        // Axial: what an accelerometer on the thrust axis integrates; tether surges cancel out.
+        let dv = sensor.irs.dv_body_mps[0];
         self.judge.add_sensed_dv(dv, tm.mode);
-        self.log.row(&self.world, tm, cmd, tension).map_err(|e| fail(5)(format!("writing telemetry.csv: {e}")))
+        self.log
+            .row(&self.world, tm, cmd, tension)
+            .map_err(|e| fail(5)(format!("writing telemetry.csv: {e}")))
     }
 
-    fn boot(&mut self, table: &ParamTable, scenario_path: &Path, boot_timeout: Duration) -> Result<(), LinkFault> {
-        let booted = self.link.await_frame(&mut self.fsw, boot_timeout, "boot message", None, |m| match m {
-            Incoming::Control(ControlMessage::Booted { pid }) => Ok(Some(pid)),
-            other => Err(other),
-        }, |_| ())?;
+    fn boot(
+        &mut self,
+        table: &ParamTable,
+        scenario_path: &Path,
+        boot_timeout: Duration,
+    ) -> Result<(), LinkFault> {
+        let booted = self.link.await_frame(
+            &mut self.fsw,
+            boot_timeout,
+            "boot message",
+            None,
+            |m| match m {
+                Incoming::Control(ControlMessage::Booted { pid }) => Ok(Some(pid)),
+                other => Err(other),
+            },
+            |_| (),
+        )?;
         if let FswProcess::Attached { pid } = &mut self.fsw {
             *pid = Some(booted);
         }
         self.link.send(table, 0)?;
-        let ack = self.link.await_frame(&mut self.fsw, PEER_TIMEOUT, "parameter acknowledgement", None, |m| match m {
-            Incoming::Ack(a) => Ok(Some(a)),
-            other => Err(other),
-        }, |_| ())?;
+        let ack = self.link.await_frame(
+            &mut self.fsw,
+            PEER_TIMEOUT,
+            "parameter acknowledgement",
+            None,
+            |m| match m {
+                Incoming::Ack(a) => Ok(Some(a)),
+                other => Err(other),
+            },
+            |_| (),
+        )?;
         if let Some(refusal) = ack.refusal {
             return Err(LinkFault(format!(
                 "the flight program refused the parameter table of {}: {refusal}",
@@ -230,24 +268,39 @@ impl Bench {
             let sensor = self.sensors.sample(k, &mut self.world, echo);
             self.link.send(&sensor, sim_ns(self.world.t_s))?;
             let mut telemetry: Option<FswTelemetry> = None;
-            let cmd = self.link.await_frame(&mut self.fsw, PEER_TIMEOUT, "actuator frame", Some(k), |m| match m {
-                Incoming::Actuator(a) if a.cycle == k => Ok(Some(a)),
-                Incoming::Telemetry(t) if t.cycle == k => {
-                    telemetry = Some(t);
-                    Ok(None)
-                }
-                other => Err(other),
-            }, |_| ())?;
+            let cmd = self.link.await_frame(
+                &mut self.fsw,
+                PEER_TIMEOUT,
+                "actuator frame",
+                Some(k),
+                |m| match m {
+                    Incoming::Actuator(a) if a.cycle == k => Ok(Some(a)),
+                    Incoming::Telemetry(t) if t.cycle == k => {
+                        telemetry = Some(t);
+                        Ok(None)
+                    }
+                    other => Err(other),
+                },
+                |_| (),
+            )?;
             let tm = match telemetry {
                 Some(t) => t,
-                None => self.link.await_frame(&mut self.fsw, PEER_TIMEOUT, "telemetry frame", Some(k), |m| match m {
-                    Incoming::Telemetry(t) if t.cycle == k => Ok(Some(t)),
-                    other => Err(other),
-                }, |_| ())?,
+                None => self.link.await_frame(
+                    &mut self.fsw,
+                    PEER_TIMEOUT,
+                    "telemetry frame",
+                    Some(k),
+                    |m| match m {
+                        Incoming::Telemetry(t) if t.cycle == k => Ok(Some(t)),
+                        other => Err(other),
+                    },
+                    |_| (),
+                )?,
             };
-            self.log_cycle(&sensor, &tm, &cmd).map_err(|e| LinkFault(e.message))?;
+            self.log_cycle(&sensor, &tm, &cmd)
+                .map_err(|e| LinkFault(e.message))?;
             self.last_telemetry = tm;
-            self.integrate_cycle(cmd);
+            self.integrate_cycle(k, cmd);
             if let Some(reason) = self.check_end(&tm, coast_cycles, &mut end_countdown) {
                 return Ok(reason);
             }
@@ -255,12 +308,21 @@ impl Bench {
         Ok(EndReason::Duration)
     }
 
-    fn check_end(&self, tm: &FswTelemetry, coast_cycles: u32, countdown: &mut Option<u32>) -> Option<EndReason> {
+    fn check_end(
+        &self,
+        tm: &FswTelemetry,
+        coast_cycles: u32,
+        countdown: &mut Option<u32>,
+    ) -> Option<EndReason> {
         if countdown.is_none() && (tm.mode == FlightMode::Coast || tm.mode == FlightMode::Safe) {
             *countdown = Some(coast_cycles);
         }
         match countdown {
-            Some(0) => Some(if tm.mode == FlightMode::Safe { EndReason::Safe } else { EndReason::Complete }),
+            Some(0) => Some(if tm.mode == FlightMode::Safe {
+                EndReason::Safe
+            } else {
+                EndReason::Complete
+            }),
             Some(n) => {
                 *n -= 1;
                 None
@@ -274,7 +336,14 @@ impl Bench {
         let period_ns = sim_ns(self.minor_cycle_s);
         let epoch = monotonic_ns() + 200_000_000;
         let fsw_offset_ns = period_ns / 10;
-        self.link.send(&ControlMessage::StartRealtime { epoch_monotonic_ns: epoch, fsw_offset_ns, cycles }, 0)?;
+        self.link.send(
+            &ControlMessage::StartRealtime {
+                epoch_monotonic_ns: epoch,
+                fsw_offset_ns,
+                cycles,
+            },
+            0,
+        )?;
         let mut end_countdown = None;
         let mut last_heard = Instant::now();
         let mut latest_cmd = ActuatorFrame::default();
@@ -300,7 +369,10 @@ impl Bench {
                 self.stale_frames_rt += 1;
             }
             if let Err(how) = self.fsw.check_alive() {
-                return Err(LinkFault(format!("fsw{} {how} after cycle {k}", pid_suffix(&self.fsw))));
+                return Err(LinkFault(format!(
+                    "fsw{} {how} after cycle {k}",
+                    pid_suffix(&self.fsw)
+                )));
             }
             if last_heard.elapsed() > PEER_TIMEOUT {
                 return Err(LinkFault(format!(
@@ -310,8 +382,9 @@ impl Bench {
                 )));
             }
             let tm = latest_tm;
-            self.log_cycle(&sensor, &tm, &latest_cmd).map_err(|e| LinkFault(e.message))?;
-            self.integrate_cycle(latest_cmd);
+            self.log_cycle(&sensor, &tm, &latest_cmd)
+                .map_err(|e| LinkFault(e.message))?;
+            self.integrate_cycle(k, latest_cmd);
             if let Some(reason) = self.check_end(&tm, coast_cycles, &mut end_countdown) {
                 return Ok(reason);
             }
@@ -337,7 +410,8 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
     let scenario = Scenario::load(&opts.scenario).map_err(|e| fail(2)(e.to_string()))?;
     let table = scenario.param_table();
     let out_dir = opts.out_dir.clone().unwrap_or_else(default_out_dir);
-    std::fs::create_dir_all(&out_dir).map_err(|e| fail(5)(format!("cannot create {}: {e}", out_dir.display())))?;
+    std::fs::create_dir_all(&out_dir)
+        .map_err(|e| fail(5)(format!("cannot create {}: {e}", out_dir.display())))?;
     let run_id = opts.run_id.clone().unwrap_or_else(default_run_id);
     let seed = opts.seed.unwrap_or(scenario.run.seed);
     if opts.realtime {
@@ -350,7 +424,9 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
     }
     let link = BenchLink::open(&run_id, opts.spin).map_err(|e| fail(3)(e.0))?;
     let fsw = if opts.attach {
-        eprintln!("plant: waiting for a flight program: start `fsw --run-id {run_id}` in another terminal");
+        eprintln!(
+            "plant: waiting for a flight program: start `fsw --run-id {run_id}` in another terminal"
+        );
         FswProcess::Attached { pid: None }
     } else {
         let exe = locate_fsw(opts.fsw_exe.as_deref()).map_err(fail(2))?;
@@ -365,11 +441,19 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
         FswProcess::spawn(&exe, &run_id, &extra).map_err(fail(2))?
     };
     let minor_cycle_s = scenario.fsw.minor_cycle_s;
-    let log = TelemetryLog::create(&out_dir.join("telemetry.csv"))
-        .map_err(|e| fail(5)(format!("cannot create telemetry.csv in {}: {e}", out_dir.display())))?;
+    let log = TelemetryLog::create(&out_dir.join("telemetry.csv")).map_err(|e| {
+        fail(5)(format!(
+            "cannot create telemetry.csv in {}: {e}",
+            out_dir.display()
+        ))
+    })?;
     let mut bench = Bench {
         world: initial_world(&scenario),
-        sensors: Sensors::new(scenario.sensors.gnss_period_s, scenario.sensors.probe_period_s, minor_cycle_s),
+        sensors: Sensors::new(
+            scenario.sensors.gnss_period_s,
+            scenario.sensors.probe_period_s,
+            minor_cycle_s,
+        ),
         judge: Judge::new(minor_cycle_s),
         log,
         link,
@@ -382,22 +466,44 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
         stale_frames_rt: 0,
     };
     let started = Instant::now();
-    let boot_timeout = if opts.attach { Duration::from_secs(300) } else { Duration::from_secs(10) };
-    let duration_s = opts.duration_s.unwrap_or(scenario.run.max_duration_s).min(scenario.run.max_duration_s);
+    let boot_timeout = if opts.attach {
+        Duration::from_secs(300)
+    } else {
+        Duration::from_secs(10)
+    };
+    let duration_s = opts
+        .duration_s
+        .unwrap_or(scenario.run.max_duration_s)
+        .min(scenario.run.max_duration_s);
     let cycles = (duration_s / minor_cycle_s).round() as u32;
     let coast_cycles = (scenario.run.coast_duration_s / minor_cycle_s).round() as u32;
 
-    let flown = bench.boot(&table, &opts.scenario, boot_timeout).and_then(|()| {
-        if opts.realtime { bench.run_realtime(cycles, coast_cycles) } else { bench.run_lockstep(cycles, coast_cycles) }
-    });
+    let flown = bench
+        .boot(&table, &opts.scenario, boot_timeout)
+        .and_then(|()| {
+            if opts.realtime {
+                bench.run_realtime(cycles, coast_cycles)
+            } else {
+                bench.run_lockstep(cycles, coast_cycles)
+            }
+        });
     let refused = matches!(&flown, Err(f) if f.0.contains("refused the parameter table"));
     // Orderly shutdown whatever happened; a dead fsw simply does not answer.
-    let _ = bench.link.send(&ControlMessage::Shutdown, sim_ns(bench.world.t_s));
+    let _ = bench
+        .link
+        .send(&ControlMessage::Shutdown, sim_ns(bench.world.t_s));
     if flown.is_ok() {
-        let _ = bench.link.await_frame(&mut bench.fsw, Duration::from_secs(1), "goodbye", None, |m| match m {
-            Incoming::Control(ControlMessage::Goodbye { .. }) => Ok(Some(())),
-            other => Err(other),
-        }, |_| ());
+        let _ = bench.link.await_frame(
+            &mut bench.fsw,
+            Duration::from_secs(1),
+            "goodbye",
+            None,
+            |m| match m {
+                Incoming::Control(ControlMessage::Goodbye { .. }) => Ok(Some(())),
+                other => Err(other),
+            },
+            |_| (),
+        );
     }
     let fsw_exit = bench.fsw.finish(Duration::from_secs(2));
     let wall_time_s = started.elapsed().as_secs_f64();
@@ -416,7 +522,12 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
         fault: fault.clone(),
         scenario: opts.scenario.display().to_string(),
         guidance: format!("{:?}", scenario.fsw.guidance).to_lowercase(),
-        pacing: if opts.realtime { "realtime" } else { "lockstep" }.into(),
+        pacing: if opts.realtime {
+            "realtime"
+        } else {
+            "lockstep"
+        }
+        .into(),
         run_id,
         seed,
         sim_time_s: bench.world.t_s,
@@ -444,11 +555,17 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
     std::fs::write(out_dir.join("summary.json"), json + "\n")
         .map_err(|e| fail(5)(format!("cannot write summary.json: {e}")))?;
     if let Some(f) = fault {
-        let mut message = format!("plant: {f}; telemetry up to that cycle is in {}", out_dir.display());
+        let mut message = format!(
+            "plant: {f}; telemetry up to that cycle is in {}",
+            out_dir.display()
+        );
         if let Some(exit) = fsw_exit.filter(|_| !refused) {
             message.push_str(&format!(" (fsw {exit})"));
         }
-        return Err(BenchError { message, code: if refused { 4 } else { 3 } });
+        return Err(BenchError {
+            message,
+            code: if refused { 4 } else { 3 },
+        });
     }
     Ok(RunResult { summary, out_dir })
 }

@@ -12,21 +12,59 @@ use crate::dynamics::state::{self, AVUM, DEBRIS};
 
 /// Column names, in row order.
 pub const COLUMNS: &[&str] = &[
-    "t_s", "cycle", "mode", "events", "health",
-    "avum_pos_eci_x_m", "avum_pos_eci_y_m", "avum_pos_eci_z_m",
-    "avum_vel_eci_x_mps", "avum_vel_eci_y_mps", "avum_vel_eci_z_mps",
-    "avum_q_w", "avum_q_x", "avum_q_y", "avum_q_z",
-    "avum_rate_body_x_rad_s", "avum_rate_body_y_rad_s", "avum_rate_body_z_rad_s",
-    "avum_mass_kg", "thrust_n",
-    "debris_pos_eci_x_m", "debris_pos_eci_y_m", "debris_pos_eci_z_m",
-    "debris_vel_eci_x_mps", "debris_vel_eci_y_mps", "debris_vel_eci_z_mps",
-    "debris_q_w", "debris_q_x", "debris_q_y", "debris_q_z",
-    "debris_rate_body_x_rad_s", "debris_rate_body_y_rad_s", "debris_rate_body_z_rad_s",
-    "tether_tension_n", "tether_angle_rad",
-    "tvc_cmd_y_rad", "tvc_cmd_z_rad", "tvc_pos_y_rad", "tvc_pos_z_rad",
-    "nav_delta_v_mps", "drift_y_m", "drift_z_m", "drift_rate_y_mps", "drift_rate_z_mps",
-    "psi_y_rad", "psi_z_rad", "theta_y_rad", "theta_z_rad", "roll_error_rad",
-    "iip_valid", "iip_lat_rad", "iip_lon_rad", "frames_rejected",
+    "t_s",
+    "cycle",
+    "mode",
+    "events",
+    "health",
+    "avum_pos_eci_x_m",
+    "avum_pos_eci_y_m",
+    "avum_pos_eci_z_m",
+    "avum_vel_eci_x_mps",
+    "avum_vel_eci_y_mps",
+    "avum_vel_eci_z_mps",
+    "avum_q_w",
+    "avum_q_x",
+    "avum_q_y",
+    "avum_q_z",
+    "avum_rate_body_x_rad_s",
+    "avum_rate_body_y_rad_s",
+    "avum_rate_body_z_rad_s",
+    "avum_mass_kg",
+    "thrust_n",
+    "debris_pos_eci_x_m",
+    "debris_pos_eci_y_m",
+    "debris_pos_eci_z_m",
+    "debris_vel_eci_x_mps",
+    "debris_vel_eci_y_mps",
+    "debris_vel_eci_z_mps",
+    "debris_q_w",
+    "debris_q_x",
+    "debris_q_y",
+    "debris_q_z",
+    "debris_rate_body_x_rad_s",
+    "debris_rate_body_y_rad_s",
+    "debris_rate_body_z_rad_s",
+    "tether_tension_n",
+    "tether_angle_rad",
+    "tvc_cmd_y_rad",
+    "tvc_cmd_z_rad",
+    "tvc_pos_y_rad",
+    "tvc_pos_z_rad",
+    "nav_delta_v_mps",
+    "drift_y_m",
+    "drift_z_m",
+    "drift_rate_y_mps",
+    "drift_rate_z_mps",
+    "psi_y_rad",
+    "psi_z_rad",
+    "theta_y_rad",
+    "theta_z_rad",
+    "roll_error_rad",
+    "iip_valid",
+    "iip_lat_rad",
+    "iip_lon_rad",
+    "frames_rejected",
 ];
 
 /// Angle between the tether line and the AVUM's aft axis (-x body), rad.
@@ -48,17 +86,34 @@ impl TelemetryLog {
     pub fn create(path: &Path) -> std::io::Result<Self> {
         let mut out = BufWriter::with_capacity(1 << 16, File::create(path)?);
         writeln!(out, "{}", COLUMNS.join(","))?;
-        Ok(Self { out, line: String::with_capacity(1024) })
+        Ok(Self {
+            out,
+            line: String::with_capacity(1024),
+        })
     }
 
     /// Appends the row of one cycle: the plant state at the cycle start, the fsw's telemetry and
     /// the commands it sent for that cycle.
-    pub fn row(&mut self, world: &World, tm: &FswTelemetry, cmd: &ActuatorFrame, tension_n: f64) -> std::io::Result<()> {
+    pub fn row(
+        &mut self,
+        world: &World,
+        tm: &FswTelemetry,
+        cmd: &ActuatorFrame,
+        tension_n: f64,
+    ) -> std::io::Result<()> {
         use std::fmt::Write as _;
         let y = &world.y;
         let l = &mut self.line;
         l.clear();
-        let _ = write!(l, "{},{},{},{},{}", world.t_s, tm.cycle, tm.mode.name(), tm.events, tm.health);
+        let _ = write!(
+            l,
+            "{},{},{},{},{}",
+            world.t_s,
+            tm.cycle,
+            tm.mode.name(),
+            tm.events,
+            tm.health
+        );
         let mut push = |v: f64| {
             let _ = write!(l, ",{v}");
         };
@@ -79,10 +134,23 @@ impl TelemetryLog {
         push(y[state::TVC_POS]);
         push(y[state::TVC_POS + 1]);
         push(tm.delta_v_mps);
-        tm.drift_m.iter().chain(&tm.drift_rate_mps).for_each(|v| push(*v));
-        tm.attitude_angle_rad.iter().chain(&tm.tether_angle_rad).for_each(|v| push(*v));
+        tm.drift_m
+            .iter()
+            .chain(&tm.drift_rate_mps)
+            .for_each(|v| push(*v));
+        tm.attitude_angle_rad
+            .iter()
+            .chain(&tm.tether_angle_rad)
+            .for_each(|v| push(*v));
         push(tm.roll_error_rad);
-        let _ = write!(l, ",{},{},{},{}", u8::from(tm.iip_valid), tm.iip_lat_rad, tm.iip_lon_rad, tm.frames_rejected);
+        let _ = write!(
+            l,
+            ",{},{},{},{}",
+            u8::from(tm.iip_valid),
+            tm.iip_lat_rad,
+            tm.iip_lon_rad,
+            tm.frames_rejected
+        );
         l.push('\n');
         self.out.write_all(l.as_bytes())?;
         // Hand every row to the kernel: a bench killed mid-run loses nothing already logged.

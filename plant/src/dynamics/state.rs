@@ -72,7 +72,8 @@ impl BodyBlock {
     /// Renormalizes the stored quaternion (after an integration step).
     pub fn normalize_attitude(self, y: &mut StateVector) {
         let o = self.0 + 6;
-        let n = (y[o] * y[o] + y[o + 1] * y[o + 1] + y[o + 2] * y[o + 2] + y[o + 3] * y[o + 3]).sqrt();
+        let n =
+            (y[o] * y[o] + y[o + 1] * y[o + 1] + y[o + 2] * y[o + 2] + y[o + 3] * y[o + 3]).sqrt();
         for v in &mut y[o..o + 4] {
             *v /= n;
         }
@@ -80,7 +81,12 @@ impl BodyBlock {
 }
 
 /// One classical Runge-Kutta step of `dy/dt = f(t, y)` over `h`.
-pub fn rk4_step(f: &impl Fn(f64, &StateVector) -> StateVector, t: f64, y: &StateVector, h: f64) -> StateVector {
+pub fn rk4_step(
+    f: &impl Fn(f64, &StateVector) -> StateVector,
+    t: f64,
+    y: &StateVector,
+    h: f64,
+) -> StateVector {
     let add = |a: &StateVector, k: &StateVector, s: f64| {
         let mut out = *a;
         for (o, ki) in out.iter_mut().zip(k) {

@@ -30,7 +30,8 @@ pub fn tether_force(
     }
     let u = d / len;
     let stretch_rate = u.dot(&(v2_eci_mps - v1_eci_mps));
-    let tension = (model.stiffness_n_per_m * stretch + model.damping_n_s_per_m * stretch_rate).max(0.0);
+    let tension =
+        (model.stiffness_n_per_m * stretch + model.damping_n_s_per_m * stretch_rate).max(0.0);
     (tension * u, tension)
 }
 
@@ -38,13 +39,22 @@ pub fn tether_force(
 mod tests {
     use super::*;
 
-    const MODEL: TetherModel =
-        TetherModel { length_m: 1000.0, stiffness_n_per_m: 2800.0, damping_n_s_per_m: 200.0 };
+    const MODEL: TetherModel = TetherModel {
+        length_m: 1000.0,
+        stiffness_n_per_m: 2800.0,
+        damping_n_s_per_m: 200.0,
+    };
 
     #[test]
     fn slack_tether_carries_no_tension() {
         let z = Vector3::zeros();
-        let (f, t) = tether_force(&MODEL, &z, &z, &Vector3::new(999.0, 0.0, 0.0), &Vector3::new(5.0, 0.0, 0.0));
+        let (f, t) = tether_force(
+            &MODEL,
+            &z,
+            &z,
+            &Vector3::new(999.0, 0.0, 0.0),
+            &Vector3::new(5.0, 0.0, 0.0),
+        );
         assert_eq!((f, t), (Vector3::zeros(), 0.0));
     }
 
@@ -59,7 +69,13 @@ mod tests {
     #[test]
     fn compressing_fast_cannot_push() {
         let z = Vector3::zeros();
-        let (_, t) = tether_force(&MODEL, &z, &z, &Vector3::new(1000.1, 0.0, 0.0), &Vector3::new(-10.0, 0.0, 0.0));
+        let (_, t) = tether_force(
+            &MODEL,
+            &z,
+            &z,
+            &Vector3::new(1000.1, 0.0, 0.0),
+            &Vector3::new(-10.0, 0.0, 0.0),
+        );
         assert_eq!(t, 0.0);
     }
 }

@@ -120,11 +120,17 @@ impl World {
         let point = |b: BodyBlock, r_body: Vector3<f64>| {
             let q = b.q_eci_from_body(y);
             let w = b.rate_body_rad_s(y);
-            (b.pos_eci_m(y) + q * r_body, b.vel_eci_mps(y) + q * w.cross(&r_body))
+            (
+                b.pos_eci_m(y) + q * r_body,
+                b.vel_eci_mps(y) + q * w.cross(&r_body),
+            )
         };
         [
             point(AVUM, Vector3::new(-self.params.pivot_arm_m, 0.0, 0.0)),
-            point(DEBRIS, Vector3::new(self.params.debris_attach_arm_m, 0.0, 0.0)),
+            point(
+                DEBRIS,
+                Vector3::new(self.params.debris_attach_arm_m, 0.0, 0.0),
+            ),
         ]
     }
 
@@ -162,7 +168,11 @@ impl World {
             -f / p.engine_tail_off_s
         };
         let thrust = p.thrust_n * f.clamp(0.0, 1.0);
-        d[state::MASS] = if self.propellant_left(y) { -thrust / (p.isp_s * G0_MPS2) } else { 0.0 };
+        d[state::MASS] = if self.propellant_left(y) {
+            -thrust / (p.isp_s * G0_MPS2)
+        } else {
+            0.0
+        };
 
         // TVC: second-order actuator on the (position-limited) command.
         for ch in 0..2 {
@@ -206,10 +216,18 @@ impl World {
         let nongrav_d = -tether_on_avum / p.debris_mass_kg;
 
         set_vec3(&mut d, AVUM.0, &AVUM.vel_eci_mps(y));
-        set_vec3(&mut d, AVUM.0 + 3, &(p.gravity.accel_eci_mps2(&r_a) + nongrav_a));
+        set_vec3(
+            &mut d,
+            AVUM.0 + 3,
+            &(p.gravity.accel_eci_mps2(&r_a) + nongrav_a),
+        );
         set_vec3(&mut d, AVUM.0 + 10, &euler(&inertia_a, &w_a, &torque_a));
         set_vec3(&mut d, DEBRIS.0, &DEBRIS.vel_eci_mps(y));
-        set_vec3(&mut d, DEBRIS.0 + 3, &(p.gravity.accel_eci_mps2(&r_d) + nongrav_d));
+        set_vec3(
+            &mut d,
+            DEBRIS.0 + 3,
+            &(p.gravity.accel_eci_mps2(&r_d) + nongrav_d),
+        );
         set_vec3(&mut d, DEBRIS.0 + 10, &euler(&inertia_d, &w_d, &torque_d));
         quat_derivative(y, AVUM, &mut d);
         quat_derivative(y, DEBRIS, &mut d);
@@ -219,7 +237,12 @@ impl World {
 
     /// Advances by `dt_s` with `cmd` held, RACS thruster `i` firing for the first
     /// `racs_on_time_s[i]` of the interval; steps are split at every pulse edge.
-    pub fn advance(&mut self, dt_s: f64, cmd: &HeldCommands, racs_on_time_s: &[f64; RACS_THRUSTERS]) {
+    pub fn advance(
+        &mut self,
+        dt_s: f64,
+        cmd: &HeldCommands,
+        racs_on_time_s: &[f64; RACS_THRUSTERS],
+    ) {
         let mut edges: [f64; RACS_THRUSTERS + 1] = [dt_s; RACS_THRUSTERS + 1];
         for (e, &on) in edges.iter_mut().zip(racs_on_time_s) {
             *e = on.clamp(0.0, dt_s);
@@ -297,9 +320,27 @@ impl World {
     /// A world at t = 0 with both bodies as given, engine off, TVC centred.
     pub fn new(params: PlantParams, avum: BodyInit, debris: BodyInit, max_step_s: f64) -> Self {
         let mut y = [0.0; N];
-        AVUM.set(&mut y, &avum.pos_eci_m, &avum.vel_eci_mps, &avum.q_eci_from_body, &avum.rate_body_rad_s);
-        DEBRIS.set(&mut y, &debris.pos_eci_m, &debris.vel_eci_mps, &debris.q_eci_from_body, &debris.rate_body_rad_s);
+        AVUM.set(
+            &mut y,
+            &avum.pos_eci_m,
+            &avum.vel_eci_mps,
+            &avum.q_eci_from_body,
+            &avum.rate_body_rad_s,
+        );
+        DEBRIS.set(
+            &mut y,
+            &debris.pos_eci_m,
+            &debris.vel_eci_mps,
+            &debris.q_eci_from_body,
+            &debris.rate_body_rad_s,
+        );
         y[state::MASS] = params.avum_mass_kg;
-        Self { params, t_s: 0.0, y, tether_cut: false, max_step_s }
+        Self {
+            params,
+            t_s: 0.0,
+            y,
+            tether_cut: false,
+            max_step_s,
+        }
     }
 }

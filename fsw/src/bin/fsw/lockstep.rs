@@ -1,0 +1,171 @@
+//! The serving loop: boot, parameter upload, then one core cycle per sensor frame of the bench
+//! (lockstep), until shutdown; a real-time start hands over to [`crate::realtime`].
+
+use std::time::{Duration, Instant};
+
+use fsw::{FlightProgram, SensorInput};
+use interfaces::frame::{self, peek_header};
+use interfaces::host::monotonic_ns;
+use interfaces::ipc::Link;
+use interfaces::{ControlMessage, FrameKind, ParamAck, ParamTable, SensorFrame, SequenceGate};
+
+use crate::Cli;
+use crate::host_ports::HostPorts;
+
+/// Longest silence of the bench, once in contact, before the fsw gives up.
+pub const PEER_TIMEOUT: Duration = Duration::from_millis(1500);
+/// Period of the boot message until the bench answers.
+const BOOT_REPEAT: Duration = Duration::from_millis(300);
+
+/// What the loop learnt from one frame.
+pub enum Received {
+    /// A sensor frame (or a rejected one) for the next cycle, with its sim time, ns.
+    Sensor(SensorInput, u64),
+    /// The parameter table.
+    Params(ParamTable),
+    /// A control message.
+    Control(ControlMessage),
+    /// Nothing usable (counted by the core as a rejected input when it was a sensor frame).
+    Ignored,
+}
+
+/// Decodes one frame from the bench, applying the sequence gate.
+pub fn classify(bytes: &[u8], gate: &mut SequenceGate) -> Received {
+    let Ok((header, _, _)) = peek_header(bytes) else {
+        // Damaged beyond its header: most likely a sensor frame, the bench's steady traffic.
+        return Received::Sensor(SensorInput::Rejected, 0);
+    };
+    let fresh = gate.accept(header.sequence);
+    match header.kind {
+        FrameKind::Sensor => match frame::decode::<SensorFrame>(bytes) {
+            Ok((h, s)) if fresh => Received::Sensor(SensorInput::Fresh(s), h.sim_time_ns),
+            _ => Received::Sensor(SensorInput::Rejected, header.sim_time_ns),
+        },
+        FrameKind::ParamUpload => match frame::decode::<ParamTable>(bytes) {
+            Ok((_, t)) if fresh => Received::Params(t),
+            _ => Received::Ignored,
+        },
+        FrameKind::Control => match frame::decode::<ControlMessage>(bytes) {
+            Ok((_, c)) if fresh => Received::Control(c),
+            _ => Received::Ignored,
+        },
+        _ => Received::Ignored,
+    }
+}
+
+/// Runs one core cycle on `input` and sends its commands and telemetry, stamped with timing.
+pub fn cycle_and_send(
+    program: &mut FlightProgram,
+    link: &mut Link,
+    input: SensorInput,
+    sim_time_ns: u64,
+    stamp: impl FnOnce(&mut interfaces::FswTelemetry),
+) -> Result<(), String> {
+    let mut ports = HostPorts::with_input(input);
+    let t0 = monotonic_ns();
+    program.run_cycle(&mut ports);
+    let compute_ns = monotonic_ns().saturating_sub(t0);
+    if let Some(cmd) = ports.command {
+        link.send(&cmd, sim_time_ns).map_err(|e| e.to_string())?;
+    }
+    if let Some(mut tm) = ports.telemetry {
+        tm.compute_time_ns = u32::try_from(compute_ns).unwrap_or(u32::MAX);
+        stamp(&mut tm);
+        link.send(&tm, sim_time_ns).map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// Serves the bench until shutdown.
+pub fn serve(mut link: Link, cli: &Cli) -> Result<(), String> {
+    let mut program = FlightProgram::new();
+    let mut gate = SequenceGate::default();
+    let mut last_heard: Option<Instant> = None;
+    let started = Instant::now();
+    let mut last_boot: Option<Instant> = None;
+    let pid = std::process::id();
+    let mut minor_cycle_ns = 0u64;
+    loop {
+        if last_heard.is_none() && last_boot.is_none_or(|t| t.elapsed() >= BOOT_REPEAT) {
+            link.send(&ControlMessage::Booted { pid }, 0)
+                .map_err(|e| e.to_string())?;
+            last_boot = Some(Instant::now());
+        }
+        let mut got_any = false;
+        while let Some(received) = link
+            .receive(|b| classify(b, &mut gate))
+            .map_err(|e| e.to_string())?
+        {
+            got_any = true;
+            last_heard = Some(Instant::now());
+            match received {
+                Received::Params(table) => {
+                    let refusal = program.load_params(&table).err();
+                    if refusal.is_none() {
+                        minor_cycle_ns = (table.minor_cycle_s * 1e9).round() as u64;
+                    }
+                    let ack = ParamAck {
+                        expected_version: ParamTable::VERSION,
+                        refusal,
+                    };
+                    link.send(&ack, 0).map_err(|e| e.to_string())?;
+                }
+                Received::Sensor(input, sim_ns) => {
+                    cycle_and_send(&mut program, &mut link, input, sim_ns, |_| ())?
+                }
+                Received::Control(ControlMessage::Shutdown) => {
+                    let _ = link.send(
+                        &ControlMessage::Goodbye {
+                            last_cycle: program.cycle(),
+                        },
+                        0,
+                    );
+                    return Ok(());
+                }
+                Received::Control(ControlMessage::StartRealtime {
+                    epoch_monotonic_ns,
+                    fsw_offset_ns,
+                    cycles,
+                }) if minor_cycle_ns > 0 => {
+                    return crate::realtime::run(
+                        program,
+                        link,
+                        gate,
+                        crate::realtime::Schedule {
+                            epoch_ns: epoch_monotonic_ns,
+                            period_ns: minor_cycle_ns,
+                            offset_ns: fsw_offset_ns,
+                            cycles,
+                        },
+                    );
+                }
+                Received::Control(_) | Received::Ignored => {}
+            }
+        }
+        if got_any {
+            continue;
+        }
+        match last_heard {
+            Some(t) if t.elapsed() > PEER_TIMEOUT => {
+                return Err(format!(
+                    "bench (plant) stopped answering: no frame for {:.1} s after cycle {}",
+                    PEER_TIMEOUT.as_secs_f64(),
+                    program.cycle()
+                ));
+            }
+            None if started.elapsed().as_secs_f64() > cli.wait_bench_s => {
+                return Err(format!(
+                    "no bench answered within {:.0} s on run {}",
+                    cli.wait_bench_s, cli.run_id
+                ));
+            }
+            _ => {}
+        }
+        if cli.spin {
+            std::hint::spin_loop();
+        } else {
+            link.wait(Duration::from_millis(50))
+                .map_err(|e| e.to_string())?;
+        }
+    }
+}

@@ -1,0 +1,116 @@
+//! Real-time pacing: the fsw wakes on its own absolute deadlines, takes the newest sensor frame
+//! (stale or missing ones counted, never waited for) and measures lateness, compute time and
+//! frame age every cycle (DESIGN §2, STYLE 7-8).
+
+use fsw::{FlightProgram, SensorInput};
+use interfaces::SequenceGate;
+use interfaces::host::{enter_realtime, monotonic_ns, sleep_until_ns};
+use interfaces::ipc::Link;
+use interfaces::{ControlMessage, SensorFrame};
+
+use crate::lockstep::{PEER_TIMEOUT, Received, classify, cycle_and_send};
+
+/// Final busy-wait before each deadline, ns (DESIGN §9: cuts p99 lateness to the µs range).
+const SPIN_NS: u64 = 500_000;
+
+/// The cycle schedule sent by the bench.
+pub struct Schedule {
+    /// CLOCK_MONOTONIC of cycle 0, ns.
+    pub epoch_ns: u64,
+    /// Minor cycle period, ns.
+    pub period_ns: u64,
+    /// Wake-up offset after each cycle start, ns.
+    pub offset_ns: u64,
+    /// Cycles to run.
+    pub cycles: u32,
+}
+
+/// Runs `schedule.cycles` paced cycles, then waits for the shutdown.
+pub fn run(
+    mut program: FlightProgram,
+    mut link: Link,
+    mut gate: SequenceGate,
+    schedule: Schedule,
+) -> Result<(), String> {
+    for w in enter_realtime(60) {
+        eprintln!("fsw: {w}");
+    }
+    let period_ns = schedule.period_ns;
+    let mut overruns = 0u32;
+    let mut last_frame_ns = monotonic_ns();
+    for k in 0..schedule.cycles {
+        let deadline = schedule.epoch_ns + u64::from(k) * period_ns + schedule.offset_ns;
+        let lateness_ns = sleep_until_ns(deadline, SPIN_NS);
+        let mut newest: Option<(SensorFrame, u64)> = None;
+        let mut rejected = false;
+        while let Some(received) = link
+            .receive(|b| classify(b, &mut gate))
+            .map_err(|e| e.to_string())?
+        {
+            match received {
+                Received::Sensor(SensorInput::Fresh(s), sim_ns) => newest = Some((s, sim_ns)),
+                Received::Sensor(_, _) => rejected = true,
+                Received::Control(ControlMessage::Shutdown) => {
+                    let _ = link.send(
+                        &ControlMessage::Goodbye {
+                            last_cycle: program.cycle(),
+                        },
+                        0,
+                    );
+                    return Ok(());
+                }
+                _ => {}
+            }
+        }
+        let now = monotonic_ns();
+        let (input, sim_ns, frame_age_ns) = match newest {
+            Some((s, sim_ns)) => {
+                last_frame_ns = now;
+                (
+                    SensorInput::Fresh(s),
+                    sim_ns,
+                    now.saturating_sub(schedule.epoch_ns + sim_ns),
+                )
+            }
+            None if rejected => (SensorInput::Rejected, 0, 0),
+            None => (SensorInput::Missing, 0, 0),
+        };
+        if now.saturating_sub(last_frame_ns) > PEER_TIMEOUT.as_nanos() as u64 {
+            return Err(format!(
+                "bench (plant) stopped answering: no sensor frame for {:.1} s after cycle {}",
+                PEER_TIMEOUT.as_secs_f64(),
+                program.cycle()
+            ));
+        }
+        let next_deadline = deadline + period_ns;
+        cycle_and_send(&mut program, &mut link, input, sim_ns, |tm| {
+            if monotonic_ns() > next_deadline {
+                overruns += 1;
+            }
+            tm.wake_lateness_ns = u32::try_from(lateness_ns).unwrap_or(u32::MAX);
+            tm.frame_age_ns = u32::try_from(frame_age_ns).unwrap_or(u32::MAX);
+            tm.overruns = overruns;
+        })?;
+    }
+    // Wait for the bench's shutdown.
+    let until = monotonic_ns() + 2 * PEER_TIMEOUT.as_nanos() as u64;
+    while monotonic_ns() < until {
+        while let Some(received) = link
+            .receive(|b| classify(b, &mut gate))
+            .map_err(|e| e.to_string())?
+        {
+            if let Received::Control(ControlMessage::Shutdown) = received {
+                let _ = link.send(
+                    &ControlMessage::Goodbye {
+                        last_cycle: program.cycle(),
+                    },
+                    0,
+                );
+                return Ok(());
+            }
+        }
+        link.wait(std::time::Duration::from_millis(20))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
