@@ -96,6 +96,8 @@ pub struct Link {
     listener: Listener<ipc::Service>,
     sequence: u32,
     scratch: [u8; WIRE_CAPACITY],
+    last_len: usize,
+    notify: bool,
 }
 
 impl Link {
@@ -181,7 +183,21 @@ impl Link {
             listener,
             sequence: 0,
             scratch: [0; WIRE_CAPACITY],
+            last_len: 0,
+            notify: true,
         })
+    }
+
+    /// Stops waking the peer on each send: for peers that both busy-poll (`--spin`), where the
+    /// event is a wasted system call.
+    pub fn without_wakeups(mut self) -> Self {
+        self.notify = false;
+        self
+    }
+
+    /// The bytes of the last frame sent (for recording a run).
+    pub fn last_sent(&self) -> &[u8] {
+        self.scratch.get(..self.last_len).unwrap_or(&[])
     }
 
     /// Encodes and sends `payload` stamped with `sim_time_ns`, then wakes the peer.
@@ -205,7 +221,10 @@ impl Link {
         wire.len = u32::try_from(len).unwrap_or(0);
         wire.bytes[..len].copy_from_slice(&self.scratch[..len]);
         sample.send().map_err(|e| err("send", e))?;
-        self.notifier.notify().map_err(|e| err("notify", e))?;
+        self.last_len = len;
+        if self.notify {
+            self.notifier.notify().map_err(|e| err("notify", e))?;
+        }
         Ok(())
     }
 

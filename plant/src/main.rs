@@ -49,6 +49,9 @@ enum Command {
         /// Pin processes to CPUs (lockstep: both on CPU 0; real time: bench 0, fsw 1).
         #[arg(long)]
         pin: bool,
+        /// Record the frames sent to the fsw (parameter table, sensor frames) into FILE.
+        #[arg(long, value_name = "FILE")]
+        record: Option<PathBuf>,
     },
 }
 
@@ -66,6 +69,7 @@ fn main() -> ExitCode {
             fsw,
             spin,
             pin,
+            record,
         } => {
             let opts = RunOptions {
                 scenario,
@@ -78,6 +82,7 @@ fn main() -> ExitCode {
                 fsw_exe: fsw,
                 spin,
                 pin,
+                record,
             };
             match run(&opts) {
                 Ok(result) => {

@@ -47,6 +47,7 @@ pub struct BenchLink {
     pub rejected: u32,
     /// Busy-poll instead of blocking waits.
     pub spin: bool,
+    recorder: Option<std::io::BufWriter<std::fs::File>>,
 }
 
 fn decode_as<T: Frame>(
@@ -70,17 +71,52 @@ fn decode_incoming(bytes: &[u8]) -> Result<(u32, Incoming), DecodeError> {
 impl BenchLink {
     /// Opens the bench side of run `run_id`.
     pub fn open(run_id: &str, spin: bool) -> Result<Self, LinkFault> {
+        let link = Link::open(run_id, Side::Bench)?;
+        let link = if spin { link.without_wakeups() } else { link };
         Ok(Self {
-            link: Link::open(run_id, Side::Bench)?,
+            link,
             gate: SequenceGate::default(),
             rejected: 0,
             spin,
+            recorder: None,
         })
+    }
+
+    /// Records every frame sent to the fsw into `path`: each frame as a little-endian `u16`
+    /// length followed by its bytes, exactly as carried over the link.
+    pub fn record_to(&mut self, path: &std::path::Path) -> Result<(), LinkFault> {
+        let file = std::fs::File::create(path).map_err(|e| {
+            LinkFault(format!(
+                "cannot create the recording {}: {e}",
+                path.display()
+            ))
+        })?;
+        self.recorder = Some(std::io::BufWriter::new(file));
+        Ok(())
     }
 
     /// Sends a frame.
     pub fn send<T: Frame>(&mut self, payload: &T, sim_time_ns: u64) -> Result<(), LinkFault> {
-        Ok(self.link.send(payload, sim_time_ns)?)
+        self.link.send(payload, sim_time_ns)?;
+        if let Some(rec) = &mut self.recorder {
+            use std::io::Write;
+            let bytes = self.link.last_sent();
+            let len = u16::try_from(bytes.len()).unwrap_or(0).to_le_bytes();
+            rec.write_all(&len)
+                .and_then(|()| rec.write_all(bytes))
+                .map_err(|e| LinkFault(format!("writing the recording: {e}")))?;
+        }
+        Ok(())
+    }
+
+    /// Flushes the recording, if any.
+    pub fn finish_recording(&mut self) -> Result<(), LinkFault> {
+        if let Some(rec) = &mut self.recorder {
+            use std::io::Write;
+            rec.flush()
+                .map_err(|e| LinkFault(format!("writing the recording: {e}")))?;
+        }
+        Ok(())
     }
 
     /// The next good frame already received, if any; bad ones are counted and skipped.

@@ -43,6 +43,8 @@ pub struct RunOptions {
     pub spin: bool,
     /// Pin the bench to CPU 0 and the fsw to CPU 1 (real time) or both to CPU 0 (lockstep).
     pub pin: bool,
+    /// Record every frame sent to the fsw into this file (replay input for the firmware).
+    pub record: Option<PathBuf>,
 }
 
 /// A run that could not complete, with the exit code to return.
@@ -422,7 +424,15 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
     if opts.pin {
         pin_to_cpu(0).map_err(fail(2))?;
     }
-    let link = BenchLink::open(&run_id, opts.spin).map_err(|e| fail(3)(e.0))?;
+    if opts.spin && opts.pin && !opts.realtime {
+        return Err(fail(2)(
+            "--spin with --pin would make both processes spin on one CPU: choose one".into(),
+        ));
+    }
+    let mut link = BenchLink::open(&run_id, opts.spin).map_err(|e| fail(3)(e.0))?;
+    if let Some(path) = &opts.record {
+        link.record_to(path).map_err(|e| fail(5)(e.0))?;
+    }
     let fsw = if opts.attach {
         eprintln!(
             "plant: waiting for a flight program: start `fsw --run-id {run_id}` in another terminal"
@@ -506,6 +516,11 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
         );
     }
     let fsw_exit = bench.fsw.finish(Duration::from_secs(2));
+    bench
+        .log
+        .flush()
+        .map_err(|e| fail(5)(format!("writing telemetry.csv: {e}")))?;
+    bench.link.finish_recording().map_err(|e| fail(5)(e.0))?;
     let wall_time_s = started.elapsed().as_secs_f64();
 
     let (outcome, fault) = match &flown {

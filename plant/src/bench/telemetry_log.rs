@@ -152,8 +152,11 @@ impl TelemetryLog {
             tm.frames_rejected
         );
         l.push('\n');
-        self.out.write_all(l.as_bytes())?;
-        // Hand every row to the kernel: a bench killed mid-run loses nothing already logged.
+        self.out.write_all(l.as_bytes())
+    }
+
+    /// Hands every row written so far to the kernel (on a fault, and at the end).
+    pub fn flush(&mut self) -> std::io::Result<()> {
         self.out.flush()
     }
 }

@@ -41,6 +41,7 @@ fn main() -> ExitCode {
         eprintln!("fsw: warning: {e}");
     }
     let link = match Link::open(&cli.run_id, Side::Fsw) {
+        Ok(l) if cli.spin => l.without_wakeups(),
         Ok(l) => l,
         Err(e) => {
             eprintln!("fsw: cannot open the link of run {}: {e}", cli.run_id);
