@@ -53,11 +53,77 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         record: Option<PathBuf>,
     },
+    /// Linear model, LQR design, poles and Nichols plots of a scenario (§6.2-§7.1).
+    Analyze {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Write the report as JSON into FILE.
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+        /// Write the Nichols plots (PNG and SVG) into DIR.
+        #[arg(long, value_name = "DIR")]
+        plot: Option<PathBuf>,
+        /// Write the designed gain into the scenario's `fsw.tvc_gain_paper`.
+        #[arg(long)]
+        write_gains: bool,
+    },
+}
+
+fn analyze(
+    path: &std::path::Path,
+    json: Option<PathBuf>,
+    plot: Option<PathBuf>,
+    write_gains: bool,
+) -> ExitCode {
+    let result = (|| -> Result<(), String> {
+        let scenario = plant::scenario::Scenario::load(path).map_err(|e| e.to_string())?;
+        let params = plant::design::planar_params(&scenario);
+        let weights = plant::design::lqr_weights(&scenario);
+        let report = plant::analysis::analyze(&params, &weights, scenario.baseline_gain_vector())
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        print!("{}", plant::analysis::format_report(&report));
+        let flight = plant::design::flight_gain(&report.lqr_gain);
+        println!("flight gain (alpha entries zeroed, not measured): {flight:?}");
+        if let Some(file) = json {
+            let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
+            std::fs::write(&file, text + "\n").map_err(|e| format!("{}: {e}", file.display()))?;
+            println!("report written to {}", file.display());
+        }
+        if let Some(dir) = plot {
+            std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            for p in plant::analysis::write_plots(&report, &dir).map_err(|e| e.to_string())? {
+                println!("plot written to {}", p.display());
+            }
+        }
+        if write_gains {
+            plant::design::write_gain_into_scenario(path, &flight)?;
+            println!(
+                "fsw.tvc_gain_paper of {} now holds the designed gain",
+                path.display()
+            );
+        } else if let Some(m) = plant::design::gain_mismatch(&scenario) {
+            println!("note: {m}");
+        }
+        Ok(())
+    })();
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("plant analyze: {e}");
+            ExitCode::from(2)
+        }
+    }
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Command::Analyze {
+            scenario,
+            json,
+            plot,
+            write_gains,
+        } => analyze(&scenario, json, plot, write_gains),
         Command::Run {
             scenario,
             out,

@@ -115,6 +115,10 @@ pub struct Summary {
     pub wall_time_s: f64,
     /// Simulated time over wall time.
     pub sim_to_wall_ratio: f64,
+    /// Whether `fsw.tvc_gain_paper` is the gain the scenario's analysis designs.
+    pub gains_match_analysis: bool,
+    /// Why not, when they do not match.
+    pub gain_mismatch: Option<String>,
     /// Cycle timing.
     pub timing: Timing,
 }
@@ -411,6 +415,10 @@ enum EndReason {
 pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
     let scenario = Scenario::load(&opts.scenario).map_err(|e| fail(2)(e.to_string()))?;
     let table = scenario.param_table();
+    let gain_mismatch = crate::design::gain_mismatch(&scenario);
+    if let Some(m) = &gain_mismatch {
+        eprintln!("plant: warning: {m}");
+    }
     let out_dir = opts.out_dir.clone().unwrap_or_else(default_out_dir);
     std::fs::create_dir_all(&out_dir)
         .map_err(|e| fail(5)(format!("cannot create {}: {e}", out_dir.display())))?;
@@ -564,6 +572,8 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
         plant_pid: std::process::id(),
         wall_time_s,
         sim_to_wall_ratio: bench.world.t_s / wall_time_s.max(1e-9),
+        gains_match_analysis: gain_mismatch.is_none(),
+        gain_mismatch,
         timing: judge.timing(opts.realtime, bench.stale_frames_rt),
     };
     let json = serde_json::to_string_pretty(&summary).map_err(|e| fail(5)(e.to_string()))?;
