@@ -132,7 +132,7 @@ impl BenchLink {
         }
     }
 
-    /// Waits for the first frame `pick` accepts, handing the others to `other`; fails when the
+    /// Waits for the first frame `pick` turns into a value (others are dropped); fails when the
     /// fsw dies or stays silent for `timeout`. `what` and `cycle` go into the message.
     pub fn await_frame<T>(
         &mut self,
@@ -140,17 +140,14 @@ impl BenchLink {
         timeout: Duration,
         what: &str,
         cycle: Option<u32>,
-        mut pick: impl FnMut(Incoming) -> Result<Option<T>, Incoming>,
-        mut other: impl FnMut(Incoming),
+        mut pick: impl FnMut(Incoming) -> Option<T>,
     ) -> Result<T, LinkFault> {
         let start = Instant::now();
         let mut last_liveness = start;
         loop {
             while let Some(incoming) = self.try_next()? {
-                match pick(incoming) {
-                    Ok(Some(v)) => return Ok(v),
-                    Ok(None) => {}
-                    Err(rest) => other(rest),
+                if let Some(v) = pick(incoming) {
+                    return Ok(v);
                 }
             }
             let now = Instant::now();

@@ -237,10 +237,9 @@ impl Bench {
             "boot message",
             None,
             |m| match m {
-                Incoming::Control(ControlMessage::Booted { pid }) => Ok(Some(pid)),
-                other => Err(other),
+                Incoming::Control(ControlMessage::Booted { pid }) => Some(pid),
+                _ => None,
             },
-            |_| (),
         )?;
         if let FswProcess::Attached { pid } = &mut self.fsw {
             *pid = Some(booted);
@@ -252,10 +251,9 @@ impl Bench {
             "parameter acknowledgement",
             None,
             |m| match m {
-                Incoming::Ack(a) => Ok(Some(a)),
-                other => Err(other),
+                Incoming::Ack(a) => Some(a),
+                _ => None,
             },
-            |_| (),
         )?;
         if let Some(refusal) = ack.refusal {
             return Err(LinkFault(format!(
@@ -280,14 +278,13 @@ impl Bench {
                 "actuator frame",
                 Some(k),
                 |m| match m {
-                    Incoming::Actuator(a) if a.cycle == k => Ok(Some(a)),
+                    Incoming::Actuator(a) if a.cycle == k => Some(a),
                     Incoming::Telemetry(t) if t.cycle == k => {
                         telemetry = Some(t);
-                        Ok(None)
+                        None
                     }
-                    other => Err(other),
+                    _ => None,
                 },
-                |_| (),
             )?;
             let tm = match telemetry {
                 Some(t) => t,
@@ -297,10 +294,9 @@ impl Bench {
                     "telemetry frame",
                     Some(k),
                     |m| match m {
-                        Incoming::Telemetry(t) if t.cycle == k => Ok(Some(t)),
-                        other => Err(other),
+                        Incoming::Telemetry(t) if t.cycle == k => Some(t),
+                        _ => None,
                     },
-                    |_| (),
                 )?,
             };
             self.log_cycle(&sensor, &tm, &cmd)
@@ -517,10 +513,9 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
             "goodbye",
             None,
             |m| match m {
-                Incoming::Control(ControlMessage::Goodbye { .. }) => Ok(Some(())),
-                other => Err(other),
+                Incoming::Control(ControlMessage::Goodbye { .. }) => Some(()),
+                _ => None,
             },
-            |_| (),
         );
     }
     let fsw_exit = bench.fsw.finish(Duration::from_secs(2));
@@ -580,10 +575,14 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
     std::fs::write(out_dir.join("summary.json"), json + "\n")
         .map_err(|e| fail(5)(format!("cannot write summary.json: {e}")))?;
     if let Some(f) = fault {
-        let mut message = format!(
-            "plant: {f}; telemetry up to that cycle is in {}",
-            out_dir.display()
-        );
+        let mut message = if refused {
+            format!("plant: {f}")
+        } else {
+            format!(
+                "plant: {f}; telemetry up to that cycle is in {}",
+                out_dir.display()
+            )
+        };
         if let Some(exit) = fsw_exit.filter(|_| !refused) {
             message.push_str(&format!(" (fsw {exit})"));
         }
