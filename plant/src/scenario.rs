@@ -565,3 +565,46 @@ impl Scenario {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn nominal_text() -> String {
+        std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../config/nominal.toml"
+        ))
+        .expect("nominal")
+    }
+
+    #[test]
+    fn nominal_scenario_loads_and_its_table_passes_the_flight_check() {
+        let s = Scenario::parse(&nominal_text(), Path::new("nominal.toml")).expect("valid");
+        assert_eq!(s.param_table().check(), Ok(()));
+        // Axial damping of 5 % on the reduced mass: c = 2 zeta sqrt(k m_red) = 211.7 N s/m.
+        let c = s.plant_params().tether.damping_n_s_per_m;
+        assert!((c - 0.1 * (2800.0f64 * 1600.0).sqrt()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn missing_key_is_named() {
+        let text = nominal_text().replace("isp_s = 315.0\n", "");
+        let e = Scenario::parse(&text, Path::new("x.toml")).expect_err("refused");
+        assert!(e.to_string().contains("missing field `isp_s`"), "{e}");
+    }
+
+    #[test]
+    fn cross_section_rule_names_both_keys() {
+        let text = nominal_text().replace(
+            "integrator_max_step_s = 0.005",
+            "integrator_max_step_s = 0.05",
+        );
+        let e = Scenario::parse(&text, Path::new("x.toml")).expect_err("refused");
+        assert!(
+            e.to_string()
+                .contains("run.integrator_max_step_s = 0.05: out of range, allowed [0.0001, 0.02]"),
+            "{e}"
+        );
+    }
+}

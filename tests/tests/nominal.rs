@@ -5,7 +5,7 @@ use system_tests::{
 };
 
 #[test]
-fn nominal_run_reaches_cut_off_taut_and_held_and_repeats_byte_for_byte() {
+fn nominal_runs_reach_cut_off_taut_and_held_and_two_at_once_log_identical_bytes() {
     let dir = scratch("nominal");
     let scenario = workspace_root().join("config/nominal.toml");
     let (a, b) = (dir.join("a"), dir.join("b"));

@@ -55,12 +55,14 @@ mod tests {
     use super::*;
 
     #[test]
-    fn j2_is_a_small_correction_that_pulls_toward_the_equator() {
+    fn j2_weakens_gravity_over_the_pole() {
         let g = GravityModel { j2: true };
         let at_pole = g.accel_eci_mps2(&Vector3::new(0.0, 0.0, 7.0e6));
         let central = MU_M3_S2 / 49.0e12;
-        // At the pole J2 adds 3 J2 (Re/r)^2 of central gravity: 1.5e-3 relative at 7000 km.
-        let expected = central * (1.0 + 3.0 * J2 * (RE_M / 7.0e6).powi(2));
+        // Radial part of -grad U, U = -mu/r [1 - J2 (Re/r)^2 P2(sin lat)]: g_r = -mu/r^2 [1 - 3/2 J2
+        // (Re/r)^2 (3 sin^2(lat) - 1)];
+        // over the pole J2 removes 3 J2 (Re/r)^2 of central gravity, 2.7e-3 relative at 7000 km.
+        let expected = central * (1.0 - 3.0 * J2 * (RE_M / 7.0e6).powi(2));
         assert!((at_pole.z.abs() - expected).abs() < 1e-12 * expected);
     }
 }
