@@ -16,7 +16,9 @@
 //! - [`guidance`]: the guidance-cycle outputs;
 //! - [`flight_manager`]: the mode machine;
 //! - [`control`]: TVC law (§4.4) and RACS laws with PWM (§4.5);
-//! - [`ports`]: the traits through which the core reaches its hardware.
+//! - [`ports`]: the traits through which the core reaches its hardware;
+//! - [`uplink`]: how a frame from the bench is decoded and gated before the core sees it;
+//! - [`replay`]: a recorded uplink run through the core (host replay and firmware alike).
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
@@ -32,7 +34,9 @@ pub mod navigation;
 pub mod params;
 pub mod ports;
 pub mod reference;
+pub mod replay;
 pub mod schedule;
+pub mod uplink;
 
 #[cfg(test)]
 mod test_support;

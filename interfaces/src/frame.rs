@@ -242,6 +242,11 @@ pub struct SequenceGate {
 }
 
 impl SequenceGate {
+    /// A gate that has accepted nothing yet.
+    pub const fn new() -> Self {
+        Self { last: None }
+    }
+
     /// Accepts `sequence` only if it is newer than the last one accepted.
     pub fn accept(&mut self, sequence: u32) -> bool {
         match self.last {

@@ -17,6 +17,7 @@ pub mod host;
 #[cfg(feature = "ipc")]
 pub mod ipc;
 pub mod params;
+pub mod record;
 pub mod sensor;
 pub mod telemetry;
 

@@ -3,11 +3,11 @@
 
 use std::time::{Duration, Instant};
 
+pub use fsw::uplink::{Received, classify};
 use fsw::{FlightProgram, SensorInput};
-use interfaces::frame::{self, peek_header};
 use interfaces::host::monotonic_ns;
 use interfaces::ipc::Link;
-use interfaces::{ControlMessage, FrameKind, ParamAck, ParamTable, SensorFrame, SequenceGate};
+use interfaces::{ControlMessage, ParamAck, ParamTable, SequenceGate};
 
 use crate::Cli;
 use crate::host_ports::HostPorts;
@@ -16,42 +16,6 @@ use crate::host_ports::HostPorts;
 pub const PEER_TIMEOUT: Duration = Duration::from_millis(1500);
 /// Period of the boot message until the bench answers.
 const BOOT_REPEAT: Duration = Duration::from_millis(300);
-
-/// What the loop learnt from one frame.
-pub enum Received {
-    /// A sensor frame (or a rejected one) for the next cycle, with its sim time, ns.
-    Sensor(SensorInput, u64),
-    /// The parameter table.
-    Params(ParamTable),
-    /// A control message.
-    Control(ControlMessage),
-    /// Nothing usable (counted by the core as a rejected input when it was a sensor frame).
-    Ignored,
-}
-
-/// Decodes one frame from the bench, applying the sequence gate.
-pub fn classify(bytes: &[u8], gate: &mut SequenceGate) -> Received {
-    let Ok((header, _, _)) = peek_header(bytes) else {
-        // Damaged beyond its header: most likely a sensor frame, the bench's steady traffic.
-        return Received::Sensor(SensorInput::Rejected, 0);
-    };
-    let fresh = gate.accept(header.sequence);
-    match header.kind {
-        FrameKind::Sensor => match frame::decode::<SensorFrame>(bytes) {
-            Ok((h, s)) if fresh => Received::Sensor(SensorInput::Fresh(s), h.sim_time_ns),
-            _ => Received::Sensor(SensorInput::Rejected, header.sim_time_ns),
-        },
-        FrameKind::ParamUpload => match frame::decode::<ParamTable>(bytes) {
-            Ok((_, t)) if fresh => Received::Params(t),
-            _ => Received::Ignored,
-        },
-        FrameKind::Control => match frame::decode::<ControlMessage>(bytes) {
-            Ok((_, c)) if fresh => Received::Control(c),
-            _ => Received::Ignored,
-        },
-        _ => Received::Ignored,
-    }
-}
 
 /// Runs one core cycle on `input` and sends its commands and telemetry, stamped with timing.
 pub fn cycle_and_send(
@@ -77,7 +41,7 @@ pub fn cycle_and_send(
 }
 
 /// Serves the bench until shutdown.
-pub fn serve(mut link: Link, cli: &Cli) -> Result<(), String> {
+pub fn serve(mut link: Link, cli: &Cli, run_id: &str) -> Result<(), String> {
     let mut program = FlightProgram::new();
     let mut gate = SequenceGate::default();
     let mut last_heard: Option<Instant> = None;
@@ -156,7 +120,7 @@ pub fn serve(mut link: Link, cli: &Cli) -> Result<(), String> {
             None if started.elapsed().as_secs_f64() > cli.wait_bench_s => {
                 return Err(format!(
                     "no bench answered within {:.0} s on run {}",
-                    cli.wait_bench_s, cli.run_id
+                    cli.wait_bench_s, run_id
                 ));
             }
             _ => {}

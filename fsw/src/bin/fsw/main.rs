@@ -5,6 +5,7 @@
 mod host_ports;
 mod lockstep;
 mod realtime;
+mod replay;
 
 use std::process::ExitCode;
 
@@ -20,8 +21,8 @@ use interfaces::ipc::{Link, Side};
 )]
 pub struct Cli {
     /// Run id shared with the bench (`plant run` prints it with --attach).
-    #[arg(long)]
-    run_id: String,
+    #[arg(long, required_unless_present = "replay")]
+    run_id: Option<String>,
     /// Busy-poll the link instead of blocking on events.
     #[arg(long)]
     spin: bool,
@@ -31,24 +32,53 @@ pub struct Cli {
     /// Seconds to wait for the first frame of the bench.
     #[arg(long, default_value_t = 60.0)]
     wait_bench_s: f64,
+    /// Replay a recording of the bench's frames (`plant run --record FILE`) through the core,
+    /// without the bench, and write the frames the core answers into --replay-out.
+    #[arg(
+        long,
+        value_name = "FILE",
+        requires = "replay_out",
+        conflicts_with = "run_id"
+    )]
+    replay: Option<std::path::PathBuf>,
+    /// Output of --replay: every frame the core emits, as `[u16 LE length][frame]` records.
+    #[arg(long, value_name = "FILE", requires = "replay")]
+    replay_out: Option<std::path::PathBuf>,
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let (Some(input), Some(output)) = (&cli.replay, &cli.replay_out) {
+        return match replay::run(input, output) {
+            Ok(summary) => {
+                println!("{summary}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("fsw: replay: {e}");
+                ExitCode::from(4)
+            }
+        };
+    }
+    let Some(run_id) = cli.run_id.as_deref() else {
+        // clap requires --run-id unless --replay (which requires --replay-out) is given.
+        eprintln!("fsw: --run-id is required");
+        return ExitCode::from(2);
+    };
     if let Some(cpu) = cli.cpu
         && let Err(e) = pin_to_cpu(cpu)
     {
         eprintln!("fsw: warning: {e}");
     }
-    let link = match Link::open(&cli.run_id, Side::Fsw) {
+    let link = match Link::open(run_id, Side::Fsw) {
         Ok(l) if cli.spin => l.without_wakeups(),
         Ok(l) => l,
         Err(e) => {
-            eprintln!("fsw: cannot open the link of run {}: {e}", cli.run_id);
+            eprintln!("fsw: cannot open the link of run {run_id}: {e}");
             return ExitCode::from(2);
         }
     };
-    match lockstep::serve(link, &cli) {
+    match lockstep::serve(link, &cli, run_id) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("fsw: {e}");
