@@ -44,12 +44,15 @@ pub struct Cli {
     /// Output of --replay: every frame the core emits, as `[u16 LE length][frame]` records.
     #[arg(long, value_name = "FILE", requires = "replay")]
     replay_out: Option<std::path::PathBuf>,
+    /// Stop --replay after this many minor cycles (default: the whole recording).
+    #[arg(long, value_name = "N", requires = "replay")]
+    replay_max_cycles: Option<u32>,
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     if let (Some(input), Some(output)) = (&cli.replay, &cli.replay_out) {
-        return match replay::run(input, output) {
+        return match replay::run(input, output, cli.replay_max_cycles.unwrap_or(u32::MAX)) {
             Ok(summary) => {
                 println!("{summary}");
                 ExitCode::SUCCESS

@@ -31,14 +31,14 @@ impl fmt::Display for Summary {
             if self.shutdown {
                 "ended on shutdown"
             } else {
-                "ended with the recording (no shutdown)"
+                "ended before any shutdown (end of recording or cycle limit)"
             }
         )
     }
 }
 
-/// Replays `input` into `output`.
-pub fn run(input: &Path, output: &Path) -> Result<Summary, String> {
+/// Replays `input` into `output`, at most `max_cycles` minor cycles.
+pub fn run(input: &Path, output: &Path, max_cycles: u32) -> Result<Summary, String> {
     let bytes = std::fs::read(input)
         .map_err(|e| format!("cannot read the recording {}: {e}", input.display()))?;
     let file = std::fs::File::create(output)
@@ -48,6 +48,9 @@ pub fn run(input: &Path, output: &Path) -> Result<Summary, String> {
     let mut sink = |record: &[u8]| out.write_all(record);
     let mut shutdown = false;
     for record in records(&bytes) {
+        if replay.stats().cycles >= max_cycles {
+            break;
+        }
         let frame = record.map_err(|e| format!("{}: {e}", input.display()))?;
         match replay.feed(frame, &mut (), &mut sink) {
             Ok(Fed::Shutdown) => {
