@@ -82,8 +82,8 @@ impl BenchLink {
         })
     }
 
-    /// Records every frame sent to the fsw into `path`: each frame as a little-endian `u16`
-    /// length followed by its bytes, exactly as carried over the link.
+    /// Records every frame sent to the fsw into `path`, in the format of [`interfaces::record`]
+    /// (the firmware replays it).
     pub fn record_to(&mut self, path: &std::path::Path) -> Result<(), LinkFault> {
         let file = std::fs::File::create(path).map_err(|e| {
             LinkFault(format!(
@@ -101,7 +101,12 @@ impl BenchLink {
         if let Some(rec) = &mut self.recorder {
             use std::io::Write;
             let bytes = self.link.last_sent();
-            let len = u16::try_from(bytes.len()).unwrap_or(0).to_le_bytes();
+            let len = interfaces::record::prefix(bytes.len()).ok_or_else(|| {
+                LinkFault(format!(
+                    "a frame of {} bytes cannot be recorded",
+                    bytes.len()
+                ))
+            })?;
             rec.write_all(&len)
                 .and_then(|()| rec.write_all(bytes))
                 .map_err(|e| LinkFault(format!("writing the recording: {e}")))?;
