@@ -5,5 +5,6 @@ pub mod analysis;
 pub mod bench;
 pub mod dynamics;
 pub mod initial;
+pub mod rng;
 pub mod scenario;
 pub mod sensors;

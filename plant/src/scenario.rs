@@ -10,6 +10,7 @@ use serde::Deserialize;
 use crate::dynamics::PlantParams;
 use crate::dynamics::gravity::GravityModel;
 use crate::dynamics::tether::TetherModel;
+use crate::sensors::{GnssErrors, IrsErrors, SensorModel};
 
 /// A scenario as written in its TOML file (SI units unless the key says `_deg`).
 #[derive(Debug, Clone, Deserialize)]
@@ -91,6 +92,12 @@ pub struct AvumSection {
     pub inertia_roll_kg_m2: f64,
     /// Pitch and yaw inertia about the centre of mass (J1), kg m^2.
     pub inertia_pitch_kg_m2: f64,
+    /// Centre of mass to pivot (l1) at depletion, m (interpolated in propellant in between).
+    pub pivot_arm_dry_m: f64,
+    /// Roll inertia at depletion, kg m^2.
+    pub inertia_roll_dry_kg_m2: f64,
+    /// Pitch and yaw inertia at depletion, kg m^2.
+    pub inertia_pitch_dry_kg_m2: f64,
 }
 
 /// `[tvc]`
@@ -147,16 +154,78 @@ pub struct TetherSection {
     pub axial_stiffness_n: f64,
     /// Damping ratio of the axial mode (on the reduced mass of the two bodies).
     pub axial_damping_ratio: f64,
+    /// Line density, kg/m.
+    pub line_density_kg_per_m: f64,
+    /// `"massless"` (the paper's spring-damper) or `"lumped"` (beads).
+    pub model: TetherModelName,
+    /// Beads of the lumped-mass model (ignored by the massless one).
+    pub beads: u32,
+}
+
+/// `tether.model = ...`
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TetherModelName {
+    /// One massless segment.
+    Massless,
+    /// `beads` point masses joined by `beads + 1` segments.
+    Lumped,
+}
+
+/// `sensors.model = ...`
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SensorModelName {
+    /// Truth at the frame rates, no latency.
+    Ideal,
+    /// Seeded errors as given in `[sensors]`.
+    Realistic,
 }
 
 /// `[sensors]`
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensorsSection {
+    /// `"ideal"` or `"realistic"`; the error keys below are used by `realistic` only.
+    pub model: SensorModelName,
     /// AVUM GNSS fix period, s.
     pub gnss_period_s: f64,
     /// Probe GNSS fix period, s.
     pub probe_period_s: f64,
+    /// AVUM GNSS position noise per axis, 1 sigma, m.
+    pub gnss_pos_noise_m: f64,
+    /// AVUM GNSS velocity noise per axis, 1 sigma, m/s.
+    pub gnss_vel_noise_mps: f64,
+    /// AVUM GNSS measurement-to-delivery latency, s.
+    pub gnss_latency_s: f64,
+    /// AVUM GNSS outages, `[[start_s, end_s], ...]` in sim time.
+    pub gnss_outages_s: Vec<[f64; 2]>,
+    /// Probe GNSS position noise per axis, 1 sigma, m.
+    pub probe_pos_noise_m: f64,
+    /// Probe GNSS velocity noise per axis, 1 sigma, m/s.
+    pub probe_vel_noise_mps: f64,
+    /// Probe fix to delivery over the link, s.
+    pub probe_latency_s: f64,
+    /// Probability that a probe fix is lost on the link, 0..1.
+    pub probe_dropout_probability: f64,
+    /// Probe link outages, `[[start_s, end_s], ...]` in sim time.
+    pub probe_outages_s: Vec<[f64; 2]>,
+    /// IRS gyro bias per axis, 1 sigma over axes, rad/s.
+    pub irs_gyro_bias_rad_s: f64,
+    /// IRS gyro scale-factor error per axis, 1 sigma (dimensionless).
+    pub irs_gyro_scale_factor: f64,
+    /// IRS gyro white noise per rate sample, 1 sigma, rad/s.
+    pub irs_gyro_noise_rad_s: f64,
+    /// IRS angle increment quantum, rad.
+    pub irs_angle_quantum_rad: f64,
+    /// IRS accelerometer bias per axis, 1 sigma over axes, m/s^2.
+    pub irs_accel_bias_mps2: f64,
+    /// IRS accelerometer scale-factor error per axis, 1 sigma (dimensionless).
+    pub irs_accel_scale_factor: f64,
+    /// IRS white noise per velocity increment, 1 sigma, m/s.
+    pub irs_dv_noise_mps: f64,
+    /// IRS velocity increment quantum, m/s.
+    pub irs_dv_quantum_mps: f64,
 }
 
 /// `[fsw]`: the parameter table's mission fields (hardware fields come from the other sections).
@@ -375,6 +444,21 @@ impl Scenario {
             1e7,
             "kg m^2",
         )?;
+        c.range("avum.pivot_arm_dry_m", a.pivot_arm_dry_m, 0.05, 10.0, "m")?;
+        c.range(
+            "avum.inertia_roll_dry_kg_m2",
+            a.inertia_roll_dry_kg_m2,
+            1.0,
+            a.inertia_roll_kg_m2,
+            "kg m^2 (not above the full value)",
+        )?;
+        c.range(
+            "avum.inertia_pitch_dry_kg_m2",
+            a.inertia_pitch_dry_kg_m2,
+            1.0,
+            a.inertia_pitch_kg_m2,
+            "kg m^2 (not above the full value)",
+        )?;
         let t = &self.tvc;
         c.range("tvc.limit_rad", t.limit_rad, 0.001, 0.3, "rad")?;
         c.range(
@@ -443,6 +527,16 @@ impl Scenario {
             1.0,
             "",
         )?;
+        c.range(
+            "tether.line_density_kg_per_m",
+            te.line_density_kg_per_m,
+            1e-6,
+            10.0,
+            "kg/m",
+        )?;
+        if te.model == TetherModelName::Lumped {
+            c.range("tether.beads", f64::from(te.beads), 1.0, 200.0, "beads")?;
+        }
         let s = &self.sensors;
         c.range(
             "sensors.gnss_period_s",
@@ -458,6 +552,90 @@ impl Scenario {
             60.0,
             "s",
         )?;
+        for (key, v, max, unit) in [
+            ("sensors.gnss_pos_noise_m", s.gnss_pos_noise_m, 1e3, "m"),
+            (
+                "sensors.gnss_vel_noise_mps",
+                s.gnss_vel_noise_mps,
+                10.0,
+                "m/s",
+            ),
+            ("sensors.gnss_latency_s", s.gnss_latency_s, 10.0, "s"),
+            ("sensors.probe_pos_noise_m", s.probe_pos_noise_m, 1e3, "m"),
+            (
+                "sensors.probe_vel_noise_mps",
+                s.probe_vel_noise_mps,
+                10.0,
+                "m/s",
+            ),
+            ("sensors.probe_latency_s", s.probe_latency_s, 10.0, "s"),
+            (
+                "sensors.probe_dropout_probability",
+                s.probe_dropout_probability,
+                1.0,
+                "",
+            ),
+            (
+                "sensors.irs_gyro_bias_rad_s",
+                s.irs_gyro_bias_rad_s,
+                1e-2,
+                "rad/s",
+            ),
+            (
+                "sensors.irs_gyro_scale_factor",
+                s.irs_gyro_scale_factor,
+                0.1,
+                "",
+            ),
+            (
+                "sensors.irs_gyro_noise_rad_s",
+                s.irs_gyro_noise_rad_s,
+                1e-1,
+                "rad/s",
+            ),
+            (
+                "sensors.irs_angle_quantum_rad",
+                s.irs_angle_quantum_rad,
+                1e-2,
+                "rad",
+            ),
+            (
+                "sensors.irs_accel_bias_mps2",
+                s.irs_accel_bias_mps2,
+                1.0,
+                "m/s^2",
+            ),
+            (
+                "sensors.irs_accel_scale_factor",
+                s.irs_accel_scale_factor,
+                0.1,
+                "",
+            ),
+            ("sensors.irs_dv_noise_mps", s.irs_dv_noise_mps, 1.0, "m/s"),
+            (
+                "sensors.irs_dv_quantum_mps",
+                s.irs_dv_quantum_mps,
+                1.0,
+                "m/s",
+            ),
+        ] {
+            c.range(key, v, 0.0, max, unit)?;
+        }
+        for (key, list) in [
+            ("sensors.gnss_outages_s", &s.gnss_outages_s),
+            ("sensors.probe_outages_s", &s.probe_outages_s),
+        ] {
+            for (i, [a, b]) in list.iter().enumerate() {
+                c.range(&format!("{key}[{i}][0]"), *a, 0.0, 86_400.0, "s")?;
+                c.range(
+                    &format!("{key}[{i}][1]"),
+                    *b,
+                    *a,
+                    86_400.0,
+                    "s (not before the start of the outage)",
+                )?;
+            }
+        }
         let f = &self.fsw;
         c.range("fsw.minor_cycle_s", f.minor_cycle_s, 0.001, 0.1, "s")?;
         for (i, g) in f.baseline_gains.iter().enumerate() {
@@ -538,7 +716,13 @@ impl Scenario {
                 a.inertia_pitch_kg_m2,
                 a.inertia_pitch_kg_m2,
             ],
+            avum_dry_inertia_kg_m2: [
+                a.inertia_roll_dry_kg_m2,
+                a.inertia_pitch_dry_kg_m2,
+                a.inertia_pitch_dry_kg_m2,
+            ],
             pivot_arm_m: a.pivot_arm_m,
+            pivot_arm_dry_m: a.pivot_arm_dry_m,
             thrust_n: a.thrust_n,
             isp_s: a.isp_s,
             engine_rise_time_s: a.engine_rise_time_s,
@@ -550,6 +734,7 @@ impl Scenario {
             racs_thrust_n: self.racs.thrust_n,
             racs_roll_arm_m: self.racs.roll_arm_m,
             racs_pitch_arm_m: self.racs.pitch_arm_m,
+            racs_min_on_time_s: self.racs.min_on_time_s,
             debris_mass_kg: d.mass_kg,
             debris_inertia_kg_m2: [
                 d.inertia_roll_kg_m2,
@@ -561,7 +746,107 @@ impl Scenario {
                 length_m: te.length_m,
                 stiffness_n_per_m: k,
                 damping_n_s_per_m: 2.0 * te.axial_damping_ratio * (k * reduced_mass).sqrt(),
+                line_density_kg_per_m: te.line_density_kg_per_m,
+                beads: match te.model {
+                    TetherModelName::Massless => 0,
+                    TetherModelName::Lumped => te.beads as usize,
+                },
             },
         }
+    }
+
+    /// The sensor error model of the run.
+    pub fn sensor_model(&self) -> SensorModel {
+        let s = &self.sensors;
+        match s.model {
+            SensorModelName::Ideal => SensorModel::Ideal,
+            SensorModelName::Realistic => SensorModel::Realistic {
+                irs: IrsErrors {
+                    gyro_bias_rad_s: s.irs_gyro_bias_rad_s,
+                    gyro_scale_factor: s.irs_gyro_scale_factor,
+                    gyro_noise_rad_s: s.irs_gyro_noise_rad_s,
+                    angle_quantum_rad: s.irs_angle_quantum_rad,
+                    accel_bias_mps2: s.irs_accel_bias_mps2,
+                    accel_scale_factor: s.irs_accel_scale_factor,
+                    dv_noise_mps: s.irs_dv_noise_mps,
+                    dv_quantum_mps: s.irs_dv_quantum_mps,
+                },
+                gnss: GnssErrors {
+                    pos_noise_m: s.gnss_pos_noise_m,
+                    vel_noise_mps: s.gnss_vel_noise_mps,
+                    latency_s: s.gnss_latency_s,
+                    dropout_probability: 0.0,
+                    outages_s: s.gnss_outages_s.clone(),
+                },
+                probe: GnssErrors {
+                    pos_noise_m: s.probe_pos_noise_m,
+                    vel_noise_mps: s.probe_vel_noise_mps,
+                    latency_s: s.probe_latency_s,
+                    dropout_probability: s.probe_dropout_probability,
+                    outages_s: s.probe_outages_s.clone(),
+                },
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const NOMINAL: &str = include_str!("../../config/nominal.toml");
+
+    fn parse_with(from: &str, to: &str) -> Result<Scenario, ScenarioError> {
+        assert!(NOMINAL.contains(from), "{from}");
+        Scenario::parse(&NOMINAL.replacen(from, to, 1), Path::new("x.toml"))
+    }
+
+    #[test]
+    fn nominal_parses() {
+        let s = Scenario::parse(NOMINAL, Path::new("nominal.toml")).unwrap();
+        assert_eq!(s.plant_params().tether.beads, 0);
+        assert_eq!(s.sensor_model(), SensorModel::Ideal);
+    }
+
+    #[test]
+    fn new_keys_are_range_checked_by_name() {
+        let lumped = NOMINAL
+            .replacen("model = \"massless\"", "model = \"lumped\"", 1)
+            .replacen("beads = 20", "beads = 0", 1);
+        let e = Scenario::parse(&lumped, Path::new("x.toml")).unwrap_err();
+        assert!(
+            e.message.starts_with("tether.beads = 0: out of range"),
+            "{e}"
+        );
+        let massless = parse_with("beads = 20", "beads = 0").unwrap();
+        assert_eq!(
+            massless.plant_params().tether.beads,
+            0,
+            "massless ignores beads"
+        );
+        let e = parse_with("gnss_outages_s = []", "gnss_outages_s = [[100.0, 90.0]]").unwrap_err();
+        assert!(e.message.contains("sensors.gnss_outages_s[0][1]"), "{e}");
+        let e = parse_with(
+            "probe_dropout_probability = 0.02",
+            "probe_dropout_probability = 2.0",
+        )
+        .unwrap_err();
+        assert!(
+            e.message.contains("sensors.probe_dropout_probability"),
+            "{e}"
+        );
+        let e = parse_with(
+            "inertia_pitch_dry_kg_m2 = 1008.0",
+            "inertia_pitch_dry_kg_m2 = 3000.0",
+        )
+        .unwrap_err();
+        assert!(e.message.contains("avum.inertia_pitch_dry_kg_m2"), "{e}");
+    }
+
+    #[test]
+    fn realistic_sensors_file_parses() {
+        let text = include_str!("../../config/nominal-sensors.toml");
+        let s = Scenario::parse(text, Path::new("nominal-sensors.toml")).unwrap();
+        assert!(matches!(s.sensor_model(), SensorModel::Realistic { .. }));
     }
 }

@@ -1,16 +1,77 @@
-//! Sensors seen by the flight program (DESIGN §5). For now ideal: the true state sampled at the
-//! frame rates of the scenario, the IRS velocity increment exact.
+//! Sensors seen by the flight program (DESIGN §5, paper §4.1, §5.1, §5.2): the IRS, the AVUM
+//! GNSS receiver and the probe's GNSS relayed from the debris over a radio link.
+//!
+//! Two models, chosen by `sensors.model`:
+//! - `ideal`: the true state sampled at the frame rates, fixes delivered in the cycle they are
+//!   taken, the IRS velocity increment exact;
+//! - `realistic`: seeded errors, reproducible bit for bit for a given seed. IRS: gyro bias,
+//!   scale factor and white rate noise; the attitude is the gyros' integral, so it drifts with
+//!   them; angle and velocity increments are quantized with the remainder carried to the next
+//!   cycle (as pulse-counting instruments do, so no increment is lost in the long run);
+//!   accelerometers with bias, scale factor and white velocity noise. GNSS: white position and
+//!   velocity noise on each fix, the fix's `t_fix_s` its measurement epoch, delivered in the
+//!   frame `latency` later, no fix during an outage. Probe: the same, plus random link
+//!   drop-outs of single fixes.
+
+use std::collections::VecDeque;
 
 use interfaces::{EquipmentStatus, GnssFix, IrsSample, SensorFrame};
+use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::dynamics::World;
-use crate::dynamics::state::{self, AVUM, DEBRIS};
+use crate::dynamics::state::{self, AVUM, BodyBlock, DEBRIS};
+use crate::rng::Rng;
 
-/// Produces the sensor frame of each minor cycle.
-#[derive(Debug, Clone)]
-pub struct Sensors {
-    gnss_every_cycles: u32,
-    probe_every_cycles: u32,
+/// Error model of one GNSS receiver (AVUM's or the probe's).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GnssErrors {
+    /// Position noise per axis, 1 sigma, m.
+    pub pos_noise_m: f64,
+    /// Velocity noise per axis, 1 sigma, m/s.
+    pub vel_noise_mps: f64,
+    /// Measurement epoch to delivery in a sensor frame, s (rounded to minor cycles).
+    pub latency_s: f64,
+    /// Probability that a fix is lost on the way (link drop-out), 0..1.
+    pub dropout_probability: f64,
+    /// Intervals `[start, end]` of sim time without fixes, s.
+    pub outages_s: Vec<[f64; 2]>,
+}
+
+/// Error model of the IRS (per axis, body frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IrsErrors {
+    /// Gyro bias, rad/s.
+    pub gyro_bias_rad_s: f64,
+    /// Gyro scale-factor error (dimensionless, e.g. 1e-4 for 100 ppm).
+    pub gyro_scale_factor: f64,
+    /// Gyro white noise on each rate sample, 1 sigma, rad/s.
+    pub gyro_noise_rad_s: f64,
+    /// Angle increment quantum, rad.
+    pub angle_quantum_rad: f64,
+    /// Accelerometer bias, m/s^2.
+    pub accel_bias_mps2: f64,
+    /// Accelerometer scale-factor error (dimensionless).
+    pub accel_scale_factor: f64,
+    /// White noise on each velocity increment, 1 sigma, m/s.
+    pub dv_noise_mps: f64,
+    /// Velocity increment quantum, m/s.
+    pub dv_quantum_mps: f64,
+}
+
+/// The sensor model of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SensorModel {
+    /// Truth, no latency.
+    Ideal,
+    /// Seeded errors.
+    Realistic {
+        /// IRS.
+        irs: IrsErrors,
+        /// AVUM GNSS.
+        gnss: GnssErrors,
+        /// Probe GNSS on the debris, over the link.
+        probe: GnssErrors,
+    },
 }
 
 /// What the bench's equipment reports back besides the dynamics state.
@@ -20,14 +81,204 @@ pub struct EquipmentEcho {
     pub engine_on: bool,
 }
 
-impl Sensors {
-    /// Sensors with fix periods given in seconds, for a minor cycle `minor_cycle_s`.
-    pub fn new(gnss_period_s: f64, probe_period_s: f64, minor_cycle_s: f64) -> Self {
-        let every = |p: f64| ((p / minor_cycle_s).round() as u32).max(1);
+/// A GNSS receiver: samples, corrupts and delays fixes.
+#[derive(Debug, Clone)]
+struct Receiver {
+    every_cycles: u32,
+    latency_cycles: u32,
+    errors: Option<GnssErrors>,
+    rng: Rng,
+    /// Fixes taken, waiting for their delivery cycle.
+    pending: VecDeque<(u32, GnssFix)>,
+}
+
+impl Receiver {
+    fn new(period_s: f64, minor_cycle_s: f64, errors: Option<GnssErrors>, rng: Rng) -> Self {
+        let latency_s = errors.as_ref().map_or(0.0, |e| e.latency_s);
         Self {
-            gnss_every_cycles: every(gnss_period_s),
-            probe_every_cycles: every(probe_period_s),
+            every_cycles: ((period_s / minor_cycle_s).round() as u32).max(1),
+            latency_cycles: (latency_s / minor_cycle_s).round() as u32,
+            errors,
+            rng,
+            pending: VecDeque::with_capacity(8),
         }
+    }
+
+    /// The fix delivered in `cycle`, if any; `truth` is the body's state now.
+    fn sample(
+        &mut self,
+        cycle: u32,
+        t_s: f64,
+        truth: (Vector3<f64>, Vector3<f64>),
+    ) -> Option<GnssFix> {
+        let (pos, vel) = truth;
+        if cycle % self.every_cycles == 0 {
+            match &self.errors {
+                None => {
+                    return Some(GnssFix {
+                        t_fix_s: t_s,
+                        pos_eci_m: pos.into(),
+                        vel_eci_mps: vel.into(),
+                    });
+                }
+                Some(e) => {
+                    // Draw the noise whether or not the fix survives, so that an outage or a
+                    // drop-out does not shift the noise of every later fix.
+                    let rng = &mut self.rng;
+                    let dp = Vector3::from_fn(|_, _| e.pos_noise_m * rng.normal());
+                    let dv = Vector3::from_fn(|_, _| e.vel_noise_mps * rng.normal());
+                    let dropped = rng.uniform() < e.dropout_probability;
+                    let out = e.outages_s.iter().any(|[a, b]| t_s >= *a && t_s <= *b);
+                    if !dropped && !out {
+                        let fix = GnssFix {
+                            t_fix_s: t_s,
+                            pos_eci_m: (pos + dp).into(),
+                            vel_eci_mps: (vel + dv).into(),
+                        };
+                        self.pending.push_back((cycle + self.latency_cycles, fix));
+                    }
+                }
+            }
+        }
+        // The newest fix due by now (at most one per frame; an older one still queued is stale).
+        let mut due = None;
+        while let Some(&(at, fix)) = self.pending.front() {
+            if at > cycle {
+                break;
+            }
+            due = Some(fix);
+            self.pending.pop_front();
+        }
+        due
+    }
+}
+
+/// IRS error state.
+#[derive(Debug, Clone)]
+struct Irs {
+    errors: IrsErrors,
+    rng: Rng,
+    /// Per-axis gyro bias, rad/s, and scale factors, drawn once (sign and axis spread).
+    gyro_bias_rad_s: Vector3<f64>,
+    gyro_scale: Vector3<f64>,
+    accel_bias_mps2: Vector3<f64>,
+    accel_scale: Vector3<f64>,
+    /// Attitude error of the IRS solution, rotation vector in body axes, rad.
+    attitude_error_rad: Vector3<f64>,
+    /// Quantization remainders carried to the next cycle.
+    angle_remainder_rad: Vector3<f64>,
+    dv_remainder_mps: Vector3<f64>,
+}
+
+/// Rounds `x + carry` to a multiple of `quantum` and keeps what is left in `carry`.
+fn quantize(x: f64, carry: &mut f64, quantum: f64) -> f64 {
+    if quantum <= 0.0 {
+        return x;
+    }
+    let total = x + *carry;
+    let q = (total / quantum).round() * quantum;
+    *carry = total - q;
+    q
+}
+
+impl Irs {
+    fn new(errors: IrsErrors, mut rng: Rng) -> Self {
+        // Each axis gets its own error, Gaussian with the scenario value as 1 sigma.
+        let mut draw = |s: f64| Vector3::from_fn(|_, _| s * rng.normal());
+        let gyro_bias_rad_s = draw(errors.gyro_bias_rad_s);
+        let gyro_scale = draw(errors.gyro_scale_factor);
+        let accel_bias_mps2 = draw(errors.accel_bias_mps2);
+        let accel_scale = draw(errors.accel_scale_factor);
+        Self {
+            errors,
+            rng,
+            gyro_bias_rad_s,
+            gyro_scale,
+            accel_bias_mps2,
+            accel_scale,
+            attitude_error_rad: Vector3::zeros(),
+            angle_remainder_rad: Vector3::zeros(),
+            dv_remainder_mps: Vector3::zeros(),
+        }
+    }
+
+    /// Measured attitude, rate and velocity increment from the true ones over a cycle `dt_s`.
+    fn measure(
+        &mut self,
+        q_true: &UnitQuaternion<f64>,
+        rate_true: &Vector3<f64>,
+        dv_true_body: &Vector3<f64>,
+        dt_s: f64,
+    ) -> (UnitQuaternion<f64>, Vector3<f64>, Vector3<f64>) {
+        let e = self.errors;
+        let rng = &mut self.rng;
+        let gyro_noise = Vector3::from_fn(|_, _| e.gyro_noise_rad_s * rng.normal());
+        let dv_noise = Vector3::from_fn(|_, _| e.dv_noise_mps * rng.normal());
+        let rate_err = self.gyro_bias_rad_s + self.gyro_scale.component_mul(rate_true) + gyro_noise;
+        // The attitude solution integrates the erroneous rate.
+        self.attitude_error_rad += rate_err * dt_s;
+        let q_meas = q_true * UnitQuaternion::from_scaled_axis(self.attitude_error_rad);
+        let angle_inc = (rate_true + rate_err) * dt_s;
+        let rate_meas = Vector3::from_fn(|i, _| {
+            quantize(
+                angle_inc[i],
+                &mut self.angle_remainder_rad[i],
+                e.angle_quantum_rad,
+            ) / dt_s
+        });
+        let dv_raw = dv_true_body
+            + self.accel_scale.component_mul(dv_true_body)
+            + self.accel_bias_mps2 * dt_s
+            + dv_noise;
+        let dv_meas = Vector3::from_fn(|i, _| {
+            quantize(dv_raw[i], &mut self.dv_remainder_mps[i], e.dv_quantum_mps)
+        });
+        (q_meas, rate_meas, dv_meas)
+    }
+}
+
+/// Produces the sensor frame of each minor cycle.
+#[derive(Debug, Clone)]
+pub struct Sensors {
+    minor_cycle_s: f64,
+    gnss: Receiver,
+    probe: Receiver,
+    irs: Option<Irs>,
+}
+
+impl Sensors {
+    /// Sensors with fix periods given in seconds, for a minor cycle `minor_cycle_s`, the error
+    /// model `model` and the run's `seed`.
+    pub fn new(
+        gnss_period_s: f64,
+        probe_period_s: f64,
+        minor_cycle_s: f64,
+        model: &SensorModel,
+        seed: u64,
+    ) -> Self {
+        let (irs, gnss, probe) = match model {
+            SensorModel::Ideal => (None, None, None),
+            SensorModel::Realistic { irs, gnss, probe } => {
+                (Some(*irs), Some(gnss.clone()), Some(probe.clone()))
+            }
+        };
+        Self {
+            minor_cycle_s,
+            gnss: Receiver::new(gnss_period_s, minor_cycle_s, gnss, Rng::new(seed, 1)),
+            probe: Receiver::new(probe_period_s, minor_cycle_s, probe, Rng::new(seed, 2)),
+            irs: irs.map(|e| Irs::new(e, Rng::new(seed, 3))),
+        }
+    }
+
+    /// Ideal sensors (truth, no latency).
+    pub fn ideal(gnss_period_s: f64, probe_period_s: f64, minor_cycle_s: f64) -> Self {
+        Self::new(
+            gnss_period_s,
+            probe_period_s,
+            minor_cycle_s,
+            &SensorModel::Ideal,
+            0,
+        )
     }
 
     /// The frame opening minor cycle `cycle` at the world's current time; consumes the
@@ -37,26 +288,27 @@ impl Sensors {
         let y = &world.y;
         let q = AVUM.q_eci_from_body(y);
         let dv_body = q.inverse() * dv_eci;
-        let qq = q.quaternion();
-        let fix = |b: state::BodyBlock| GnssFix {
-            t_fix_s: world.t_s,
-            pos_eci_m: b.pos_eci_m(y).into(),
-            vel_eci_mps: b.vel_eci_mps(y).into(),
+        let rate = AVUM.rate_body_rad_s(y);
+        let (q_out, rate_out, dv_out) = match &mut self.irs {
+            None => (q, rate, dv_body),
+            Some(irs) => irs.measure(&q, &rate, &dv_body, self.minor_cycle_s),
         };
+        let qq = q_out.quaternion();
+        let truth = |b: BodyBlock| (b.pos_eci_m(y), b.vel_eci_mps(y));
         SensorFrame {
             cycle,
             t_s: world.t_s,
             irs: IrsSample {
                 q_eci_from_body: [qq.w, qq.i, qq.j, qq.k],
-                rate_body_rad_s: AVUM.rate_body_rad_s(y).into(),
-                dv_body_mps: dv_body.into(),
+                rate_body_rad_s: rate_out.into(),
+                dv_body_mps: dv_out.into(),
                 valid: true,
             },
-            gnss: (cycle % self.gnss_every_cycles == 0).then(|| fix(AVUM)),
-            probe: (cycle % self.probe_every_cycles == 0).then(|| fix(DEBRIS)),
+            gnss: self.gnss.sample(cycle, world.t_s, truth(AVUM)),
+            probe: self.probe.sample(cycle, world.t_s, truth(DEBRIS)),
             equipment: EquipmentStatus {
                 engine_on: echo.engine_on,
-                engine_thrust_fraction: y[state::ENGINE],
+                engine_thrust_fraction: world.thrust_fraction(y),
                 tvc_meas_rad: [y[state::TVC_POS], y[state::TVC_POS + 1]],
                 tether_cut: world.tether_cut,
             },

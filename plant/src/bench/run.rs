@@ -463,6 +463,8 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
             scenario.sensors.gnss_period_s,
             scenario.sensors.probe_period_s,
             minor_cycle_s,
+            &scenario.sensor_model(),
+            seed,
         ),
         judge: Judge::new(minor_cycle_s),
         log,

@@ -54,13 +54,44 @@ pub fn gravity_gradient_torque_body_nm(
 mod tests {
     use super::*;
 
+    /// Potential of central gravity plus J2, J/kg (`U = -mu/r [1 - J2 (Re/r)^2 P2(sin lat)]`,
+    /// Vallado, Fundamentals of Astrodynamics, §8.7).
+    fn potential(p: &Vector3<f64>) -> f64 {
+        let r = p.norm();
+        let s = p.z / r;
+        -MU_M3_S2 / r * (1.0 - J2 * (RE_M / r).powi(2) * 0.5 * (3.0 * s * s - 1.0))
+    }
+
     #[test]
-    fn j2_is_a_small_correction_that_pulls_toward_the_equator() {
+    fn j2_weakens_gravity_over_the_pole_and_strengthens_it_at_the_equator() {
         let g = GravityModel { j2: true };
-        let at_pole = g.accel_eci_mps2(&Vector3::new(0.0, 0.0, 7.0e6));
-        let central = MU_M3_S2 / 49.0e12;
-        // At the pole J2 adds 3 J2 (Re/r)^2 of central gravity: 1.5e-3 relative at 7000 km.
-        let expected = central * (1.0 + 3.0 * J2 * (RE_M / 7.0e6).powi(2));
-        assert!((at_pole.z.abs() - expected).abs() < 1e-12 * expected);
+        let r = 7.0e6;
+        let central = MU_M3_S2 / (r * r);
+        let f = J2 * (RE_M / r).powi(2);
+        // Radial gravity from the potential: pole mu/r^2 (1 - 3 J2 (Re/r)^2), equator
+        // mu/r^2 (1 + 1.5 J2 (Re/r)^2). 1e-12 relative: a handful of roundings.
+        let at_pole = g.accel_eci_mps2(&Vector3::new(0.0, 0.0, r));
+        assert!((at_pole.z + central * (1.0 - 3.0 * f)).abs() < 1e-12 * central);
+        let at_eq = g.accel_eci_mps2(&Vector3::new(r, 0.0, 0.0));
+        assert!((at_eq.x + central * (1.0 + 1.5 * f)).abs() < 1e-12 * central);
+    }
+
+    #[test]
+    fn acceleration_is_the_gradient_of_the_j2_potential() {
+        let g = GravityModel { j2: true };
+        let p = Vector3::new(3.1e6, -4.2e6, 4.7e6);
+        let h = 1.0;
+        let grad = Vector3::from_fn(|i, _| {
+            let mut e = Vector3::zeros();
+            e[i] = h;
+            -(potential(&(p + e)) - potential(&(p - e))) / (2.0 * h)
+        });
+        let a = g.accel_eci_mps2(&p);
+        // Central differences over 1 m: truncation (h/r)^2 ~ 1e-14 relative, cancellation
+        // 6e7 J/kg * 1e-16 / 1 m ~ 1e-8 m/s^2 absolute: compare to 1e-7 m/s^2, well under
+        // the J2 part (1e-2 m/s^2) that is checked.
+        assert!((a - grad).norm() < 1e-7, "{a} vs {grad}");
+        let central = GravityModel { j2: false }.accel_eci_mps2(&p);
+        assert!((a - central).norm() > 1e-3);
     }
 }

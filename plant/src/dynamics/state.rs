@@ -1,11 +1,16 @@
 //! The plant's continuous state as one flat vector, so one integrator advances all of it.
+//!
+//! The first [`N_CORE`] entries are the two rigid bodies and the AVUM's equipment; a lumped-mass
+//! tether appends 6 entries per bead (position then velocity, ECI) from [`BEADS`]. The vector is
+//! allocated once, at [`World::new`](super::World::new); the integrator keeps its own scratch
+//! buffers ([`Rk4`]) so nothing is allocated in the hot loop.
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
-/// Length of the state vector.
-pub const N: usize = 35;
-/// Flat state vector.
-pub type StateVector = [f64; N];
+/// Length of the rigid part of the state vector (what the massless tether needs).
+pub const N_CORE: usize = 35;
+/// Flat state vector (length `N_CORE + 6 * beads`).
+pub type StateVector = Vec<f64>;
 
 /// Offset of a rigid body's block: position (3), velocity (3), quaternion w,x,y,z (4), rate (3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -25,39 +30,44 @@ pub const TVC_RATE: usize = 29;
 pub const ENGINE: usize = 31;
 /// Accumulated sensed (non-gravitational) velocity increment of AVUM, ECI, m/s.
 pub const SENSED_DV: usize = 32;
+/// First bead of a lumped-mass tether: bead `i` has its position (ECI, m) at `BEADS + 6 i` and
+/// its velocity (ECI, m/s) at `BEADS + 6 i + 3`.
+pub const BEADS: usize = N_CORE;
 
 /// Reads a 3-vector at `at`.
-pub fn vec3(y: &StateVector, at: usize) -> Vector3<f64> {
+#[inline]
+pub fn vec3(y: &[f64], at: usize) -> Vector3<f64> {
     Vector3::new(y[at], y[at + 1], y[at + 2])
 }
 
 /// Writes a 3-vector at `at`.
-pub fn set_vec3(y: &mut StateVector, at: usize, v: &Vector3<f64>) {
+#[inline]
+pub fn set_vec3(y: &mut [f64], at: usize, v: &Vector3<f64>) {
     y[at..at + 3].copy_from_slice(v.as_slice());
 }
 
 impl BodyBlock {
     /// Centre-of-mass position, ECI, m.
-    pub fn pos_eci_m(self, y: &StateVector) -> Vector3<f64> {
+    pub fn pos_eci_m(self, y: &[f64]) -> Vector3<f64> {
         vec3(y, self.0)
     }
     /// Centre-of-mass velocity, ECI, m/s.
-    pub fn vel_eci_mps(self, y: &StateVector) -> Vector3<f64> {
+    pub fn vel_eci_mps(self, y: &[f64]) -> Vector3<f64> {
         vec3(y, self.0 + 3)
     }
     /// Attitude, body to ECI (normalized on read).
-    pub fn q_eci_from_body(self, y: &StateVector) -> UnitQuaternion<f64> {
+    pub fn q_eci_from_body(self, y: &[f64]) -> UnitQuaternion<f64> {
         let o = self.0 + 6;
         UnitQuaternion::from_quaternion(Quaternion::new(y[o], y[o + 1], y[o + 2], y[o + 3]))
     }
     /// Angular rate, body axes, rad/s.
-    pub fn rate_body_rad_s(self, y: &StateVector) -> Vector3<f64> {
+    pub fn rate_body_rad_s(self, y: &[f64]) -> Vector3<f64> {
         vec3(y, self.0 + 10)
     }
     /// Writes the full block.
     pub fn set(
         self,
-        y: &mut StateVector,
+        y: &mut [f64],
         pos_eci_m: &Vector3<f64>,
         vel_eci_mps: &Vector3<f64>,
         q_eci_from_body: &UnitQuaternion<f64>,
@@ -70,7 +80,7 @@ impl BodyBlock {
         set_vec3(y, self.0 + 10, rate_body_rad_s);
     }
     /// Renormalizes the stored quaternion (after an integration step).
-    pub fn normalize_attitude(self, y: &mut StateVector) {
+    pub fn normalize_attitude(self, y: &mut [f64]) {
         let o = self.0 + 6;
         let n =
             (y[o] * y[o] + y[o + 1] * y[o + 1] + y[o + 2] * y[o + 2] + y[o + 3] * y[o + 3]).sqrt();
@@ -80,27 +90,42 @@ impl BodyBlock {
     }
 }
 
-/// One classical Runge-Kutta step of `dy/dt = f(t, y)` over `h`.
-pub fn rk4_step(
-    f: &impl Fn(f64, &StateVector) -> StateVector,
-    t: f64,
-    y: &StateVector,
-    h: f64,
-) -> StateVector {
-    let add = |a: &StateVector, k: &StateVector, s: f64| {
-        let mut out = *a;
-        for (o, ki) in out.iter_mut().zip(k) {
-            *o += s * ki;
+/// Classical fourth-order Runge-Kutta with preallocated stage buffers.
+#[derive(Debug, Clone)]
+pub struct Rk4 {
+    k: [Vec<f64>; 4],
+    stage: Vec<f64>,
+}
+
+impl Rk4 {
+    /// Buffers for a state of length `n`.
+    pub fn new(n: usize) -> Self {
+        Self {
+            k: std::array::from_fn(|_| vec![0.0; n]),
+            stage: vec![0.0; n],
         }
-        out
-    };
-    let k1 = f(t, y);
-    let k2 = f(t + 0.5 * h, &add(y, &k1, 0.5 * h));
-    let k3 = f(t + 0.5 * h, &add(y, &k2, 0.5 * h));
-    let k4 = f(t + h, &add(y, &k3, h));
-    let mut out = *y;
-    for i in 0..N {
-        out[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
-    out
+
+    /// One step of `dy/dt = f(y)` over `h`, in place; `f(y, out)` writes the derivative.
+    pub fn step(&mut self, f: impl Fn(&[f64], &mut [f64]), y: &mut [f64], h: f64) {
+        let [k1, k2, k3, k4] = &mut self.k;
+        let stage = &mut self.stage;
+        f(y, k1);
+        for ((s, yi), ki) in stage.iter_mut().zip(y.iter()).zip(k1.iter()) {
+            *s = yi + 0.5 * h * ki;
+        }
+        f(stage, k2);
+        for ((s, yi), ki) in stage.iter_mut().zip(y.iter()).zip(k2.iter()) {
+            *s = yi + 0.5 * h * ki;
+        }
+        f(stage, k3);
+        for ((s, yi), ki) in stage.iter_mut().zip(y.iter()).zip(k3.iter()) {
+            *s = yi + h * ki;
+        }
+        f(stage, k4);
+        let h6 = h / 6.0;
+        for (i, yi) in y.iter_mut().enumerate() {
+            *yi += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
 }

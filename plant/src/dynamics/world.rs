@@ -4,7 +4,9 @@
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 use super::gravity::{GravityModel, gravity_gradient_torque_body_nm};
-use super::state::{self, AVUM, BodyBlock, DEBRIS, N, StateVector, rk4_step, set_vec3, vec3};
+use super::state::{
+    self, AVUM, BEADS, BodyBlock, DEBRIS, N_CORE, Rk4, StateVector, set_vec3, vec3,
+};
 use super::tether::{TetherModel, tether_force};
 use interfaces::{RACS_LAYOUT, RACS_THRUSTERS};
 
@@ -22,8 +24,13 @@ pub struct PlantParams {
     pub avum_dry_mass_kg: f64,
     /// AVUM inertia at `avum_mass_kg` [roll, pitch, yaw] about its centre of mass, kg m^2.
     pub avum_inertia_kg_m2: [f64; 3],
-    /// Distance from the AVUM centre of mass aft to the nozzle pivot and tether attachment (l1), m.
+    /// AVUM inertia at `avum_dry_mass_kg` [roll, pitch, yaw] about its centre of mass, kg m^2.
+    pub avum_dry_inertia_kg_m2: [f64; 3],
+    /// Distance from the AVUM centre of mass aft to the nozzle pivot and tether attachment (l1)
+    /// at `avum_mass_kg`, m.
     pub pivot_arm_m: f64,
+    /// The same at `avum_dry_mass_kg` (the centre of mass moves as the propellant burns), m.
+    pub pivot_arm_dry_m: f64,
     /// Engine vacuum thrust, N.
     pub thrust_n: f64,
     /// Engine specific impulse, s.
@@ -44,8 +51,12 @@ pub struct PlantParams {
     pub racs_thrust_n: f64,
     /// RACS roll arm y_a, m.
     pub racs_roll_arm_m: f64,
-    /// RACS pitch arm x_r, m.
+    /// RACS pitch arm x_r at `avum_mass_kg` (it grows with the pivot arm as the centre of mass
+    /// moves forward), m.
     pub racs_pitch_arm_m: f64,
+    /// Shortest valve-open time a RACS thruster delivers (its minimum impulse bit over its
+    /// thrust), s.
+    pub racs_min_on_time_s: f64,
     /// Debris mass, kg.
     pub debris_mass_kg: f64,
     /// Debris inertia [roll, pitch, yaw] about its centre of mass, kg m^2.
@@ -70,7 +81,7 @@ pub struct HeldCommands {
 /// Quantities derived from the state for logging and sensors.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Derived {
-    /// Tether tension, N.
+    /// Tether tension at the AVUM attachment, N.
     pub tension_n: f64,
     /// Thrust magnitude, N.
     pub thrust_n: f64,
@@ -83,19 +94,20 @@ pub struct World {
     pub params: PlantParams,
     /// Sim time, s.
     pub t_s: f64,
-    /// State vector.
+    /// State vector (`N_CORE + 6 * beads` long).
     pub y: StateVector,
-    /// Tether cut (latched).
+    /// Tether cut (latched). The cutter is on AVUM: a lumped-mass tether stays on the debris.
     pub tether_cut: bool,
-    /// Largest integration step, s.
+    /// Largest integration step, s (the lumped-mass tether may impose a smaller one).
     pub max_step_s: f64,
+    rk: Rk4,
 }
 
 fn diag(v: [f64; 3]) -> Matrix3<f64> {
     Matrix3::from_diagonal(&Vector3::from(v))
 }
 
-fn quat_derivative(y: &StateVector, b: BodyBlock, out: &mut StateVector) {
+fn quat_derivative(y: &[f64], b: BodyBlock, out: &mut [f64]) {
     let o = b.0 + 6;
     let q = Quaternion::new(y[o], y[o + 1], y[o + 2], y[o + 3]);
     let w = b.rate_body_rad_s(y);
@@ -109,14 +121,59 @@ fn euler(inertia: &Matrix3<f64>, w: &Vector3<f64>, torque: &Vector3<f64>) -> Vec
     inv * (torque - w.cross(&(inertia * w)))
 }
 
+/// On-time a RACS valve actually delivers for a commanded `on_s` (s), within a cycle `dt_s`.
+///
+/// A pulse shorter than the minimum `min_s` gives the minimum impulse when it is at least half
+/// of it and nothing otherwise: the delivered impulse is then the nearest the thruster can give
+/// to the commanded one (error at most `F min_s / 2`, zero on average for uniformly spread
+/// requests), as a valve driver that neither stretches every short request nor silently drops
+/// them all would do. The flight program's PWM (fsw `control::pwm`) already avoids such pulses;
+/// this is what the hardware does when it does not.
+pub fn racs_delivered_on_time_s(on_s: f64, min_s: f64, dt_s: f64) -> f64 {
+    let on = if on_s.is_finite() { on_s.max(0.0) } else { 0.0 };
+    let on = if on >= min_s {
+        on
+    } else if on >= 0.5 * min_s {
+        min_s
+    } else {
+        0.0
+    };
+    on.min(dt_s)
+}
+
 impl World {
-    /// AVUM inertia about its centre of mass at the current mass (scaled with mass), kg m^2.
-    pub fn avum_inertia(&self, y: &StateVector) -> Matrix3<f64> {
-        diag(self.params.avum_inertia_kg_m2) * (y[state::MASS] / self.params.avum_mass_kg)
+    /// Fraction of the usable propellant left, 0..1.
+    pub fn propellant_fraction(&self, y: &[f64]) -> f64 {
+        let p = &self.params;
+        let usable = p.avum_mass_kg - p.avum_dry_mass_kg;
+        if usable <= 0.0 {
+            return 0.0;
+        }
+        ((y[state::MASS] - p.avum_dry_mass_kg) / usable).clamp(0.0, 1.0)
+    }
+
+    /// AVUM inertia about its centre of mass, interpolated in propellant between the full and
+    /// dry values, body axes, kg m^2.
+    pub fn avum_inertia(&self, y: &[f64]) -> Matrix3<f64> {
+        let s = self.propellant_fraction(y);
+        let (full, dry) = (
+            self.params.avum_inertia_kg_m2,
+            self.params.avum_dry_inertia_kg_m2,
+        );
+        diag(std::array::from_fn(|i| dry[i] + s * (full[i] - dry[i])))
+    }
+
+    /// Centre of mass to pivot and tether attachment (l1) now, interpolated in propellant, m.
+    pub fn pivot_arm_m(&self, y: &[f64]) -> f64 {
+        let p = &self.params;
+        p.pivot_arm_dry_m + self.propellant_fraction(y) * (p.pivot_arm_m - p.pivot_arm_dry_m)
     }
 
     /// Attachment points and their velocities (AVUM pivot, debris attachment), ECI.
-    pub fn attachments(&self, y: &StateVector) -> [(Vector3<f64>, Vector3<f64>); 2] {
+    ///
+    /// The slow drift of the attachment relative to the moving centre of mass (0.2 mm/s
+    /// nominal) is left out of its velocity.
+    pub fn attachments(&self, y: &[f64]) -> [(Vector3<f64>, Vector3<f64>); 2] {
         let point = |b: BodyBlock, r_body: Vector3<f64>| {
             let q = b.q_eci_from_body(y);
             let w = b.rate_body_rad_s(y);
@@ -126,7 +183,7 @@ impl World {
             )
         };
         [
-            point(AVUM, Vector3::new(-self.params.pivot_arm_m, 0.0, 0.0)),
+            point(AVUM, Vector3::new(-self.pivot_arm_m(y), 0.0, 0.0)),
             point(
                 DEBRIS,
                 Vector3::new(self.params.debris_attach_arm_m, 0.0, 0.0),
@@ -134,23 +191,112 @@ impl World {
         ]
     }
 
-    /// Tether force on AVUM (ECI, N) and tension (N); zero once cut.
-    pub fn tether(&self, y: &StateVector) -> (Vector3<f64>, f64) {
+    /// Beads of the lumped-mass tether (0 for the massless one).
+    pub fn beads(&self) -> usize {
+        self.params.tether.beads
+    }
+
+    /// Bead `i`: position (ECI, m) and velocity (ECI, m/s).
+    pub fn bead(&self, y: &[f64], i: usize) -> (Vector3<f64>, Vector3<f64>) {
+        (vec3(y, BEADS + 6 * i), vec3(y, BEADS + 6 * i + 3))
+    }
+
+    /// Point `j` of the tether line: 0 the AVUM attachment, 1..=N the beads, N+1 the debris'.
+    fn line_point(
+        &self,
+        y: &[f64],
+        ends: &[(Vector3<f64>, Vector3<f64>); 2],
+        j: usize,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let n = self.beads();
+        if j == 0 {
+            ends[0]
+        } else if j == n + 1 {
+            ends[1]
+        } else {
+            self.bead(y, j - 1)
+        }
+    }
+
+    /// Tether force on AVUM (ECI, N) and tension at its attachment (N); zero once cut.
+    pub fn tether(&self, y: &[f64]) -> (Vector3<f64>, f64) {
         if self.tether_cut {
             return (Vector3::zeros(), 0.0);
         }
-        let [(p1, v1), (p2, v2)] = self.attachments(y);
-        tether_force(&self.params.tether, &p1, &v1, &p2, &v2)
+        let ends = self.attachments(y);
+        if self.beads() == 0 {
+            let [(p1, v1), (p2, v2)] = ends;
+            return tether_force(&self.params.tether, &p1, &v1, &p2, &v2);
+        }
+        let (p2, v2) = self.line_point(y, &ends, 1);
+        tether_force(
+            &self.params.tether.segment(),
+            &ends[0].0,
+            &ends[0].1,
+            &p2,
+            &v2,
+        )
     }
 
-    fn propellant_left(&self, y: &StateVector) -> bool {
+    /// Tether forces on both bodies (ECI, N) and the bead accelerations from the line, written
+    /// into `out` at the bead velocity slots (added to whatever is there).
+    fn tether_forces(&self, y: &[f64], out: &mut [f64]) -> (Vector3<f64>, Vector3<f64>) {
+        let ends = self.attachments(y);
+        let n = self.beads();
+        if n == 0 {
+            if self.tether_cut {
+                return (Vector3::zeros(), Vector3::zeros());
+            }
+            let [(p1, v1), (p2, v2)] = ends;
+            let (f, _) = tether_force(&self.params.tether, &p1, &v1, &p2, &v2);
+            return (f, -f);
+        }
+        let seg = self.params.tether.segment();
+        let inv_m = 1.0 / self.params.tether.bead_mass_kg();
+        let mut on_avum = Vector3::zeros();
+        let mut on_debris = Vector3::zeros();
+        let mut prev = self.line_point(y, &ends, 0);
+        for j in 0..=n {
+            let next = self.line_point(y, &ends, j + 1);
+            // The cutter severs the first segment, at the AVUM end.
+            if !(j == 0 && self.tether_cut) {
+                let (f, _) = tether_force(&seg, &prev.0, &prev.1, &next.0, &next.1);
+                if j == 0 {
+                    on_avum += f;
+                } else {
+                    let at = BEADS + 6 * (j - 1) + 3;
+                    set_vec3(out, at, &(vec3(out, at) + f * inv_m));
+                }
+                if j == n {
+                    on_debris -= f;
+                } else {
+                    let at = BEADS + 6 * j + 3;
+                    set_vec3(out, at, &(vec3(out, at) - f * inv_m));
+                }
+            }
+            prev = next;
+        }
+        (on_avum, on_debris)
+    }
+
+    fn propellant_left(&self, y: &[f64]) -> bool {
         y[state::MASS] > self.params.avum_dry_mass_kg
     }
 
-    /// Time derivative of the state under held commands.
-    pub fn derivative(&self, y: &StateVector, cmd: &HeldCommands) -> StateVector {
+    /// Thrust as a fraction of nominal: the chamber state, and zero once the propellant is out
+    /// (the chamber empties in far less than a step, and a thrust without mass flow would break
+    /// the rocket equation).
+    pub fn thrust_fraction(&self, y: &[f64]) -> f64 {
+        if self.propellant_left(y) {
+            y[state::ENGINE].clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// Time derivative of the state under held commands, written into `d`.
+    pub fn derivative_into(&self, y: &[f64], cmd: &HeldCommands, d: &mut [f64]) {
         let p = &self.params;
-        let mut d = [0.0; N];
         let q_a = AVUM.q_eci_from_body(y);
         let q_d = DEBRIS.q_eci_from_body(y);
         let w_a = AVUM.rate_body_rad_s(y);
@@ -158,6 +304,7 @@ impl World {
         let m_a = y[state::MASS];
         let r_a = AVUM.pos_eci_m(y);
         let r_d = DEBRIS.pos_eci_m(y);
+        let l1 = self.pivot_arm_m(y);
 
         // Engine: first-order build-up and tail-off; the valve closes at depletion.
         let burning = cmd.engine_on && self.propellant_left(y);
@@ -167,44 +314,54 @@ impl World {
         } else {
             -f / p.engine_tail_off_s
         };
-        let thrust = p.thrust_n * f.clamp(0.0, 1.0);
-        d[state::MASS] = if self.propellant_left(y) {
-            -thrust / (p.isp_s * G0_MPS2)
-        } else {
-            0.0
-        };
+        let thrust = p.thrust_n * self.thrust_fraction(y);
+        d[state::MASS] = -thrust / (p.isp_s * G0_MPS2);
 
-        // TVC: second-order actuator on the (position-limited) command.
+        // TVC: second-order actuator on the position-limited command, its rate limited.
         for ch in 0..2 {
             let pos = y[state::TVC_POS + ch];
             let rate = y[state::TVC_RATE + ch];
             let target = cmd.tvc_cmd_rad[ch].clamp(-p.tvc_limit_rad, p.tvc_limit_rad);
             let wn = p.tvc_natural_freq_rad_s;
-            d[state::TVC_POS + ch] = rate;
-            d[state::TVC_RATE + ch] = wn * wn * (target - pos) - 2.0 * p.tvc_damping * wn * rate;
+            let lim = p.tvc_rate_limit_rad_s;
+            let accel = wn * wn * (target - pos) - 2.0 * p.tvc_damping * wn * rate;
+            d[state::TVC_POS + ch] = rate.clamp(-lim, lim);
+            // At the rate limit the actuator cannot accelerate further outward.
+            d[state::TVC_RATE + ch] = if rate.abs() >= lim && accel * rate > 0.0 {
+                0.0
+            } else {
+                accel
+            };
         }
         let (dy, dz) = (y[state::TVC_POS], y[state::TVC_POS + 1]);
         let thrust_dir_body = Vector3::new(dy.cos() * dz.cos(), -dy.sin(), -dy.cos() * dz.sin());
         let thrust_body = thrust * thrust_dir_body;
-        let pivot_body = Vector3::new(-p.pivot_arm_m, 0.0, 0.0);
+        let pivot_body = Vector3::new(-l1, 0.0, 0.0);
         let mut force_body = thrust_body;
         let mut torque_a = pivot_body.cross(&thrust_body);
 
+        let racs_arm = p.racs_pitch_arm_m + (l1 - p.pivot_arm_m);
         for (i, &(side, dir)) in RACS_LAYOUT.iter().enumerate() {
             if cmd.racs_on[i] {
                 let f_body = p.racs_thrust_n * Vector3::from(dir);
-                let at = Vector3::new(-p.racs_pitch_arm_m, side * p.racs_roll_arm_m, 0.0);
+                let at = Vector3::new(-racs_arm, side * p.racs_roll_arm_m, 0.0);
                 force_body += f_body;
                 torque_a += at.cross(&f_body);
             }
         }
 
-        // Tether: force along the line between the attachments, applied at each.
-        let (tether_on_avum, _) = self.tether(y);
+        // Beads: gravity, then the line forces added on top.
+        for i in 0..self.beads() {
+            let at = BEADS + 6 * i;
+            set_vec3(d, at, &vec3(y, at + 3));
+            set_vec3(d, at + 3, &p.gravity.accel_eci_mps2(&vec3(y, at)));
+        }
+        // Tether: forces along the line, applied at each attachment.
+        let (tether_on_avum, tether_on_debris) = self.tether_forces(y, d);
         let tether_body_a = q_a.inverse() * tether_on_avum;
         torque_a += pivot_body.cross(&tether_body_a);
         let attach_d = Vector3::new(p.debris_attach_arm_m, 0.0, 0.0);
-        let tether_body_d = q_d.inverse() * (-tether_on_avum);
+        let tether_body_d = q_d.inverse() * tether_on_debris;
         let mut torque_d = attach_d.cross(&tether_body_d);
 
         let inertia_a = self.avum_inertia(y);
@@ -213,40 +370,50 @@ impl World {
         torque_d += gravity_gradient_torque_body_nm(&(q_d.inverse() * r_d), &inertia_d);
 
         let nongrav_a = (q_a * force_body + tether_on_avum) / m_a;
-        let nongrav_d = -tether_on_avum / p.debris_mass_kg;
+        let nongrav_d = tether_on_debris / p.debris_mass_kg;
 
-        set_vec3(&mut d, AVUM.0, &AVUM.vel_eci_mps(y));
+        set_vec3(d, AVUM.0, &AVUM.vel_eci_mps(y));
+        set_vec3(d, AVUM.0 + 3, &(p.gravity.accel_eci_mps2(&r_a) + nongrav_a));
+        set_vec3(d, AVUM.0 + 10, &euler(&inertia_a, &w_a, &torque_a));
+        set_vec3(d, DEBRIS.0, &DEBRIS.vel_eci_mps(y));
         set_vec3(
-            &mut d,
-            AVUM.0 + 3,
-            &(p.gravity.accel_eci_mps2(&r_a) + nongrav_a),
-        );
-        set_vec3(&mut d, AVUM.0 + 10, &euler(&inertia_a, &w_a, &torque_a));
-        set_vec3(&mut d, DEBRIS.0, &DEBRIS.vel_eci_mps(y));
-        set_vec3(
-            &mut d,
+            d,
             DEBRIS.0 + 3,
             &(p.gravity.accel_eci_mps2(&r_d) + nongrav_d),
         );
-        set_vec3(&mut d, DEBRIS.0 + 10, &euler(&inertia_d, &w_d, &torque_d));
-        quat_derivative(y, AVUM, &mut d);
-        quat_derivative(y, DEBRIS, &mut d);
-        set_vec3(&mut d, state::SENSED_DV, &nongrav_a);
+        set_vec3(d, DEBRIS.0 + 10, &euler(&inertia_d, &w_d, &torque_d));
+        quat_derivative(y, AVUM, d);
+        quat_derivative(y, DEBRIS, d);
+        set_vec3(d, state::SENSED_DV, &nongrav_a);
+    }
+
+    /// Time derivative of the state under held commands (allocates; for tests and tools).
+    pub fn derivative(&self, y: &[f64], cmd: &HeldCommands) -> StateVector {
+        let mut d = vec![0.0; y.len()];
+        self.derivative_into(y, cmd, &mut d);
         d
     }
 
-    /// Advances by `dt_s` with `cmd` held, RACS thruster `i` firing for the first
-    /// `racs_on_time_s[i]` of the interval; steps are split at every pulse edge.
+    /// Integration step actually used: the configured one, or less when the lumped-mass
+    /// tether's stability needs it, s.
+    pub fn step_s(&self) -> f64 {
+        self.max_step_s.min(self.params.tether.stable_step_s())
+    }
+
+    /// Advances by `dt_s` with `cmd` held, RACS thruster `i` commanded to fire for the first
+    /// `racs_on_time_s[i]` of the interval (delivered as [`racs_delivered_on_time_s`]); steps
+    /// are split at every pulse edge.
     pub fn advance(
         &mut self,
         dt_s: f64,
         cmd: &HeldCommands,
         racs_on_time_s: &[f64; RACS_THRUSTERS],
     ) {
+        let on_s: [f64; RACS_THRUSTERS] = std::array::from_fn(|i| {
+            racs_delivered_on_time_s(racs_on_time_s[i], self.params.racs_min_on_time_s, dt_s)
+        });
         let mut edges: [f64; RACS_THRUSTERS + 1] = [dt_s; RACS_THRUSTERS + 1];
-        for (e, &on) in edges.iter_mut().zip(racs_on_time_s) {
-            *e = on.clamp(0.0, dt_s);
-        }
+        edges[..RACS_THRUSTERS].copy_from_slice(&on_s);
         edges.sort_by(f64::total_cmp);
         let mut t0 = 0.0;
         for &t1 in &edges {
@@ -255,7 +422,7 @@ impl World {
             }
             let mut held = *cmd;
             for i in 0..RACS_THRUSTERS {
-                held.racs_on[i] = racs_on_time_s[i] >= t1;
+                held.racs_on[i] = on_s[i] >= t1;
             }
             self.integrate(t1 - t0, &held);
             t0 = t1;
@@ -263,35 +430,37 @@ impl World {
     }
 
     fn integrate(&mut self, span_s: f64, cmd: &HeldCommands) {
-        let steps = (span_s / self.max_step_s).ceil().max(1.0) as usize;
+        let steps = (span_s / self.step_s()).ceil().max(1.0) as usize;
         let h = span_s / steps as f64;
+        let mut rk = std::mem::replace(&mut self.rk, Rk4::new(0));
+        let mut y = std::mem::take(&mut self.y);
         for _ in 0..steps {
-            let f = |_t: f64, y: &StateVector| self.derivative(y, cmd);
-            let mut next = rk4_step(&f, self.t_s, &self.y, h);
-            AVUM.normalize_attitude(&mut next);
-            DEBRIS.normalize_attitude(&mut next);
+            rk.step(|s, out| self.derivative_into(s, cmd, out), &mut y, h);
+            AVUM.normalize_attitude(&mut y);
+            DEBRIS.normalize_attitude(&mut y);
             let p = &self.params;
             for ch in 0..2 {
-                let rate = &mut next[state::TVC_RATE + ch];
+                let rate = &mut y[state::TVC_RATE + ch];
                 *rate = rate.clamp(-p.tvc_rate_limit_rad_s, p.tvc_rate_limit_rad_s);
-                let pos = &mut next[state::TVC_POS + ch];
+                let pos = &mut y[state::TVC_POS + ch];
                 if pos.abs() >= p.tvc_limit_rad {
                     *pos = pos.clamp(-p.tvc_limit_rad, p.tvc_limit_rad);
-                    next[state::TVC_RATE + ch] = 0.0;
+                    y[state::TVC_RATE + ch] = 0.0;
                 }
             }
-            next[state::MASS] = next[state::MASS].max(self.params.avum_dry_mass_kg);
-            next[state::ENGINE] = next[state::ENGINE].clamp(0.0, 1.0);
-            self.y = next;
+            y[state::MASS] = y[state::MASS].max(p.avum_dry_mass_kg);
+            y[state::ENGINE] = y[state::ENGINE].clamp(0.0, 1.0);
             self.t_s += h;
         }
+        self.y = y;
+        self.rk = rk;
     }
 
     /// Tension and thrust now.
     pub fn derived(&self) -> Derived {
         Derived {
             tension_n: self.tether(&self.y).1,
-            thrust_n: self.params.thrust_n * self.y[state::ENGINE],
+            thrust_n: self.params.thrust_n * self.thrust_fraction(&self.y),
         }
     }
 
@@ -319,7 +488,8 @@ pub struct BodyInit {
 impl World {
     /// A world at t = 0 with both bodies as given, engine off, TVC centred.
     pub fn new(params: PlantParams, avum: BodyInit, debris: BodyInit, max_step_s: f64) -> Self {
-        let mut y = [0.0; N];
+        let n = N_CORE + 6 * params.tether.beads;
+        let mut y = vec![0.0; n];
         AVUM.set(
             &mut y,
             &avum.pos_eci_m,
@@ -335,12 +505,27 @@ impl World {
             &debris.rate_body_rad_s,
         );
         y[state::MASS] = params.avum_mass_kg;
-        Self {
+        let mut world = Self {
             params,
             t_s: 0.0,
             y,
             tether_cut: false,
             max_step_s,
+            rk: Rk4::new(n),
+        };
+        world.place_beads_on_the_line();
+        world
+    }
+
+    /// Puts the beads evenly on the straight line between the attachments, their velocities
+    /// interpolated between the attachments' (the tether starts straight).
+    pub fn place_beads_on_the_line(&mut self) {
+        let n = self.beads();
+        let [(p1, v1), (p2, v2)] = self.attachments(&self.y);
+        for i in 0..n {
+            let s = (i + 1) as f64 / (n + 1) as f64;
+            set_vec3(&mut self.y, BEADS + 6 * i, &(p1 + s * (p2 - p1)));
+            set_vec3(&mut self.y, BEADS + 6 * i + 3, &(v1 + s * (v2 - v1)));
         }
     }
 }
