@@ -112,7 +112,7 @@ impl Receiver {
         truth: (Vector3<f64>, Vector3<f64>),
     ) -> Option<GnssFix> {
         let (pos, vel) = truth;
-        if cycle % self.every_cycles == 0 {
+        if cycle.is_multiple_of(self.every_cycles) {
             match &self.errors {
                 None => {
                     return Some(GnssFix {
@@ -313,5 +313,80 @@ impl Sensors {
                 tether_cut: world.tether_cut,
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::initial::initial_world;
+    use crate::scenario::Scenario;
+
+    fn realistic() -> (Scenario, SensorModel) {
+        let text = include_str!("../../config/nominal-sensors.toml");
+        let s = Scenario::parse(text, std::path::Path::new("nominal-sensors.toml")).unwrap();
+        let m = s.sensor_model();
+        (s, m)
+    }
+
+    fn frames(seed: u64, model: &SensorModel, cycles: u32) -> Vec<SensorFrame> {
+        let (s, _) = realistic();
+        let mut world = initial_world(&s);
+        let mut sensors = Sensors::new(1.0, 1.0, 0.02, model, seed);
+        (0..cycles)
+            .map(|k| {
+                let f = sensors.sample(k, &mut world, EquipmentEcho::default());
+                world.advance(0.02, &Default::default(), &[0.0; 6]);
+                world.t_s = f64::from(k + 1) * 0.02;
+                f
+            })
+            .collect()
+    }
+
+    #[test]
+    fn realistic_sensors_repeat_with_the_seed_and_differ_without() {
+        let (_, model) = realistic();
+        let a = frames(5, &model, 300);
+        assert_eq!(a, frames(5, &model, 300));
+        assert_ne!(a, frames(6, &model, 300));
+    }
+
+    #[test]
+    fn gnss_fix_arrives_latency_after_its_epoch_with_the_stated_noise() {
+        let (s, mut model) = realistic();
+        if let SensorModel::Realistic { gnss, probe, .. } = &mut model {
+            gnss.outages_s = vec![[2.5, 4.5]];
+            probe.dropout_probability = 0.0;
+        }
+        let fs = frames(3, &model, 500);
+        let world = initial_world(&s);
+        let mut errors = Vec::new();
+        for (k, f) in fs.iter().enumerate() {
+            if let Some(fix) = f.gnss {
+                // Epoch on the 1 Hz grid, delivered 100 ms (5 cycles) later.
+                assert!((f.t_s - fix.t_fix_s - 0.1).abs() < 1e-9, "cycle {k}");
+                assert!((fix.t_fix_s - fix.t_fix_s.round()).abs() < 1e-9);
+                assert!(!(2.5..=4.5).contains(&fix.t_fix_s), "fix in an outage");
+                if fix.t_fix_s == 0.0 {
+                    let truth = AVUM.pos_eci_m(&world.y);
+                    errors.push((Vector3::from(fix.pos_eci_m) - truth).norm());
+                }
+            }
+            if let Some(fix) = f.probe {
+                assert!((f.t_s - fix.t_fix_s - 0.2).abs() < 1e-9, "probe cycle {k}");
+            }
+        }
+        // Fixes at 0, 1, 2, 5, 6, 7, 8, 9 s (3 and 4 in the outage).
+        assert_eq!(fs.iter().filter(|f| f.gnss.is_some()).count(), 8);
+        // One 3-axis sample of 5 m per axis: norm below 6 sigma of a single axis.
+        assert!(errors[0] > 0.0 && errors[0] < 30.0, "{errors:?}");
+    }
+
+    #[test]
+    fn quantized_increments_lose_nothing_in_the_long_run() {
+        let mut carry = 0.0;
+        let total: f64 = (0..1000).map(|_| quantize(3.3e-5, &mut carry, 1e-4)).sum();
+        // 1000 x 3.3e-5 = 0.033: the sum of the quanta is within one quantum of it.
+        assert!((total - 0.033).abs() <= 1e-4 + 1e-12, "{total}");
     }
 }

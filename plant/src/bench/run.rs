@@ -1,6 +1,10 @@
 //! `plant run`: boots the flight program, uploads its table, steps it in lockstep or real time
 //! against the plant, logs and judges the run, and shuts the flight program down (DESIGN §2).
 
+// The link's frame filters hand unmatched frames back by value (`Err(Incoming)`): a large
+// variant, on purpose, since they are moved once per frame and never stored.
+#![allow(clippy::result_large_err)]
+
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};

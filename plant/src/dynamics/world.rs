@@ -421,8 +421,8 @@ impl World {
                 continue;
             }
             let mut held = *cmd;
-            for i in 0..RACS_THRUSTERS {
-                held.racs_on[i] = on_s[i] >= t1;
+            for (on, &until) in held.racs_on.iter_mut().zip(&on_s) {
+                *on = until >= t1;
             }
             self.integrate(t1 - t0, &held);
             t0 = t1;
@@ -527,5 +527,64 @@ impl World {
             set_vec3(&mut self.y, BEADS + 6 * i, &(p1 + s * (p2 - p1)));
             set_vec3(&mut self.y, BEADS + 6 * i + 3, &(v1 + s * (v2 - v1)));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::initial::initial_world;
+    use crate::scenario::Scenario;
+
+    fn world() -> World {
+        let text = include_str!("../../../config/nominal.toml");
+        initial_world(&Scenario::parse(text, std::path::Path::new("nominal.toml")).unwrap())
+    }
+
+    #[test]
+    fn racs_pulses_below_the_minimum_give_the_minimum_or_nothing() {
+        let (min, dt) = (0.02, 0.02);
+        assert_eq!(racs_delivered_on_time_s(0.009, min, dt), 0.0);
+        assert_eq!(racs_delivered_on_time_s(0.011, min, dt), min);
+        assert_eq!(racs_delivered_on_time_s(0.03, min, dt), dt);
+        assert_eq!(racs_delivered_on_time_s(f64::NAN, min, dt), 0.0);
+        assert_eq!(racs_delivered_on_time_s(0.015, 0.01, dt), 0.015);
+    }
+
+    #[test]
+    fn tvc_respects_its_rate_and_position_limits() {
+        let mut w = world();
+        let p = w.params;
+        let cmd = HeldCommands {
+            tvc_cmd_rad: [1.0, -0.05],
+            ..HeldCommands::default()
+        };
+        let mut prev = [0.0, 0.0];
+        for _ in 0..100 {
+            w.advance(0.02, &cmd, &[0.0; 6]);
+            for ch in 0..2 {
+                let pos = w.y[state::TVC_POS + ch];
+                // Rate limit 0.35 rad/s: at most 7 mrad per 20 ms cycle (+ rounding).
+                assert!((pos - prev[ch]).abs() <= p.tvc_rate_limit_rad_s * 0.02 + 1e-12);
+                assert!(pos.abs() <= p.tvc_limit_rad);
+                prev[ch] = pos;
+            }
+        }
+        // Saturated at the position limit on y; settled on the command on z.
+        assert_eq!(w.y[state::TVC_POS], p.tvc_limit_rad);
+        assert!((w.y[state::TVC_POS + 1] + 0.05).abs() < 1e-6);
+    }
+
+    #[test]
+    fn centre_of_mass_and_inertia_follow_the_propellant() {
+        let mut w = world();
+        let p = w.params;
+        assert_eq!(w.pivot_arm_m(&w.y), p.pivot_arm_m);
+        w.y[state::MASS] = 0.5 * (p.avum_mass_kg + p.avum_dry_mass_kg);
+        let mid = 0.5 * (p.pivot_arm_m + p.pivot_arm_dry_m);
+        assert!((w.pivot_arm_m(&w.y) - mid).abs() < 1e-12);
+        w.y[state::MASS] = p.avum_dry_mass_kg;
+        assert_eq!(w.pivot_arm_m(&w.y), p.pivot_arm_dry_m);
+        assert_eq!(w.avum_inertia(&w.y)[(1, 1)], p.avum_dry_inertia_kg_m2[1]);
     }
 }
