@@ -6,5 +6,6 @@ pub mod bench;
 pub mod design;
 pub mod dynamics;
 pub mod initial;
+pub mod rng;
 pub mod scenario;
 pub mod sensors;
