@@ -1,38 +1,11 @@
 //! CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320), as used by zlib and Ethernet.
-
-const POLY_REFLECTED: u32 = 0xEDB8_8320;
-
-const TABLE: [u32; 256] = build_table();
-
-const fn build_table() -> [u32; 256] {
-    let mut table = [0u32; 256];
-    let mut i = 0;
-    while i < 256 {
-        let mut crc = i as u32;
-        let mut bit = 0;
-        while bit < 8 {
-            crc = if crc & 1 != 0 {
-                (crc >> 1) ^ POLY_REFLECTED
-            } else {
-                crc >> 1
-            };
-            bit += 1;
-        }
-        table[i] = crc;
-        i += 1;
-    }
-    table
-}
+//!
+//! Computed by `crc32fast` (carry-less multiply where the CPU has it, table otherwise): the same
+//! value everywhere, as the check value test pins down.
 
 /// CRC-32 of `bytes` (initial value and final xor 0xFFFF_FFFF).
 pub fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = 0xFFFF_FFFFu32;
-    for &b in bytes {
-        let index = ((crc ^ u32::from(b)) & 0xFF) as usize;
-        // `index` is masked to 0..=255, the table's length.
-        crc = (crc >> 8) ^ TABLE.get(index).copied().unwrap_or(0);
-    }
-    crc ^ 0xFFFF_FFFF
+    crc32fast::hash(bytes)
 }
 
 #[cfg(test)]
