@@ -10,10 +10,11 @@ use crate::control::pwm::{PwmConfig, modulate};
 use crate::control::racs::{rate_damping, retrograde_target, roll_pd, three_axis};
 use crate::control::tvc::{TvcConfig, TvcLaw};
 use crate::flight_manager::{FlightManager, FmInputs};
-use crate::guidance::Guidance;
+use crate::guidance::{Guidance, GuidanceInputs, IipWindow};
 use crate::inputs::{CycleInput, DEFAULT_MINOR_CYCLE_S, InputMonitor, UNARMED_MAX_STALE_CYCLES};
 use crate::math::{Vec3, v3};
 use crate::navigation::drift::Drift;
+use crate::navigation::kalman::KalmanConfig;
 use crate::navigation::{NavHealth, NavInput, Navigation};
 use crate::params::{IN_FLIGHT_REFUSAL, validate};
 use crate::ports::Ports;
@@ -34,6 +35,8 @@ pub struct FlightProgram {
     cycle: u32,
     /// Events raised between cycles (parameter upload), reported by the next cycle.
     pending_events: u32,
+    /// Navigation health of the previous cycle (to raise loss events once).
+    prev_nav: NavHealth,
 }
 
 impl Default for FlightProgram {
@@ -65,6 +68,34 @@ impl FlightProgram {
             tvc: TvcLaw::new(),
             cycle: 0,
             pending_events: 0,
+            prev_nav: NavHealth {
+                nav_ok: false,
+                gnss_ok: false,
+                probe_ok: false,
+                gnss_gated: false,
+                gnss_rejected_now: false,
+                reset_now: false,
+            },
+        }
+    }
+
+    fn kalman_config(p: &ParamTable) -> KalmanConfig {
+        KalmanConfig {
+            pos_sigma_m: p.nav_gnss_pos_sigma_m,
+            vel_sigma_mps: p.nav_gnss_vel_sigma_mps,
+            dv_sigma_mps: p.nav_dv_sigma_mps,
+            gate_chi2: p.nav_gate_chi2,
+        }
+    }
+
+    /// The navigated states guidance works from.
+    fn guidance_inputs<'a>(&self, p: &'a ParamTable, nav: &NavHealth) -> GuidanceInputs<'a> {
+        let a = self.nav.avum();
+        let d = self.nav.debris();
+        GuidanceInputs {
+            params: p,
+            avum: nav.nav_ok.then(|| (v3(&a.pos_eci_m), v3(&a.vel_eci_mps))),
+            debris: nav.probe_ok.then(|| (v3(&d.pos_eci_m), v3(&d.vel_eci_mps))),
         }
     }
 
@@ -150,7 +181,21 @@ impl FlightProgram {
             irs: input.irs.map(|i| (i.q_eci_from_body, i.dv_body_mps)),
             gnss: input.gnss.as_ref(),
             probe: input.probe.as_ref(),
+            kalman: Self::kalman_config(&p),
         });
+        if nav_health.gnss_rejected_now {
+            events |= event::GNSS_REJECTED;
+        }
+        if nav_health.reset_now {
+            events |= event::NAV_RESET;
+        }
+        if self.prev_nav.gnss_ok && !nav_health.gnss_ok {
+            events |= event::GNSS_LOST;
+        }
+        if self.prev_nav.probe_ok && !nav_health.probe_ok && self.fm.mode() == FlightMode::Boost {
+            events |= event::PROBE_LOST;
+        }
+        self.prev_nav = nav_health;
         if self.fm.mode() == FlightMode::Boost
             && let Some(f) = self.guidance.reference_at(input.t_s)
         {
@@ -161,7 +206,8 @@ impl FlightProgram {
         // Guidance, on its divider.
         let tasks = self.schedule.tasks(input.cycle);
         if tasks.guidance {
-            self.guidance.step(input.t_s, input.cycle);
+            let g = self.guidance_inputs(&p, &nav_health);
+            self.guidance.step(input.t_s, input.cycle, &g);
         }
 
         // Flight management, every cycle.
@@ -179,11 +225,15 @@ impl FlightProgram {
                     thrust_fraction: input.equipment.engine_thrust_fraction,
                     axial_accel_mps2: axial_accel,
                     axial_dv_total_mps: self.nav.axial_dv_total_mps(),
+                    iip_cutoff_time_s: self.guidance.output().cutoff_time_s,
                 },
             );
             events |= out.events;
             if out.boost_ended {
                 self.guidance.end_boost();
+                // Report the IIP at the cut-off instant itself (§5.4), not the last cycle's.
+                let g = self.guidance_inputs(&p, &nav_health);
+                self.guidance.refresh_iips(input.t_s, &g);
             }
             if out.boost_started {
                 events |= self.start_boost(input.t_s, input.cycle);
@@ -203,7 +253,25 @@ impl FlightProgram {
             tether_cut: self.fm.tether_cut(),
         };
         ports.command(&cmd);
-        let h = Self::health_bits(&input, &nav_health, ctl.tvc_saturated);
+        let mut h = Self::health_bits(&input, &nav_health, ctl.tvc_saturated);
+        let fallback = p.guidance_mode == GuidanceMode::Paper
+            && self.fm.mode() == FlightMode::Boost
+            && !nav_health.probe_ok;
+        let in_window = self
+            .guidance
+            .output()
+            .iip_avum
+            .is_some_and(|i| IipWindow::from_params(&p).contains(&i));
+        for (on, bit) in [
+            (nav_health.nav_ok && !nav_health.gnss_ok, health::IRS_ONLY),
+            (fallback, health::BASELINE_FALLBACK),
+            (nav_health.gnss_gated, health::GNSS_GATED),
+            (in_window, health::IIP_IN_WINDOW),
+        ] {
+            if on {
+                h |= bit;
+            }
+        }
         let tm = self.telemetry(&input, events, h, &ctl, &nav_health);
         ports.telemetry(&tm);
     }
@@ -342,6 +410,9 @@ impl FlightProgram {
         let z = &ctl.planar.z;
         use crate::reference::state::{PSI, THETA, THETA_DOT};
         let boost_like = matches!(self.fm.mode(), FlightMode::Boost);
+        let finite = |i: &crate::iip::Iip| i.lat_rad.is_finite() && i.t_impact_s.is_finite();
+        let iip = self.guidance.output().iip_avum.filter(finite);
+        let iip_d = self.guidance.output().iip_debris.filter(finite);
         let pick = |i: usize| {
             if boost_like {
                 [z[0][i], z[1][i]]
@@ -364,9 +435,19 @@ impl FlightProgram {
             tether_angle_rad: pick(THETA),
             tether_angle_rate_rad_s: pick(THETA_DOT),
             tvc_cmd_rad: ctl.tvc_cmd_rad,
-            iip_lat_rad: 0.0,
-            iip_lon_rad: 0.0,
-            iip_valid: false,
+            iip_lat_rad: iip.map_or(0.0, |i| i.lat_rad),
+            iip_lon_rad: iip.map_or(0.0, |i| i.lon_rad),
+            iip_valid: iip.is_some(),
+            iip_debris_lat_rad: iip_d.map_or(0.0, |i| i.lat_rad),
+            iip_debris_valid: iip_d.is_some(),
+            iip_entry_fpa_rad: iip.map_or(0.0, |i| i.entry_fpa_rad),
+            iip_impact_time_s: iip.map_or(0.0, |i| i.t_impact_s),
+            nav_pos_sigma_m: if nav.nav_ok {
+                self.nav.filter().pos_sigma_m()
+            } else {
+                0.0
+            },
+            nav_nis: self.nav.filter().last_nis(),
             frames_rejected: self.inputs.frames_rejected(),
             compute_time_ns: 0,
             wake_lateness_ns: 0,

@@ -1,21 +1,26 @@
-//! Flight management: the mode machine (DESIGN §6, issue 2 scope; issue 5 extends it).
+//! Flight management: the mode machine (DESIGN §6, §4.3, §5.3, §5.4).
 //!
-//! ```text
-//! Unarmed --params accepted--> StandOff --t >= ignition_time_s, nav ok--> Ignition
-//! Ignition --thrust confirmed--> Boost --delta-v >= cutoff (or boost timeout)--> CutOff
-//! CutOff --tether_cut_delay_s--> Coast (tether cut commanded)
-//! any armed mode --inputs lost | ignition timeout | nav lost at ignition--> Safe
-//! ```
-//! One transition per minor cycle, each raising its event bit. Checks run every minor cycle
-//! so the transition lands on the right cycle (DESIGN §2).
+//! | from | condition | timeout (then) | event |
+//! | --- | --- | --- | --- |
+//! | Unarmed | table accepted (executive) | none: waits for a table | `ARMED` |
+//! | StandOff | `t >= ignition_time_s` and nav ok | `ignition_time_s + ignition_timeout_s` (Safe) | `IGNITION_COMMAND` (`SAFE, TIMEOUT`) |
+//! | Ignition | thrust confirmed on 2 cycles | `ignition_timeout_s` (Safe) | `BOOST` (`SAFE, TIMEOUT`) |
+//! | Boost | paper: IIP cut-off instant reached (§5.4); baseline, or paper without navigation: delta-v `>= cutoff_delta_v_mps` (§4.3) | `boost_max_duration_s` (CutOff) | `CUTOFF` (+ `CUTOFF_IIP`) (`CUTOFF, TIMEOUT`) |
+//! | CutOff | `tether_cut_delay_s` elapsed (§5.4: cut after the cut-off) | the delay is the timer | `TETHER_CUT, COAST` |
+//! | Coast | terminal: three-axis RACS hold | none | none |
+//! | any armed | inputs lost beyond `max_stale_cycles` | the stale count is the timer | `SAFE` |
+//!
+//! One transition per minor cycle. Checks run every minor cycle so the transition lands on
+//! the right cycle (DESIGN §2): the IIP cut-off instant predicted by guidance between its
+//! cycles is executed at the minor cycle nearest to it.
 //!
 //! Tensioning by the RACS (§5.3) is flown as engine tensioning: the RACS layout
 //! ([`interfaces::RACS_LAYOUT`]) has no thruster along the body x axis, so it can only give
 //! torques and a lateral force, never the axial pull that would bring the tether taut.
-//! In `GuidanceMode::Paper` the cut-off is the same delta-v condition until the IIP of issue 5.
+//! The StandOff row therefore also covers the `Tensioning` mode, which is never entered.
 
 use interfaces::telemetry::event;
-use interfaces::{FlightMode, ParamTable};
+use interfaces::{FlightMode, GuidanceMode, ParamTable};
 
 /// Thrust fraction above which the engine is taken as lit.
 pub const IGNITION_THRUST_FRACTION: f64 = 0.5;
@@ -41,6 +46,8 @@ pub struct FmInputs {
     pub axial_accel_mps2: f64,
     /// Sensed increments along the body x axis summed since start, m/s.
     pub axial_dv_total_mps: f64,
+    /// Cut-off instant predicted by the IIP guidance, s.
+    pub iip_cutoff_time_s: Option<f64>,
 }
 
 /// What the flight manager decided this cycle.
@@ -183,7 +190,16 @@ impl FlightManager {
             }
             FlightMode::Boost => {
                 let dv = self.delta_v_mps(i.axial_dv_total_mps);
-                if dv >= p.cutoff_delta_v_mps {
+                // The IIP needs navigation; without it the paper falls back on delta-v.
+                let iip_guidance = p.guidance_mode == GuidanceMode::Paper && i.nav_ok;
+                let iip_due = i
+                    .iip_cutoff_time_s
+                    .is_some_and(|t_c| i.t_s + 0.5 * p.minor_cycle_s >= t_c);
+                if iip_guidance && iip_due {
+                    self.enter(FlightMode::CutOff, Some(i.t_s));
+                    out.events = event::CUTOFF | event::CUTOFF_IIP;
+                    out.boost_ended = true;
+                } else if !iip_guidance && dv >= p.cutoff_delta_v_mps {
                     self.enter(FlightMode::CutOff, Some(i.t_s));
                     out.events = event::CUTOFF;
                     out.boost_ended = true;

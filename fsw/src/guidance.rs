@@ -1,12 +1,128 @@
 //! Guidance, run once per guidance cycle (1.28 s, §4.3) by the [`crate::schedule`].
 //!
-//! Issue 2 flies the VEGA open-loop guidance: the predefined linear pitch law of
+//! The boost attitude is the VEGA open-loop law: the predefined linear pitch law of
 //! [`crate::reference`], sampled here each guidance cycle and extrapolated by the control at
-//! the minor rate (the law is linear in time, so the extrapolation is exact). The cut-off is
-//! the baseline delta-v condition checked by the flight manager every minor cycle.
-//! Issue 5 adds the IIP (§5.4) here, with the interpolated cut-off instant.
+//! the minor rate (the law is linear in time, so the extrapolation is exact).
+//!
+//! Each guidance cycle also computes the IIP (§5.4, [`crate::iip`]) of the AVUM (navigated
+//! state, its ballistic coefficient) and of the debris (probe track, its own ballistic
+//! coefficient), and predicts the cut-off instant of the paper's guidance: the first instant
+//! at which every IIP lies inside the admissible latitude window on the chosen pass. The
+//! instant is interpolated between guidance cycles (each IIP latitude extrapolated linearly
+//! from the last two cycles to the window edge it approaches) and handed to the flight
+//! manager, which executes it at the nearest minor cycle (DESIGN §2). The debris lands
+//! further downrange than the AVUM (higher ballistic coefficient), so requiring both inside
+//! is what puts both bodies in the window (DESIGN §8). Without a probe track the AVUM's IIP
+//! alone decides. The baseline's delta-v cut-off stays in the flight manager.
 
+use interfaces::{IipPass, ParamTable};
+
+use crate::iip::{Iip, IipConfig, predict};
+use crate::math::Vec3;
 use crate::reference::{BoostReference, RefFrame};
+
+/// The admissible window of the IIP (§5.4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IipWindow {
+    /// Southern edge, geodetic latitude, rad.
+    pub lat_min_rad: f64,
+    /// Northern edge, rad.
+    pub lat_max_rad: f64,
+    /// Pass of the ground track.
+    pub pass: IipPass,
+}
+
+impl IipWindow {
+    /// From the parameter table.
+    pub fn from_params(p: &ParamTable) -> Self {
+        Self {
+            lat_min_rad: p.iip_lat_min_rad,
+            lat_max_rad: p.iip_lat_max_rad,
+            pass: p.iip_pass,
+        }
+    }
+
+    /// The IIP lies on the window's pass.
+    pub fn on_pass(&self, iip: &Iip) -> bool {
+        match self.pass {
+            IipPass::Descending => iip.descending,
+            IipPass::Ascending => !iip.descending,
+            IipPass::Either => true,
+        }
+    }
+
+    /// The IIP lies inside the window.
+    pub fn contains(&self, iip: &Iip) -> bool {
+        self.on_pass(iip) && iip.lat_rad >= self.lat_min_rad && iip.lat_rad <= self.lat_max_rad
+    }
+}
+
+/// One body's IIP at the last two guidance cycles.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct IipTrack {
+    /// Latest IIP and its time, s.
+    pub now: Option<(f64, Iip)>,
+    /// The one before.
+    pub prev: Option<(f64, Iip)>,
+}
+
+impl IipTrack {
+    /// Records a new sample (or its absence).
+    pub fn push(&mut self, t_s: f64, iip: Option<Iip>) {
+        self.prev = self.now;
+        self.now = iip.map(|i| (t_s, i));
+    }
+
+    /// Predicted time at which this body's IIP is inside `w`: now if it is, the extrapolated
+    /// crossing of the edge it approaches otherwise; `None` if it is not approaching.
+    pub fn entry_time_s(&self, w: &IipWindow) -> Option<f64> {
+        let (t1, i1) = self.now?;
+        if w.contains(&i1) {
+            return Some(t1);
+        }
+        let (t0, i0) = self.prev?;
+        if !(w.on_pass(&i0) && w.on_pass(&i1)) || t1 <= t0 {
+            return None;
+        }
+        let rate = (i1.lat_rad - i0.lat_rad) / (t1 - t0);
+        let edge = if rate > 0.0 && i1.lat_rad < w.lat_min_rad {
+            w.lat_min_rad
+        } else if rate < 0.0 && i1.lat_rad > w.lat_max_rad {
+            w.lat_max_rad
+        } else {
+            return None;
+        };
+        let t = t1 + (edge - i1.lat_rad) / rate;
+        t.is_finite().then_some(t)
+    }
+}
+
+/// Cut-off instant: when every tracked IIP is inside the window, if that falls within
+/// `horizon_s` of `t_s` (beyond it the next guidance cycle predicts again, closer).
+pub fn predict_cutoff_s(
+    avum: &IipTrack,
+    debris: Option<&IipTrack>,
+    w: &IipWindow,
+    t_s: f64,
+    horizon_s: f64,
+) -> Option<f64> {
+    let mut t = avum.entry_time_s(w)?;
+    if let Some(d) = debris {
+        t = t.max(d.entry_time_s(w)?);
+    }
+    (t <= t_s + horizon_s).then_some(t)
+}
+
+/// Navigated states guidance works from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuidanceInputs<'a> {
+    /// Parameter table.
+    pub params: &'a ParamTable,
+    /// AVUM position and velocity, ECI, if navigation is usable.
+    pub avum: Option<(Vec3, Vec3)>,
+    /// Debris position and velocity, ECI, if the probe track is usable.
+    pub debris: Option<(Vec3, Vec3)>,
+}
 
 /// What guidance hands to the flight manager and the control.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -17,6 +133,12 @@ pub struct GuidanceOutput {
     pub cycle: u32,
     /// Reference frame at `t_s`, during the boost.
     pub reference: Option<RefFrame>,
+    /// AVUM IIP at `t_s`.
+    pub iip_avum: Option<Iip>,
+    /// Debris IIP at `t_s`.
+    pub iip_debris: Option<Iip>,
+    /// Predicted cut-off instant of the IIP guidance, s.
+    pub cutoff_time_s: Option<f64>,
 }
 
 /// The guidance function.
@@ -25,6 +147,8 @@ pub struct Guidance {
     law: Option<BoostReference>,
     output: GuidanceOutput,
     runs: u32,
+    avum_track: IipTrack,
+    debris_track: IipTrack,
 }
 
 impl Default for Guidance {
@@ -42,8 +166,19 @@ impl Guidance {
                 t_s: 0.0,
                 cycle: 0,
                 reference: None,
+                iip_avum: None,
+                iip_debris: None,
+                cutoff_time_s: None,
             },
             runs: 0,
+            avum_track: IipTrack {
+                now: None,
+                prev: None,
+            },
+            debris_track: IipTrack {
+                now: None,
+                prev: None,
+            },
         }
     }
 
@@ -51,11 +186,9 @@ impl Guidance {
     /// condition of the law, not a guidance cycle).
     pub fn start_boost(&mut self, law: BoostReference, t_s: f64, cycle: u32) {
         self.law = Some(law);
-        self.output = GuidanceOutput {
-            t_s,
-            cycle,
-            reference: Some(law.frame_at(t_s)),
-        };
+        self.output.t_s = t_s;
+        self.output.cycle = cycle;
+        self.output.reference = Some(law.frame_at(t_s));
     }
 
     /// Ends the boost law.
@@ -64,14 +197,54 @@ impl Guidance {
         self.output.reference = None;
     }
 
-    /// One guidance cycle at `t_s`.
-    pub fn step(&mut self, t_s: f64, cycle: u32) {
+    /// One guidance cycle at `t_s`: the boost law sample, both IIPs, the cut-off prediction.
+    pub fn step(&mut self, t_s: f64, cycle: u32, g: &GuidanceInputs<'_>) {
         self.runs = self.runs.wrapping_add(1);
+        let (iip_avum, iip_debris) = Self::iips(t_s, g);
+        self.avum_track.push(t_s, iip_avum);
+        self.debris_track.push(t_s, iip_debris);
+        let p = g.params;
+        let horizon_s = p.minor_cycle_s * f64::from(p.guidance_divider);
+        let cutoff_time_s = predict_cutoff_s(
+            &self.avum_track,
+            iip_debris.is_some().then_some(&self.debris_track),
+            &IipWindow::from_params(p),
+            t_s,
+            horizon_s,
+        );
         self.output = GuidanceOutput {
             t_s,
             cycle,
             reference: self.law.map(|l| l.frame_at(t_s)),
+            iip_avum,
+            iip_debris,
+            cutoff_time_s,
         };
+    }
+
+    /// The IIP of each body at `t_s` (no state change).
+    pub fn iips(t_s: f64, g: &GuidanceInputs<'_>) -> (Option<Iip>, Option<Iip>) {
+        let p = g.params;
+        let cfg = |bc| IipConfig {
+            table: &p.iip_table,
+            entry_alt_m: p.iip_entry_altitude_m,
+            era_t0_rad: p.earth_rotation_angle_t0_rad,
+            ballistic_coeff_kg_m2: bc,
+        };
+        let one =
+            |s: Option<(Vec3, Vec3)>, bc| s.and_then(|(r, v)| predict(&r, &v, t_s, &cfg(bc)).ok());
+        (
+            one(g.avum, p.ballistic_coeff_avum_kg_m2),
+            one(g.debris, p.ballistic_coeff_debris_kg_m2),
+        )
+    }
+
+    /// Replaces the IIPs reported with ones computed at `t_s` (the cut-off cycle: the IIP
+    /// at the cut-off instant, not the guidance cycle's), leaving the prediction tracks alone.
+    pub fn refresh_iips(&mut self, t_s: f64, g: &GuidanceInputs<'_>) {
+        let (a, d) = Self::iips(t_s, g);
+        self.output.iip_avum = a;
+        self.output.iip_debris = d;
     }
 
     /// The latest output.
@@ -107,11 +280,84 @@ mod tests {
         .unwrap();
         let mut g = Guidance::new();
         g.start_boost(law, 5.0, 250);
-        g.step(6.25, 312);
+        let p = crate::test_support::nominal_params();
+        g.step(
+            6.25,
+            312,
+            &GuidanceInputs {
+                params: &p,
+                avum: None,
+                debris: None,
+            },
+        );
         let f = g.reference_at(7.0).unwrap();
         assert!((f.e1 - law.frame_at(7.0).e1).norm() < 1e-14);
         assert_eq!(g.runs(), 1);
         g.end_boost();
         assert!(g.reference_at(7.0).is_none());
+    }
+
+    fn iip_at(lat_deg: f64, descending: bool) -> Iip {
+        Iip {
+            lat_rad: lat_deg.to_radians(),
+            lon_rad: 0.0,
+            t_impact_s: 3000.0,
+            entry_fpa_rad: -0.05,
+            descending,
+        }
+    }
+
+    const WINDOW: IipWindow = IipWindow {
+        lat_min_rad: -55.0 * core::f64::consts::PI / 180.0,
+        lat_max_rad: -40.0 * core::f64::consts::PI / 180.0,
+        pass: IipPass::Descending,
+    };
+
+    #[test]
+    fn cutoff_instant_is_interpolated_to_the_window_edge() {
+        // Moving north at 1 deg per 1.28 s guidance cycle, 0.5 deg short of -55 deg.
+        let mut a = IipTrack::default();
+        a.push(100.0, Some(iip_at(-56.5, true)));
+        a.push(101.28, Some(iip_at(-55.5, true)));
+        let t = predict_cutoff_s(&a, None, &WINDOW, 101.28, 1.28).unwrap();
+        assert!((t - (101.28 + 0.64)).abs() < 1e-9, "{t}");
+        // Too far to decide this cycle.
+        let mut far = IipTrack::default();
+        far.push(100.0, Some(iip_at(-60.0, true)));
+        far.push(101.28, Some(iip_at(-59.0, true)));
+        assert_eq!(predict_cutoff_s(&far, None, &WINDOW, 101.28, 1.28), None);
+        // Moving away: never.
+        let mut away = IipTrack::default();
+        away.push(100.0, Some(iip_at(-56.0, true)));
+        away.push(101.28, Some(iip_at(-56.5, true)));
+        assert_eq!(predict_cutoff_s(&away, None, &WINDOW, 101.28, 1.28), None);
+        // Wrong pass: never.
+        let mut asc = IipTrack::default();
+        asc.push(100.0, Some(iip_at(-56.5, false)));
+        asc.push(101.28, Some(iip_at(-47.0, false)));
+        assert_eq!(predict_cutoff_s(&asc, None, &WINDOW, 101.28, 1.28), None);
+        // Inside already: now.
+        let mut inside = IipTrack::default();
+        inside.push(101.28, Some(iip_at(-47.0, true)));
+        assert_eq!(
+            predict_cutoff_s(&inside, None, &WINDOW, 101.28, 1.28),
+            Some(101.28)
+        );
+    }
+
+    #[test]
+    fn cutoff_waits_for_the_debris_too() {
+        let mut a = IipTrack::default();
+        a.push(100.0, Some(iip_at(-50.0, true)));
+        a.push(101.28, Some(iip_at(-49.0, true)));
+        let mut d = IipTrack::default();
+        d.push(100.0, Some(iip_at(-56.0, true)));
+        d.push(101.28, Some(iip_at(-55.2, true)));
+        let t = predict_cutoff_s(&a, Some(&d), &WINDOW, 101.28, 1.28).unwrap();
+        assert!((t - (101.28 + 0.2 * 1.28 / 0.8)).abs() < 1e-9, "{t}");
+        assert_eq!(
+            predict_cutoff_s(&a, None, &WINDOW, 101.28, 1.28),
+            Some(101.28)
+        );
     }
 }

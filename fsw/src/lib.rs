@@ -11,9 +11,10 @@
 //! - [`executive`]: [`FlightProgram`], one minor cycle at a time;
 //! - [`inputs`]: frame acceptance, hold and loss of the sensor inputs;
 //! - [`params`]: the flight program's own consistency checks of the parameter table;
-//! - [`navigation`]: IRS propagation with [`gravity`], GNSS reset, debris track, drift;
+//! - [`navigation`]: IRS propagation with [`gravity`], GNSS Kalman filter, debris track, drift;
 //! - [`reference`]: the boost reference frame (the OLG pitch law, §4.3) and the planar state;
-//! - [`guidance`]: the guidance-cycle outputs;
+//! - [`guidance`]: the guidance-cycle outputs, the IIP cut-off prediction;
+//! - [`iip`], [`geodesy`]: the instantaneous impact point on WGS-84 (§5.4);
 //! - [`flight_manager`]: the mode machine;
 //! - [`control`]: TVC law (§4.4) and RACS laws with PWM (§4.5);
 //! - [`ports`]: the traits through which the core reaches its hardware.
@@ -24,8 +25,10 @@
 pub mod control;
 pub mod executive;
 pub mod flight_manager;
+pub mod geodesy;
 pub mod gravity;
 pub mod guidance;
+pub mod iip;
 pub mod inputs;
 pub mod math;
 pub mod navigation;

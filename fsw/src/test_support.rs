@@ -5,8 +5,8 @@ use std::collections::VecDeque;
 use std::vec::Vec;
 
 use interfaces::{
-    ActuatorFrame, EquipmentStatus, FswTelemetry, GnssFix, GuidanceMode, IrsSample, ParamTable,
-    SensorFrame, TensioningMode,
+    ActuatorFrame, EquipmentStatus, FswTelemetry, GnssFix, GuidanceMode, IipCorrectionTable,
+    IipPass, IrsSample, ParamTable, SensorFrame, TensioningMode,
 };
 
 use crate::gravity::{self, RE_M};
@@ -42,6 +42,16 @@ pub fn nominal_params() -> ParamTable {
         iip_lat_min_rad: -0.9,
         iip_lat_max_rad: -0.5,
         max_stale_cycles: 5,
+        iip_pass: IipPass::Descending,
+        iip_entry_altitude_m: 120.0e3,
+        earth_rotation_angle_t0_rad: 0.0,
+        ballistic_coeff_avum_kg_m2: 150.0,
+        ballistic_coeff_debris_kg_m2: 300.0,
+        iip_table: IipCorrectionTable::zero(),
+        nav_gnss_pos_sigma_m: 5.0,
+        nav_gnss_vel_sigma_mps: 0.05,
+        nav_dv_sigma_mps: 1.0e-4,
+        nav_gate_chi2: 30.0,
     }
 }
 

@@ -25,7 +25,7 @@ pub const HEADER_LEN: usize = 18;
 /// Bytes after the payload (CRC-32).
 pub const TRAILER_LEN: usize = 4;
 /// Capacity of one wire buffer: the largest frame (the parameter table) plus margin.
-pub const WIRE_CAPACITY: usize = 1024;
+pub const WIRE_CAPACITY: usize = 2048;
 
 /// What a frame carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

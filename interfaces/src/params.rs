@@ -32,6 +32,68 @@ pub enum TensioningMode {
     Racs,
 }
 
+/// Flight-path angles tabulated in the atmospheric range correction (§5.4).
+pub const IIP_TABLE_FPA_LEN: usize = 8;
+/// Ballistic coefficients tabulated in the atmospheric range correction (§5.4).
+pub const IIP_TABLE_BC_LEN: usize = 3;
+/// Entries of each quantity of the correction table (`fpa` major, `bc` minor).
+pub const IIP_TABLE_LEN: usize = IIP_TABLE_FPA_LEN * IIP_TABLE_BC_LEN;
+
+/// Which pass of the ground track the admissible IIP window lies on (§5.4: the window is an
+/// interval of latitudes on the ground track; a track crosses each latitude twice per orbit).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, MaxSize)]
+pub enum IipPass {
+    /// The impact point moves southward on the ground track.
+    #[default]
+    Descending,
+    /// The impact point moves northward on the ground track.
+    Ascending,
+    /// Either pass.
+    Either,
+}
+
+/// The atmospheric range correction of the IIP (§5.4, DESIGN §8), computed on the ground by the
+/// bench's re-entry propagation (`plant iip-table`): from the entry interface (the Keplerian
+/// arc's crossing of `iip_entry_altitude_m` above the WGS-84 ellipsoid) to the impact, as a
+/// function of the inertial flight-path angle at the entry interface and the ballistic
+/// coefficient. Entry `[i * IIP_TABLE_BC_LEN + j]` is for `fpa_rad[i]`, `ballistic_coeff[j]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, MaxSize)]
+pub struct IipCorrectionTable {
+    /// Inertial flight-path angles at the entry interface, rad, strictly increasing (negative:
+    /// descending), e.g. -6 deg to -1 deg.
+    pub fpa_rad: [f64; IIP_TABLE_FPA_LEN],
+    /// Ballistic coefficients `m / (Cd A)`, kg/m^2, strictly increasing.
+    pub ballistic_coeff_kg_m2: [f64; IIP_TABLE_BC_LEN],
+    /// Central angle from the entry-interface position to the impact, measured in the inertial
+    /// orbit plane in the direction of motion, rad.
+    pub downrange_rad: [f64; IIP_TABLE_LEN],
+    /// Central angle of the impact out of the orbit plane, positive along the orbit normal, rad.
+    pub crossrange_rad: [f64; IIP_TABLE_LEN],
+    /// Flight time from the entry interface to the impact, s.
+    pub flight_time_s: [f64; IIP_TABLE_LEN],
+}
+
+all_finite_fields!(IipCorrectionTable {
+    fpa_rad,
+    ballistic_coeff_kg_m2,
+    downrange_rad,
+    crossrange_rad,
+    flight_time_s,
+});
+
+impl IipCorrectionTable {
+    /// No correction (Keplerian IIP at the entry interface), for tests and analysis.
+    pub const fn zero() -> Self {
+        Self {
+            fpa_rad: [-0.10, -0.08, -0.06, -0.05, -0.04, -0.03, -0.02, -0.01],
+            ballistic_coeff_kg_m2: [50.0, 150.0, 450.0],
+            downrange_rad: [0.0; IIP_TABLE_LEN],
+            crossrange_rad: [0.0; IIP_TABLE_LEN],
+            flight_time_s: [0.0; IIP_TABLE_LEN],
+        }
+    }
+}
+
 /// The mission parameter table (version [`ParamTable::VERSION`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, MaxSize)]
 pub struct ParamTable {
@@ -87,6 +149,27 @@ pub struct ParamTable {
     pub iip_lat_max_rad: f64,
     /// Cycles an input may be missing or rejected before the source is declared lost.
     pub max_stale_cycles: u32,
+    /// Pass of the ground track the IIP window lies on.
+    pub iip_pass: IipPass,
+    /// Altitude of the entry interface above the WGS-84 ellipsoid, m (§5.4: about 120 km).
+    pub iip_entry_altitude_m: f64,
+    /// Earth rotation angle (ECEF x from ECI x about z) at sim time 0, rad.
+    pub earth_rotation_angle_t0_rad: f64,
+    /// AVUM ballistic coefficient after cut-off, kg/m^2 (the IIP it flies to).
+    pub ballistic_coeff_avum_kg_m2: f64,
+    /// Debris ballistic coefficient, kg/m^2.
+    pub ballistic_coeff_debris_kg_m2: f64,
+    /// Atmospheric range correction of the IIP (§5.4).
+    pub iip_table: IipCorrectionTable,
+    /// Navigation: 1-sigma GNSS position noise per axis, m.
+    pub nav_gnss_pos_sigma_m: f64,
+    /// Navigation: 1-sigma GNSS velocity noise per axis, m/s.
+    pub nav_gnss_vel_sigma_mps: f64,
+    /// Navigation: 1-sigma error of one minor cycle's sensed velocity increment per axis, m/s
+    /// (IRS noise and unmodelled acceleration: the process noise of the Kalman filter).
+    pub nav_dv_sigma_mps: f64,
+    /// Navigation: chi-square gate on the 6-degree-of-freedom GNSS innovation.
+    pub nav_gate_chi2: f64,
 }
 
 all_finite_fields!(ParamTable {
@@ -112,11 +195,20 @@ all_finite_fields!(ParamTable {
     racs_min_on_time_s,
     iip_lat_min_rad,
     iip_lat_max_rad,
+    iip_entry_altitude_m,
+    earth_rotation_angle_t0_rad,
+    ballistic_coeff_avum_kg_m2,
+    ballistic_coeff_debris_kg_m2,
+    iip_table,
+    nav_gnss_pos_sigma_m,
+    nav_gnss_vel_sigma_mps,
+    nav_dv_sigma_mps,
+    nav_gate_chi2,
 });
 
 impl Frame for ParamTable {
     const KIND: FrameKind = FrameKind::ParamUpload;
-    const VERSION: u8 = 1;
+    const VERSION: u8 = 2;
 }
 
 /// A field of the parameter table, named in a refusal.
@@ -170,6 +262,32 @@ pub enum ParamField {
     IipLatMax,
     /// [`ParamTable::max_stale_cycles`]
     MaxStaleCycles,
+    /// [`ParamTable::iip_entry_altitude_m`]
+    IipEntryAltitude,
+    /// [`ParamTable::earth_rotation_angle_t0_rad`]
+    EarthRotationAngle,
+    /// [`ParamTable::ballistic_coeff_avum_kg_m2`]
+    BallisticCoeffAvum,
+    /// [`ParamTable::ballistic_coeff_debris_kg_m2`]
+    BallisticCoeffDebris,
+    /// [`IipCorrectionTable::fpa_rad`] (each node, strictly increasing)
+    IipTableFpa,
+    /// [`IipCorrectionTable::ballistic_coeff_kg_m2`] (each node, strictly increasing)
+    IipTableBallisticCoeff,
+    /// [`IipCorrectionTable::downrange_rad`]
+    IipTableDownrange,
+    /// [`IipCorrectionTable::crossrange_rad`]
+    IipTableCrossrange,
+    /// [`IipCorrectionTable::flight_time_s`]
+    IipTableFlightTime,
+    /// [`ParamTable::nav_gnss_pos_sigma_m`]
+    NavGnssPosSigma,
+    /// [`ParamTable::nav_gnss_vel_sigma_mps`]
+    NavGnssVelSigma,
+    /// [`ParamTable::nav_dv_sigma_mps`]
+    NavDvSigma,
+    /// [`ParamTable::nav_gate_chi2`]
+    NavGateChi2,
 }
 
 /// Why a parameter table was refused: the field and its allowed range, in the field's unit.
@@ -211,6 +329,19 @@ impl ParamField {
             Self::IipLatMin => "iip_lat_min_rad",
             Self::IipLatMax => "iip_lat_max_rad",
             Self::MaxStaleCycles => "max_stale_cycles",
+            Self::IipEntryAltitude => "iip_entry_altitude_m",
+            Self::EarthRotationAngle => "earth_rotation_angle_t0_rad",
+            Self::BallisticCoeffAvum => "ballistic_coeff_avum_kg_m2",
+            Self::BallisticCoeffDebris => "ballistic_coeff_debris_kg_m2",
+            Self::IipTableFpa => "iip_table.fpa_rad",
+            Self::IipTableBallisticCoeff => "iip_table.ballistic_coeff_kg_m2",
+            Self::IipTableDownrange => "iip_table.downrange_rad",
+            Self::IipTableCrossrange => "iip_table.crossrange_rad",
+            Self::IipTableFlightTime => "iip_table.flight_time_s",
+            Self::NavGnssPosSigma => "nav_gnss_pos_sigma_m",
+            Self::NavGnssVelSigma => "nav_gnss_vel_sigma_mps",
+            Self::NavDvSigma => "nav_dv_sigma_mps",
+            Self::NavGateChi2 => "nav_gate_chi2",
         }
     }
 }
@@ -234,6 +365,34 @@ fn in_range(field: ParamField, value: f64, min: f64, max: f64) -> Result<(), Par
     } else {
         Err(ParamError { field, min, max })
     }
+}
+
+/// Every node in `[min, max]` and strictly above the previous one.
+fn increasing_in_range(
+    field: ParamField,
+    nodes: &[f64],
+    min: f64,
+    max: f64,
+) -> Result<(), ParamError> {
+    let mut lower = min;
+    for (i, &x) in nodes.iter().enumerate() {
+        in_range(field, x, lower, max)?;
+        if i > 0 && x <= lower {
+            return Err(ParamError {
+                field,
+                min: lower,
+                max,
+            });
+        }
+        lower = x;
+    }
+    Ok(())
+}
+
+fn all_in_range(field: ParamField, values: &[f64], min: f64, max: f64) -> Result<(), ParamError> {
+    values
+        .iter()
+        .try_for_each(|&v| in_range(field, v, min, max))
 }
 
 fn gains_in_range(field: ParamField, gains: &[f64; TVC_GAIN_LEN]) -> Result<(), ParamError> {
@@ -306,6 +465,54 @@ impl ParamTable {
             1.0,
             10_000.0,
         )?;
+        in_range(
+            P::IipEntryAltitude,
+            self.iip_entry_altitude_m,
+            60.0e3,
+            200.0e3,
+        )?;
+        let two_pi = core::f64::consts::TAU;
+        in_range(
+            P::EarthRotationAngle,
+            self.earth_rotation_angle_t0_rad,
+            -two_pi,
+            two_pi,
+        )?;
+        in_range(
+            P::BallisticCoeffAvum,
+            self.ballistic_coeff_avum_kg_m2,
+            1.0,
+            1.0e4,
+        )?;
+        in_range(
+            P::BallisticCoeffDebris,
+            self.ballistic_coeff_debris_kg_m2,
+            1.0,
+            1.0e4,
+        )?;
+        let t = &self.iip_table;
+        // Descending entries only, from near-vertical to grazing.
+        increasing_in_range(P::IipTableFpa, &t.fpa_rad, -half_pi, -1.0e-4)?;
+        increasing_in_range(
+            P::IipTableBallisticCoeff,
+            &t.ballistic_coeff_kg_m2,
+            1.0,
+            1.0e4,
+        )?;
+        // At most a full revolution in the atmosphere, a few hundred km sideways, a day.
+        all_in_range(P::IipTableDownrange, &t.downrange_rad, 0.0, two_pi)?;
+        all_in_range(P::IipTableCrossrange, &t.crossrange_rad, -0.1, 0.1)?;
+        all_in_range(P::IipTableFlightTime, &t.flight_time_s, 0.0, 86_400.0)?;
+        in_range(P::NavGnssPosSigma, self.nav_gnss_pos_sigma_m, 0.01, 1000.0)?;
+        in_range(
+            P::NavGnssVelSigma,
+            self.nav_gnss_vel_sigma_mps,
+            1.0e-4,
+            10.0,
+        )?;
+        in_range(P::NavDvSigma, self.nav_dv_sigma_mps, 1.0e-7, 1.0)?;
+        // Above the 6-dof chi-square median (5.35), at most a far tail.
+        in_range(P::NavGateChi2, self.nav_gate_chi2, 6.0, 1000.0)?;
         Ok(())
     }
 }

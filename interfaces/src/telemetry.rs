@@ -68,6 +68,16 @@ pub mod event {
     pub const INPUT_STALE: u32 = 1 << 9;
     /// A timeout forced a transition.
     pub const TIMEOUT: u32 = 1 << 10;
+    /// The cut-off was triggered by the IIP entering the admissible window (§5.4).
+    pub const CUTOFF_IIP: u32 = 1 << 11;
+    /// A GNSS fix failed the Kalman filter's innovation gate and was not used.
+    pub const GNSS_REJECTED: u32 = 1 << 12;
+    /// The navigation estimate became non-finite or diverged and was dropped.
+    pub const NAV_RESET: u32 = 1 << 13;
+    /// The probe link was lost during the boost: debris-angle feedback dropped, baseline gains.
+    pub const PROBE_LOST: u32 = 1 << 14;
+    /// The AVUM GNSS was lost: navigation on the IRS only.
+    pub const GNSS_LOST: u32 = 1 << 15;
 }
 
 /// Health flag bits (`FswTelemetry::health`), set while the condition lasts.
@@ -84,6 +94,14 @@ pub mod health {
     pub const TVC_SATURATED: u32 = 1 << 4;
     /// Sensor inputs held from an earlier cycle.
     pub const INPUTS_HELD: u32 = 1 << 5;
+    /// Navigation on the IRS alone (no GNSS fix accepted within the fix timeout).
+    pub const IRS_ONLY: u32 = 1 << 6;
+    /// The TVC flies the baseline gains although the paper's law was selected (probe lost).
+    pub const BASELINE_FALLBACK: u32 = 1 << 7;
+    /// The last GNSS fix failed the innovation gate.
+    pub const GNSS_GATED: u32 = 1 << 8;
+    /// An IIP is predicted and inside the admissible window.
+    pub const IIP_IN_WINDOW: u32 = 1 << 9;
 }
 
 /// What the flight program reports each minor cycle.
@@ -123,6 +141,19 @@ pub struct FswTelemetry {
     pub iip_lon_rad: f64,
     /// An IIP was computed (the ballistic arc reaches the entry interface).
     pub iip_valid: bool,
+    /// IIP geodetic latitude of the debris (its own ballistic coefficient), rad (when
+    /// `iip_debris_valid`).
+    pub iip_debris_lat_rad: f64,
+    /// A debris IIP was computed (probe track usable).
+    pub iip_debris_valid: bool,
+    /// Inertial flight-path angle at the entry interface of the AVUM's arc, rad.
+    pub iip_entry_fpa_rad: f64,
+    /// Predicted impact time of the AVUM, sim time, s.
+    pub iip_impact_time_s: f64,
+    /// Square root of the trace of the navigation position covariance, m.
+    pub nav_pos_sigma_m: f64,
+    /// Normalized innovation squared of the last GNSS fix (chi-square, 6 dof).
+    pub nav_nis: f64,
     /// Sensor frames rejected or missing so far.
     pub frames_rejected: u32,
     /// Compute time of this cycle's core step, ns (0 where not measured).
@@ -148,11 +179,16 @@ all_finite_fields!(FswTelemetry {
     tvc_cmd_rad,
     iip_lat_rad,
     iip_lon_rad,
+    iip_debris_lat_rad,
+    iip_entry_fpa_rad,
+    iip_impact_time_s,
+    nav_pos_sigma_m,
+    nav_nis,
 });
 
 impl Frame for FswTelemetry {
     const KIND: FrameKind = FrameKind::Telemetry;
-    const VERSION: u8 = 1;
+    const VERSION: u8 = 2;
 }
 
 // The worst case of every field (postcard's maximum varint and option sizes) fits one wire buffer.

@@ -1,6 +1,12 @@
 //! The debris track: probe GNSS fixes relayed over the link (§5.2), carried from their epoch
-//! to the present by gravity alone (issue 5 compensates the link latency with the tether pull)
-//! and propagated by gravity between fixes.
+//! to the present (the link latency, 200 ms in DESIGN §8) and propagated between fixes by
+//! gravity plus the tether pull.
+//!
+//! The tether pull is taken equal to the AVUM's sensed acceleration: towed, both bodies share
+//! the system acceleration `F / (m1 + m2)` (§5.3: 0.2 m/s^2 nominal), the pendulum and axial
+//! oscillations aside. Left out, it would put a sawtooth of 0.24 m/s into the relative
+//! velocity between 1 Hz fixes, 0.24 mrad/s on the tether angle rate the paper's law feeds
+//! back (§5.2); with it the error is the oscillating part of the tension alone.
 
 use interfaces::GnssFix;
 
@@ -38,15 +44,16 @@ impl DebrisTrack {
         }
     }
 
-    /// Propagates the track by `dt_s`; a gravity failure drops the track.
-    pub fn propagate(&mut self, dt_s: f64) {
+    /// Propagates the track by `dt_s` with the non-gravitational increment `dv_eci_mps`
+    /// (the AVUM's sensed increment of the cycle); a gravity failure drops the track.
+    pub fn propagate(&mut self, dt_s: f64, dv_eci_mps: &Vec3) {
         if !self.valid {
             return;
         }
         match gravity::step(
             &v3(&self.pos_eci_m),
             &v3(&self.vel_eci_mps),
-            &Vec3::zeros(),
+            dv_eci_mps,
             dt_s,
         ) {
             Ok((r, v)) => {
@@ -57,8 +64,9 @@ impl DebrisTrack {
         }
     }
 
-    /// Resets the track to `fix` carried to `t_now_s`. Returns whether the fix was used.
-    pub fn accept_fix(&mut self, fix: &GnssFix, t_now_s: f64) -> bool {
+    /// Resets the track to `fix` carried to `t_now_s` under gravity and the sensed
+    /// acceleration `accel_eci_mps2` (the AVUM's, latest cycle). Returns whether it was used.
+    pub fn accept_fix(&mut self, fix: &GnssFix, t_now_s: f64, accel_eci_mps2: &Vec3) -> bool {
         let age = t_now_s - fix.t_fix_s;
         if !(-1e-9..=PROBE_FIX_MAX_AGE_S).contains(&age) {
             return false;
@@ -74,7 +82,7 @@ impl DebrisTrack {
             if h <= 0.0 {
                 break;
             }
-            match gravity::step(&r, &v, &Vec3::zeros(), h) {
+            match gravity::step(&r, &v, &(accel_eci_mps2 * h), h) {
                 Ok(s) => (r, v) = s,
                 Err(_) => return false,
             }
@@ -100,10 +108,34 @@ mod tests {
             pos_eci_m: [7.0e6, 0.0, 0.0],
             vel_eci_mps: [0.0, 7.5e3, 0.0],
         };
-        assert!(!d.accept_fix(&fix, 13.0));
-        assert!(!d.accept_fix(&fix, 9.0));
-        assert!(d.accept_fix(&fix, 10.2));
+        let a0 = Vec3::zeros();
+        assert!(!d.accept_fix(&fix, 13.0, &a0));
+        assert!(!d.accept_fix(&fix, 9.0, &a0));
+        assert!(d.accept_fix(&fix, 10.2, &a0));
         // 0.2 s along the velocity.
         assert!((d.pos_eci_m[1] - 1500.0).abs() < 1.0);
+    }
+
+    #[test]
+    fn latency_is_compensated_with_the_towing_acceleration() {
+        // The fix is 0.2 s old; the towed system accelerates at 0.24 m/s^2 along -y.
+        let fix = GnssFix {
+            t_fix_s: 10.0,
+            pos_eci_m: [7.0e6, 0.0, 0.0],
+            vel_eci_mps: [0.0, 7.5e3, 0.0],
+        };
+        let accel = Vec3::new(0.0, -0.24, 0.0);
+        let (mut with, mut without) = (DebrisTrack::new(), DebrisTrack::new());
+        assert!(with.accept_fix(&fix, 10.2, &accel));
+        assert!(without.accept_fix(&fix, 10.2, &Vec3::zeros()));
+        let dv = with.vel_eci_mps[1] - without.vel_eci_mps[1];
+        let dr = with.pos_eci_m[1] - without.pos_eci_m[1];
+        assert!((dv + 0.048).abs() < 1e-9, "{dv}");
+        assert!((dr + 0.5 * 0.24 * 0.04).abs() < 1e-6, "{dr}");
+        // And between fixes, one 20 ms cycle.
+        with.propagate(0.02, &(accel * 0.02));
+        without.propagate(0.02, &Vec3::zeros());
+        let dv = with.vel_eci_mps[1] - without.vel_eci_mps[1];
+        assert!((dv + 0.048 + 0.0048).abs() < 1e-9, "{dv}");
     }
 }

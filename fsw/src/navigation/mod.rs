@@ -1,21 +1,25 @@
 //! Navigation (§4.2, §5.1, DESIGN §6): the AVUM state by integration of the IRS sensed
 //! velocity increments (body increments rotated to ECI by the IRS attitude) with the gravity
-//! model, corrected by the AVUM GNSS fixes; the debris track from the probe fixes; the sensed
-//! delta-v; health flags.
+//! model, hybridized with the AVUM GNSS fixes by the Kalman filter of [`kalman`]; the debris
+//! track from the probe fixes; the sensed delta-v; health flags.
 //!
-//! The correction is a separate type, [`GnssReset`], with a `predict` / `correct` pair: issue 5
-//! swaps in a Kalman filter with the same two calls, the rest of the navigation unchanged.
+//! Degraded modes (DESIGN §6): without GNSS fixes the estimate flies on the IRS alone (its
+//! covariance growing, `gnss_ok` false); a fix failing the innovation gate is not used
+//! (`gnss_rejected`); a non-finite estimate is dropped (`reset`) and restarts from the next
+//! fix; without probe fixes the debris track ages out (`probe_ok` false).
 
 pub mod debris;
 pub mod drift;
 pub mod history;
+pub mod kalman;
 
 use interfaces::GnssFix;
 
 use crate::gravity;
 use crate::math::{Quat, Vec3, arr3, finite3, v3};
 use debris::DebrisTrack;
-use history::{DvHistory, HistoryError, Increment};
+use history::{DvHistory, Increment};
+use kalman::{FixOutcome, GnssKalman, KalmanConfig};
 
 /// A source is lost when no fix was accepted for this long, s (three 1 Hz fixes missed).
 pub const FIX_TIMEOUT_S: f64 = 3.0;
@@ -33,6 +37,8 @@ pub struct NavInput<'a> {
     pub gnss: Option<&'a GnssFix>,
     /// Probe GNSS fix arrived this cycle.
     pub probe: Option<&'a GnssFix>,
+    /// Noise model of the hybridization filter.
+    pub kalman: KalmanConfig,
 }
 
 /// Health of the navigation sources after a cycle.
@@ -44,6 +50,12 @@ pub struct NavHealth {
     pub gnss_ok: bool,
     /// A probe fix was accepted within [`FIX_TIMEOUT_S`] and the debris track is usable.
     pub probe_ok: bool,
+    /// The last GNSS fix failed the innovation gate.
+    pub gnss_gated: bool,
+    /// A GNSS fix was rejected by the gate this cycle.
+    pub gnss_rejected_now: bool,
+    /// The estimate was dropped (non-finite) or restarted from a fix this cycle.
+    pub reset_now: bool,
 }
 
 /// Position and velocity of one body, ECI.
@@ -68,36 +80,12 @@ impl InertialState {
     }
 }
 
-/// The GNSS hybridization of issue 2: each fix, carried from its epoch to the present through
-/// the increment history, replaces the estimate.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct GnssReset;
-
-impl GnssReset {
-    /// Covariance propagation hook (nothing to do for a reset).
-    pub fn predict(&mut self, _dt_s: f64) {}
-
-    /// Applies `fix` to `state` at the end of the newest history increment.
-    pub fn correct(
-        &mut self,
-        state: &mut InertialState,
-        fix: &GnssFix,
-        history: &DvHistory,
-    ) -> Result<(), HistoryError> {
-        let (r, v) = history.propagate(&v3(&fix.pos_eci_m), &v3(&fix.vel_eci_mps), fix.t_fix_s)?;
-        state.valid = true;
-        state.pos_eci_m = arr3(&r);
-        state.vel_eci_mps = arr3(&v);
-        Ok(())
-    }
-}
-
 /// The navigation function.
 #[derive(Debug, Clone, Copy)]
 pub struct Navigation {
     avum: InertialState,
     history: DvHistory,
-    hybrid: GnssReset,
+    hybrid: GnssKalman,
     debris: DebrisTrack,
     /// Time of the estimate, s.
     t_s: f64,
@@ -108,6 +96,8 @@ pub struct Navigation {
     axial_dv_total_mps: f64,
     /// Sensed increment of the last cycle, ECI, m/s.
     last_dv_eci_mps: [f64; 3],
+    /// The last fix failed the gate.
+    gnss_gated: bool,
 }
 
 impl Default for Navigation {
@@ -122,13 +112,14 @@ impl Navigation {
         Self {
             avum: InertialState::new(),
             history: DvHistory::new(),
-            hybrid: GnssReset,
+            hybrid: GnssKalman::new(),
             debris: DebrisTrack::new(),
             t_s: 0.0,
             last_gnss_t_s: 0.0,
             gnss_seen: false,
             axial_dv_total_mps: 0.0,
             last_dv_eci_mps: [0.0; 3],
+            gnss_gated: false,
         }
     }
 
@@ -147,13 +138,16 @@ impl Navigation {
             _ => Vec3::zeros(),
         };
         self.last_dv_eci_mps = arr3(&dv_eci);
+        let mut reset_now = false;
+        let mut gnss_rejected_now = false;
         if dt > 0.0 {
             self.history.push(Increment {
                 t_start_s: input.t_s - dt,
                 t_end_s: input.t_s,
                 dv_eci_mps: arr3(&dv_eci),
             });
-            self.hybrid.predict(dt);
+            self.hybrid
+                .predict(&v3(&self.avum.pos_eci_m), dt, &input.kalman);
             if self.avum.valid {
                 match gravity::step(
                     &v3(&self.avum.pos_eci_m),
@@ -165,25 +159,58 @@ impl Navigation {
                         self.avum.pos_eci_m = arr3(&r);
                         self.avum.vel_eci_mps = arr3(&v);
                     }
-                    Err(_) => self.avum.valid = false,
+                    Err(_) => {
+                        self.avum.valid = false;
+                        reset_now = true;
+                    }
+                }
+                if !self.hybrid.finite() {
+                    self.avum.valid = false;
+                    reset_now = true;
+                }
+                if reset_now {
+                    self.hybrid.reset();
                 }
             }
-            self.debris.propagate(dt);
+            // Towed: the debris shares the AVUM's sensed acceleration (module debris).
+            self.debris.propagate(dt, &dv_eci);
         }
         self.t_s = input.t_s;
         if let Some(fix) = input.gnss
-            && self
-                .hybrid
-                .correct(&mut self.avum, fix, &self.history)
-                .is_ok()
+            && let Ok((r_fix, v_fix)) =
+                self.history
+                    .propagate(&v3(&fix.pos_eci_m), &v3(&fix.vel_eci_mps), fix.t_fix_s)
         {
-            self.gnss_seen = true;
-            self.last_gnss_t_s = input.t_s;
+            let (mut r, mut v) = if self.avum.valid {
+                (v3(&self.avum.pos_eci_m), v3(&self.avum.vel_eci_mps))
+            } else {
+                (r_fix, v_fix)
+            };
+            if !self.avum.valid {
+                self.hybrid.reset();
+            }
+            let outcome = self
+                .hybrid
+                .correct(&mut r, &mut v, &r_fix, &v_fix, &input.kalman);
+            self.gnss_gated = matches!(outcome, FixOutcome::Rejected(_));
+            gnss_rejected_now = self.gnss_gated;
+            reset_now |= matches!(outcome, FixOutcome::Restarted(_));
+            if !self.gnss_gated {
+                self.avum.valid = true;
+                self.avum.pos_eci_m = arr3(&r);
+                self.avum.vel_eci_mps = arr3(&v);
+                self.gnss_seen = true;
+                self.last_gnss_t_s = input.t_s;
+            }
         }
         if let Some(fix) = input.probe {
-            self.debris.accept_fix(fix, input.t_s);
+            let accel = if dt > 0.0 { dv_eci / dt } else { Vec3::zeros() };
+            self.debris.accept_fix(fix, input.t_s, &accel);
         }
-        self.health()
+        let mut h = self.health();
+        h.gnss_rejected_now = gnss_rejected_now;
+        h.reset_now = reset_now;
+        h
     }
 
     /// Health flags at the current time.
@@ -195,7 +222,15 @@ impl Navigation {
             nav_ok,
             gnss_ok: self.gnss_seen && self.t_s - self.last_gnss_t_s <= FIX_TIMEOUT_S,
             probe_ok: self.debris.valid && self.t_s - self.debris.last_fix_t_s <= FIX_TIMEOUT_S,
+            gnss_gated: self.gnss_gated,
+            gnss_rejected_now: false,
+            reset_now: false,
         }
+    }
+
+    /// The hybridization filter (covariance, last innovation).
+    pub fn filter(&self) -> &GnssKalman {
+        &self.hybrid
     }
 
     /// The AVUM estimate.
@@ -224,6 +259,13 @@ mod tests {
     use super::*;
     use crate::gravity::{MU_M3_S2, RE_M};
 
+    const TEST_KALMAN: KalmanConfig = KalmanConfig {
+        pos_sigma_m: 5.0,
+        vel_sigma_mps: 0.05,
+        dv_sigma_mps: 1.0e-4,
+        gate_chi2: 30.0,
+    };
+
     fn orbit(t: f64) -> (Vec3, Vec3) {
         // Equatorial circular orbit (no J2 along-track effect on the radius).
         let r0 = RE_M + 800.0e3;
@@ -249,6 +291,7 @@ mod tests {
             irs: Some((q, Vec3::zeros())),
             gnss: None,
             probe: None,
+            kalman: TEST_KALMAN,
         });
         assert!(!h.nav_ok && !h.gnss_ok);
         for k in 1..=3000 {
@@ -267,6 +310,7 @@ mod tests {
                 irs: Some((q, Vec3::zeros())),
                 gnss: fix.as_ref(),
                 probe: None,
+                kalman: TEST_KALMAN,
             });
             assert_eq!(h.nav_ok, k >= 50);
         }
@@ -293,6 +337,7 @@ mod tests {
             irs: Some((q, Vec3::zeros())),
             gnss: None,
             probe: None,
+            kalman: TEST_KALMAN,
         });
         nav.step(&NavInput {
             t_s: 0.02,
@@ -300,6 +345,7 @@ mod tests {
             irs: Some((q, Vec3::zeros())),
             gnss: Some(&fix),
             probe: None,
+            kalman: TEST_KALMAN,
         });
         let v_before = v3(&nav.avum().vel_eci_mps);
         nav.step(&NavInput {
@@ -308,6 +354,7 @@ mod tests {
             irs: Some((q, Vec3::new(0.1, 0.0, 0.0))),
             gnss: None,
             probe: None,
+            kalman: TEST_KALMAN,
         });
         let dv = v3(&nav.avum().vel_eci_mps) - v_before;
         assert!((dv.y + 0.1).abs() < 1e-3, "{dv:?}");

@@ -1,0 +1,416 @@
+//! Instantaneous impact point (§5.4): where a body would land if the thrust stopped now.
+//!
+//! Two parts, as the paper describes it: the ballistic arc down to the entry interface
+//! (`iip_entry_altitude_m`, about 120 km above the local WGS-84 ellipsoid), then an
+//! atmospheric range correction read from a table computed on the ground (`plant iip-table`)
+//! against the flight-path angle at the entry interface and the ballistic coefficient
+//! (DESIGN §8: at these entry angles the Keplerian IIP alone lands 1000-4000 km short).
+//!
+//! The ballistic arc is flown with the navigation's own gravity model (central term plus J2,
+//! [`crate::gravity`]) by a bounded RK4 integration rather than by the Kepler formula: J2's
+//! short-period terms move the osculating semi-major axis by about 10 km at 800 km, and at
+//! an entry angle of -3 deg a radial error `dr` moves the entry point by `dr / tan(3 deg)`,
+//! 19 times as much, far outside the 10 km budget of the IIP (the unit test
+//! `j2_matters_for_the_entry_point` measures it). A quick osculating-perigee test keeps the
+//! cost at nothing while the orbit cannot reach the entry interface.
+//!
+//! Error budget of the arc (tests below, against a 1 s RK4 reference): RK4 at
+//! [`ARC_STEP_S`] on a 100-minute orbit makes under 1 m per revolution; the entry instant is
+//! found on the cubic Hermite interpolant of the crossing step (position error about
+//! `r w^4 h^4 / 384`, under 1 m at 30 s), so the arc contributes well under 100 m.
+
+use interfaces::{IIP_TABLE_BC_LEN, IIP_TABLE_FPA_LEN, IipCorrectionTable};
+
+use crate::geodesy::{
+    WGS84_A_M, altitude_m, earth_rotation_angle_rad, eci_to_ecef, surface_geodetic_lat_rad,
+};
+use crate::gravity::{self, MU_M3_S2};
+use crate::math::{Vec3, finite3, unit};
+
+/// RK4 step of the ballistic arc, s (error budget in the module doc).
+pub const ARC_STEP_S: f64 = 30.0;
+/// Steps of the arc at most: 7200 s, more than one revolution at 800 km (100 min).
+pub const ARC_MAX_STEPS: u32 = 240;
+/// Bisection iterations on the crossing step: 30 s / 2^26, under a microsecond.
+const CROSSING_ITERATIONS: u32 = 26;
+/// An osculating perigee this far above the entry interface cannot reach it: J2's
+/// short-period radial terms stay under about 15 km at LEO.
+pub const PERIGEE_MARGIN_M: f64 = 30.0e3;
+
+/// Why no IIP could be computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IipError {
+    /// State not finite or degenerate.
+    NonFinite,
+    /// The body is already below the entry interface.
+    BelowEntry,
+    /// The arc does not reach the entry interface (within [`ARC_MAX_STEPS`]).
+    NoEntry,
+}
+
+/// The entry-interface crossing of the ballistic arc.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EntryPoint {
+    /// Position at the crossing, ECI, m.
+    pub pos_eci_m: Vec3,
+    /// Velocity at the crossing, ECI, m/s.
+    pub vel_eci_mps: Vec3,
+    /// Time from the state to the crossing, s.
+    pub time_of_flight_s: f64,
+    /// Inertial flight-path angle at the crossing, rad (negative: descending).
+    pub fpa_rad: f64,
+}
+
+/// An impact point prediction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Iip {
+    /// Geodetic latitude, rad.
+    pub lat_rad: f64,
+    /// Longitude, rad.
+    pub lon_rad: f64,
+    /// Predicted impact, sim time, s.
+    pub t_impact_s: f64,
+    /// Inertial flight-path angle at the entry interface, rad.
+    pub entry_fpa_rad: f64,
+    /// The body moves southward on its ground track at the impact.
+    pub descending: bool,
+}
+
+/// What the IIP needs besides the state.
+#[derive(Debug, Clone, Copy)]
+pub struct IipConfig<'a> {
+    /// Atmospheric range correction (§5.4).
+    pub table: &'a IipCorrectionTable,
+    /// Entry interface above the ellipsoid, m.
+    pub entry_alt_m: f64,
+    /// Earth rotation angle at sim time 0, rad.
+    pub era_t0_rad: f64,
+    /// Ballistic coefficient of the body, kg/m^2.
+    pub ballistic_coeff_kg_m2: f64,
+}
+
+type State = (Vec3, Vec3);
+
+fn deriv(s: &State) -> Result<State, IipError> {
+    let a = gravity::accel_eci(&s.0).map_err(|_| IipError::NonFinite)?;
+    Ok((s.1, a))
+}
+
+fn rk4(s: &State, h: f64) -> Result<State, IipError> {
+    let add = |a: &State, k: &State, f: f64| (a.0 + k.0 * f, a.1 + k.1 * f);
+    let k1 = deriv(s)?;
+    let k2 = deriv(&add(s, &k1, 0.5 * h))?;
+    let k3 = deriv(&add(s, &k2, 0.5 * h))?;
+    let k4 = deriv(&add(s, &k3, h))?;
+    let w = h / 6.0;
+    Ok((
+        s.0 + (k1.0 + k2.0 * 2.0 + k3.0 * 2.0 + k4.0) * w,
+        s.1 + (k1.1 + k2.1 * 2.0 + k3.1 * 2.0 + k4.1) * w,
+    ))
+}
+
+/// Cubic Hermite interpolation of the step `a` to `b` of length `h` at `x` in [0, 1].
+fn hermite(a: &State, b: &State, h: f64, x: f64) -> State {
+    let x2 = x * x;
+    let x3 = x2 * x;
+    let h00 = 2.0 * x3 - 3.0 * x2 + 1.0;
+    let h10 = x3 - 2.0 * x2 + x;
+    let h01 = -2.0 * x3 + 3.0 * x2;
+    let h11 = x3 - x2;
+    let pos = a.0 * h00 + a.1 * (h10 * h) + b.0 * h01 + b.1 * (h11 * h);
+    // d/dx of each basis, over h.
+    let d00 = 6.0 * x2 - 6.0 * x;
+    let d10 = 3.0 * x2 - 4.0 * x + 1.0;
+    let d01 = -6.0 * x2 + 6.0 * x;
+    let d11 = 3.0 * x2 - 2.0 * x;
+    let vel = a.0 * (d00 / h) + a.1 * d10 + b.0 * (d01 / h) + b.1 * d11;
+    (pos, vel)
+}
+
+/// Osculating perigee radius, m (`None` if not on a closed orbit).
+fn perigee_radius_m(r: &Vec3, v: &Vec3) -> Option<f64> {
+    let h = r.cross(v);
+    let e = v.cross(&h) / MU_M3_S2 - unit(r)?;
+    let e_norm = e.norm();
+    if !(e_norm < 1.0) {
+        return None;
+    }
+    Some(h.norm_squared() / MU_M3_S2 / (1.0 + e_norm))
+}
+
+/// The ballistic arc from `(r, v)` to its first downward crossing of `entry_alt_m` above
+/// the WGS-84 ellipsoid.
+pub fn entry_point(r: &Vec3, v: &Vec3, entry_alt_m: f64) -> Result<EntryPoint, IipError> {
+    if !(finite3(r) && finite3(v)) {
+        return Err(IipError::NonFinite);
+    }
+    if altitude_m(r) < entry_alt_m {
+        return Err(IipError::BelowEntry);
+    }
+    let rp = perigee_radius_m(r, v).ok_or(IipError::NoEntry)?;
+    if rp > WGS84_A_M + entry_alt_m + PERIGEE_MARGIN_M {
+        return Err(IipError::NoEntry);
+    }
+    let mut a: State = (*r, *v);
+    let mut t = 0.0;
+    for _ in 0..ARC_MAX_STEPS {
+        let b = rk4(&a, ARC_STEP_S)?;
+        if altitude_m(&b.0) < entry_alt_m {
+            // Bisection on the Hermite interpolant: altitude(x=0) >= entry > altitude(x=1).
+            let (mut lo, mut hi) = (0.0, 1.0);
+            for _ in 0..CROSSING_ITERATIONS {
+                let mid = 0.5 * (lo + hi);
+                if altitude_m(&hermite(&a, &b, ARC_STEP_S, mid).0) >= entry_alt_m {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let x = 0.5 * (lo + hi);
+            let (pos, vel) = hermite(&a, &b, ARC_STEP_S, x);
+            let sin_fpa = pos.dot(&vel) / (pos.norm() * vel.norm());
+            let fpa_rad = libm::asin(sin_fpa.clamp(-1.0, 1.0));
+            return Ok(EntryPoint {
+                pos_eci_m: pos,
+                vel_eci_mps: vel,
+                time_of_flight_s: t + x * ARC_STEP_S,
+                fpa_rad,
+            });
+        }
+        a = b;
+        t += ARC_STEP_S;
+    }
+    Err(IipError::NoEntry)
+}
+
+/// Interpolation weights: index `i` and fraction `w` between nodes `i` and `i + 1` of the
+/// transformed node values `s`, clamped at the ends (strictly increasing `s`).
+fn bracket<const N: usize>(s: &[f64; N], x: f64) -> (usize, f64) {
+    let last = N.saturating_sub(1);
+    if N < 2 {
+        return (0, 0.0);
+    }
+    let mut i = 0;
+    while i + 1 < last && s.get(i + 1).is_some_and(|&n| x > n) {
+        i += 1;
+    }
+    let (a, b) = (
+        s.get(i).copied().unwrap_or(0.0),
+        s.get(i + 1).copied().unwrap_or(0.0),
+    );
+    let w = if b > a { (x - a) / (b - a) } else { 0.0 };
+    (i, w.clamp(0.0, 1.0))
+}
+
+/// The atmospheric correction `(downrange_rad, crossrange_rad, flight_time_s)` at an entry
+/// flight-path angle and ballistic coefficient: bilinear in `-1/fpa` (the range grows about
+/// as `1/|fpa|`, so the interpolation is nearly exact in that variable) and in `ln(bc)`.
+pub fn correction(table: &IipCorrectionTable, fpa_rad: f64, bc_kg_m2: f64) -> (f64, f64, f64) {
+    let mut s_fpa = [0.0; IIP_TABLE_FPA_LEN];
+    for (s, f) in s_fpa.iter_mut().zip(&table.fpa_rad) {
+        *s = -1.0 / *f;
+    }
+    let mut s_bc = [0.0; IIP_TABLE_BC_LEN];
+    for (s, b) in s_bc.iter_mut().zip(&table.ballistic_coeff_kg_m2) {
+        *s = libm::log(*b);
+    }
+    // Table checked: fpa nodes negative; a grazing or positive angle takes the last node.
+    let fpa = fpa_rad.min(table.fpa_rad.last().copied().unwrap_or(-1.0e-3));
+    let (i, wi) = bracket(&s_fpa, -1.0 / fpa);
+    let (j, wj) = bracket(&s_bc, libm::log(bc_kg_m2.max(1.0)));
+    let at = |q: &[f64; interfaces::IIP_TABLE_LEN], ii: usize, jj: usize| {
+        q.get(ii * IIP_TABLE_BC_LEN + jj).copied().unwrap_or(0.0)
+    };
+    let interp = |q: &[f64; interfaces::IIP_TABLE_LEN]| {
+        let lo = at(q, i, j) * (1.0 - wj) + at(q, i, j + 1) * wj;
+        let hi = at(q, i + 1, j) * (1.0 - wj) + at(q, i + 1, j + 1) * wj;
+        lo * (1.0 - wi) + hi * wi
+    };
+    (
+        interp(&table.downrange_rad),
+        interp(&table.crossrange_rad),
+        interp(&table.flight_time_s),
+    )
+}
+
+/// The IIP of a body at `(r, v)` at sim time `t_s`.
+pub fn predict(r: &Vec3, v: &Vec3, t_s: f64, cfg: &IipConfig<'_>) -> Result<Iip, IipError> {
+    let ei = entry_point(r, v, cfg.entry_alt_m)?;
+    let (down, cross, dt_atm) = correction(cfg.table, ei.fpa_rad, cfg.ballistic_coeff_kg_m2);
+    let u = unit(&ei.pos_eci_m).ok_or(IipError::NonFinite)?;
+    let n = unit(&ei.pos_eci_m.cross(&ei.vel_eci_mps)).ok_or(IipError::NonFinite)?;
+    let along = n.cross(&u);
+    let u_down = u * libm::cos(down) + along * libm::sin(down);
+    let u_imp =
+        unit(&(u_down * libm::cos(cross) + n * libm::sin(cross))).ok_or(IipError::NonFinite)?;
+    let t_impact_s = t_s + ei.time_of_flight_s + dt_atm;
+    let ecef = eci_to_ecef(&u_imp, earth_rotation_angle_rad(cfg.era_t0_rad, t_impact_s));
+    let motion = n.cross(&u_imp);
+    let iip = Iip {
+        lat_rad: surface_geodetic_lat_rad(&u_imp),
+        lon_rad: libm::atan2(ecef.y, ecef.x),
+        t_impact_s,
+        entry_fpa_rad: ei.fpa_rad,
+        descending: motion.z < 0.0,
+    };
+    if iip.lat_rad.is_finite() && iip.lon_rad.is_finite() && iip.t_impact_s.is_finite() {
+        Ok(iip)
+    } else {
+        Err(IipError::NonFinite)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geodesy::WGS84_F;
+    use crate::gravity::RE_M;
+    use crate::math::rotate_about;
+
+    /// A state on an 800 km circular orbit of inclination 98.6 deg at argument of latitude
+    /// `u_rad`, after an impulsive retrograde `dv_mps`.
+    fn deorbit_state(u_rad: f64, dv_mps: f64) -> (Vec3, Vec3) {
+        let r0 = RE_M + 800.0e3;
+        let v0 = libm::sqrt(MU_M3_S2 / r0);
+        let inc = 98.6_f64.to_radians();
+        let n = rotate_about(&Vec3::z(), &Vec3::x(), -inc);
+        let r = rotate_about(&Vec3::new(r0, 0.0, 0.0), &n, u_rad);
+        let v = n.cross(&r).normalize() * (v0 - dv_mps);
+        (r, v)
+    }
+
+    /// Reference: RK4 at 1 s (an independent step) to the crossing, found by linear
+    /// interpolation of the altitude on the last step (1 s steps: error in mm).
+    fn reference_entry(r: &Vec3, v: &Vec3, alt: f64) -> (Vec3, f64) {
+        let mut s = (*r, *v);
+        let mut t = 0.0;
+        loop {
+            let n = rk4(&s, 1.0).unwrap();
+            let (h0, h1) = (altitude_m(&s.0), altitude_m(&n.0));
+            if h1 < alt {
+                let x = (h0 - alt) / (h0 - h1);
+                return (s.0 + (n.0 - s.0) * x, t + x);
+            }
+            s = n;
+            t += 1.0;
+            assert!(t < 10_000.0);
+        }
+    }
+
+    #[test]
+    fn entry_point_matches_a_fine_numerical_propagation() {
+        // Several de-orbit states: early and late in the arc, steep and shallow.
+        for &(u_deg, dv) in &[(0.0, 250.0), (40.0, 270.0), (100.0, 300.0), (200.0, 220.0)] {
+            let (r, v) = deorbit_state(f64::to_radians(u_deg), dv);
+            let ei = entry_point(&r, &v, 120.0e3).unwrap();
+            let (p_ref, t_ref) = reference_entry(&r, &v, 120.0e3);
+            let err = (ei.pos_eci_m - p_ref).norm();
+            // Budget (module doc): well under 100 m; the reference itself is good to ~1 m.
+            assert!(err < 100.0, "u {u_deg} dv {dv}: {err} m");
+            assert!((ei.time_of_flight_s - t_ref).abs() < 0.05);
+            assert!(ei.fpa_rad < -0.01 && ei.fpa_rad > -0.12, "{}", ei.fpa_rad);
+        }
+    }
+
+    #[test]
+    fn no_entry_from_a_circular_orbit_and_none_below_it() {
+        let (r, v) = deorbit_state(0.3, 0.0);
+        assert_eq!(entry_point(&r, &v, 120.0e3), Err(IipError::NoEntry));
+        let low = Vec3::new(RE_M + 100.0e3, 0.0, 0.0);
+        assert_eq!(
+            entry_point(&low, &Vec3::new(0.0, 7.8e3, 0.0), 120.0e3),
+            Err(IipError::BelowEntry)
+        );
+        let nan = Vec3::new(f64::NAN, 0.0, 0.0);
+        assert_eq!(entry_point(&nan, &v, 120.0e3), Err(IipError::NonFinite));
+    }
+
+    #[test]
+    fn j2_matters_for_the_entry_point() {
+        // The same arc under the central term only: how far a Kepler formula would be.
+        let (r, v) = deorbit_state(0.5, 270.0);
+        let ei = entry_point(&r, &v, 120.0e3).unwrap();
+        let mut s = (r, v);
+        let mut t = 0.0;
+        let kepler = loop {
+            let step = |s: &State| -> State { (s.1, -s.0 * (MU_M3_S2 / s.0.norm().powi(3))) };
+            let add = |a: &State, k: &State, f: f64| (a.0 + k.0 * f, a.1 + k.1 * f);
+            let k1 = step(&s);
+            let k2 = step(&add(&s, &k1, 0.5));
+            let k3 = step(&add(&s, &k2, 0.5));
+            let k4 = step(&add(&s, &k3, 1.0));
+            let n = (
+                s.0 + (k1.0 + k2.0 * 2.0 + k3.0 * 2.0 + k4.0) / 6.0,
+                s.1 + (k1.1 + k2.1 * 2.0 + k3.1 * 2.0 + k4.1) / 6.0,
+            );
+            if altitude_m(&n.0) < 120.0e3 {
+                break n.0;
+            }
+            s = n;
+            t += 1.0;
+            assert!(t < 10_000.0);
+        };
+        let d_km = (kepler - ei.pos_eci_m).norm() / 1e3;
+        std::println!("Kepler vs J2 entry point: {d_km:.1} km");
+        assert!(d_km > 10.0, "J2 moves the entry point by {d_km} km");
+    }
+
+    fn table_with(down: f64, cross: f64, dt: f64) -> IipCorrectionTable {
+        let mut t = IipCorrectionTable::zero();
+        t.downrange_rad = [down; interfaces::IIP_TABLE_LEN];
+        t.crossrange_rad = [cross; interfaces::IIP_TABLE_LEN];
+        t.flight_time_s = [dt; interfaces::IIP_TABLE_LEN];
+        t
+    }
+
+    #[test]
+    fn correction_is_exact_at_nodes_and_on_one_over_fpa() {
+        let mut t = IipCorrectionTable::zero();
+        // Downrange c / |fpa| exactly: interpolation in -1/fpa reproduces it between nodes.
+        for (i, f) in t.fpa_rad.iter().enumerate() {
+            for j in 0..IIP_TABLE_BC_LEN {
+                t.downrange_rad[i * IIP_TABLE_BC_LEN + j] = 0.001 / -f * (1.0 + j as f64);
+            }
+        }
+        let (d, _, _) = correction(&t, -0.035, 150.0);
+        assert!((d - 0.001 / 0.035 * 2.0).abs() < 1e-12, "{d}");
+        let (d, _, _) = correction(&t, -0.5, 50.0);
+        assert!((d - 0.001 / 0.10).abs() < 1e-12, "clamped at the steep end");
+        let bc_mid = libm::sqrt(50.0 * 150.0);
+        let (d, _, _) = correction(&t, -0.05, bc_mid);
+        assert!(
+            (d - 0.001 / 0.05 * 1.5).abs() < 1e-12,
+            "log-midpoint of bc: {d}"
+        );
+    }
+
+    #[test]
+    fn impact_point_applies_the_correction_and_the_earth_rotation() {
+        let (r, v) = deorbit_state(0.0, 270.0);
+        let zero = table_with(0.0, 0.0, 0.0);
+        let cfg = |t| IipConfig {
+            table: t,
+            entry_alt_m: 120.0e3,
+            era_t0_rad: 0.0,
+            ballistic_coeff_kg_m2: 100.0,
+        };
+        let ei = entry_point(&r, &v, 120.0e3).unwrap();
+        let k = predict(&r, &v, 0.0, &cfg(&zero)).unwrap();
+        let u = ei.pos_eci_m.normalize();
+        assert!((k.lat_rad - surface_geodetic_lat_rad(&u)).abs() < 1e-12);
+        let lon_expected =
+            libm::atan2(u.y, u.x) - crate::geodesy::OMEGA_EARTH_RAD_S * ei.time_of_flight_s;
+        let dlon = libm::remainder(k.lon_rad - lon_expected, core::f64::consts::TAU);
+        assert!(dlon.abs() < 1e-9, "{dlon}");
+        // 10 degrees further along the arc, 100 s later.
+        let ten = f64::to_radians(10.0);
+        let shifted = table_with(ten, 0.0, 100.0);
+        let c = predict(&r, &v, 0.0, &cfg(&shifted)).unwrap();
+        let n = ei.pos_eci_m.cross(&ei.vel_eci_mps).normalize();
+        let u2 = rotate_about(&u, &n, ten);
+        assert!((c.lat_rad - surface_geodetic_lat_rad(&u2)).abs() < 1e-9);
+        assert!((c.t_impact_s - k.t_impact_s - 100.0).abs() < 1e-9);
+        // Geodetic, not geocentric: differs by up to f rad at 45 deg.
+        let _ = WGS84_F;
+    }
+}
