@@ -4,6 +4,10 @@
 pub mod analysis;
 pub mod bench;
 pub mod dynamics;
+pub mod earth;
+pub mod fonts;
 pub mod initial;
+pub mod plot;
+pub mod reentry;
 pub mod scenario;
 pub mod sensors;

@@ -52,7 +52,32 @@ enum Command {
         /// Record the frames sent to the fsw (parameter table, sensor frames) into FILE.
         #[arg(long, value_name = "FILE")]
         record: Option<PathBuf>,
+        /// Fly this guidance instead of the scenario's (`baseline` or `paper`).
+        #[arg(long, value_parser = parse_guidance)]
+        guidance: Option<plant::scenario::GuidanceName>,
     },
+    /// Draw a run's time histories like the paper's Fig. 3 into RUN_DIR/fig3.png.
+    Plot {
+        /// Output directory of a `plant run`.
+        run_dir: PathBuf,
+    },
+    /// Compute the IIP atmospheric range correction table (§5.4) with the bench's re-entry
+    /// propagation and write it where the scenario's `reentry.iip_table_file` points.
+    IipTable {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Write here instead of `reentry.iip_table_file`.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+fn parse_guidance(s: &str) -> Result<plant::scenario::GuidanceName, String> {
+    match s {
+        "baseline" => Ok(plant::scenario::GuidanceName::Baseline),
+        "paper" => Ok(plant::scenario::GuidanceName::Paper),
+        other => Err(format!("{other}: expected baseline or paper")),
+    }
 }
 
 fn main() -> ExitCode {
@@ -70,8 +95,10 @@ fn main() -> ExitCode {
             spin,
             pin,
             record,
+            guidance,
         } => {
             let opts = RunOptions {
+                guidance,
                 scenario,
                 out_dir: out,
                 realtime,
@@ -132,6 +159,24 @@ fn main() -> ExitCode {
                             t.overruns.unwrap_or(0)
                         );
                     }
+                    if let Some(i) = &s.impact {
+                        for (name, imp) in [("avum", &i.avum), ("debris", &i.debris)] {
+                            if let Some(m) = imp {
+                                println!(
+                                    "  {name} impact {:.2} deg, {:.2} deg at {:.0} s, {:.0} m/s, fpa(120 km) {:.2} deg, in window: {}",
+                                    m.lat_deg,
+                                    m.lon_deg,
+                                    m.time_s,
+                                    m.velocity_mps,
+                                    m.flight_path_angle_120km_deg,
+                                    m.in_window
+                                );
+                            }
+                        }
+                    }
+                    if let Some(e) = s.gnc.iip_error_at_cutoff_km {
+                        println!("  IIP at cut-off to the AVUM impact: {e:.2} km");
+                    }
                     ExitCode::SUCCESS
                 }
                 Err(e) => {
@@ -140,7 +185,55 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Command::Plot { run_dir } => match plant::plot::plot_run(&run_dir) {
+            Ok(path) => {
+                println!("plant: wrote {}", path.display());
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("plant plot: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Command::IipTable { scenario, out } => match iip_table(&scenario, out) {
+            Ok(path) => {
+                println!("plant: wrote {}", path.display());
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("plant iip-table: {e}");
+                ExitCode::from(2)
+            }
+        },
     }
+}
+
+fn iip_table(scenario: &std::path::Path, out: Option<PathBuf>) -> Result<PathBuf, String> {
+    // Parsed without validation: the table it references may not exist yet.
+    let text = std::fs::read_to_string(scenario)
+        .map_err(|e| format!("{}: {e}", scenario.display()))?;
+    let s: plant::scenario::Scenario =
+        toml::from_str(&text).map_err(|e| format!("{}: {e}", scenario.display()))?;
+    let path = out
+        .or_else(|| s.iip_table_path(scenario))
+        .ok_or_else(|| format!("{}: no reentry.iip_table_file and no --out", scenario.display()))?;
+    let (a, d) = (
+        s.reentry.avum_ballistic_coeff_kg_m2,
+        s.reentry.debris_ballistic_coeff_kg_m2,
+    );
+    // Nodes at both bodies' coefficients exactly, and their geometric mean between.
+    let (lo, hi) = if (a - d).abs() > 1.0 { (a.min(d), a.max(d)) } else { (0.7 * a, 1.4 * a) };
+    let geo = plant::reentry::TableGeometry {
+        apoapsis_radius_m: plant::dynamics::gravity::RE_M + s.orbit.altitude_m,
+        inclination_rad: s.orbit.inclination_deg.to_radians(),
+        target_lat_rad: (0.5 * (s.fsw.iip_lat_min_deg + s.fsw.iip_lat_max_deg)).to_radians(),
+        pass: s.reentry.iip_pass.pass(),
+        step_s: s.reentry.step_s,
+    };
+    let t = plant::reentry::compute_table(&geo, [lo, (lo * hi).sqrt(), hi]).map_err(|e| e.to_string())?;
+    std::fs::write(&path, plant::reentry::table_file_text(&t, &scenario.display().to_string()))
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(path)
 }
 
 fn opt_s(t: Option<f64>) -> String {

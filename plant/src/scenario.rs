@@ -4,7 +4,9 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use interfaces::{GuidanceMode, ParamTable, TVC_GAIN_LEN, TensioningMode};
+use interfaces::{
+    GuidanceMode, IipCorrectionTable, IipPass, ParamTable, TVC_GAIN_LEN, TensioningMode,
+};
 use serde::Deserialize;
 
 use crate::dynamics::PlantParams;
@@ -35,6 +37,90 @@ pub struct Scenario {
     pub fsw: FswSection,
     /// Ground analysis (LQR weights).
     pub analysis: AnalysisSection,
+    /// Earth, re-entry and IIP (optional: defaults of the nominal scenario).
+    #[serde(default)]
+    pub reentry: ReentrySection,
+    /// The IIP correction table read from `reentry.iip_table_file` (not a TOML key).
+    #[serde(skip)]
+    pub iip_table: Option<IipCorrectionTable>,
+}
+
+/// `[reentry]`: the Earth's orientation, the bodies' ballistic coefficients, the re-entry
+/// propagation and the IIP correction table (§5.4, DESIGN §5, §8).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReentrySection {
+    /// Earth rotation angle (ECEF x from ECI x) at t = 0, deg: the scenario's epoch.
+    pub earth_rotation_angle_t0_deg: f64,
+    /// AVUM ballistic coefficient after cut-off `m / (Cd A)`, kg/m^2.
+    pub avum_ballistic_coeff_kg_m2: f64,
+    /// Debris ballistic coefficient, kg/m^2.
+    pub debris_ballistic_coeff_kg_m2: f64,
+    /// RK4 step of the re-entry propagation, s (validation 7(g)).
+    pub step_s: f64,
+    /// Propagate both bodies to the ground after the run.
+    pub propagate: bool,
+    /// IIP correction table written by `plant iip-table`, relative to the scenario file.
+    pub iip_table_file: Option<String>,
+    /// `"descending"`, `"ascending"` or `"either"`: the pass of the IIP window.
+    pub iip_pass: PassName,
+    /// Entry interface above the ellipsoid, m (§5.4).
+    pub entry_altitude_m: f64,
+}
+
+impl Default for ReentrySection {
+    fn default() -> Self {
+        Self {
+            earth_rotation_angle_t0_deg: 0.0,
+            // AVUM at cut-off about 1100 kg, Cd 2.2 on 4 m^2; debris 8 t, Cd 2.2 on 4 m x 3 m.
+            avum_ballistic_coeff_kg_m2: 125.0,
+            debris_ballistic_coeff_kg_m2: 300.0,
+            step_s: 1.0,
+            propagate: true,
+            iip_table_file: None,
+            iip_pass: PassName::Descending,
+            entry_altitude_m: 120.0e3,
+        }
+    }
+}
+
+/// `iip_pass = ...`
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PassName {
+    /// Southward.
+    Descending,
+    /// Northward.
+    Ascending,
+    /// Either.
+    Either,
+}
+
+impl PassName {
+    /// The parameter-table value.
+    pub fn pass(self) -> IipPass {
+        match self {
+            Self::Descending => IipPass::Descending,
+            Self::Ascending => IipPass::Ascending,
+            Self::Either => IipPass::Either,
+        }
+    }
+}
+
+fn default_gnss_pos_sigma_m() -> f64 {
+    5.0
+}
+fn default_gnss_vel_sigma_mps() -> f64 {
+    0.05
+}
+fn default_dv_sigma_mps() -> f64 {
+    // 1e-3 m/s^2 of unmodelled acceleration (tether surges seen by the IRS, thrust noise) over
+    // a 20 ms cycle.
+    2.0e-5
+}
+fn default_gate_chi2() -> f64 {
+    // 6 dof: P(chi2 > 30) = 4e-5.
+    30.0
 }
 
 /// `[run]`
@@ -199,6 +285,18 @@ pub struct FswSection {
     pub iip_lat_max_deg: f64,
     /// Cycles an input may be missing before its source is declared lost.
     pub max_stale_cycles: u32,
+    /// Navigation filter: GNSS position noise, 1 sigma per axis, m.
+    #[serde(default = "default_gnss_pos_sigma_m")]
+    pub nav_gnss_pos_sigma_m: f64,
+    /// Navigation filter: GNSS velocity noise, 1 sigma per axis, m/s.
+    #[serde(default = "default_gnss_vel_sigma_mps")]
+    pub nav_gnss_vel_sigma_mps: f64,
+    /// Navigation filter: error of one cycle's sensed increment, 1 sigma per axis, m/s.
+    #[serde(default = "default_dv_sigma_mps")]
+    pub nav_dv_sigma_mps: f64,
+    /// Navigation filter: chi-square innovation gate (6 dof).
+    #[serde(default = "default_gate_chi2")]
+    pub nav_gate_chi2: f64,
 }
 
 /// `guidance = ...`
@@ -273,13 +371,41 @@ impl Checker<'_> {
 }
 
 impl Scenario {
-    /// Reads and validates `path`.
+    /// Reads and validates `path`, and the IIP table file it references.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
             path: path.to_path_buf(),
             message: format!("cannot read: {e}"),
         })?;
-        Self::parse(&text, path)
+        let mut s: Scenario = toml::from_str(&text).map_err(|e| ScenarioError {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().replace('\n', "\n    "),
+        })?;
+        if let Some(file) = &s.reentry.iip_table_file {
+            let table_path = path.parent().unwrap_or(Path::new(".")).join(file);
+            let t = crate::reentry::IipTableFile::load(&table_path).map_err(|m| ScenarioError {
+                path: path.to_path_buf(),
+                message: format!("reentry.iip_table_file: {m}"),
+            })?;
+            s.iip_table = Some(t.to_table());
+        }
+        s.validate(path)?;
+        Ok(s)
+    }
+
+    /// The same scenario flying guidance `g`, checked again (the paper's needs its table).
+    pub fn with_guidance(mut self, g: GuidanceName, path: &Path) -> Result<Self, ScenarioError> {
+        self.fsw.guidance = g;
+        self.validate(path)?;
+        Ok(self)
+    }
+
+    /// The IIP table file named by the scenario at `path`, if any.
+    pub fn iip_table_path(&self, path: &Path) -> Option<PathBuf> {
+        self.reentry
+            .iip_table_file
+            .as_ref()
+            .map(|f| path.parent().unwrap_or(Path::new(".")).join(f))
     }
 
     /// Parses and validates scenario text; `path` is named in errors.
@@ -467,6 +593,16 @@ impl Scenario {
             c.range(&format!("analysis.lqr_q_diag[{i}]"), *g, 0.0, 1e12, "")?;
         }
         c.range("analysis.lqr_r", self.analysis.lqr_r, 1e-12, 1e12, "")?;
+        let re = &self.reentry;
+        c.range("reentry.step_s", re.step_s, 0.01, 10.0, "s")?;
+        if self.fsw.guidance == GuidanceName::Paper && self.iip_table.is_none() {
+            return Err(ScenarioError {
+                path: path.to_path_buf(),
+                message: "guidance = \"paper\" cuts off on the IIP and needs its atmospheric \
+                          correction: set reentry.iip_table_file (written by `plant iip-table`)"
+                    .into(),
+            });
+        }
         // The flight program's own rule on the table, named by its scenario key.
         self.param_table().check().map_err(|e| ScenarioError {
             path: path.to_path_buf(),
@@ -519,6 +655,16 @@ impl Scenario {
             iip_lat_min_rad: f.iip_lat_min_deg.to_radians(),
             iip_lat_max_rad: f.iip_lat_max_deg.to_radians(),
             max_stale_cycles: f.max_stale_cycles,
+            iip_pass: self.reentry.iip_pass.pass(),
+            iip_entry_altitude_m: self.reentry.entry_altitude_m,
+            earth_rotation_angle_t0_rad: self.reentry.earth_rotation_angle_t0_deg.to_radians(),
+            ballistic_coeff_avum_kg_m2: self.reentry.avum_ballistic_coeff_kg_m2,
+            ballistic_coeff_debris_kg_m2: self.reentry.debris_ballistic_coeff_kg_m2,
+            iip_table: self.iip_table.unwrap_or(IipCorrectionTable::zero()),
+            nav_gnss_pos_sigma_m: f.nav_gnss_pos_sigma_m,
+            nav_gnss_vel_sigma_mps: f.nav_gnss_vel_sigma_mps,
+            nav_dv_sigma_mps: f.nav_dv_sigma_mps,
+            nav_gate_chi2: f.nav_gate_chi2,
         }
     }
 

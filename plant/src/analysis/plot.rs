@@ -6,11 +6,9 @@
 //! the margins printed on the plot are those of the undamped model.
 
 use std::path::{Path, PathBuf};
-use std::sync::Once;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::FontStyle;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::AnalysisError;
@@ -24,19 +22,10 @@ use super::report::{AnalysisReport, fmt_sig};
 const PLOT_SIZE_PX: (u32, u32) = (1100, 800);
 /// Gain axis limits (dB): the curve is clipped to this band.
 const GAIN_AXIS_DB: (f64, f64) = (-60.0, 80.0);
-/// Font family name registered for plotters.
-const FONT: &str = "sans-serif";
+use crate::fonts::{FONT, register_font};
 /// Frequencies (rad/s) marked along the curve.
 const FREQ_MARKS_RAD_S: [f64; 6] = [1e-3, 1e-2, 0.1, 0.3, 3.0, 10.0];
 
-static FONT_INIT: Once = Once::new();
-
-fn register_font() {
-    FONT_INIT.call_once(|| {
-        // A failure leaves plotters without this family; text drawing then reports an error.
-        let _ = plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular());
-    });
-}
 
 fn plot_error(path: &Path, e: impl core::fmt::Display) -> AnalysisError {
     AnalysisError::Plot {

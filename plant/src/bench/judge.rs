@@ -89,6 +89,19 @@ pub struct Judge {
     /// Frames the fsw reported missing or rejected.
     pub fsw_frames_rejected: u32,
     reference: Option<BoostReference>,
+    /// The flight program's IIP at the cut-off cycle, (lat, lon) deg.
+    pub iip_at_cutoff_deg: Option<(f64, f64)>,
+    /// The flight program's debris IIP latitude at the cut-off cycle, deg.
+    pub iip_debris_lat_at_cutoff_deg: Option<f64>,
+    /// Largest |drift| per channel during the boost (navigation), m.
+    pub max_drift_m: [f64; 2],
+    /// Largest |theta - psi| per channel over the last 100 s of the boost, deg.
+    pub late_theta_minus_psi_deg: [f64; 2],
+    /// RMS of the TVC deflection command during the boost, per channel, rad.
+    pub tvc_rms_rad: [f64; 2],
+    tvc_sq_sum: [f64; 2],
+    boost_cycles: u32,
+    late_window: std::collections::VecDeque<[f64; 2]>,
 }
 
 /// The boost reference of the bench, built from the true state at boost start the same way the
@@ -102,6 +115,17 @@ struct BoostReference {
 }
 
 impl BoostReference {
+    /// Debris attitude `alpha` per channel `[in-plane e2, out-of-plane e3]`, rad: the angle
+    /// of the debris body's `-x` axis (attachment to centre of mass, DESIGN §4) from `-e1`
+    /// toward the lateral axis, as `psi` is measured for the AVUM (§6.2).
+    fn debris_alpha_rad(&self, world: &World) -> [f64; 2] {
+        let e1 = self.thrust_axis(world.t_s);
+        let e3 = self.normal;
+        let e2 = e3.cross(&e1);
+        let a = -(crate::dynamics::state::DEBRIS.q_eci_from_body(&world.y) * Vector3::x());
+        [e2, e3].map(|e| a.dot(&e).atan2(-a.dot(&e1)))
+    }
+
     fn from_world(world: &World) -> Self {
         let r = AVUM.pos_eci_m(&world.y);
         let v = AVUM.vel_eci_mps(&world.y);
@@ -152,6 +176,13 @@ impl Judge {
         if tm.events & event::CUTOFF != 0 && self.cutoff_time_s.is_none() {
             self.cutoff_time_s = Some(t);
             self.cutoff_mass_kg = Some(mass);
+            if tm.iip_valid {
+                self.iip_at_cutoff_deg =
+                    Some((tm.iip_lat_rad.to_degrees(), tm.iip_lon_rad.to_degrees()));
+            }
+            if tm.iip_debris_valid {
+                self.iip_debris_lat_at_cutoff_deg = Some(tm.iip_debris_lat_rad.to_degrees());
+            }
         }
         if tm.events & event::TETHER_CUT != 0 && self.tether_cut_time_s.is_none() {
             self.tether_cut_time_s = Some(t);
@@ -168,6 +199,26 @@ impl Judge {
             }
         }
         if tm.mode == FlightMode::Boost {
+            self.boost_cycles += 1;
+            for ch in 0..2 {
+                self.max_drift_m[ch] = self.max_drift_m[ch].max(tm.drift_m[ch].abs());
+                self.tvc_sq_sum[ch] += tm.tvc_cmd_rad[ch] * tm.tvc_cmd_rad[ch];
+                self.tvc_rms_rad[ch] = (self.tvc_sq_sum[ch] / f64::from(self.boost_cycles)).sqrt();
+            }
+            let rel = [0, 1].map(|ch| {
+                (tm.tether_angle_rad[ch] - tm.attitude_angle_rad[ch])
+                    .abs()
+                    .to_degrees()
+            });
+            self.late_window.push_back(rel);
+            let late_cycles = (100.0 / self.minor_cycle_s.max(1e-3)) as usize;
+            while self.late_window.len() > late_cycles {
+                self.late_window.pop_front();
+            }
+            self.late_theta_minus_psi_deg = self
+                .late_window
+                .iter()
+                .fold([0.0_f64; 2], |m, r| [m[0].max(r[0]), m[1].max(r[1])]);
             self.max_tether_angle_deg =
                 self.max_tether_angle_deg.max(tether_angle_rad.to_degrees());
             if let Some(reference) = &self.reference {
@@ -181,6 +232,14 @@ impl Judge {
         self.frame_age_ns.push(f64::from(tm.frame_age_ns));
         self.overruns = tm.overruns;
         self.fsw_frames_rejected = tm.frames_rejected;
+    }
+
+    /// The true debris attitude in the boost reference during the boost, rad (0 outside).
+    pub fn debris_alpha_rad(&self, world: &World, mode: FlightMode) -> [f64; 2] {
+        match &self.reference {
+            Some(r) if mode == FlightMode::Boost => r.debris_alpha_rad(world),
+            _ => [0.0; 2],
+        }
     }
 
     /// Adds the sensed delta-v of one cycle (true, |dv| of the IRS increment).

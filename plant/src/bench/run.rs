@@ -16,8 +16,10 @@ use super::judge::{Judge, Timing};
 use super::link::{BenchLink, Incoming, LinkFault, PEER_TIMEOUT};
 use super::telemetry_log::{TelemetryLog, tether_angle_rad};
 use crate::dynamics::{HeldCommands, World};
+use crate::dynamics::state::{AVUM, DEBRIS};
 use crate::initial::initial_world;
-use crate::scenario::Scenario;
+use crate::reentry::{Impact, PointMass, ReentryConfig, impact_report, propagate, surface_distance_m};
+use crate::scenario::{GuidanceName, Scenario};
 use crate::sensors::{EquipmentEcho, Sensors};
 
 /// Options of `plant run`.
@@ -45,6 +47,34 @@ pub struct RunOptions {
     pub pin: bool,
     /// Record every frame sent to the fsw into this file (replay input for the firmware).
     pub record: Option<PathBuf>,
+    /// Fly this guidance instead of the scenario's `[fsw] guidance`.
+    pub guidance: Option<GuidanceName>,
+}
+
+/// Impact points of both bodies after the tether cut (DESIGN §5).
+#[derive(Debug, Clone, Serialize)]
+pub struct Impacts {
+    /// AVUM.
+    pub avum: Option<Impact>,
+    /// Debris.
+    pub debris: Option<Impact>,
+}
+
+/// The GNC figures the two guidance modes are compared on (issue 5).
+#[derive(Debug, Clone, Serialize)]
+pub struct GncFigures {
+    /// Largest |drift| per channel [in-plane, out-of-plane] during the boost, m.
+    pub max_drift_m: [f64; 2],
+    /// Largest |theta - psi| per channel over the last 100 s of the boost, deg.
+    pub late_theta_minus_psi_deg: [f64; 2],
+    /// RMS TVC deflection command per channel during the boost, deg.
+    pub tvc_rms_deg: [f64; 2],
+    /// The flight program's AVUM IIP at the cut-off cycle, [lat, lon] deg.
+    pub iip_at_cutoff_deg: Option<[f64; 2]>,
+    /// The flight program's debris IIP latitude at the cut-off cycle, deg.
+    pub iip_debris_lat_at_cutoff_deg: Option<f64>,
+    /// Distance from the IIP at cut-off to the AVUM's propagated impact, km.
+    pub iip_error_at_cutoff_km: Option<f64>,
 }
 
 /// A run that could not complete, with the exit code to return.
@@ -117,6 +147,18 @@ pub struct Summary {
     pub sim_to_wall_ratio: f64,
     /// Cycle timing.
     pub timing: Timing,
+    /// Admissible IIP window [south, north], geodetic latitude, deg (§5.4).
+    pub iip_window_deg: [f64; 2],
+    /// Pass of the window.
+    pub iip_pass: String,
+    /// Both bodies landed in the window (`None`: no re-entry propagated).
+    pub impact_in_window: Option<bool>,
+    /// Impact points after the tether cut.
+    pub impact: Option<Impacts>,
+    /// Why an impact is missing, if it is.
+    pub reentry_error: Option<String>,
+    /// GNC comparison figures.
+    pub gnc: GncFigures,
 }
 
 /// What a completed run produced.
@@ -213,11 +255,12 @@ impl Bench {
         let tension = self.world.derived().tension_n;
         let angle = tether_angle_rad(&self.world);
         self.judge.cycle(&self.world, tm, tension, angle);
+        let alpha = self.judge.debris_alpha_rad(&self.world, tm.mode);
         // Axial: what an accelerometer on the thrust axis integrates; tether surges cancel out.
         let dv = sensor.irs.dv_body_mps[0];
         self.judge.add_sensed_dv(dv, tm.mode);
         self.log
-            .row(&self.world, tm, cmd, tension)
+            .row(&self.world, tm, cmd, tension, alpha)
             .map_err(|e| fail(5)(format!("writing telemetry.csv: {e}")))
     }
 
@@ -409,7 +452,12 @@ enum EndReason {
 
 /// Runs a scenario; writes `telemetry.csv` and `summary.json` into the output directory.
 pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
-    let scenario = Scenario::load(&opts.scenario).map_err(|e| fail(2)(e.to_string()))?;
+    let mut scenario = Scenario::load(&opts.scenario).map_err(|e| fail(2)(e.to_string()))?;
+    if let Some(g) = opts.guidance {
+        scenario = scenario
+            .with_guidance(g, &opts.scenario)
+            .map_err(|e| fail(2)(e.to_string()))?;
+    }
     let table = scenario.param_table();
     let out_dir = opts.out_dir.clone().unwrap_or_else(default_out_dir);
     std::fs::create_dir_all(&out_dir)
@@ -530,7 +578,57 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
         Ok(EndReason::Duration) => ("max_duration".to_string(), None),
         Err(f) => ("fault".to_string(), Some(f.0.clone())),
     };
+    // Re-entry of both bodies, as point masses, once the tether is cut (DESIGN §5).
+    let window_deg = [scenario.fsw.iip_lat_min_deg, scenario.fsw.iip_lat_max_deg];
+    let pass = scenario.reentry.iip_pass.pass();
+    let mut reentry_error = None;
+    let impact = (matches!(flown, Ok(EndReason::Complete))
+        && bench.world.tether_cut
+        && scenario.reentry.propagate)
+        .then(|| {
+            let y = &bench.world.y;
+            let mut one = |b: crate::dynamics::state::BodyBlock, bc: f64| {
+                let cfg = ReentryConfig {
+                    ballistic_coeff_kg_m2: bc,
+                    step_s: scenario.reentry.step_s,
+                    era_t0_rad: scenario.reentry.earth_rotation_angle_t0_deg.to_radians(),
+                };
+                let start = PointMass {
+                    t_s: bench.world.t_s,
+                    pos_eci_m: b.pos_eci_m(y),
+                    vel_eci_mps: b.vel_eci_mps(y),
+                };
+                match propagate(&start, &cfg) {
+                    Ok(tr) => Some(impact_report(&tr, &cfg, (window_deg[0], window_deg[1]), pass)),
+                    Err(e) => {
+                        reentry_error = Some(e.to_string());
+                        None
+                    }
+                }
+            };
+            Impacts {
+                avum: one(AVUM, scenario.reentry.avum_ballistic_coeff_kg_m2),
+                debris: one(DEBRIS, scenario.reentry.debris_ballistic_coeff_kg_m2),
+            }
+        });
     let judge = &mut bench.judge;
+    let iip_error_at_cutoff_km = match (&impact, judge.iip_at_cutoff_deg) {
+        (Some(Impacts { avum: Some(a), .. }), Some((lat, lon))) => {
+            Some(surface_distance_m(lat, lon, a.lat_deg, a.lon_deg) / 1e3)
+        }
+        _ => None,
+    };
+    let gnc = GncFigures {
+        max_drift_m: judge.max_drift_m,
+        late_theta_minus_psi_deg: judge.late_theta_minus_psi_deg,
+        tvc_rms_deg: judge.tvc_rms_rad.map(f64::to_degrees),
+        iip_at_cutoff_deg: judge.iip_at_cutoff_deg.map(|(a, b)| [a, b]),
+        iip_debris_lat_at_cutoff_deg: judge.iip_debris_lat_at_cutoff_deg,
+        iip_error_at_cutoff_km,
+    };
+    let impact_in_window = impact.as_ref().map(|i| {
+        i.avum.is_some_and(|a| a.in_window) && i.debris.is_some_and(|d| d.in_window)
+    });
     let propellant_used_kg = judge.propellant_used_kg(&bench.world);
     let summary = Summary {
         outcome,
@@ -565,6 +663,12 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
         wall_time_s,
         sim_to_wall_ratio: bench.world.t_s / wall_time_s.max(1e-9),
         timing: judge.timing(opts.realtime, bench.stale_frames_rt),
+        iip_window_deg: window_deg,
+        iip_pass: format!("{:?}", scenario.reentry.iip_pass).to_lowercase(),
+        impact_in_window,
+        impact,
+        reentry_error,
+        gnc,
     };
     let json = serde_json::to_string_pretty(&summary).map_err(|e| fail(5)(e.to_string()))?;
     std::fs::write(out_dir.join("summary.json"), json + "\n")

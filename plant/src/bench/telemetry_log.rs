@@ -65,6 +65,14 @@ pub const COLUMNS: &[&str] = &[
     "iip_lat_rad",
     "iip_lon_rad",
     "frames_rejected",
+    "debris_alpha_y_rad",
+    "debris_alpha_z_rad",
+    "iip_debris_valid",
+    "iip_debris_lat_rad",
+    "iip_entry_fpa_rad",
+    "iip_impact_time_s",
+    "nav_pos_sigma_m",
+    "nav_nis",
 ];
 
 /// Angle between the tether line and the AVUM's aft axis (-x body), rad.
@@ -93,13 +101,15 @@ impl TelemetryLog {
     }
 
     /// Appends the row of one cycle: the plant state at the cycle start, the fsw's telemetry and
-    /// the commands it sent for that cycle.
+    /// the commands it sent for that cycle, and the true debris attitude `alpha` per channel in
+    /// the bench's boost reference (rad, 0 outside the boost).
     pub fn row(
         &mut self,
         world: &World,
         tm: &FswTelemetry,
         cmd: &ActuatorFrame,
         tension_n: f64,
+        debris_alpha_rad: [f64; 2],
     ) -> std::io::Result<()> {
         use std::fmt::Write as _;
         let y = &world.y;
@@ -150,6 +160,18 @@ impl TelemetryLog {
             tm.iip_lat_rad,
             tm.iip_lon_rad,
             tm.frames_rejected
+        );
+        let _ = write!(
+            l,
+            ",{},{},{},{},{},{},{},{}",
+            debris_alpha_rad[0],
+            debris_alpha_rad[1],
+            u8::from(tm.iip_debris_valid),
+            tm.iip_debris_lat_rad,
+            tm.iip_entry_fpa_rad,
+            tm.iip_impact_time_s,
+            tm.nav_pos_sigma_m,
+            tm.nav_nis
         );
         l.push('\n');
         self.out.write_all(l.as_bytes())

@@ -1,0 +1,472 @@
+//! Re-entry to impact (DESIGN §5, §8; issue 3 item 6) and the atmospheric range correction
+//! table of the IIP (§5.4, `plant iip-table`).
+//!
+//! After the tether cut each body flies as a point mass under gravity (central + J2) and drag
+//! `a = -rho |v_rel| v_rel / (2 B)`, `v_rel = v - w_E x r` (the atmosphere co-rotates), with
+//! its ballistic coefficient `B = m / (Cd A)` from the scenario, to altitude 0 above the
+//! WGS-84 ellipsoid. Fixed-step RK4; the crossings of the entry interface (for its
+//! flight-path angle) and of the ground are found by re-integrating the crossing step with a
+//! bisected step length, so they land exactly. The step is chosen by a convergence test
+//! (`impact_point_converges_in_step`, validation 7(g)).
+
+use std::path::Path;
+
+use interfaces::{IIP_TABLE_BC_LEN, IIP_TABLE_FPA_LEN, IIP_TABLE_LEN, IipCorrectionTable};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::gravity::{GravityModel, MU_M3_S2};
+use crate::earth::{
+    OMEGA_EARTH_RAD_S, altitude_m, density_kg_m3, earth_rotation_angle_rad, eci_to_ecef,
+    geodetic_from_ecef,
+};
+
+/// Entry interface used to report the flight-path angle, m above the ellipsoid (§5.4).
+pub const ENTRY_INTERFACE_M: f64 = 120.0e3;
+/// Longest flight propagated, s (six hours: dozens of grazing passes would be a failure of
+/// the de-orbit, reported as no impact).
+pub const MAX_FLIGHT_S: f64 = 6.0 * 3600.0;
+/// Bisections of a crossing step: 1 s / 2^30, a nanosecond.
+const CROSSING_BISECTIONS: u32 = 30;
+
+/// A point-mass state, ECI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointMass {
+    /// Sim time, s.
+    pub t_s: f64,
+    /// Position, ECI, m.
+    pub pos_eci_m: Vector3<f64>,
+    /// Velocity, ECI, m/s.
+    pub vel_eci_mps: Vector3<f64>,
+}
+
+/// Options of the propagation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReentryConfig {
+    /// Ballistic coefficient `m / (Cd A)`, kg/m^2.
+    pub ballistic_coeff_kg_m2: f64,
+    /// RK4 step, s.
+    pub step_s: f64,
+    /// Earth rotation angle at t = 0, rad.
+    pub era_t0_rad: f64,
+}
+
+/// Where and how a body came down.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Impact {
+    /// Sim time of the impact, s.
+    pub time_s: f64,
+    /// Geodetic latitude, deg.
+    pub lat_deg: f64,
+    /// Longitude, deg.
+    pub lon_deg: f64,
+    /// Speed relative to the ground at impact, m/s.
+    pub velocity_mps: f64,
+    /// Inertial flight-path angle at the entry interface (120 km), deg.
+    pub flight_path_angle_120km_deg: f64,
+    /// Inside the admissible window (latitude interval on the chosen pass).
+    pub in_window: bool,
+    /// The body moved southward at the impact.
+    pub descending: bool,
+}
+
+/// Full result of a propagation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trajectory {
+    /// State at the entry interface crossing.
+    pub entry: PointMass,
+    /// State at the impact.
+    pub impact: PointMass,
+}
+
+/// Why no impact was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ReentryError {
+    /// Still flying after [`MAX_FLIGHT_S`].
+    NoImpact,
+    /// The state became non-finite.
+    NonFinite,
+}
+
+impl std::fmt::Display for ReentryError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::NoImpact => write!(f, "no impact within {MAX_FLIGHT_S} s"),
+            Self::NonFinite => write!(f, "the re-entry state became non-finite"),
+        }
+    }
+}
+
+fn accel(r: &Vector3<f64>, v: &Vector3<f64>, bc: f64) -> Vector3<f64> {
+    let g = GravityModel { j2: true }.accel_eci_mps2(r);
+    let w = Vector3::new(0.0, 0.0, OMEGA_EARTH_RAD_S);
+    let v_rel = v - w.cross(r);
+    let rho = density_kg_m3(altitude_m(r));
+    g - v_rel * (0.5 * rho * v_rel.norm() / bc)
+}
+
+fn rk4(s: &PointMass, h: f64, bc: f64) -> PointMass {
+    let f = |r: &Vector3<f64>, v: &Vector3<f64>| (*v, accel(r, v, bc));
+    let (r, v) = (s.pos_eci_m, s.vel_eci_mps);
+    let k1 = f(&r, &v);
+    let k2 = f(&(r + k1.0 * (0.5 * h)), &(v + k1.1 * (0.5 * h)));
+    let k3 = f(&(r + k2.0 * (0.5 * h)), &(v + k2.1 * (0.5 * h)));
+    let k4 = f(&(r + k3.0 * h), &(v + k3.1 * h));
+    PointMass {
+        t_s: s.t_s + h,
+        pos_eci_m: r + (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0) * (h / 6.0),
+        vel_eci_mps: v + (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1) * (h / 6.0),
+    }
+}
+
+/// The state where the step from `s` of length `h` crosses `alt` downward.
+fn crossing(s: &PointMass, h: f64, bc: f64, alt: f64) -> PointMass {
+    let (mut lo, mut hi) = (0.0, h);
+    for _ in 0..CROSSING_BISECTIONS {
+        let mid = 0.5 * (lo + hi);
+        if altitude_m(&rk4(s, mid, bc).pos_eci_m) >= alt {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    rk4(s, 0.5 * (lo + hi), bc)
+}
+
+/// Propagates `start` to the ground.
+pub fn propagate(start: &PointMass, cfg: &ReentryConfig) -> Result<Trajectory, ReentryError> {
+    let bc = cfg.ballistic_coeff_kg_m2;
+    let mut s = *start;
+    let mut entry = None;
+    let steps = (MAX_FLIGHT_S / cfg.step_s).ceil() as u64;
+    for _ in 0..steps {
+        let n = rk4(&s, cfg.step_s, bc);
+        if !(n.pos_eci_m.iter().all(|x| x.is_finite()) && n.vel_eci_mps.iter().all(|x| x.is_finite())) {
+            return Err(ReentryError::NonFinite);
+        }
+        let (h0, h1) = (altitude_m(&s.pos_eci_m), altitude_m(&n.pos_eci_m));
+        if h0 >= ENTRY_INTERFACE_M && h1 < ENTRY_INTERFACE_M {
+            entry = Some(crossing(&s, cfg.step_s, bc, ENTRY_INTERFACE_M));
+        }
+        if h1 < 0.0 {
+            let impact = crossing(&s, cfg.step_s, bc, 0.0);
+            return Ok(Trajectory {
+                entry: entry.unwrap_or(*start),
+                impact,
+            });
+        }
+        s = n;
+    }
+    Err(ReentryError::NoImpact)
+}
+
+/// Inertial flight-path angle of a state, rad.
+pub fn flight_path_angle_rad(s: &PointMass) -> f64 {
+    (s.pos_eci_m.dot(&s.vel_eci_mps) / (s.pos_eci_m.norm() * s.vel_eci_mps.norm())).asin()
+}
+
+/// The impact report of a trajectory against the window `[lat_min, lat_max]` (deg) on a pass.
+pub fn impact_report(
+    tr: &Trajectory,
+    cfg: &ReentryConfig,
+    window_deg: (f64, f64),
+    pass: interfaces::IipPass,
+) -> Impact {
+    let era = earth_rotation_angle_rad(cfg.era_t0_rad, tr.impact.t_s);
+    let g = geodetic_from_ecef(&eci_to_ecef(&tr.impact.pos_eci_m, era));
+    let w = Vector3::new(0.0, 0.0, OMEGA_EARTH_RAD_S);
+    let v_rel = tr.impact.vel_eci_mps - w.cross(&tr.impact.pos_eci_m);
+    // Direction of motion along the ground track at impact: north component of the motion.
+    let h = tr.entry.pos_eci_m.cross(&tr.entry.vel_eci_mps);
+    let descending = h.cross(&tr.impact.pos_eci_m).z < 0.0;
+    let lat_deg = g.lat_rad.to_degrees();
+    let on_pass = match pass {
+        interfaces::IipPass::Descending => descending,
+        interfaces::IipPass::Ascending => !descending,
+        interfaces::IipPass::Either => true,
+    };
+    Impact {
+        time_s: tr.impact.t_s,
+        lat_deg,
+        lon_deg: g.lon_rad.to_degrees(),
+        velocity_mps: v_rel.norm(),
+        flight_path_angle_120km_deg: flight_path_angle_rad(&tr.entry).to_degrees(),
+        in_window: on_pass && lat_deg >= window_deg.0 && lat_deg <= window_deg.1,
+        descending,
+    }
+}
+
+/// Great-circle distance between two geodetic points on a sphere of the mean radius, m
+/// (for judging IIP errors of kilometres; the ellipsoid changes it by under 0.5 %).
+pub fn surface_distance_m(lat1_deg: f64, lon1_deg: f64, lat2_deg: f64, lon2_deg: f64) -> f64 {
+    const R_MEAN_M: f64 = 6_371_008.8;
+    let (p1, p2) = (lat1_deg.to_radians(), lat2_deg.to_radians());
+    let dp = p2 - p1;
+    let dl = (lon2_deg - lon1_deg).to_radians();
+    let a = (dp / 2.0).sin().powi(2) + p1.cos() * p2.cos() * (dl / 2.0).sin().powi(2);
+    2.0 * R_MEAN_M * a.sqrt().min(1.0).asin()
+}
+
+/// The correction table file (`[reentry] iip_table_file`), angles in radians.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IipTableFile {
+    /// Inertial flight-path angles at the entry interface, rad.
+    pub fpa_rad: [f64; IIP_TABLE_FPA_LEN],
+    /// Ballistic coefficients, kg/m^2.
+    pub ballistic_coeff_kg_m2: [f64; IIP_TABLE_BC_LEN],
+    /// Downrange central angle, rad, one row per flight-path angle.
+    pub downrange_rad: [[f64; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN],
+    /// Crossrange central angle, rad.
+    pub crossrange_rad: [[f64; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN],
+    /// Flight time from the entry interface to the impact, s.
+    pub flight_time_s: [[f64; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN],
+}
+
+impl IipTableFile {
+    /// Reads `path`.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+        toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// The parameter-table form.
+    pub fn to_table(&self) -> IipCorrectionTable {
+        let flat = |q: &[[f64; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN]| {
+            let mut out = [0.0; IIP_TABLE_LEN];
+            for (i, row) in q.iter().enumerate() {
+                out[i * IIP_TABLE_BC_LEN..(i + 1) * IIP_TABLE_BC_LEN].copy_from_slice(row);
+            }
+            out
+        };
+        IipCorrectionTable {
+            fpa_rad: self.fpa_rad,
+            ballistic_coeff_kg_m2: self.ballistic_coeff_kg_m2,
+            downrange_rad: flat(&self.downrange_rad),
+            crossrange_rad: flat(&self.crossrange_rad),
+            flight_time_s: flat(&self.flight_time_s),
+        }
+    }
+}
+
+/// The tabulated flight-path angles, deg: dense where the de-orbit's cut-off lands (-2 to -4
+/// deg, DESIGN §8).
+pub const TABLE_FPA_DEG: [f64; IIP_TABLE_FPA_LEN] = [-8.0, -6.0, -4.75, -4.0, -3.25, -2.75, -2.25, -1.75];
+
+/// Geometry of the table's entries.
+#[derive(Debug, Clone, Copy)]
+pub struct TableGeometry {
+    /// Radius of the circular orbit the de-orbit starts from (the apoapsis), m.
+    pub apoapsis_radius_m: f64,
+    /// Inclination, rad.
+    pub inclination_rad: f64,
+    /// Target impact latitude (the window centre), rad.
+    pub target_lat_rad: f64,
+    /// The pass of the window.
+    pub pass: interfaces::IipPass,
+    /// RK4 step, s.
+    pub step_s: f64,
+}
+
+/// Entry-interface state at argument of latitude `u` (orbit with node on ECI x) with
+/// inertial flight-path angle `fpa` on the transfer ellipse whose apoapsis is `r_a`.
+fn entry_state(u: f64, fpa: f64, geo: &TableGeometry) -> PointMass {
+    let inc = geo.inclination_rad;
+    let n = Vector3::new(0.0, -inc.sin(), inc.cos());
+    let dir = Vector3::new(u.cos(), u.sin() * inc.cos(), u.sin() * inc.sin());
+    let mut r = crate::earth::WGS84_A_M + ENTRY_INTERFACE_M;
+    for _ in 0..5 {
+        r += ENTRY_INTERFACE_M - altitude_m(&(dir * r));
+    }
+    let ra = geo.apoapsis_radius_m;
+    // Energy and angular momentum shared with the apoapsis (v_a = h / r_a).
+    let v2 = 2.0 * MU_M3_S2 * (1.0 / r - 1.0 / ra) / (1.0 - (r * fpa.cos() / ra).powi(2));
+    let along = n.cross(&dir);
+    PointMass {
+        t_s: 0.0,
+        pos_eci_m: dir * r,
+        vel_eci_mps: (along * fpa.cos() + dir * fpa.sin()) * v2.sqrt(),
+    }
+}
+
+/// Downrange, crossrange and flight time of a trajectory from its entry state.
+fn correction_of(entry: &PointMass, impact: &PointMass) -> (f64, f64, f64) {
+    let u = entry.pos_eci_m.normalize();
+    let n = entry.pos_eci_m.cross(&entry.vel_eci_mps).normalize();
+    let along = n.cross(&u);
+    let ri = impact.pos_eci_m.normalize();
+    let down = ri.dot(&along).atan2(ri.dot(&u)).rem_euclid(std::f64::consts::TAU);
+    let cross = ri.dot(&n).clamp(-1.0, 1.0).asin();
+    (down, cross, impact.t_s - entry.t_s)
+}
+
+/// Computes the correction table: for each flight-path angle and ballistic coefficient, an
+/// entry placed on the orbit plane so that the impact falls at the target latitude on the
+/// chosen pass (two fixed-point iterations on the entry's argument of latitude), propagated to
+/// the ground with [`propagate`].
+pub fn compute_table(
+    geo: &TableGeometry,
+    ballistic_coeff_kg_m2: [f64; IIP_TABLE_BC_LEN],
+) -> Result<IipTableFile, ReentryError> {
+    let inc = geo.inclination_rad;
+    // Argument of latitude of the target latitude on the pass (sin(lat_gc) = sin(u) sin(i)).
+    let s = (geo.target_lat_rad.sin() / inc.sin()).clamp(-1.0, 1.0);
+    let u0 = s.asin();
+    // dz/dt ∝ cos(u) sin(i): descending where cos(u) sin(i) < 0.
+    let descending_u = if inc.sin() * u0.cos() < 0.0 { u0 } else { std::f64::consts::PI - u0 };
+    let u_target = match geo.pass {
+        interfaces::IipPass::Ascending => std::f64::consts::PI - descending_u,
+        _ => descending_u,
+    };
+    let mut out = IipTableFile {
+        fpa_rad: TABLE_FPA_DEG.map(f64::to_radians),
+        ballistic_coeff_kg_m2,
+        downrange_rad: [[0.0; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN],
+        crossrange_rad: [[0.0; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN],
+        flight_time_s: [[0.0; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN],
+    };
+    for (i, &fpa) in out.fpa_rad.clone().iter().enumerate() {
+        for (j, &bc) in ballistic_coeff_kg_m2.iter().enumerate() {
+            let cfg = ReentryConfig {
+                ballistic_coeff_kg_m2: bc,
+                step_s: geo.step_s,
+                era_t0_rad: 0.0,
+            };
+            let mut u = u_target;
+            let mut result = (0.0, 0.0, 0.0);
+            for _ in 0..3 {
+                let e = entry_state(u, fpa, geo);
+                let tr = propagate(&e, &cfg)?;
+                result = correction_of(&e, &tr.impact);
+                u = u_target - result.0;
+            }
+            out.downrange_rad[i][j] = result.0;
+            out.crossrange_rad[i][j] = result.1;
+            out.flight_time_s[i][j] = result.2;
+        }
+    }
+    Ok(out)
+}
+
+/// The table file's text, with a header saying where it came from.
+pub fn table_file_text(t: &IipTableFile, source: &str) -> String {
+    let row = |r: &[f64]| {
+        format!(
+            "[{}]",
+            r.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>().join(", ")
+        )
+    };
+    let rows = |q: &[[f64; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN]| {
+        let lines: Vec<String> = q.iter().map(|r| format!("    {},", row(r))).collect();
+        format!("[\n{}\n]", lines.join("\n"))
+    };
+    format!(
+        "# Atmospheric range correction of the IIP (paper §5.4), written by `plant iip-table {source}`.\n\
+         # From the entry interface (120 km above WGS-84) to the impact: central angles in the\n\
+         # inertial orbit plane (downrange) and out of it (crossrange, along the orbit normal), and\n\
+         # the flight time; rows: flight-path angle, columns: ballistic coefficient.\n\
+         fpa_rad = {}\nballistic_coeff_kg_m2 = {}\ndownrange_rad = {}\ncrossrange_rad = {}\nflight_time_s = {}\n",
+        row(&t.fpa_rad),
+        row(&t.ballistic_coeff_kg_m2),
+        rows(&t.downrange_rad),
+        rows(&t.crossrange_rad),
+        rows(&t.flight_time_s),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn geometry() -> TableGeometry {
+        TableGeometry {
+            apoapsis_radius_m: crate::dynamics::gravity::RE_M + 800.0e3,
+            inclination_rad: 98.6_f64.to_radians(),
+            target_lat_rad: (-47.5_f64).to_radians(),
+            pass: interfaces::IipPass::Descending,
+            step_s: 1.0,
+        }
+    }
+
+    /// Validation 7(g): a ballistic re-entry's impact point converged in step size to within
+    /// 1 km. The budget: the IIP has to be judged to 10 km (issue 5), so 1 km is a tenth of
+    /// it; the run's step (1 s) against a quarter of it.
+    #[test]
+    fn impact_point_converges_in_step() {
+        let geo = geometry();
+        let start = entry_state(3.5, (-3.0_f64).to_radians(), &geo);
+        // Start well above the entry interface: 600 s back along a vacuum arc.
+        let back = {
+            let mut s = start;
+            for _ in 0..600 {
+                s = rk4(&s, -1.0, 1.0e12);
+            }
+            PointMass { t_s: 0.0, ..s }
+        };
+        let impact = |h: f64| {
+            let cfg = ReentryConfig {
+                ballistic_coeff_kg_m2: 150.0,
+                step_s: h,
+                era_t0_rad: 0.3,
+            };
+            let tr = propagate(&back, &cfg).unwrap();
+            impact_report(&tr, &cfg, (-90.0, 90.0), interfaces::IipPass::Either)
+        };
+        let (a, b, c) = (impact(2.0), impact(1.0), impact(0.25));
+        let d_run = surface_distance_m(b.lat_deg, b.lon_deg, c.lat_deg, c.lon_deg);
+        let d_coarse = surface_distance_m(a.lat_deg, a.lon_deg, c.lat_deg, c.lon_deg);
+        println!("impact step convergence: 1 s vs 0.25 s {d_run:.1} m, 2 s vs 0.25 s {d_coarse:.1} m");
+        assert!(d_run < 1000.0, "{d_run} m");
+        assert!(d_coarse < 1000.0, "{d_coarse} m");
+        assert!((b.time_s - c.time_s).abs() < 1.0);
+        assert!(b.velocity_mps > 20.0 && b.velocity_mps < 400.0, "terminal {}", b.velocity_mps);
+        assert!((b.flight_path_angle_120km_deg + 3.0).abs() < 0.01, "{}", b.flight_path_angle_120km_deg);
+    }
+
+    #[test]
+    fn drag_off_falls_on_the_kepler_arc_and_drag_shortens_the_range() {
+        let geo = geometry();
+        let e = entry_state(3.5, (-3.0_f64).to_radians(), &geo);
+        let heavy = propagate(
+            &e,
+            &ReentryConfig { ballistic_coeff_kg_m2: 1.0e12, step_s: 1.0, era_t0_rad: 0.0 },
+        )
+        .unwrap();
+        let light = propagate(
+            &e,
+            &ReentryConfig { ballistic_coeff_kg_m2: 150.0, step_s: 1.0, era_t0_rad: 0.0 },
+        )
+        .unwrap();
+        let (d_heavy, _, _) = correction_of(&e, &heavy.impact);
+        let (d_light, _, t_light) = correction_of(&e, &light.impact);
+        // Vacuum from 120 km at -3 deg: a few degrees; with drag the body flies further in
+        // the thin upper atmosphere first, then stops: DESIGN §8 says 1000-4000 km for the
+        // range between the Keplerian IIP and the real one.
+        assert!(d_heavy.to_degrees() > 1.0 && d_heavy.to_degrees() < 10.0, "{}", d_heavy.to_degrees());
+        let km = d_light * 6371.0;
+        println!("-3 deg, 150 kg/m^2: drag range {km:.0} km, vacuum {:.0} km, {t_light:.0} s", d_heavy * 6371.0);
+        assert!(km > 300.0 && km < 5000.0, "{km}");
+    }
+
+    #[test]
+    fn table_entries_land_on_the_target_latitude() {
+        let geo = TableGeometry { step_s: 2.0, ..geometry() };
+        let t = compute_table(&geo, [100.0, 150.0, 300.0]).unwrap();
+        for i in 0..IIP_TABLE_FPA_LEN {
+            // Steeper: shorter range; heavier: longer.
+            if i > 0 {
+                assert!(t.downrange_rad[i][1] > t.downrange_rad[i - 1][1], "{i}");
+            }
+            assert!(t.downrange_rad[i][2] > t.downrange_rad[i][0], "{i}");
+            assert!(t.crossrange_rad[i].iter().all(|c| c.abs() < 0.02));
+        }
+        // Round trip through the file text.
+        let text = table_file_text(&t, "test");
+        let back: IipTableFile = toml::from_str(&text).unwrap();
+        assert_eq!(back.downrange_rad, t.downrange_rad);
+        let mut p_check = back.to_table();
+        p_check.fpa_rad = t.fpa_rad;
+        assert_eq!(p_check.downrange_rad[5], t.downrange_rad[1][2]);
+    }
+}
