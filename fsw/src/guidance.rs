@@ -42,6 +42,15 @@ impl IipWindow {
         }
     }
 
+    /// The window shrunk by `margin_rad` at each edge (the cut-off's target).
+    pub fn shrunk(&self, margin_rad: f64) -> Self {
+        Self {
+            lat_min_rad: self.lat_min_rad + margin_rad,
+            lat_max_rad: self.lat_max_rad - margin_rad,
+            pass: self.pass,
+        }
+    }
+
     /// The IIP lies on the window's pass.
     pub fn on_pass(&self, iip: &Iip) -> bool {
         match self.pass {
@@ -208,7 +217,7 @@ impl Guidance {
         let cutoff_time_s = predict_cutoff_s(
             &self.avum_track,
             iip_debris.is_some().then_some(&self.debris_track),
-            &IipWindow::from_params(p),
+            &IipWindow::from_params(p).shrunk(p.iip_window_margin_rad),
             t_s,
             horizon_s,
         );

@@ -151,6 +151,9 @@ pub struct ParamTable {
     pub max_stale_cycles: u32,
     /// Pass of the ground track the IIP window lies on.
     pub iip_pass: IipPass,
+    /// Margin inside each edge of the window the IIP must reach before the cut-off, rad:
+    /// the IIP's own error budget, so that a body whose IIP enters at the edge still lands in.
+    pub iip_window_margin_rad: f64,
     /// Altitude of the entry interface above the WGS-84 ellipsoid, m (§5.4: about 120 km).
     pub iip_entry_altitude_m: f64,
     /// Earth rotation angle (ECEF x from ECI x about z) at sim time 0, rad.
@@ -195,6 +198,7 @@ all_finite_fields!(ParamTable {
     racs_min_on_time_s,
     iip_lat_min_rad,
     iip_lat_max_rad,
+    iip_window_margin_rad,
     iip_entry_altitude_m,
     earth_rotation_angle_t0_rad,
     ballistic_coeff_avum_kg_m2,
@@ -262,6 +266,8 @@ pub enum ParamField {
     IipLatMax,
     /// [`ParamTable::max_stale_cycles`]
     MaxStaleCycles,
+    /// [`ParamTable::iip_window_margin_rad`]
+    IipWindowMargin,
     /// [`ParamTable::iip_entry_altitude_m`]
     IipEntryAltitude,
     /// [`ParamTable::earth_rotation_angle_t0_rad`]
@@ -329,6 +335,7 @@ impl ParamField {
             Self::IipLatMin => "iip_lat_min_rad",
             Self::IipLatMax => "iip_lat_max_rad",
             Self::MaxStaleCycles => "max_stale_cycles",
+            Self::IipWindowMargin => "iip_window_margin_rad",
             Self::IipEntryAltitude => "iip_entry_altitude_m",
             Self::EarthRotationAngle => "earth_rotation_angle_t0_rad",
             Self::BallisticCoeffAvum => "ballistic_coeff_avum_kg_m2",
@@ -464,6 +471,13 @@ impl ParamTable {
             f64::from(self.max_stale_cycles),
             1.0,
             10_000.0,
+        )?;
+        // At most a quarter of the window on each side.
+        in_range(
+            P::IipWindowMargin,
+            self.iip_window_margin_rad,
+            0.0,
+            0.25 * (self.iip_lat_max_rad - self.iip_lat_min_rad),
         )?;
         in_range(
             P::IipEntryAltitude,

@@ -285,6 +285,9 @@ pub struct FswSection {
     pub iip_lat_max_deg: f64,
     /// Cycles an input may be missing before its source is declared lost.
     pub max_stale_cycles: u32,
+    /// Margin inside the IIP window edges for the cut-off, deg.
+    #[serde(default)]
+    pub iip_window_margin_deg: f64,
     /// Navigation filter: GNSS position noise, 1 sigma per axis, m.
     #[serde(default = "default_gnss_pos_sigma_m")]
     pub nav_gnss_pos_sigma_m: f64,
@@ -656,6 +659,7 @@ impl Scenario {
             iip_lat_max_rad: f.iip_lat_max_deg.to_radians(),
             max_stale_cycles: f.max_stale_cycles,
             iip_pass: self.reentry.iip_pass.pass(),
+            iip_window_margin_rad: f.iip_window_margin_deg.to_radians(),
             iip_entry_altitude_m: self.reentry.entry_altitude_m,
             earth_rotation_angle_t0_rad: self.reentry.earth_rotation_angle_t0_deg.to_radians(),
             ballistic_coeff_avum_kg_m2: self.reentry.avum_ballistic_coeff_kg_m2,
