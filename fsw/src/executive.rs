@@ -845,6 +845,81 @@ mod tests {
     }
 
     #[test]
+    fn gnss_outage_flies_on_the_irs_alone() {
+        let p = nominal_params();
+        let mut fp = armed(&p);
+        let mut sim = SimPorts::new();
+        sim.gnss_outage_from = Some(800);
+        sim.run(&mut fp, 1200);
+        let lost = sim.first_event(event::GNSS_LOST).unwrap();
+        // Last fix at cycle 755, lost after FIX_TIMEOUT_S = 3 s.
+        assert!(
+            lost.cycle >= 755 + 150 && lost.cycle <= 755 + 151,
+            "{}",
+            lost.cycle
+        );
+        let last = sim.telemetry.last().unwrap();
+        assert_eq!(last.health & health::IRS_ONLY, health::IRS_ONLY);
+        assert_eq!(last.health & health::GNSS_OK, 0);
+        assert_ne!(last.health & health::NAV_OK, 0, "navigation continues");
+        assert_ne!(fp.mode(), FlightMode::Safe);
+        // The covariance grows without fixes.
+        let sigma_at = |k: usize| sim.telemetry[k].nav_pos_sigma_m;
+        assert!(
+            sigma_at(1199) > sigma_at(790),
+            "{} {}",
+            sigma_at(1199),
+            sigma_at(790)
+        );
+    }
+
+    #[test]
+    fn probe_loss_drops_the_debris_feedback() {
+        let mut p = nominal_params();
+        p.guidance_mode = GuidanceMode::Paper;
+        p.cutoff_delta_v_mps = 100.0;
+        let mut fp = armed(&p);
+        let mut sim = SimPorts::new();
+        sim.run(&mut fp, 700);
+        assert_eq!(fp.mode(), FlightMode::Boost);
+        assert_eq!(sim.telemetry[699].health & health::BASELINE_FALLBACK, 0);
+        sim.probe_enabled = false;
+        sim.run(&mut fp, 300);
+        let lost = sim.first_event(event::PROBE_LOST).unwrap();
+        assert!(lost.cycle > 700 && lost.cycle < 900);
+        let last = sim.telemetry.last().unwrap();
+        assert_ne!(last.health & health::BASELINE_FALLBACK, 0);
+        assert_eq!(last.health & health::PROBE_OK, 0);
+        assert_eq!(fp.mode(), FlightMode::Boost);
+        // No debris IIP without the probe.
+        assert!(!last.iip_debris_valid);
+    }
+
+    #[test]
+    fn inconsistent_gnss_fixes_are_gated_then_believed() {
+        let p = nominal_params();
+        let mut fp = armed(&p);
+        let mut sim = SimPorts::new();
+        // From cycle 300 every fix is 200 m off: 40 sigma.
+        sim.gnss_offset_m = 200.0;
+        sim.gnss_offset_from = 300;
+        sim.run(&mut fp, 700);
+        let rejected: Vec<u32> = sim
+            .telemetry
+            .iter()
+            .filter(|t| t.events & event::GNSS_REJECTED != 0)
+            .map(|t| t.cycle)
+            .collect();
+        // Fixes at 305, 355, ...: four gated, the fifth restarts the filter on the fixes.
+        assert_eq!(rejected, [305, 355, 405, 455], "{rejected:?}");
+        assert_ne!(sim.telemetry[305].health & health::GNSS_GATED, 0);
+        let reset = sim.first_event(event::NAV_RESET).unwrap();
+        assert_eq!(reset.cycle, 505);
+        assert_eq!(sim.telemetry[506].health & health::GNSS_GATED, 0);
+        assert!(sim.telemetry[600].nav_nis < p.nav_gate_chi2);
+    }
+
+    #[test]
     fn flight_program_fits_the_ram_budget() {
         let size = core::mem::size_of::<FlightProgram>();
         std::println!("size_of::<FlightProgram>() = {size} bytes");

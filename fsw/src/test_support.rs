@@ -89,6 +89,12 @@ pub struct SimPorts {
     last_cmd: ActuatorFrame,
     /// Probe fixes relayed.
     pub probe_enabled: bool,
+    /// AVUM GNSS fixes delivered from this cycle on (`None`: always).
+    pub gnss_outage_from: Option<u32>,
+    /// Offset added to every GNSS fix position from `gnss_offset_from` on, m (a bad receiver).
+    pub gnss_offset_m: f64,
+    /// First cycle of the GNSS offset.
+    pub gnss_offset_from: u32,
     /// Faults by cycle.
     pub faults: Vec<(u32, Fault)>,
     /// Commands received.
@@ -112,6 +118,9 @@ impl SimPorts {
             past: VecDeque::new(),
             engine_works: true,
             probe_enabled: true,
+            gnss_outage_from: None,
+            gnss_offset_m: 0.0,
+            gnss_offset_from: 0,
             engine_on_since: None,
             accel_mps2: 0.24,
             tilt_rad: 0.0,
@@ -181,7 +190,13 @@ impl Ports for SimPorts {
             self.past.pop_front();
         }
         let (q, w) = self.attitude();
-        let gnss = (self.k % 50 == 5).then(|| self.fix_from_past(5));
+        let gnss_on = self.gnss_outage_from.is_none_or(|k0| self.k < k0);
+        let mut gnss = (gnss_on && self.k % 50 == 5).then(|| self.fix_from_past(5));
+        if let Some(f) = gnss.as_mut()
+            && self.k >= self.gnss_offset_from
+        {
+            f.pos_eci_m[0] += self.gnss_offset_m;
+        }
         let probe = (self.probe_enabled && self.k % 50 == 30).then(|| {
             let mut f = self.fix_from_past(10);
             let (_, r, v) = self.past[self.past.len().saturating_sub(11)];

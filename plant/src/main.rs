@@ -210,19 +210,26 @@ fn main() -> ExitCode {
 
 fn iip_table(scenario: &std::path::Path, out: Option<PathBuf>) -> Result<PathBuf, String> {
     // Parsed without validation: the table it references may not exist yet.
-    let text = std::fs::read_to_string(scenario)
-        .map_err(|e| format!("{}: {e}", scenario.display()))?;
+    let text =
+        std::fs::read_to_string(scenario).map_err(|e| format!("{}: {e}", scenario.display()))?;
     let s: plant::scenario::Scenario =
         toml::from_str(&text).map_err(|e| format!("{}: {e}", scenario.display()))?;
-    let path = out
-        .or_else(|| s.iip_table_path(scenario))
-        .ok_or_else(|| format!("{}: no reentry.iip_table_file and no --out", scenario.display()))?;
+    let path = out.or_else(|| s.iip_table_path(scenario)).ok_or_else(|| {
+        format!(
+            "{}: no reentry.iip_table_file and no --out",
+            scenario.display()
+        )
+    })?;
     let (a, d) = (
         s.reentry.avum_ballistic_coeff_kg_m2,
         s.reentry.debris_ballistic_coeff_kg_m2,
     );
     // Nodes at both bodies' coefficients exactly, and their geometric mean between.
-    let (lo, hi) = if (a - d).abs() > 1.0 { (a.min(d), a.max(d)) } else { (0.7 * a, 1.4 * a) };
+    let (lo, hi) = if (a - d).abs() > 1.0 {
+        (a.min(d), a.max(d))
+    } else {
+        (0.7 * a, 1.4 * a)
+    };
     let geo = plant::reentry::TableGeometry {
         apoapsis_radius_m: plant::dynamics::gravity::RE_M + s.orbit.altitude_m,
         inclination_rad: s.orbit.inclination_deg.to_radians(),
@@ -230,9 +237,13 @@ fn iip_table(scenario: &std::path::Path, out: Option<PathBuf>) -> Result<PathBuf
         pass: s.reentry.iip_pass.pass(),
         step_s: s.reentry.step_s,
     };
-    let t = plant::reentry::compute_table(&geo, [lo, (lo * hi).sqrt(), hi]).map_err(|e| e.to_string())?;
-    std::fs::write(&path, plant::reentry::table_file_text(&t, &scenario.display().to_string()))
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let t = plant::reentry::compute_table(&geo, [lo, (lo * hi).sqrt(), hi])
+        .map_err(|e| e.to_string())?;
+    std::fs::write(
+        &path,
+        plant::reentry::table_file_text(&t, &scenario.display().to_string()),
+    )
+    .map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(path)
 }
 

@@ -41,7 +41,11 @@ impl Csv {
             .map(str::to_string)
             .collect();
         let rows = lines
-            .map(|l| l.split(',').map(|c| c.parse().unwrap_or(f64::NAN)).collect())
+            .map(|l| {
+                l.split(',')
+                    .map(|c| c.parse().unwrap_or(f64::NAN))
+                    .collect()
+            })
             .collect();
         Ok(Self { header, rows })
     }
@@ -161,7 +165,10 @@ pub fn plot_run(run_dir: &Path) -> Result<PathBuf, PlotError> {
         // Planar angles are measured in the boost reference only: the cut-off ends them.
         let psi = csv.col("psi_y_rad")?;
         let th = csv.col("theta_y_rad")?;
-        psi.iter().zip(&th).map(|(a, b)| *a != 0.0 || *b != 0.0).collect()
+        psi.iter()
+            .zip(&th)
+            .map(|(a, b)| *a != 0.0 || *b != 0.0)
+            .collect()
     };
     let all = vec![true; t.len()];
     let (psi_y, psi_z) = (csv.col("psi_y_rad")?, csv.col("psi_z_rad")?);
@@ -191,8 +198,16 @@ pub fn plot_run(run_dir: &Path) -> Result<PathBuf, PlotError> {
             title: "tether angle relative to the launcher theta - psi",
             unit: "deg",
             series: vec![
-                ("in-plane (y)".into(), zip_t(&t, rel(&th_y, &psi_y).into_iter(), &mode_boost), blue),
-                ("out-of-plane (z)".into(), zip_t(&t, rel(&th_z, &psi_z).into_iter(), &mode_boost), orange),
+                (
+                    "in-plane (y)".into(),
+                    zip_t(&t, rel(&th_y, &psi_y).into_iter(), &mode_boost),
+                    blue,
+                ),
+                (
+                    "out-of-plane (z)".into(),
+                    zip_t(&t, rel(&th_z, &psi_z).into_iter(), &mode_boost),
+                    orange,
+                ),
             ],
             hlines: vec![],
         },
@@ -200,8 +215,24 @@ pub fn plot_run(run_dir: &Path) -> Result<PathBuf, PlotError> {
             title: "debris attitude alpha (true, boost reference)",
             unit: "deg",
             series: vec![
-                ("in-plane (y)".into(), zip_t(&t, deg(csv.col("debris_alpha_y_rad")?).into_iter(), &mode_boost), blue),
-                ("out-of-plane (z)".into(), zip_t(&t, deg(csv.col("debris_alpha_z_rad")?).into_iter(), &mode_boost), orange),
+                (
+                    "in-plane (y)".into(),
+                    zip_t(
+                        &t,
+                        deg(csv.col("debris_alpha_y_rad")?).into_iter(),
+                        &mode_boost,
+                    ),
+                    blue,
+                ),
+                (
+                    "out-of-plane (z)".into(),
+                    zip_t(
+                        &t,
+                        deg(csv.col("debris_alpha_z_rad")?).into_iter(),
+                        &mode_boost,
+                    ),
+                    orange,
+                ),
             ],
             hlines: vec![],
         },
@@ -209,8 +240,16 @@ pub fn plot_run(run_dir: &Path) -> Result<PathBuf, PlotError> {
             title: "drift x (navigation, §4.2)",
             unit: "m",
             series: vec![
-                ("in-plane (y)".into(), zip_t(&t, csv.col("drift_y_m")?.into_iter(), &mode_boost), blue),
-                ("out-of-plane (z)".into(), zip_t(&t, csv.col("drift_z_m")?.into_iter(), &mode_boost), orange),
+                (
+                    "in-plane (y)".into(),
+                    zip_t(&t, csv.col("drift_y_m")?.into_iter(), &mode_boost),
+                    blue,
+                ),
+                (
+                    "out-of-plane (z)".into(),
+                    zip_t(&t, csv.col("drift_z_m")?.into_iter(), &mode_boost),
+                    orange,
+                ),
             ],
             hlines: vec![],
         },
@@ -218,8 +257,16 @@ pub fn plot_run(run_dir: &Path) -> Result<PathBuf, PlotError> {
             title: "TVC deflection (actuator position)",
             unit: "deg",
             series: vec![
-                ("y".into(), zip_t(&t, deg(csv.col("tvc_pos_y_rad")?).into_iter(), &all), blue),
-                ("z".into(), zip_t(&t, deg(csv.col("tvc_pos_z_rad")?).into_iter(), &all), orange),
+                (
+                    "y".into(),
+                    zip_t(&t, deg(csv.col("tvc_pos_y_rad")?).into_iter(), &all),
+                    blue,
+                ),
+                (
+                    "z".into(),
+                    zip_t(&t, deg(csv.col("tvc_pos_z_rad")?).into_iter(), &all),
+                    orange,
+                ),
             ],
             hlines: vec![],
         },
@@ -237,8 +284,20 @@ pub fn plot_run(run_dir: &Path) -> Result<PathBuf, PlotError> {
             title: "IIP geodetic latitude (fsw) against the window",
             unit: "deg",
             series: vec![
-                ("AVUM".into(), zip_t(&t, deg(csv.col("iip_lat_rad")?).into_iter(), &iip_keep), blue),
-                ("debris".into(), zip_t(&t, deg(csv.col("iip_debris_lat_rad")?).into_iter(), &iip_d_keep), red),
+                (
+                    "AVUM".into(),
+                    zip_t(&t, deg(csv.col("iip_lat_rad")?).into_iter(), &iip_keep),
+                    blue,
+                ),
+                (
+                    "debris".into(),
+                    zip_t(
+                        &t,
+                        deg(csv.col("iip_debris_lat_rad")?).into_iter(),
+                        &iip_d_keep,
+                    ),
+                    red,
+                ),
             ],
             hlines: window,
         },

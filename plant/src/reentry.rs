@@ -141,7 +141,9 @@ pub fn propagate(start: &PointMass, cfg: &ReentryConfig) -> Result<Trajectory, R
     let steps = (MAX_FLIGHT_S / cfg.step_s).ceil() as u64;
     for _ in 0..steps {
         let n = rk4(&s, cfg.step_s, bc);
-        if !(n.pos_eci_m.iter().all(|x| x.is_finite()) && n.vel_eci_mps.iter().all(|x| x.is_finite())) {
+        if !(n.pos_eci_m.iter().all(|x| x.is_finite())
+            && n.vel_eci_mps.iter().all(|x| x.is_finite()))
+        {
             return Err(ReentryError::NonFinite);
         }
         let (h0, h1) = (altitude_m(&s.pos_eci_m), altitude_m(&n.pos_eci_m));
@@ -252,7 +254,8 @@ impl IipTableFile {
 
 /// The tabulated flight-path angles, deg: dense where the de-orbit's cut-off lands (-2 to -4
 /// deg, DESIGN §8).
-pub const TABLE_FPA_DEG: [f64; IIP_TABLE_FPA_LEN] = [-8.0, -6.0, -4.75, -4.0, -3.25, -2.75, -2.25, -1.75];
+pub const TABLE_FPA_DEG: [f64; IIP_TABLE_FPA_LEN] =
+    [-8.0, -6.0, -4.75, -4.0, -3.25, -2.75, -2.25, -1.75];
 
 /// Geometry of the table's entries.
 #[derive(Debug, Clone, Copy)]
@@ -296,7 +299,10 @@ fn correction_of(entry: &PointMass, impact: &PointMass) -> (f64, f64, f64) {
     let n = entry.pos_eci_m.cross(&entry.vel_eci_mps).normalize();
     let along = n.cross(&u);
     let ri = impact.pos_eci_m.normalize();
-    let down = ri.dot(&along).atan2(ri.dot(&u)).rem_euclid(std::f64::consts::TAU);
+    let down = ri
+        .dot(&along)
+        .atan2(ri.dot(&u))
+        .rem_euclid(std::f64::consts::TAU);
     let cross = ri.dot(&n).clamp(-1.0, 1.0).asin();
     (down, cross, impact.t_s - entry.t_s)
 }
@@ -314,7 +320,11 @@ pub fn compute_table(
     let s = (geo.target_lat_rad.sin() / inc.sin()).clamp(-1.0, 1.0);
     let u0 = s.asin();
     // dz/dt ∝ cos(u) sin(i): descending where cos(u) sin(i) < 0.
-    let descending_u = if inc.sin() * u0.cos() < 0.0 { u0 } else { std::f64::consts::PI - u0 };
+    let descending_u = if inc.sin() * u0.cos() < 0.0 {
+        u0
+    } else {
+        std::f64::consts::PI - u0
+    };
     let u_target = match geo.pass {
         interfaces::IipPass::Ascending => std::f64::consts::PI - descending_u,
         _ => descending_u,
@@ -354,7 +364,10 @@ pub fn table_file_text(t: &IipTableFile, source: &str) -> String {
     let row = |r: &[f64]| {
         format!(
             "[{}]",
-            r.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>().join(", ")
+            r.iter()
+                .map(|x| format!("{x:e}"))
+                .collect::<Vec<_>>()
+                .join(", ")
         )
     };
     let rows = |q: &[[f64; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN]| {
@@ -416,12 +429,22 @@ mod tests {
         let (a, b, c) = (impact(2.0), impact(1.0), impact(0.25));
         let d_run = surface_distance_m(b.lat_deg, b.lon_deg, c.lat_deg, c.lon_deg);
         let d_coarse = surface_distance_m(a.lat_deg, a.lon_deg, c.lat_deg, c.lon_deg);
-        println!("impact step convergence: 1 s vs 0.25 s {d_run:.1} m, 2 s vs 0.25 s {d_coarse:.1} m");
+        println!(
+            "impact step convergence: 1 s vs 0.25 s {d_run:.1} m, 2 s vs 0.25 s {d_coarse:.1} m"
+        );
         assert!(d_run < 1000.0, "{d_run} m");
         assert!(d_coarse < 1000.0, "{d_coarse} m");
         assert!((b.time_s - c.time_s).abs() < 1.0);
-        assert!(b.velocity_mps > 20.0 && b.velocity_mps < 400.0, "terminal {}", b.velocity_mps);
-        assert!((b.flight_path_angle_120km_deg + 3.0).abs() < 0.01, "{}", b.flight_path_angle_120km_deg);
+        assert!(
+            b.velocity_mps > 20.0 && b.velocity_mps < 400.0,
+            "terminal {}",
+            b.velocity_mps
+        );
+        assert!(
+            (b.flight_path_angle_120km_deg + 3.0).abs() < 0.01,
+            "{}",
+            b.flight_path_angle_120km_deg
+        );
     }
 
     #[test]
@@ -430,12 +453,20 @@ mod tests {
         let e = entry_state(3.5, (-3.0_f64).to_radians(), &geo);
         let heavy = propagate(
             &e,
-            &ReentryConfig { ballistic_coeff_kg_m2: 1.0e12, step_s: 1.0, era_t0_rad: 0.0 },
+            &ReentryConfig {
+                ballistic_coeff_kg_m2: 1.0e12,
+                step_s: 1.0,
+                era_t0_rad: 0.0,
+            },
         )
         .unwrap();
         let light = propagate(
             &e,
-            &ReentryConfig { ballistic_coeff_kg_m2: 150.0, step_s: 1.0, era_t0_rad: 0.0 },
+            &ReentryConfig {
+                ballistic_coeff_kg_m2: 150.0,
+                step_s: 1.0,
+                era_t0_rad: 0.0,
+            },
         )
         .unwrap();
         let (d_heavy, _, _) = correction_of(&e, &heavy.impact);
@@ -443,15 +474,25 @@ mod tests {
         // Vacuum from 120 km at -3 deg: a few degrees; with drag the body flies further in
         // the thin upper atmosphere first, then stops: DESIGN §8 says 1000-4000 km for the
         // range between the Keplerian IIP and the real one.
-        assert!(d_heavy.to_degrees() > 1.0 && d_heavy.to_degrees() < 10.0, "{}", d_heavy.to_degrees());
+        assert!(
+            d_heavy.to_degrees() > 1.0 && d_heavy.to_degrees() < 10.0,
+            "{}",
+            d_heavy.to_degrees()
+        );
         let km = d_light * 6371.0;
-        println!("-3 deg, 150 kg/m^2: drag range {km:.0} km, vacuum {:.0} km, {t_light:.0} s", d_heavy * 6371.0);
+        println!(
+            "-3 deg, 150 kg/m^2: drag range {km:.0} km, vacuum {:.0} km, {t_light:.0} s",
+            d_heavy * 6371.0
+        );
         assert!(km > 300.0 && km < 5000.0, "{km}");
     }
 
     #[test]
     fn table_entries_land_on_the_target_latitude() {
-        let geo = TableGeometry { step_s: 2.0, ..geometry() };
+        let geo = TableGeometry {
+            step_s: 2.0,
+            ..geometry()
+        };
         let t = compute_table(&geo, [100.0, 150.0, 300.0]).unwrap();
         for i in 0..IIP_TABLE_FPA_LEN {
             // Steeper: shorter range; heavier: longer.

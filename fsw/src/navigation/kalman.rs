@@ -214,3 +214,140 @@ impl GnssKalman {
         FixOutcome::Accepted(nis)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gravity::{self, RE_M};
+    use std::vec::Vec;
+
+    /// Gaussian noise for the tests: xorshift64* and Box-Muller (deterministic by seed).
+    struct Rng(u64);
+    impl Rng {
+        fn uniform(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            let x = self.0.wrapping_mul(0x2545_f491_4f6c_dd1d);
+            ((x >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        }
+        fn normal(&mut self) -> f64 {
+            let (u1, u2) = (self.uniform(), self.uniform());
+            libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(core::f64::consts::TAU * u2)
+        }
+        fn vec3(&mut self, sigma: f64) -> Vec3 {
+            Vec3::new(self.normal(), self.normal(), self.normal()) * sigma
+        }
+    }
+
+    const CFG: KalmanConfig = KalmanConfig {
+        pos_sigma_m: 5.0,
+        vel_sigma_mps: 0.05,
+        dv_sigma_mps: 2.0e-3,
+        gate_chi2: 1.0e9,
+    };
+
+    /// One run: truth on an 800 km orbit under a 0.24 m/s^2 thrust, the filter fed with noisy
+    /// increments (the process noise it models) and noisy 1 Hz fixes. Returns the NEES
+    /// `e^T P^-1 e` just before each fix after the first 20 s.
+    fn run(seed: u64, duration_s: f64) -> Vec<f64> {
+        let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
+        let dt = 0.02;
+        let r0 = RE_M + 800.0e3;
+        let (mut r, mut v) = (
+            Vec3::new(r0, 0.0, 0.0),
+            Vec3::new(0.0, libm::sqrt(gravity::MU_M3_S2 / r0), 0.0),
+        );
+        let (mut rh, mut vh) = (r + rng.vec3(5.0), v + rng.vec3(0.05));
+        let mut kf = GnssKalman::new();
+        let (mut rf, mut vf) = (rh, vh);
+        kf.correct(&mut rh, &mut vh, &rf, &vf, &CFG);
+        let mut nees = Vec::new();
+        let steps = (duration_s / dt) as u32;
+        for k in 1..=steps {
+            let dv_true = -v.normalize() * (0.24 * dt);
+            (r, v) = gravity::step(&r, &v, &dv_true, dt).unwrap();
+            let dv_meas = dv_true + rng.vec3(CFG.dv_sigma_mps);
+            (rh, vh) = gravity::step(&rh, &vh, &dv_meas, dt).unwrap();
+            kf.predict(&rh, dt, &CFG);
+            if k % 50 == 0 {
+                if f64::from(k) * dt > 20.0 {
+                    let e = nalgebra::Vector6::new(
+                        rh.x - r.x,
+                        rh.y - r.y,
+                        rh.z - r.z,
+                        vh.x - v.x,
+                        vh.y - v.y,
+                        vh.z - v.z,
+                    );
+                    let p_inv = kf.covariance().try_inverse().unwrap();
+                    nees.push(e.dot(&(p_inv * e)));
+                }
+                rf = r + rng.vec3(CFG.pos_sigma_m);
+                vf = v + rng.vec3(CFG.vel_sigma_mps);
+                kf.correct(&mut rh, &mut vh, &rf, &vf, &CFG);
+            }
+        }
+        nees
+    }
+
+    /// Consistency (Bar-Shalom, Li, Kirubarajan, *Estimation with Applications to Tracking
+    /// and Navigation*, §5.4.2): over M = 40 Monte-Carlo runs, the run-averaged NEES at each
+    /// epoch is chi-square with 6 M = 240 dof over M; its two-sided 99 % interval is
+    /// [192.4, 295.7] / 40 = [4.81, 7.39]. Over the 80 epochs of the test, the count outside
+    /// it is binomial (n 80, p 0.01): more than 4 has probability 0.1 %, so 4 are allowed.
+    /// The overall average must lie within 8 % of 6: for independent epochs its 1-sigma
+    /// spread would be 1 % (6 sqrt(2 / 19200)), but the epochs of a run are correlated over the
+    /// filter's memory of a few fixes, which widens it about threefold; 8 % is then a
+    /// 2.5-sigma bound that a 10 % mis-scaled process or measurement noise fails.
+    #[test]
+    fn nees_is_chi_square_consistent_over_monte_carlo_runs() {
+        const RUNS: u64 = 40;
+        let all: Vec<Vec<f64>> = (0..RUNS).map(|s| run(s + 1, 100.0)).collect();
+        let epochs = all[0].len();
+        assert_eq!(epochs, 80);
+        let mut outside = 0;
+        let mut total = 0.0;
+        for e in 0..epochs {
+            let avg = all.iter().map(|r| r[e]).sum::<f64>() / RUNS as f64;
+            total += avg;
+            if !(4.81..=7.39).contains(&avg) {
+                outside += 1;
+            }
+        }
+        let mean = total / epochs as f64;
+        std::println!(
+            "NEES: mean {mean:.3} (6 expected), {outside} of {epochs} epochs outside 99 %"
+        );
+        assert!(outside <= 4, "{outside} epochs outside the 99 % interval");
+        assert!((mean / 6.0 - 1.0).abs() < 0.08, "mean NEES {mean}");
+    }
+
+    #[test]
+    fn gate_rejects_a_jump_and_restarts_after_five() {
+        let cfg = KalmanConfig {
+            gate_chi2: 30.0,
+            ..CFG
+        };
+        let mut kf = GnssKalman::new();
+        let (mut r, mut v) = (Vec3::new(7.0e6, 0.0, 0.0), Vec3::new(0.0, 7.5e3, 0.0));
+        let (r0, v0) = (r, v);
+        assert_eq!(
+            kf.correct(&mut r, &mut v, &r0, &v0, &cfg),
+            FixOutcome::Initialized
+        );
+        let bad = r + Vec3::new(500.0, 0.0, 0.0);
+        for _ in 0..4 {
+            assert!(matches!(
+                kf.correct(&mut r, &mut v, &bad, &v0, &cfg),
+                FixOutcome::Rejected(_)
+            ));
+        }
+        assert_eq!(r.x, 7.0e6, "a gated fix changes nothing");
+        assert!(matches!(
+            kf.correct(&mut r, &mut v, &bad, &v0, &cfg),
+            FixOutcome::Restarted(_)
+        ));
+        assert_eq!(r, bad);
+    }
+}

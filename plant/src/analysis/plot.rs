@@ -26,7 +26,6 @@ use crate::fonts::{FONT, register_font};
 /// Frequencies (rad/s) marked along the curve.
 const FREQ_MARKS_RAD_S: [f64; 6] = [1e-3, 1e-2, 0.1, 0.3, 3.0, 10.0];
 
-
 fn plot_error(path: &Path, e: impl core::fmt::Display) -> AnalysisError {
     AnalysisError::Plot {
         path: path.to_path_buf(),

@@ -15,10 +15,12 @@ use super::fsw_process::{FswProcess, locate_fsw};
 use super::judge::{Judge, Timing};
 use super::link::{BenchLink, Incoming, LinkFault, PEER_TIMEOUT};
 use super::telemetry_log::{TelemetryLog, tether_angle_rad};
-use crate::dynamics::{HeldCommands, World};
 use crate::dynamics::state::{AVUM, DEBRIS};
+use crate::dynamics::{HeldCommands, World};
 use crate::initial::initial_world;
-use crate::reentry::{Impact, PointMass, ReentryConfig, impact_report, propagate, surface_distance_m};
+use crate::reentry::{
+    Impact, PointMass, ReentryConfig, impact_report, propagate, surface_distance_m,
+};
 use crate::scenario::{GuidanceName, Scenario};
 use crate::sensors::{EquipmentEcho, Sensors};
 
@@ -599,7 +601,12 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
                     vel_eci_mps: b.vel_eci_mps(y),
                 };
                 match propagate(&start, &cfg) {
-                    Ok(tr) => Some(impact_report(&tr, &cfg, (window_deg[0], window_deg[1]), pass)),
+                    Ok(tr) => Some(impact_report(
+                        &tr,
+                        &cfg,
+                        (window_deg[0], window_deg[1]),
+                        pass,
+                    )),
                     Err(e) => {
                         reentry_error = Some(e.to_string());
                         None
@@ -626,9 +633,9 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
         iip_debris_lat_at_cutoff_deg: judge.iip_debris_lat_at_cutoff_deg,
         iip_error_at_cutoff_km,
     };
-    let impact_in_window = impact.as_ref().map(|i| {
-        i.avum.is_some_and(|a| a.in_window) && i.debris.is_some_and(|d| d.in_window)
-    });
+    let impact_in_window = impact
+        .as_ref()
+        .map(|i| i.avum.is_some_and(|a| a.in_window) && i.debris.is_some_and(|d| d.in_window));
     let propellant_used_kg = judge.propellant_used_kg(&bench.world);
     let summary = Summary {
         outcome,
