@@ -127,7 +127,7 @@ mod tests {
         let e = eci_to_ecef(&r, quarter);
         // After a quarter turn of the Earth, a fixed inertial point lies at longitude -90 deg.
         assert!((e - Vec3::new(0.0, -7.0e6, 1.0e6)).norm() < 1e-6);
-        let t = 86_164.0905; // sidereal day
+        let t = 86_164.090_5; // sidereal day
         let era = earth_rotation_angle_rad(0.0, t);
         assert!((era - core::f64::consts::TAU).abs() < 1e-4);
     }

@@ -132,7 +132,8 @@ fn perigee_radius_m(r: &Vec3, v: &Vec3) -> Option<f64> {
     let h = r.cross(v);
     let e = v.cross(&h) / MU_M3_S2 - unit(r)?;
     let e_norm = e.norm();
-    if !(e_norm < 1.0) {
+    // NaN is not below 1 either.
+    if e_norm.partial_cmp(&1.0) != Some(core::cmp::Ordering::Less) {
         return None;
     }
     Some(h.norm_squared() / MU_M3_S2 / (1.0 + e_norm))

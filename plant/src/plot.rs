@@ -65,10 +65,13 @@ impl Csv {
     }
 }
 
+/// One curve: legend, points `(t, y)`, colour.
+type Series = (String, Vec<(f64, f64)>, RGBColor);
+
 struct Panel {
     title: &'static str,
     unit: &'static str,
-    series: Vec<(String, Vec<(f64, f64)>, RGBColor)>,
+    series: Vec<Series>,
     /// Horizontal lines (value, label).
     hlines: Vec<(f64, String)>,
 }

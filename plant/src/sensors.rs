@@ -52,8 +52,12 @@ impl Sensors {
                 dv_body_mps: dv_body.into(),
                 valid: true,
             },
-            gnss: (cycle % self.gnss_every_cycles == 0).then(|| fix(AVUM)),
-            probe: (cycle % self.probe_every_cycles == 0).then(|| fix(DEBRIS)),
+            gnss: cycle
+                .is_multiple_of(self.gnss_every_cycles)
+                .then(|| fix(AVUM)),
+            probe: cycle
+                .is_multiple_of(self.probe_every_cycles)
+                .then(|| fix(DEBRIS)),
             equipment: EquipmentStatus {
                 engine_on: echo.engine_on,
                 engine_thrust_fraction: y[state::ENGINE],

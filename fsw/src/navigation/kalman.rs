@@ -133,7 +133,7 @@ impl GnssKalman {
             return;
         }
         let r = r_eci_m.norm();
-        if !(r > 0.0) {
+        if r.is_nan() || r <= 0.0 {
             return;
         }
         let u = r_eci_m / r;
@@ -167,7 +167,7 @@ impl GnssKalman {
         cfg: &KalmanConfig,
     ) -> FixOutcome {
         let rm = measurement_cov(cfg);
-        if !self.initialized || !(finite3(r) && finite3(v)) || !self.finite() {
+        if !(self.initialized && finite3(r) && finite3(v) && self.finite()) {
             *r = *r_fix;
             *v = *v_fix;
             self.p = rm.into();
@@ -195,7 +195,8 @@ impl GnssKalman {
         let s_inv_nu = chol.solve(&nu);
         let nis = nu.dot(&s_inv_nu);
         self.last_nis = nis;
-        if !(nis <= cfg.gate_chi2) {
+        // A NaN innovation fails the gate too.
+        if nis.is_nan() || nis > cfg.gate_chi2 {
             self.consecutive_rejects = self.consecutive_rejects.saturating_add(1);
             if self.consecutive_rejects >= MAX_CONSECUTIVE_REJECTS {
                 return restart(self, r, v, nis);

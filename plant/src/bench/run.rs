@@ -201,6 +201,10 @@ fn default_run_id() -> String {
 }
 
 /// The plant side of a run in progress.
+///
+/// The link's match closures hand an unexpected [`Incoming`] back as their `Err`: it carries a
+/// whole frame (the telemetry is the largest) by value on purpose, once per cycle, hence the
+/// `result_large_err` allowances below.
 struct Bench {
     world: World,
     sensors: Sensors,
@@ -266,6 +270,7 @@ impl Bench {
             .map_err(|e| fail(5)(format!("writing telemetry.csv: {e}")))
     }
 
+    #[allow(clippy::result_large_err)]
     fn boot(
         &mut self,
         table: &ParamTable,
@@ -308,6 +313,7 @@ impl Bench {
     }
 
     /// Lockstep: one sensor frame out, that cycle's actuator and telemetry frames back, integrate.
+    #[allow(clippy::result_large_err)]
     fn run_lockstep(&mut self, cycles: u32, coast_cycles: u32) -> Result<EndReason, LinkFault> {
         let mut end_countdown: Option<u32> = None;
         for k in 0..cycles {
@@ -453,6 +459,7 @@ enum EndReason {
 }
 
 /// Runs a scenario; writes `telemetry.csv` and `summary.json` into the output directory.
+#[allow(clippy::result_large_err)]
 pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
     let mut scenario = Scenario::load(&opts.scenario).map_err(|e| fail(2)(e.to_string()))?;
     if let Some(g) = opts.guidance {

@@ -254,8 +254,8 @@ impl World {
                 continue;
             }
             let mut held = *cmd;
-            for i in 0..RACS_THRUSTERS {
-                held.racs_on[i] = racs_on_time_s[i] >= t1;
+            for (on, &time) in held.racs_on.iter_mut().zip(racs_on_time_s) {
+                *on = time >= t1;
             }
             self.integrate(t1 - t0, &held);
             t0 = t1;

@@ -17,12 +17,14 @@ pub const PEER_TIMEOUT: Duration = Duration::from_millis(1500);
 /// Period of the boot message until the bench answers.
 const BOOT_REPEAT: Duration = Duration::from_millis(300);
 
-/// What the loop learnt from one frame.
+/// What the loop learnt from one frame. The sensor frame is the steady traffic: kept inline
+/// (no allocation per cycle), whence the size difference with the small variants.
+#[allow(clippy::large_enum_variant)]
 pub enum Received {
     /// A sensor frame (or a rejected one) for the next cycle, with its sim time, ns.
     Sensor(SensorInput, u64),
-    /// The parameter table.
-    Params(ParamTable),
+    /// The parameter table (boxed: 1 kB, received once).
+    Params(Box<ParamTable>),
     /// A control message.
     Control(ControlMessage),
     /// Nothing usable (counted by the core as a rejected input when it was a sensor frame).
@@ -42,7 +44,7 @@ pub fn classify(bytes: &[u8], gate: &mut SequenceGate) -> Received {
             _ => Received::Sensor(SensorInput::Rejected, header.sim_time_ns),
         },
         FrameKind::ParamUpload => match frame::decode::<ParamTable>(bytes) {
-            Ok((_, t)) if fresh => Received::Params(t),
+            Ok((_, t)) if fresh => Received::Params(Box::new(t)),
             _ => Received::Ignored,
         },
         FrameKind::Control => match frame::decode::<ControlMessage>(bytes) {
