@@ -471,12 +471,13 @@ mod tests {
         .unwrap();
         let (d_heavy, _, _) = correction_of(&e, &heavy.impact);
         let (d_light, _, t_light) = correction_of(&e, &light.impact);
-        // Vacuum from 120 km at -3 deg: a few degrees; with drag the body flies further in
-        // the thin upper atmosphere first, then stops: DESIGN §8 says 1000-4000 km for the
-        // range between the Keplerian IIP and the real one.
+        // Vacuum from 120 km at -3 deg and near-orbital speed: the conic meets the ground
+        // some 27 deg on; drag stops the body short of that, yet 1000-4000 km from the entry
+        // interface (DESIGN §8: the Keplerian IIP at 120 km is that far off).
         assert!(
-            d_heavy.to_degrees() > 1.0 && d_heavy.to_degrees() < 10.0,
-            "{}",
+            d_light < d_heavy,
+            "{} {}",
+            d_light.to_degrees(),
             d_heavy.to_degrees()
         );
         let km = d_light * 6371.0;
@@ -484,7 +485,7 @@ mod tests {
             "-3 deg, 150 kg/m^2: drag range {km:.0} km, vacuum {:.0} km, {t_light:.0} s",
             d_heavy * 6371.0
         );
-        assert!(km > 300.0 && km < 5000.0, "{km}");
+        assert!(km > 1000.0 && km < 4000.0, "{km}");
     }
 
     #[test]
@@ -500,7 +501,13 @@ mod tests {
                 assert!(t.downrange_rad[i][1] > t.downrange_rad[i - 1][1], "{i}");
             }
             assert!(t.downrange_rad[i][2] > t.downrange_rad[i][0], "{i}");
-            assert!(t.crossrange_rad[i].iter().all(|c| c.abs() < 0.02));
+            // The co-rotating air carries the body east at up to 465 cos(lat) m/s over a few
+            // hundred seconds: 100-200 km, about 0.02-0.03 rad, never more.
+            assert!(
+                t.crossrange_rad[i].iter().all(|c| c.abs() < 0.04),
+                "{:?}",
+                t.crossrange_rad[i]
+            );
         }
         // Round trip through the file text.
         let text = table_file_text(&t, "test");
