@@ -220,3 +220,116 @@ impl FlightManager {
         out
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support::nominal_params;
+
+    fn inputs(t_s: f64) -> FmInputs {
+        FmInputs {
+            t_s,
+            nav_ok: true,
+            inputs_lost: false,
+            thrust_fraction: 1.0,
+            axial_accel_mps2: 0.24,
+            axial_dv_total_mps: 0.0,
+            iip_cutoff_time_s: None,
+        }
+    }
+
+    /// Flies StandOff, Ignition to Boost at t = 10 s.
+    fn in_boost(p: &ParamTable) -> FlightManager {
+        let mut fm = FlightManager::new();
+        fm.arm();
+        let mut t = 9.98;
+        while fm.mode() != FlightMode::Boost {
+            fm.step(p, &inputs(t));
+            t += p.minor_cycle_s;
+            assert!(t < 11.0);
+        }
+        fm
+    }
+
+    #[test]
+    fn paper_cutoff_lands_on_the_minor_cycle_nearest_the_predicted_instant() {
+        let mut p = nominal_params();
+        p.guidance_mode = GuidanceMode::Paper;
+        let mut fm = in_boost(&p);
+        // Predicted at 20.031 s: the nearest cycle is 20.04 s (20.02 is 11 ms early).
+        let mut i = inputs(0.0);
+        i.iip_cutoff_time_s = Some(20.031);
+        for k in 0..100 {
+            i.t_s = 20.0 + 0.02 * f64::from(k);
+            let out = fm.step(&p, &i);
+            if out.events & event::CUTOFF != 0 {
+                assert_ne!(out.events & event::CUTOFF_IIP, 0);
+                assert!((i.t_s - 20.04).abs() < 1e-9, "{}", i.t_s);
+                return;
+            }
+        }
+        panic!("no cut-off");
+    }
+
+    #[test]
+    fn paper_ignores_delta_v_but_falls_back_on_it_without_navigation() {
+        let mut p = nominal_params();
+        p.guidance_mode = GuidanceMode::Paper;
+        let mut fm = in_boost(&p);
+        let mut i = inputs(20.0);
+        i.axial_dv_total_mps = 2.0 * p.cutoff_delta_v_mps;
+        assert_eq!(fm.step(&p, &i).events, 0, "no IIP yet: keep burning");
+        i.nav_ok = false;
+        i.t_s = 20.02;
+        let out = fm.step(&p, &i);
+        assert_eq!(
+            out.events,
+            event::CUTOFF,
+            "delta-v cut-off without navigation"
+        );
+        // Baseline: delta-v, the IIP prediction ignored.
+        let p = nominal_params();
+        let mut fm = in_boost(&p);
+        let mut i = inputs(20.0);
+        i.iip_cutoff_time_s = Some(19.0);
+        assert_eq!(fm.step(&p, &i).events, 0);
+        i.axial_dv_total_mps = p.cutoff_delta_v_mps;
+        assert_eq!(fm.step(&p, &i).events, event::CUTOFF);
+    }
+
+    #[test]
+    fn every_transition_has_its_timeout() {
+        let p = nominal_params();
+        // StandOff: navigation never usable.
+        let mut fm = FlightManager::new();
+        fm.arm();
+        let mut i = inputs(p.ignition_time_s + p.ignition_timeout_s);
+        i.nav_ok = false;
+        assert_eq!(fm.step(&p, &i).events, event::SAFE | event::TIMEOUT);
+        // Ignition: no thrust.
+        let mut fm = FlightManager::new();
+        fm.arm();
+        let mut i = inputs(p.ignition_time_s);
+        i.thrust_fraction = 0.0;
+        i.axial_accel_mps2 = 0.0;
+        assert_eq!(fm.step(&p, &i).events, event::IGNITION_COMMAND);
+        i.t_s += p.ignition_timeout_s;
+        assert_eq!(fm.step(&p, &i).events, event::SAFE | event::TIMEOUT);
+        // Boost: the longest boost.
+        let mut fm = in_boost(&p);
+        let t_boost = 10.02;
+        let mut i = inputs(t_boost + p.boost_max_duration_s + 0.1);
+        assert_eq!(fm.step(&p, &i).events, event::CUTOFF | event::TIMEOUT);
+        // CutOff: the tether cut after its delay.
+        i.t_s += p.tether_cut_delay_s;
+        assert_eq!(fm.step(&p, &i).events, event::TETHER_CUT | event::COAST);
+        assert!(fm.tether_cut() && !fm.engine_on());
+        // Inputs lost in any armed mode.
+        let mut fm = in_boost(&p);
+        let mut i = inputs(30.0);
+        i.inputs_lost = true;
+        let out = fm.step(&p, &i);
+        assert_eq!(out.events, event::SAFE);
+        assert!(out.boost_ended);
+    }
+}
