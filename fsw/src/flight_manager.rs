@@ -1,21 +1,26 @@
-//! Flight management: the mode machine (DESIGN §6, issue 2 scope; issue 5 extends it).
+//! Flight management: the mode machine (DESIGN §6, §4.3, §5.3, §5.4).
 //!
-//! ```text
-//! Unarmed --params accepted--> StandOff --t >= ignition_time_s, nav ok--> Ignition
-//! Ignition --thrust confirmed--> Boost --delta-v >= cutoff (or boost timeout)--> CutOff
-//! CutOff --tether_cut_delay_s--> Coast (tether cut commanded)
-//! any armed mode --inputs lost | ignition timeout | nav lost at ignition--> Safe
-//! ```
-//! One transition per minor cycle, each raising its event bit. Checks run every minor cycle
-//! so the transition lands on the right cycle (DESIGN §2).
+//! | from | condition | timeout (then) | event |
+//! | --- | --- | --- | --- |
+//! | Unarmed | table accepted (executive) | none: waits for a table | `ARMED` |
+//! | StandOff | `t >= ignition_time_s` and nav ok | `ignition_time_s + ignition_timeout_s` (Safe) | `IGNITION_COMMAND` (`SAFE, TIMEOUT`) |
+//! | Ignition | thrust confirmed on 2 cycles | `ignition_timeout_s` (Safe) | `BOOST` (`SAFE, TIMEOUT`) |
+//! | Boost | paper: IIP cut-off instant reached (§5.4); baseline, or paper without navigation: delta-v `>= cutoff_delta_v_mps` (§4.3) | `boost_max_duration_s` (CutOff) | `CUTOFF` (+ `CUTOFF_IIP`) (`CUTOFF, TIMEOUT`) |
+//! | CutOff | `tether_cut_delay_s` elapsed (§5.4: cut after the cut-off) | the delay is the timer | `TETHER_CUT, COAST` |
+//! | Coast | terminal: three-axis RACS hold | none | none |
+//! | any armed | inputs lost beyond `max_stale_cycles` | the stale count is the timer | `SAFE` |
+//!
+//! One transition per minor cycle. Checks run every minor cycle so the transition lands on
+//! the right cycle (DESIGN §2): the IIP cut-off instant predicted by guidance between its
+//! cycles is executed at the minor cycle nearest to it.
 //!
 //! Tensioning by the RACS (§5.3) is flown as engine tensioning: the RACS layout
 //! ([`interfaces::RACS_LAYOUT`]) has no thruster along the body x axis, so it can only give
 //! torques and a lateral force, never the axial pull that would bring the tether taut.
-//! In `GuidanceMode::Paper` the cut-off is the same delta-v condition until the IIP of issue 5.
+//! The StandOff row therefore also covers the `Tensioning` mode, which is never entered.
 
 use interfaces::telemetry::event;
-use interfaces::{FlightMode, ParamTable};
+use interfaces::{FlightMode, GuidanceMode, ParamTable};
 
 /// Thrust fraction above which the engine is taken as lit.
 pub const IGNITION_THRUST_FRACTION: f64 = 0.5;
@@ -41,6 +46,8 @@ pub struct FmInputs {
     pub axial_accel_mps2: f64,
     /// Sensed increments along the body x axis summed since start, m/s.
     pub axial_dv_total_mps: f64,
+    /// Cut-off instant predicted by the IIP guidance, s.
+    pub iip_cutoff_time_s: Option<f64>,
 }
 
 /// What the flight manager decided this cycle.
@@ -183,7 +190,16 @@ impl FlightManager {
             }
             FlightMode::Boost => {
                 let dv = self.delta_v_mps(i.axial_dv_total_mps);
-                if dv >= p.cutoff_delta_v_mps {
+                // The IIP needs navigation; without it the paper falls back on delta-v.
+                let iip_guidance = p.guidance_mode == GuidanceMode::Paper && i.nav_ok;
+                let iip_due = i
+                    .iip_cutoff_time_s
+                    .is_some_and(|t_c| i.t_s + 0.5 * p.minor_cycle_s >= t_c);
+                if iip_guidance && iip_due {
+                    self.enter(FlightMode::CutOff, Some(i.t_s));
+                    out.events = event::CUTOFF | event::CUTOFF_IIP;
+                    out.boost_ended = true;
+                } else if !iip_guidance && dv >= p.cutoff_delta_v_mps {
                     self.enter(FlightMode::CutOff, Some(i.t_s));
                     out.events = event::CUTOFF;
                     out.boost_ended = true;
@@ -202,5 +218,118 @@ impl FlightManager {
             FlightMode::Unarmed | FlightMode::Coast | FlightMode::Safe => {}
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support::nominal_params;
+
+    fn inputs(t_s: f64) -> FmInputs {
+        FmInputs {
+            t_s,
+            nav_ok: true,
+            inputs_lost: false,
+            thrust_fraction: 1.0,
+            axial_accel_mps2: 0.24,
+            axial_dv_total_mps: 0.0,
+            iip_cutoff_time_s: None,
+        }
+    }
+
+    /// Flies StandOff, Ignition to Boost at t = 10 s.
+    fn in_boost(p: &ParamTable) -> FlightManager {
+        let mut fm = FlightManager::new();
+        fm.arm();
+        let mut t = 9.98;
+        while fm.mode() != FlightMode::Boost {
+            fm.step(p, &inputs(t));
+            t += p.minor_cycle_s;
+            assert!(t < 11.0);
+        }
+        fm
+    }
+
+    #[test]
+    fn paper_cutoff_lands_on_the_minor_cycle_nearest_the_predicted_instant() {
+        let mut p = nominal_params();
+        p.guidance_mode = GuidanceMode::Paper;
+        let mut fm = in_boost(&p);
+        // Predicted at 20.031 s: the nearest cycle is 20.04 s (20.02 is 11 ms early).
+        let mut i = inputs(0.0);
+        i.iip_cutoff_time_s = Some(20.031);
+        for k in 0..100 {
+            i.t_s = 20.0 + 0.02 * f64::from(k);
+            let out = fm.step(&p, &i);
+            if out.events & event::CUTOFF != 0 {
+                assert_ne!(out.events & event::CUTOFF_IIP, 0);
+                assert!((i.t_s - 20.04).abs() < 1e-9, "{}", i.t_s);
+                return;
+            }
+        }
+        panic!("no cut-off");
+    }
+
+    #[test]
+    fn paper_ignores_delta_v_but_falls_back_on_it_without_navigation() {
+        let mut p = nominal_params();
+        p.guidance_mode = GuidanceMode::Paper;
+        let mut fm = in_boost(&p);
+        let mut i = inputs(20.0);
+        i.axial_dv_total_mps = 2.0 * p.cutoff_delta_v_mps;
+        assert_eq!(fm.step(&p, &i).events, 0, "no IIP yet: keep burning");
+        i.nav_ok = false;
+        i.t_s = 20.02;
+        let out = fm.step(&p, &i);
+        assert_eq!(
+            out.events,
+            event::CUTOFF,
+            "delta-v cut-off without navigation"
+        );
+        // Baseline: delta-v, the IIP prediction ignored.
+        let p = nominal_params();
+        let mut fm = in_boost(&p);
+        let mut i = inputs(20.0);
+        i.iip_cutoff_time_s = Some(19.0);
+        assert_eq!(fm.step(&p, &i).events, 0);
+        i.axial_dv_total_mps = p.cutoff_delta_v_mps;
+        assert_eq!(fm.step(&p, &i).events, event::CUTOFF);
+    }
+
+    #[test]
+    fn every_transition_has_its_timeout() {
+        let p = nominal_params();
+        // StandOff: navigation never usable.
+        let mut fm = FlightManager::new();
+        fm.arm();
+        let mut i = inputs(p.ignition_time_s + p.ignition_timeout_s);
+        i.nav_ok = false;
+        assert_eq!(fm.step(&p, &i).events, event::SAFE | event::TIMEOUT);
+        // Ignition: no thrust.
+        let mut fm = FlightManager::new();
+        fm.arm();
+        let mut i = inputs(p.ignition_time_s);
+        i.thrust_fraction = 0.0;
+        i.axial_accel_mps2 = 0.0;
+        assert_eq!(fm.step(&p, &i).events, event::IGNITION_COMMAND);
+        i.t_s += p.ignition_timeout_s;
+        assert_eq!(fm.step(&p, &i).events, event::SAFE | event::TIMEOUT);
+        // Boost: the longest boost.
+        let mut fm = in_boost(&p);
+        let t_boost = 10.02;
+        let mut i = inputs(t_boost + p.boost_max_duration_s + 0.1);
+        assert_eq!(fm.step(&p, &i).events, event::CUTOFF | event::TIMEOUT);
+        // CutOff: the tether cut after its delay.
+        i.t_s += p.tether_cut_delay_s;
+        assert_eq!(fm.step(&p, &i).events, event::TETHER_CUT | event::COAST);
+        assert!(fm.tether_cut() && !fm.engine_on());
+        // Inputs lost in any armed mode.
+        let mut fm = in_boost(&p);
+        let mut i = inputs(30.0);
+        i.inputs_lost = true;
+        let out = fm.step(&p, &i);
+        assert_eq!(out.events, event::SAFE);
+        assert!(out.boost_ended);
     }
 }

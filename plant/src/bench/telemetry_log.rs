@@ -65,6 +65,14 @@ pub const COLUMNS: &[&str] = &[
     "iip_lat_rad",
     "iip_lon_rad",
     "frames_rejected",
+    "debris_alpha_y_rad",
+    "debris_alpha_z_rad",
+    "iip_debris_valid",
+    "iip_debris_lat_rad",
+    "iip_entry_fpa_rad",
+    "iip_impact_time_s",
+    "nav_pos_sigma_m",
+    "nav_nis",
 ];
 
 /// Angle between the tether line and the AVUM's aft axis (-x body), rad.
@@ -73,6 +81,26 @@ pub fn tether_angle_rad(world: &World) -> f64 {
     let u = (p2 - p1).normalize();
     let aft = AVUM.q_eci_from_body(&world.y) * nalgebra::Vector3::new(-1.0, 0.0, 0.0);
     u.dot(&aft).clamp(-1.0, 1.0).acos()
+}
+
+/// One row being written: floats as shortest round-trip digits (Ryu, a third of the cost of
+/// `{}`), integers as integers.
+struct Row<'a> {
+    line: &'a mut String,
+    digits: ryu::Buffer,
+}
+
+impl Row<'_> {
+    fn floats(&mut self, values: impl IntoIterator<Item = f64>) {
+        for v in values {
+            self.line.push(',');
+            self.line.push_str(self.digits.format(v));
+        }
+    }
+    fn int(&mut self, v: impl std::fmt::Display) {
+        use std::fmt::Write as _;
+        let _ = write!(self.line, ",{v}");
+    }
 }
 
 /// The CSV writer.
@@ -93,67 +121,48 @@ impl TelemetryLog {
     }
 
     /// Appends the row of one cycle: the plant state at the cycle start, the fsw's telemetry and
-    /// the commands it sent for that cycle.
+    /// the commands it sent for that cycle, and the true debris attitude `alpha` per channel in
+    /// the bench's boost reference (rad, 0 outside the boost).
     pub fn row(
         &mut self,
         world: &World,
         tm: &FswTelemetry,
         cmd: &ActuatorFrame,
         tension_n: f64,
+        debris_alpha_rad: [f64; 2],
     ) -> std::io::Result<()> {
-        use std::fmt::Write as _;
         let y = &world.y;
-        let l = &mut self.line;
-        l.clear();
-        let _ = write!(
-            l,
-            "{},{},{},{},{}",
-            world.t_s,
-            tm.cycle,
-            tm.mode.name(),
-            tm.events,
-            tm.health
-        );
-        // Ryu: shortest round-trip digits, as `{}` prints, at a third of the cost.
-        let mut digits = ryu::Buffer::new();
-        let mut push = |v: f64| {
-            l.push(',');
-            l.push_str(digits.format(v));
-        };
+        let mut row = Row { line: &mut self.line, digits: ryu::Buffer::new() };
+        row.line.clear();
+        row.line.push_str(row.digits.format(world.t_s));
+        row.int(tm.cycle);
+        row.line.push(',');
+        row.line.push_str(tm.mode.name());
+        row.int(tm.events);
+        row.int(tm.health);
         for b in [AVUM, DEBRIS] {
-            b.pos_eci_m(y).iter().for_each(|v| push(*v));
-            b.vel_eci_mps(y).iter().for_each(|v| push(*v));
+            row.floats(b.pos_eci_m(y).iter().copied());
+            row.floats(b.vel_eci_mps(y).iter().copied());
             let q = b.q_eci_from_body(y);
-            [q.w, q.i, q.j, q.k].into_iter().for_each(&mut push);
-            b.rate_body_rad_s(y).iter().for_each(|v| push(*v));
+            row.floats([q.w, q.i, q.j, q.k]);
+            row.floats(b.rate_body_rad_s(y).iter().copied());
             if b == AVUM {
-                push(y[state::MASS]);
-                push(world.derived().thrust_n);
+                row.floats([y[state::MASS], world.derived().thrust_n]);
             }
         }
-        push(tension_n);
-        push(tether_angle_rad(world));
-        cmd.tvc_cmd_rad.iter().for_each(|v| push(*v));
-        push(y[state::TVC_POS]);
-        push(y[state::TVC_POS + 1]);
-        push(tm.delta_v_mps);
-        tm.drift_m
-            .iter()
-            .chain(&tm.drift_rate_mps)
-            .for_each(|v| push(*v));
-        tm.attitude_angle_rad
-            .iter()
-            .chain(&tm.tether_angle_rad)
-            .for_each(|v| push(*v));
-        push(tm.roll_error_rad);
-        let _ = write!(
-            l,
-            ",{},{},{},{}",
-            u8::from(tm.iip_valid),
-            tm.iip_lat_rad,
-            tm.iip_lon_rad,
-            tm.frames_rejected
-        );
+        row.floats([tension_n, tether_angle_rad(world)]);
+        row.floats(cmd.tvc_cmd_rad);
+        row.floats([y[state::TVC_POS], y[state::TVC_POS + 1], tm.delta_v_mps]);
+        row.floats(tm.drift_m.into_iter().chain(tm.drift_rate_mps));
+        row.floats(tm.attitude_angle_rad.into_iter().chain(tm.tether_angle_rad));
+        row.floats([tm.roll_error_rad]);
+        row.int(u8::from(tm.iip_valid));
+        row.floats([tm.iip_lat_rad, tm.iip_lon_rad]);
+        row.int(tm.frames_rejected);
+        row.floats(debris_alpha_rad);
+        row.int(u8::from(tm.iip_debris_valid));
+        row.floats([tm.iip_debris_lat_rad, tm.iip_entry_fpa_rad, tm.iip_impact_time_s, tm.nav_pos_sigma_m, tm.nav_nis]);
+        let l = row.line;
         l.push('\n');
         self.out.write_all(l.as_bytes())
     }
