@@ -63,6 +63,9 @@ pub fn scenario_with(dir: &Path, name: &str, replacements: &[(&str, &str)]) -> P
     }
     let path = dir.join(name);
     std::fs::write(&path, text).expect("scenario written");
+    // The IIP correction table is referenced relative to the scenario: bring it along.
+    let table = workspace_root().join("config/nominal-iip.toml");
+    std::fs::copy(&table, dir.join("nominal-iip.toml")).expect("IIP table copied");
     path
 }
 
