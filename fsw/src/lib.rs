@@ -45,4 +45,4 @@ pub mod uplink;
 mod test_support;
 
 pub use executive::FlightProgram;
-pub use ports::{Ports, SensorInput};
+pub use ports::{CyclePorts, Ports, SensorInput};

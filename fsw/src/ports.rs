@@ -28,3 +28,38 @@ pub trait Ports {
     /// Sends the telemetry of this minor cycle.
     fn telemetry(&mut self, tm: &FswTelemetry);
 }
+
+/// Ports holding one cycle's traffic in memory: the input the core reads, the commands and
+/// telemetry it writes, for the caller to send afterwards (host binary, replay, tests).
+#[derive(Debug, Clone, Copy)]
+pub struct CyclePorts {
+    /// Input the core reads this cycle (taken once).
+    pub input: Option<SensorInput>,
+    /// Commands the core wrote.
+    pub command: Option<ActuatorFrame>,
+    /// Telemetry the core wrote.
+    pub telemetry: Option<FswTelemetry>,
+}
+
+impl CyclePorts {
+    /// Ports carrying `input` for the coming cycle.
+    pub fn with_input(input: SensorInput) -> Self {
+        Self {
+            input: Some(input),
+            command: None,
+            telemetry: None,
+        }
+    }
+}
+
+impl Ports for CyclePorts {
+    fn read_sensors(&mut self) -> SensorInput {
+        self.input.take().unwrap_or(SensorInput::Missing)
+    }
+    fn command(&mut self, frame: &ActuatorFrame) {
+        self.command = Some(*frame);
+    }
+    fn telemetry(&mut self, tm: &FswTelemetry) {
+        self.telemetry = Some(*tm);
+    }
+}

@@ -13,13 +13,10 @@
 //! Emitted frames are numbered from 1 and written as records ([`interfaces::record`]).
 
 use interfaces::record::{RECORD_CAPACITY, encode_record};
-use interfaces::{
-    ActuatorFrame, ControlMessage, EncodeError, Frame, FswTelemetry, ParamAck, ParamTable,
-    SequenceGate,
-};
+use interfaces::{ControlMessage, EncodeError, Frame, ParamAck, ParamTable, SequenceGate};
 
 use crate::executive::FlightProgram;
-use crate::ports::{Ports, SensorInput};
+use crate::ports::{CyclePorts, SensorInput};
 use crate::uplink::{Received, classify};
 
 /// Brackets each core cycle, e.g. to count its instructions; `()` measures nothing.
@@ -74,25 +71,6 @@ pub struct ReplayStats {
     pub ignored: u32,
     /// Frames emitted.
     pub frames_out: u32,
-}
-
-/// In-memory ports of one cycle.
-struct ReplayPorts {
-    input: Option<SensorInput>,
-    command: Option<ActuatorFrame>,
-    telemetry: Option<FswTelemetry>,
-}
-
-impl Ports for ReplayPorts {
-    fn read_sensors(&mut self) -> SensorInput {
-        self.input.take().unwrap_or(SensorInput::Missing)
-    }
-    fn command(&mut self, frame: &ActuatorFrame) {
-        self.command = Some(*frame);
-    }
-    fn telemetry(&mut self, tm: &FswTelemetry) {
-        self.telemetry = Some(*tm);
-    }
 }
 
 /// A flight program fed from a recording.
@@ -164,11 +142,7 @@ impl Replay {
                 if input == SensorInput::Rejected {
                     self.stats.rejected = self.stats.rejected.saturating_add(1);
                 }
-                let mut ports = ReplayPorts {
-                    input: Some(input),
-                    command: None,
-                    telemetry: None,
-                };
+                let mut ports = CyclePorts::with_input(input);
                 let guidance_before = self.program.guidance_runs();
                 meter.start();
                 self.program.run_cycle(&mut ports);

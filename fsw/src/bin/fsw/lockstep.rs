@@ -10,7 +10,6 @@ use interfaces::ipc::Link;
 use interfaces::{ControlMessage, ParamAck, ParamTable, SequenceGate};
 
 use crate::Cli;
-use crate::host_ports::HostPorts;
 
 /// Longest silence of the bench, once in contact, before the fsw gives up.
 pub const PEER_TIMEOUT: Duration = Duration::from_millis(1500);
@@ -25,7 +24,7 @@ pub fn cycle_and_send(
     sim_time_ns: u64,
     stamp: impl FnOnce(&mut interfaces::FswTelemetry),
 ) -> Result<(), String> {
-    let mut ports = HostPorts::with_input(input);
+    let mut ports = fsw::CyclePorts::with_input(input);
     let t0 = monotonic_ns();
     program.run_cycle(&mut ports);
     let compute_ns = monotonic_ns().saturating_sub(t0);

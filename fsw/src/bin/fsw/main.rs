@@ -2,7 +2,6 @@
 //! "hardware" through iceoryx2 and paces the cycles (lockstep on the bench's frames, or real
 //! time on absolute deadlines), DESIGN §2.
 
-mod host_ports;
 mod lockstep;
 mod realtime;
 mod replay;
