@@ -115,16 +115,19 @@ impl Output {
     }
 }
 
+/// Longest report line, bytes (the instruction-count line with 9-digit counts is ~170).
+const LINE_CAPACITY: usize = 256;
+
 /// A report line built without `core::fmt` (which would cost flash).
 struct Line {
-    buf: [u8; 160],
+    buf: [u8; LINE_CAPACITY],
     len: usize,
 }
 
 impl Line {
     fn new() -> Self {
         Self {
-            buf: [0; 160],
+            buf: [0; LINE_CAPACITY],
             len: 0,
         }
     }
@@ -157,6 +160,8 @@ impl Line {
         self
     }
     fn print(&mut self) {
+        // A line cut at the capacity still ends with its newline.
+        self.len = self.len.min(LINE_CAPACITY - 1);
         self.text("\n");
         if let Ok(mut tt) = semi::console() {
             let _ = tt.write_all(&self.buf[..self.len]);
@@ -346,6 +351,17 @@ fn run() -> Status {
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
     semi::exit(Status::Panic as u8)
+}
+
+/// The device interrupt vectors: the replay enables none, so one entry (IRQ 0) pointing at the
+/// default handler stands for the table (cortex-m-rt requires a non-empty one).
+#[unsafe(link_section = ".vector_table.interrupts")]
+#[unsafe(no_mangle)]
+pub static __INTERRUPTS: [unsafe extern "C" fn(); 1] = [default_irq];
+
+/// Handler of an interrupt that cannot happen (none is enabled).
+unsafe extern "C" fn default_irq() {
+    semi::exit(Status::HardFault as u8)
 }
 
 #[exception]

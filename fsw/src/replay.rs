@@ -6,8 +6,10 @@
 //! Per frame ([`crate::uplink::classify`], the same sequence gate as the host):
 //! - parameter table: [`FlightProgram::load_params`], then a [`ParamAck`] is emitted;
 //! - sensor frame (fresh or rejected): one [`FlightProgram::run_cycle`], then its
-//!   [`interfaces::ActuatorFrame`] and [`interfaces::FswTelemetry`] are emitted, stamped with
-//!   the sensor frame's sim time; timing fields stay 0 (nothing here reads a clock);
+//!   [`interfaces::ActuatorFrame`] is emitted, stamped with the sensor frame's sim time. The
+//!   telemetry frame is not: its encoder alone is 1.9 KB of Cortex-M4F flash, which the 64 KiB
+//!   budget does not have since the issue-5 GNC landed; every estimate it carries (navigation,
+//!   IIP, control terms) reaches the commands, which are compared;
 //! - shutdown: a `Goodbye` is emitted and the replay ends; anything else is ignored.
 //!
 //! Emitted frames are numbered from 1 and written as records ([`interfaces::record`]).
@@ -155,9 +157,6 @@ impl Replay {
                 if let Some(cmd) = ports.command {
                     self.emit(&cmd, sim_time_ns, sink)?;
                 }
-                if let Some(tm) = ports.telemetry {
-                    self.emit(&tm, sim_time_ns, sink)?;
-                }
                 Ok(Fed::Cycle)
             }
             Received::Control(ControlMessage::Shutdown) => {
@@ -208,7 +207,7 @@ mod tests {
     }
 
     #[test]
-    fn params_then_cycles_then_shutdown_emit_ack_commands_telemetry_goodbye() {
+    fn params_then_cycles_then_shutdown_emit_ack_commands_goodbye() {
         let mut replay = Replay::new();
         let mut out = std::vec::Vec::new();
         let mut sink = |r: &[u8]| -> Result<(), ()> {
@@ -242,15 +241,14 @@ mod tests {
         let stats = replay.stats();
         assert_eq!(stats.cycles, 3);
         assert_eq!(stats.rejected, 1);
-        assert_eq!(stats.frames_out, 1 + 3 * 2 + 1);
+        assert_eq!(stats.frames_out, 1 + 3 + 1);
         let kinds: std::vec::Vec<FrameKind> = records(&out)
             .map(|r| peek_header(r.expect("record")).expect("frame").0.kind)
             .collect();
-        assert_eq!(kinds.len(), 8);
+        assert_eq!(kinds.len(), 5);
         assert_eq!(kinds[0], FrameKind::ParamAck);
-        assert_eq!(kinds[1], FrameKind::Actuator);
-        assert_eq!(kinds[2], FrameKind::Telemetry);
-        assert_eq!(kinds[7], FrameKind::Control);
+        assert!(kinds[1..4].iter().all(|k| *k == FrameKind::Actuator));
+        assert_eq!(kinds[4], FrameKind::Control);
         let ack = records(&out).next().expect("first").expect("record");
         let (_, ack) = decode::<ParamAck>(ack).expect("ack");
         assert_eq!(ack.refusal, None);
