@@ -11,6 +11,7 @@ use crate::control::racs::{rate_damping, retrograde_target, roll_pd, three_axis}
 use crate::control::tvc::{TvcConfig, TvcLaw};
 use crate::flight_manager::{FlightManager, FmInputs};
 use crate::guidance::{Guidance, GuidanceInputs, IipWindow};
+use crate::iip::tail_off_dv_mps;
 use crate::inputs::{CycleInput, DEFAULT_MINOR_CYCLE_S, InputMonitor, UNARMED_MAX_STALE_CYCLES};
 use crate::math::{Vec3, v3};
 use crate::navigation::drift::Drift;
@@ -88,13 +89,35 @@ impl FlightProgram {
         }
     }
 
-    /// The navigated states guidance works from.
-    fn guidance_inputs<'a>(&self, p: &'a ParamTable, nav: &NavHealth) -> GuidanceInputs<'a> {
+    /// The navigated states guidance works from. With `thrusting` (the boost, or the cut-off
+    /// cycle), the AVUM's state is completed by the engine's tail-off increment along the
+    /// thrust (body x) axis, its mass estimated from the low-passed sensed acceleration (§5.4,
+    /// [`crate::iip::tail_off_dv_mps`]).
+    fn guidance_inputs<'a>(
+        &self,
+        p: &'a ParamTable,
+        nav: &NavHealth,
+        input: &CycleInput,
+        thrusting: bool,
+    ) -> GuidanceInputs<'a> {
         let a = self.nav.avum();
         let d = self.nav.debris();
+        let tail_off_dv_eci_mps = match input.irs {
+            Some(i) if thrusting => {
+                let dv = tail_off_dv_mps(
+                    p.engine_tail_off_impulse_n_s,
+                    p.thrust_nominal_n,
+                    p.debris_mass_kg,
+                    self.nav.axial_accel_mps2(),
+                );
+                i.q_eci_from_body * Vec3::x() * dv
+            }
+            _ => Vec3::zeros(),
+        };
         GuidanceInputs {
             params: p,
             avum: nav.nav_ok.then(|| (v3(&a.pos_eci_m), v3(&a.vel_eci_mps))),
+            avum_tail_off_dv_eci_mps: tail_off_dv_eci_mps,
             debris: nav.probe_ok.then(|| (v3(&d.pos_eci_m), v3(&d.vel_eci_mps))),
         }
     }
@@ -206,7 +229,8 @@ impl FlightProgram {
         // Guidance, on its divider.
         let tasks = self.schedule.tasks(input.cycle);
         if tasks.guidance {
-            let g = self.guidance_inputs(&p, &nav_health);
+            let thrusting = self.fm.mode() == FlightMode::Boost;
+            let g = self.guidance_inputs(&p, &nav_health, &input, thrusting);
             self.guidance.step(input.t_s, input.cycle, &g);
         }
 
@@ -231,8 +255,9 @@ impl FlightProgram {
             events |= out.events;
             if out.boost_ended {
                 self.guidance.end_boost();
-                // Report the IIP at the cut-off instant itself (§5.4), not the last cycle's.
-                let g = self.guidance_inputs(&p, &nav_health);
+                // Report the IIP at the cut-off instant itself (§5.4), not the last cycle's,
+                // with the tail-off the engine is about to give.
+                let g = self.guidance_inputs(&p, &nav_health, &input, true);
                 self.guidance.refresh_iips(input.t_s, &g);
             }
             if out.boost_started {

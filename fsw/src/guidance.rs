@@ -14,6 +14,11 @@
 //! further downrange than the AVUM (higher ballistic coefficient), so requiring both inside
 //! is what puts both bodies in the window (DESIGN §8). Without a probe track the AVUM's IIP
 //! alone decides. The baseline's delta-v cut-off stays in the flight manager.
+//!
+//! The AVUM's IIP is that of the state after the cut-off: the navigated velocity plus the
+//! velocity the engine's tail-off still gives it ([`crate::iip::tail_off_dv_mps`]), which the
+//! executive supplies along the thrust axis while the engine thrusts. The debris' IIP needs no
+//! such term: the tether is cut at the cut-off (§5.4), so the tail-off acts on the AVUM alone.
 
 use interfaces::{IipPass, ParamTable};
 
@@ -129,6 +134,9 @@ pub struct GuidanceInputs<'a> {
     pub params: &'a ParamTable,
     /// AVUM position and velocity, ECI, if navigation is usable.
     pub avum: Option<(Vec3, Vec3)>,
+    /// Velocity the engine's tail-off will still add to the AVUM after a cut-off now, ECI, m/s
+    /// (zero when the engine is not thrusting): the AVUM IIP is computed with it (§5.4).
+    pub avum_tail_off_dv_eci_mps: Vec3,
     /// Debris position and velocity, ECI, if the probe track is usable.
     pub debris: Option<(Vec3, Vec3)>,
 }
@@ -242,8 +250,9 @@ impl Guidance {
         };
         let one =
             |s: Option<(Vec3, Vec3)>, bc| s.and_then(|(r, v)| predict(&r, &v, t_s, &cfg(bc)).ok());
+        let avum_after_cutoff = g.avum.map(|(r, v)| (r, v + g.avum_tail_off_dv_eci_mps));
         (
-            one(g.avum, p.ballistic_coeff_avum_kg_m2),
+            one(avum_after_cutoff, p.ballistic_coeff_avum_kg_m2),
             one(g.debris, p.ballistic_coeff_debris_kg_m2),
         )
     }
@@ -296,6 +305,7 @@ mod tests {
             &GuidanceInputs {
                 params: &p,
                 avum: None,
+                avum_tail_off_dv_eci_mps: Vec3::zeros(),
                 debris: None,
             },
         );
@@ -368,5 +378,57 @@ mod tests {
             predict_cutoff_s(&a, None, &WINDOW, 101.28, 1.28),
             Some(101.28)
         );
+    }
+
+    #[test]
+    fn avum_iip_is_that_of_the_state_after_the_tail_off() {
+        use crate::gravity::{MU_M3_S2, RE_M};
+        use crate::iip::tail_off_dv_mps;
+        use crate::math::rotate_about;
+        // 800 km, 98.6 deg, after a retrograde 270 m/s: a state whose arc reaches 120 km.
+        let r0 = RE_M + 800.0e3;
+        let n = rotate_about(&Vec3::z(), &Vec3::x(), -98.6_f64.to_radians());
+        let r = rotate_about(&Vec3::new(r0, 0.0, 0.0), &n, 0.5);
+        let along = n.cross(&r).normalize();
+        let v = along * (libm::sqrt(MU_M3_S2 / r0) - 270.0);
+        let p = crate::test_support::nominal_params();
+        // Thrust retrograde, towing 8000 kg with 1163 kg: 720 N s give 0.62 m/s.
+        let a = p.thrust_nominal_n / (1163.0 + p.debris_mass_kg);
+        let dv = tail_off_dv_mps(
+            p.engine_tail_off_impulse_n_s,
+            p.thrust_nominal_n,
+            p.debris_mass_kg,
+            a,
+        );
+        assert!((dv - 720.0 / 1163.0).abs() < 1e-9);
+        let dv_eci = -along * dv;
+        let inputs = |tail| GuidanceInputs {
+            params: &p,
+            avum: Some((r, v)),
+            avum_tail_off_dv_eci_mps: tail,
+            debris: Some((r, v)),
+        };
+        let (corrected, debris) = Guidance::iips(100.0, &inputs(dv_eci));
+        let (plain, _) = Guidance::iips(100.0, &inputs(Vec3::zeros()));
+        let cfg = |bc| IipConfig {
+            table: &p.iip_table,
+            entry_alt_m: p.iip_entry_altitude_m,
+            era_t0_rad: p.earth_rotation_angle_t0_rad,
+            ballistic_coeff_kg_m2: bc,
+        };
+        let expected = predict(&r, &(v + dv_eci), 100.0, &cfg(p.ballistic_coeff_avum_kg_m2));
+        assert_eq!(corrected, expected.ok());
+        // The debris' IIP is not corrected (the tether is cut at the cut-off).
+        let d_expected = predict(&r, &v, 100.0, &cfg(p.ballistic_coeff_debris_kg_m2));
+        assert_eq!(debris, d_expected.ok());
+        // The increment matters: retrograde, the AVUM lands uprange, kilometres away.
+        let (c, u) = (corrected.unwrap(), plain.unwrap());
+        let on_sphere = |i: &Iip| {
+            let cl = libm::cos(i.lat_rad);
+            Vec3::new(cl * libm::cos(i.lon_rad), cl * libm::sin(i.lon_rad), libm::sin(i.lat_rad))
+        };
+        let moved_km = (on_sphere(&c) - on_sphere(&u)).norm() * 6371.0;
+        assert!(moved_km > 1.0, "{moved_km} km");
+        assert!(c.t_impact_s < u.t_impact_s);
     }
 }

@@ -18,6 +18,16 @@
 //! [`ARC_STEP_S`] on a 100-minute orbit makes under 1 m per revolution; the entry instant is
 //! found on the cubic Hermite interpolant of the crossing step (position error about
 //! `r w^4 h^4 / 384`, under 1 m at 30 s), so the arc contributes well under 100 m.
+//!
+//! The paper's IIP assumes "the thrust is stopped immediately" (§5.4). The engine does not
+//! stop at once: its tail-off still gives the AVUM an impulse after the cut-off command
+//! ([`ParamTable::engine_tail_off_impulse_n_s`], engine data), and with the tether cut at the
+//! cut-off (§5.4) the AVUM takes it alone. Nominally 720 N s on 1160 kg, 0.6 m/s retrograde,
+//! which moves the AVUM's impact about 28 km uprange: more than the 10 km budget. So the AVUM's
+//! IIP is computed from the navigated velocity plus this tail-off increment along the thrust
+//! axis ([`tail_off_dv_mps`]), the AVUM mass estimated from the sensed towed acceleration.
+//!
+//! [`ParamTable::engine_tail_off_impulse_n_s`]: interfaces::ParamTable::engine_tail_off_impulse_n_s
 
 use interfaces::{IIP_TABLE_BC_LEN, IIP_TABLE_FPA_LEN, IipCorrectionTable};
 
@@ -36,6 +46,46 @@ const CROSSING_ITERATIONS: u32 = 26;
 /// An osculating perigee this far above the entry interface cannot reach it: J2's
 /// short-period radial terms stay under about 15 km at LEO.
 pub const PERIGEE_MARGIN_M: f64 = 30.0e3;
+
+/// Sensed axial acceleration below which the engine is taken as not thrusting and no tail-off
+/// is predicted, m/s^2 (a tenth of the towed acceleration of the nominal scenario, 2400 N over
+/// 10 t: below it `thrust / a` would exceed ten times the stack's mass).
+pub const TAIL_OFF_MIN_ACCEL_MPS2: f64 = 0.025;
+/// Smallest AVUM mass a towed acceleration is read as, kg: a mass `thrust / a` that exceeds
+/// the debris' by less is not a towed stack but the AVUM thrusting alone (tether slack or cut).
+pub const TAIL_OFF_MIN_AVUM_MASS_KG: f64 = 100.0;
+
+/// The velocity the engine's tail-off still gives the AVUM after the cut-off, m/s along the
+/// thrust axis: `impulse / m_avum`, with the AVUM mass estimated from the sensed axial
+/// acceleration `a` of the thrusting AVUM. Towed, the stack accelerates as one body,
+/// `a = thrust / (m_avum + m_debris)` (§6.1), so `m_avum = thrust / a - m_debris`, the debris
+/// mass being known (§6.2); if `thrust / a` does not exceed the debris mass by
+/// [`TAIL_OFF_MIN_AVUM_MASS_KG`], the AVUM thrusts alone and `m_avum = thrust / a`.
+/// Zero when the engine is not thrusting (`a` below [`TAIL_OFF_MIN_ACCEL_MPS2`]) or an input
+/// is not finite.
+pub fn tail_off_dv_mps(
+    impulse_n_s: f64,
+    thrust_n: f64,
+    debris_mass_kg: f64,
+    axial_accel_mps2: f64,
+) -> f64 {
+    // Written so that NaN gives no increment.
+    if !(axial_accel_mps2 >= TAIL_OFF_MIN_ACCEL_MPS2
+        && thrust_n > 0.0
+        && impulse_n_s > 0.0
+        && debris_mass_kg >= 0.0)
+    {
+        return 0.0;
+    }
+    let stack_kg = thrust_n / axial_accel_mps2;
+    let avum_kg = if stack_kg - debris_mass_kg >= TAIL_OFF_MIN_AVUM_MASS_KG {
+        stack_kg - debris_mass_kg
+    } else {
+        stack_kg
+    };
+    let dv = impulse_n_s / avum_kg;
+    if dv.is_finite() { dv } else { 0.0 }
+}
 
 /// Why no IIP could be computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -362,6 +412,25 @@ mod tests {
         t.crossrange_rad = [cross; interfaces::IIP_TABLE_LEN];
         t.flight_time_s = [dt; interfaces::IIP_TABLE_LEN];
         t
+    }
+
+    #[test]
+    fn tail_off_increment_from_the_towed_acceleration() {
+        // Nominal cut-off: 1163 kg AVUM towing 8000 kg at 2400 N.
+        let a = 2400.0 / (1163.0 + 8000.0);
+        let dv = tail_off_dv_mps(720.0, 2400.0, 8000.0, a);
+        assert!((dv - 720.0 / 1163.0).abs() < 1e-9, "{dv}");
+        // A 1 % error on the sensed acceleration: 8 % on the AVUM mass, 0.05 m/s.
+        let dv_err = tail_off_dv_mps(720.0, 2400.0, 8000.0, a * 1.01) - dv;
+        assert!(dv_err.abs() < 0.06, "{dv_err}");
+        // The AVUM alone (tether slack): its own mass.
+        let alone = tail_off_dv_mps(720.0, 2400.0, 8000.0, 2400.0 / 1163.0);
+        assert!((alone - 720.0 / 1163.0).abs() < 1e-9, "{alone}");
+        // Not thrusting, no impulse, non-finite: nothing.
+        assert_eq!(tail_off_dv_mps(720.0, 2400.0, 8000.0, 0.0), 0.0);
+        assert_eq!(tail_off_dv_mps(0.0, 2400.0, 8000.0, a), 0.0);
+        assert_eq!(tail_off_dv_mps(720.0, 2400.0, 8000.0, f64::NAN), 0.0);
+        assert_eq!(tail_off_dv_mps(f64::INFINITY, 2400.0, 8000.0, a), 0.0);
     }
 
     #[test]

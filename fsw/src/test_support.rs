@@ -27,6 +27,8 @@ pub fn nominal_params() -> ParamTable {
         boost_max_duration_s: 100.0,
         tether_cut_delay_s: 1.0,
         thrust_nominal_n: 2400.0,
+        engine_tail_off_impulse_n_s: 720.0,
+        debris_mass_kg: 8000.0,
         tvc_gain_baseline: [0.004, -1.76, 0.0, 0.0, 0.064, -1.425, 0.0, 0.0],
         tvc_gain_paper: [0.003, -1.5, 0.5, 0.0, 0.05, -1.2, 0.8, 0.0],
         tvc_integral_gain_per_s: 0.0,

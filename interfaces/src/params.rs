@@ -117,8 +117,15 @@ pub struct ParamTable {
     pub boost_max_duration_s: f64,
     /// Delay from cut-off to the tether cut (§5.4), s.
     pub tether_cut_delay_s: f64,
-    /// Nominal engine thrust, N (for the acceleration checks).
+    /// Nominal engine thrust, N (for the acceleration checks and the towed-mass estimate).
     pub thrust_nominal_n: f64,
+    /// Impulse the engine still delivers after the cut-off command takes effect (tail-off), N s:
+    /// engine data (a first-order tail-off of time constant `tau` from `thrust_nominal_n` gives
+    /// `thrust_nominal_n * tau`). Added to the AVUM's IIP at cut-off (§5.4).
+    pub engine_tail_off_impulse_n_s: f64,
+    /// Debris mass, kg (§6.2: "the mass characteristics of the debris are assumed to be known"):
+    /// subtracted from the towed mass `thrust_nominal_n / a` to estimate the AVUM's own mass.
+    pub debris_mass_kg: f64,
     /// Baseline TVC gains (§4.4), `delta = -K z`.
     pub tvc_gain_baseline: [f64; TVC_GAIN_LEN],
     /// Paper's TVC gains (LQR, §6.3), `delta = -K z`.
@@ -184,6 +191,8 @@ all_finite_fields!(ParamTable {
     boost_max_duration_s,
     tether_cut_delay_s,
     thrust_nominal_n,
+    engine_tail_off_impulse_n_s,
+    debris_mass_kg,
     tvc_gain_baseline,
     tvc_gain_paper,
     tvc_integral_gain_per_s,
@@ -212,7 +221,7 @@ all_finite_fields!(ParamTable {
 
 impl Frame for ParamTable {
     const KIND: FrameKind = FrameKind::ParamUpload;
-    const VERSION: u8 = 2;
+    const VERSION: u8 = 3;
 }
 
 /// A field of the parameter table, named in a refusal.
@@ -236,6 +245,10 @@ pub enum ParamField {
     TetherCutDelay,
     /// [`ParamTable::thrust_nominal_n`]
     ThrustNominal,
+    /// [`ParamTable::engine_tail_off_impulse_n_s`]
+    EngineTailOffImpulse,
+    /// [`ParamTable::debris_mass_kg`]
+    DebrisMass,
     /// [`ParamTable::tvc_gain_baseline`]
     TvcGainBaseline,
     /// [`ParamTable::tvc_gain_paper`]
@@ -320,6 +333,8 @@ impl ParamField {
             Self::BoostMaxDuration => "boost_max_duration_s",
             Self::TetherCutDelay => "tether_cut_delay_s",
             Self::ThrustNominal => "thrust_nominal_n",
+            Self::EngineTailOffImpulse => "engine_tail_off_impulse_n_s",
+            Self::DebrisMass => "debris_mass_kg",
             Self::TvcGainBaseline => "tvc_gain_baseline",
             Self::TvcGainPaper => "tvc_gain_paper",
             Self::TvcIntegralGain => "tvc_integral_gain_per_s",
@@ -441,6 +456,14 @@ impl ParamTable {
         )?;
         in_range(P::TetherCutDelay, self.tether_cut_delay_s, 0.0, 60.0)?;
         in_range(P::ThrustNominal, self.thrust_nominal_n, 10.0, 1.0e5)?;
+        // At most 10 s of full thrust: a tail-off, not a burn.
+        in_range(
+            P::EngineTailOffImpulse,
+            self.engine_tail_off_impulse_n_s,
+            0.0,
+            10.0 * self.thrust_nominal_n,
+        )?;
+        in_range(P::DebrisMass, self.debris_mass_kg, 1.0, 1.0e5)?;
         gains_in_range(P::TvcGainBaseline, &self.tvc_gain_baseline)?;
         gains_in_range(P::TvcGainPaper, &self.tvc_gain_paper)?;
         in_range(P::TvcIntegralGain, self.tvc_integral_gain_per_s, 0.0, 10.0)?;

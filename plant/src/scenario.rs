@@ -821,6 +821,9 @@ impl Scenario {
             boost_max_duration_s: f.boost_max_duration_s,
             tether_cut_delay_s: f.tether_cut_delay_s,
             thrust_nominal_n: self.avum.thrust_n,
+            // The plant's first-order tail-off from full thrust (dynamics::world).
+            engine_tail_off_impulse_n_s: self.avum.thrust_n * self.avum.engine_tail_off_s,
+            debris_mass_kg: self.debris.mass_kg,
             tvc_gain_baseline: self.baseline_gain_vector(),
             tvc_gain_paper: f.tvc_gain_paper,
             tvc_integral_gain_per_s: f.tvc_integral_gain_per_s,

@@ -23,6 +23,11 @@ use kalman::{FixOutcome, GnssKalman, KalmanConfig};
 
 /// A source is lost when no fix was accepted for this long, s (three 1 Hz fixes missed).
 pub const FIX_TIMEOUT_S: f64 = 3.0;
+/// Time constant of the low-pass on the sensed axial acceleration, s: attenuates the tether's
+/// axial mode (about 1.7 rad/s towed, DESIGN §8) 17 times and the IRS quantization (1e-4 m/s
+/// per 20 ms sample) to under 1e-4 m/s^2, while the lag on the slowly rising boost
+/// acceleration (mass flow 0.8 kg/s out of 9 t) stays under 3e-4 m/s^2 (0.1 %).
+pub const AXIAL_ACCEL_TAU_S: f64 = 10.0;
 
 /// The inputs of one minor cycle, after input acceptance.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -96,6 +101,8 @@ pub struct Navigation {
     axial_dv_total_mps: f64,
     /// Sensed increment of the last cycle, ECI, m/s.
     last_dv_eci_mps: [f64; 3],
+    /// Sensed acceleration along the body x axis, low-passed ([`AXIAL_ACCEL_TAU_S`]), m/s^2.
+    axial_accel_mps2: f64,
     /// The last fix failed the gate.
     gnss_gated: bool,
 }
@@ -119,6 +126,7 @@ impl Navigation {
             gnss_seen: false,
             axial_dv_total_mps: 0.0,
             last_dv_eci_mps: [0.0; 3],
+            axial_accel_mps2: 0.0,
             gnss_gated: false,
         }
     }
@@ -133,6 +141,10 @@ impl Navigation {
         let dv_eci = match input.irs {
             Some((q, dv_body)) if finite3(&dv_body) => {
                 self.axial_dv_total_mps += dv_body.x;
+                if dt > 0.0 {
+                    let w = (dt / AXIAL_ACCEL_TAU_S).min(1.0);
+                    self.axial_accel_mps2 += (dv_body.x / dt - self.axial_accel_mps2) * w;
+                }
                 q * dv_body
             }
             _ => Vec3::zeros(),
@@ -246,6 +258,12 @@ impl Navigation {
     /// Sensed increments along the body x (thrust) axis summed since start, m/s.
     pub fn axial_dv_total_mps(&self) -> f64 {
         self.axial_dv_total_mps
+    }
+
+    /// Sensed acceleration along the body x (thrust) axis, low-passed with the time constant
+    /// [`AXIAL_ACCEL_TAU_S`], m/s^2 (0 before the first IRS sample).
+    pub fn axial_accel_mps2(&self) -> f64 {
+        self.axial_accel_mps2
     }
 
     /// Sensed increment of the last cycle, ECI, m/s.
