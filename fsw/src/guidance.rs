@@ -425,7 +425,11 @@ mod tests {
         let (c, u) = (corrected.unwrap(), plain.unwrap());
         let on_sphere = |i: &Iip| {
             let cl = libm::cos(i.lat_rad);
-            Vec3::new(cl * libm::cos(i.lon_rad), cl * libm::sin(i.lon_rad), libm::sin(i.lat_rad))
+            Vec3::new(
+                cl * libm::cos(i.lon_rad),
+                cl * libm::sin(i.lon_rad),
+                libm::sin(i.lat_rad),
+            )
         };
         let moved_km = (on_sphere(&c) - on_sphere(&u)).norm() * 6371.0;
         assert!(moved_km > 1.0, "{moved_km} km");

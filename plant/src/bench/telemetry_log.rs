@@ -132,7 +132,10 @@ impl TelemetryLog {
         debris_alpha_rad: [f64; 2],
     ) -> std::io::Result<()> {
         let y = &world.y;
-        let mut row = Row { line: &mut self.line, digits: ryu::Buffer::new() };
+        let mut row = Row {
+            line: &mut self.line,
+            digits: ryu::Buffer::new(),
+        };
         row.line.clear();
         row.line.push_str(row.digits.format(world.t_s));
         row.int(tm.cycle);
@@ -161,7 +164,13 @@ impl TelemetryLog {
         row.int(tm.frames_rejected);
         row.floats(debris_alpha_rad);
         row.int(u8::from(tm.iip_debris_valid));
-        row.floats([tm.iip_debris_lat_rad, tm.iip_entry_fpa_rad, tm.iip_impact_time_s, tm.nav_pos_sigma_m, tm.nav_nis]);
+        row.floats([
+            tm.iip_debris_lat_rad,
+            tm.iip_entry_fpa_rad,
+            tm.iip_impact_time_s,
+            tm.nav_pos_sigma_m,
+            tm.nav_nis,
+        ]);
         let l = row.line;
         l.push('\n');
         self.out.write_all(l.as_bytes())

@@ -562,12 +562,12 @@ mod tests {
         let mut prev = [0.0, 0.0];
         for _ in 0..100 {
             w.advance(0.02, &cmd, &[0.0; 6]);
-            for ch in 0..2 {
+            for (ch, prev_ch) in prev.iter_mut().enumerate() {
                 let pos = w.y[state::TVC_POS + ch];
                 // Rate limit 0.35 rad/s: at most 7 mrad per 20 ms cycle (+ rounding).
-                assert!((pos - prev[ch]).abs() <= p.tvc_rate_limit_rad_s * 0.02 + 1e-12);
+                assert!((pos - *prev_ch).abs() <= p.tvc_rate_limit_rad_s * 0.02 + 1e-12);
                 assert!(pos.abs() <= p.tvc_limit_rad);
-                prev[ch] = pos;
+                *prev_ch = pos;
             }
         }
         // Saturated at the position limit on y; settled on the command on z.
