@@ -144,9 +144,10 @@ impl Line {
         let mut digits = [0u8; 20];
         let mut n = 0;
         loop {
-            digits[n] = b'0' + (v % 10) as u8;
+            let (q, r) = meter::div_rem_u64(v, 10);
+            digits[n] = b'0' + r as u8;
             n += 1;
-            v /= 10;
+            v = q;
             if v == 0 {
                 break;
             }
@@ -341,7 +342,7 @@ fn run() -> Status {
         .text(" (cycle ")
         .num(u64::from(meter.worst_guidance.1))
         .text("), mean ")
-        .num(meter.instructions_total() / u64::from(s.cycles.max(1)))
+        .num(meter::div_rem_u64(meter.instructions_total(), u64::from(s.cycles.max(1))).0)
         .text("; SysTick ticks per 1000 instructions ")
         .num(u64::from(meter.ticks_per_kinsn))
         .print();

@@ -73,14 +73,15 @@ impl Meter {
         }
         let ticks = self.since(start);
         let insns = u64::from(2 * CALIBRATION_LOOPS);
-        self.ticks_per_kinsn = u32::try_from(u64::from(ticks) * 1000 / insns).unwrap_or(0);
+        self.ticks_per_kinsn =
+            u32::try_from(div_rem_u64(u64::from(ticks) * 1000, insns).0).unwrap_or(0);
     }
 
     /// Instructions of all cycles so far.
     pub fn instructions_total(&self) -> u64 {
         match self.ticks_per_kinsn {
             0 => 0,
-            k => self.total * 1000 / u64::from(k),
+            k => div_rem_u64(self.total * 1000, u64::from(k)).0,
         }
     }
 
@@ -88,7 +89,7 @@ impl Meter {
     pub fn instructions(&self, ticks: u32) -> u64 {
         match self.ticks_per_kinsn {
             0 => 0,
-            k => u64::from(ticks) * 1000 / u64::from(k),
+            k => div_rem_u64(u64::from(ticks) * 1000, u64::from(k)).0,
         }
     }
 }
@@ -111,4 +112,21 @@ impl fsw::replay::CycleMeter for Meter {
         self.total += u64::from(ticks);
         self.count = self.count.wrapping_add(1);
     }
+}
+
+/// `(n / d, n % d)` by shift-and-subtract (`(0, n)` for `d == 0`): the reports' only 64-bit
+/// divisions, kept out of compiler-builtins' 1 KB `u64_div_rem` to fit the flash budget.
+pub fn div_rem_u64(n: u64, d: u64) -> (u64, u64) {
+    if d == 0 {
+        return (0, n);
+    }
+    let (mut q, mut r) = (0u64, 0u64);
+    for bit in (0..64).rev() {
+        r = (r << 1) | ((n >> bit) & 1);
+        if r >= d {
+            r -= d;
+            q |= 1 << bit;
+        }
+    }
+    (q, r)
 }

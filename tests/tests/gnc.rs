@@ -69,8 +69,13 @@ fn paper_law_aligns_the_tether_and_cuts_off_on_the_iip_where_the_baseline_drifts
         assert_eq!(s["impact"]["debris"]["in_window"], true, "{s}");
         // The IIP the flight program computed at cut-off (§5.4) predicts the AVUM's impact,
         // found by the bench's own re-entry propagation, within 10 km.
-        let iip_error_km = s["gnc"]["iip_error_at_cutoff_km"].as_f64().expect("IIP error");
-        assert!(iip_error_km < 10.0, "IIP at cut-off {iip_error_km} km from the impact");
+        let iip_error_km = s["gnc"]["iip_error_at_cutoff_km"]
+            .as_f64()
+            .expect("IIP error");
+        assert!(
+            iip_error_km < 10.0,
+            "IIP at cut-off {iip_error_km} km from the impact"
+        );
     }
 
     // Paper: cut-off on the IIP, not on delta-v.
