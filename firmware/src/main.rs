@@ -17,16 +17,18 @@ mod stack;
 
 use cortex_m_rt::{ExceptionFrame, entry, exception};
 use cortex_m_semihosting::nr;
-use fsw::replay::{Fed, Replay, ReplayError};
-use interfaces::record::{LEN_BYTES, MAX_FRAME_LEN, frame_len};
+use fsw::replay::{Fed, IN_CAPACITY, Replay, ReplayError};
+use interfaces::record::{LEN_BYTES, frame_len};
 
 use crate::meter::Meter;
 use crate::semi::{CMDLINE_CAPACITY, HostFile, SemiError};
 
-/// Host reads are buffered in chunks of this size (fewer semihosting traps).
-const READ_CHUNK: usize = 512;
+/// The read buffer holds one whole record of the largest frame the core decodes (a parameter
+/// table), and is refilled in as large chunks as it has room for (fewer semihosting traps). The
+/// frames are decoded where they lie: no second frame buffer.
+const READ_CAPACITY: usize = LEN_BYTES + IN_CAPACITY;
 /// Host writes are gathered up to this size.
-const WRITE_CHUNK: usize = 512;
+const WRITE_CHUNK: usize = 256;
 
 /// Exit status of the firmware (QEMU's exit code).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -38,7 +40,8 @@ enum Status {
     Usage = 2,
     /// The input cannot be opened.
     OpenInput = 3,
-    /// The input cannot be read, or ends inside a record.
+    /// The input cannot be read, ends inside a record, or holds a record longer than any
+    /// frame the core decodes.
     ReadInput = 4,
     /// The output cannot be created or written.
     WriteOutput = 5,
@@ -55,33 +58,67 @@ enum Status {
 /// Buffered reader of the recording.
 struct Input {
     file: HostFile,
-    buf: [u8; READ_CHUNK],
+    buf: [u8; READ_CAPACITY],
     pos: usize,
     len: usize,
 }
 
+/// Why no record could be read.
+enum ReadError {
+    /// The host read failed, or the file ends inside a record.
+    Read,
+    /// A record declares an empty frame, or one longer than any the core decodes.
+    Length,
+}
+
 impl Input {
-    /// Fills `out` entirely; `Ok(false)` at a clean end of file before the first byte.
-    fn read_exact(&mut self, out: &mut [u8]) -> Result<bool, SemiError> {
-        let mut done = 0;
-        while done < out.len() {
-            if self.pos == self.len {
-                self.len = self.file.read(&mut self.buf)?;
-                self.pos = 0;
-                if self.len == 0 {
-                    return if done == 0 {
-                        Ok(false)
-                    } else {
-                        Err(SemiError::Read)
-                    };
-                }
+    /// Makes at least `n` (<= `READ_CAPACITY`) unread bytes available from `pos`; `Ok(false)`
+    /// at a clean end of file before any of them.
+    fn fill(&mut self, n: usize) -> Result<bool, ReadError> {
+        if self.len - self.pos >= n {
+            return Ok(true);
+        }
+        self.buf.copy_within(self.pos..self.len, 0);
+        self.len -= self.pos;
+        self.pos = 0;
+        while self.len < n {
+            let free = self.buf.get_mut(self.len..).ok_or(ReadError::Read)?;
+            let got = self.file.read(free).map_err(|_| ReadError::Read)?;
+            if got == 0 {
+                return if self.len == 0 {
+                    Ok(false)
+                } else {
+                    Err(ReadError::Read)
+                };
             }
-            let n = (self.len - self.pos).min(out.len() - done);
-            out[done..done + n].copy_from_slice(&self.buf[self.pos..self.pos + n]);
-            self.pos += n;
-            done += n;
+            self.len += got;
         }
         Ok(true)
+    }
+
+    /// The next record's frame, `Ok(None)` at a clean end of file.
+    fn next_frame(&mut self) -> Result<Option<&[u8]>, ReadError> {
+        if !self.fill(LEN_BYTES)? {
+            return Ok(None);
+        }
+        let prefix = self
+            .buf
+            .get(self.pos..self.pos + LEN_BYTES)
+            .and_then(|p| <[u8; LEN_BYTES]>::try_from(p).ok())
+            .ok_or(ReadError::Read)?;
+        let n = frame_len(prefix)
+            .filter(|n| *n <= IN_CAPACITY)
+            .ok_or(ReadError::Length)?;
+        self.pos += LEN_BYTES;
+        if !self.fill(n)? {
+            return Err(ReadError::Read);
+        }
+        let frame = self
+            .buf
+            .get(self.pos..self.pos + n)
+            .ok_or(ReadError::Read)?;
+        self.pos += n;
+        Ok(Some(frame))
     }
 }
 
@@ -248,7 +285,7 @@ fn run() -> Status {
     };
     let mut input = Input {
         file,
-        buf: [0; READ_CHUNK],
+        buf: [0; READ_CAPACITY],
         pos: 0,
         len: 0,
     };
@@ -263,7 +300,6 @@ fn run() -> Status {
     };
 
     let mut replay = Replay::new();
-    let mut frame = [0u8; MAX_FRAME_LEN];
     let mut sink = |record: &[u8]| output.write(record);
     let mut status = Status::Ok;
     let mut ended = "end of recording";
@@ -272,24 +308,15 @@ fn run() -> Status {
             ended = "cycle limit";
             break;
         }
-        let mut prefix = [0u8; LEN_BYTES];
-        match input.read_exact(&mut prefix) {
-            Ok(true) => {}
-            Ok(false) => break,
-            Err(_) => {
+        let frame = match input.next_frame() {
+            Ok(Some(frame)) => frame,
+            Ok(None) => break,
+            Err(ReadError::Read | ReadError::Length) => {
                 status = Status::ReadInput;
                 break;
             }
-        }
-        let Some(n) = frame_len(prefix) else {
-            status = Status::ReadInput;
-            break;
         };
-        if !matches!(input.read_exact(&mut frame[..n]), Ok(true)) {
-            status = Status::ReadInput;
-            break;
-        }
-        match replay.feed(&frame[..n], &mut meter, &mut sink) {
+        match replay.feed(frame, &mut meter, &mut sink) {
             Ok(Fed::Shutdown) => {
                 ended = "shutdown";
                 break;
@@ -314,6 +341,13 @@ fn run() -> Status {
     }
     let _ = input.file.close();
 
+    report(&replay, &meter, bytes_out, ended);
+    status
+}
+
+/// The closing report lines (their buffers in a stack frame of their own, not the replay's).
+#[inline(never)]
+fn report(replay: &Replay, meter: &Meter, bytes_out: u32, ended: &str) {
     let s = replay.stats();
     Line::new()
         .text("firmware: ")
@@ -345,7 +379,6 @@ fn run() -> Status {
         .text("; SysTick ticks per 1000 instructions ")
         .num(u64::from(meter.ticks_per_kinsn))
         .print();
-    status
 }
 
 #[panic_handler]

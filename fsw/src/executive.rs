@@ -142,7 +142,8 @@ impl FlightProgram {
     pub fn run_cycle<P: Ports>(&mut self, ports: &mut P) {
         let raw = ports.read_sensors();
         let mut events = core::mem::take(&mut self.pending_events);
-        let Some(p) = self.params else {
+        // By reference: a copy would put the 1 KB table on the stack every cycle.
+        let Some(p) = self.params.as_ref() else {
             // Unarmed: nothing to fly; everything off, inputs still counted.
             let input = self
                 .inputs
@@ -181,7 +182,7 @@ impl FlightProgram {
             irs: input.irs.map(|i| (i.q_eci_from_body, i.dv_body_mps)),
             gnss: input.gnss.as_ref(),
             probe: input.probe.as_ref(),
-            kalman: Self::kalman_config(&p),
+            kalman: Self::kalman_config(p),
         });
         if nav_health.gnss_rejected_now {
             events |= event::GNSS_REJECTED;
@@ -206,7 +207,7 @@ impl FlightProgram {
         // Guidance, on its divider.
         let tasks = self.schedule.tasks(input.cycle);
         if tasks.guidance {
-            let g = self.guidance_inputs(&p, &nav_health);
+            let g = self.guidance_inputs(p, &nav_health);
             self.guidance.step(input.t_s, input.cycle, &g);
         }
 
@@ -217,7 +218,7 @@ impl FlightProgram {
                 _ => 0.0,
             };
             let out = self.fm.step(
-                &p,
+                p,
                 &FmInputs {
                     t_s: input.t_s,
                     nav_ok: nav_health.nav_ok,
@@ -232,16 +233,28 @@ impl FlightProgram {
             if out.boost_ended {
                 self.guidance.end_boost();
                 // Report the IIP at the cut-off instant itself (§5.4), not the last cycle's.
-                let g = self.guidance_inputs(&p, &nav_health);
+                let g = self.guidance_inputs(p, &nav_health);
                 self.guidance.refresh_iips(input.t_s, &g);
             }
             if out.boost_started {
-                events |= self.start_boost(input.t_s, input.cycle);
+                events |= Self::start_boost(
+                    &self.nav,
+                    &mut self.guidance,
+                    &mut self.drift,
+                    &mut self.tvc,
+                    &mut self.fm,
+                    input.t_s,
+                    input.cycle,
+                );
             }
         }
 
         let ctl = if tasks.control {
-            self.control(&p, &input, &nav_health)
+            // The integrator goes out and back so that the table stays borrowed, not copied.
+            let mut tvc = self.tvc;
+            let ctl = self.control(&mut tvc, p, &input, &nav_health);
+            self.tvc = tvc;
+            ctl
         } else {
             ControlOut::default()
         };
@@ -261,7 +274,7 @@ impl FlightProgram {
             .guidance
             .output()
             .iip_avum
-            .is_some_and(|i| IipWindow::from_params(&p).contains(&i));
+            .is_some_and(|i| IipWindow::from_params(p).contains(&i));
         for (on, bit) in [
             (nav_health.nav_ok && !nav_health.gnss_ok, health::IRS_ONLY),
             (fallback, health::BASELINE_FALLBACK),
@@ -277,26 +290,40 @@ impl FlightProgram {
     }
 
     /// Captures the boost reference; Safe if navigation cannot give one.
-    fn start_boost(&mut self, t_s: f64, cycle: u32) -> u32 {
-        let a = self.nav.avum();
-        let law = if self.nav.health().nav_ok {
+    fn start_boost(
+        nav: &Navigation,
+        guidance: &mut Guidance,
+        drift: &mut Drift,
+        tvc: &mut TvcLaw,
+        fm: &mut FlightManager,
+        t_s: f64,
+        cycle: u32,
+    ) -> u32 {
+        let a = nav.avum();
+        let law = if nav.health().nav_ok {
             BoostReference::capture(&v3(&a.pos_eci_m), &v3(&a.vel_eci_mps), t_s).ok()
         } else {
             None
         };
         match law {
             Some(law) => {
-                self.guidance.start_boost(law, t_s, cycle);
-                self.drift = Drift::new();
-                self.tvc.reset();
+                guidance.start_boost(law, t_s, cycle);
+                *drift = Drift::new();
+                tvc.reset();
                 0
             }
-            None => self.fm.force_safe(t_s).events,
+            None => fm.force_safe(t_s).events,
         }
     }
 
     /// The control laws of the current mode.
-    fn control(&mut self, p: &ParamTable, input: &CycleInput, nav: &NavHealth) -> ControlOut {
+    fn control(
+        &self,
+        tvc_law: &mut TvcLaw,
+        p: &ParamTable,
+        input: &CycleInput,
+        nav: &NavHealth,
+    ) -> ControlOut {
         let mut out = ControlOut::default();
         let Some(irs) = input.irs else {
             // No attitude or rates: nothing sensible to fire.
@@ -351,7 +378,7 @@ impl FlightProgram {
                     } else {
                         &p.tvc_gain_baseline
                     };
-                    let tvc = self.tvc.step(
+                    let tvc = tvc_law.step(
                         &out.planar.z,
                         &TvcConfig {
                             gains,

@@ -14,12 +14,64 @@
 //!
 //! Emitted frames are numbered from 1 and written as records ([`interfaces::record`]).
 
-use interfaces::record::{RECORD_CAPACITY, encode_record};
-use interfaces::{ControlMessage, EncodeError, Frame, ParamAck, ParamTable, SequenceGate};
+use interfaces::frame::{self, max_frame_len};
+use interfaces::record::{LEN_BYTES, encode_record};
+use interfaces::{
+    ActuatorFrame, ControlMessage, EncodeError, Frame, ParamAck, ParamError, ParamTable,
+    SequenceGate,
+};
 
 use crate::executive::FlightProgram;
 use crate::ports::{CyclePorts, SensorInput};
-use crate::uplink::{Received, classify};
+use crate::uplink::{Uplink, classify_with};
+
+const fn max(a: usize, b: usize) -> usize {
+    if a > b { a } else { b }
+}
+
+/// Largest record the replay emits: an actuator frame, a parameter acknowledgement or a
+/// control message behind its length prefix (not a whole wire buffer: RAM is scarce on the
+/// target).
+pub const OUT_CAPACITY: usize = LEN_BYTES
+    + max(
+        max_frame_len::<ActuatorFrame>(),
+        max(
+            max_frame_len::<ParamAck>(),
+            max_frame_len::<ControlMessage>(),
+        ),
+    );
+
+/// Largest frame the replay decodes into something (a parameter table, a sensor frame or a
+/// control message); a longer one cannot pass the decoder. A streaming reader needs a buffer of
+/// this size only.
+pub const IN_CAPACITY: usize = max(
+    max_frame_len::<ParamTable>(),
+    max(
+        max_frame_len::<interfaces::SensorFrame>(),
+        max_frame_len::<ControlMessage>(),
+    ),
+);
+
+/// Decodes the parameter table of a frame and offers it to `program`: the 1 KB table lives in
+/// this function's own stack frame only, never beside a cycle's. `None` when it does not decode.
+#[inline(never)]
+fn load_params_frame(program: &mut FlightProgram, bytes: &[u8]) -> Option<Option<ParamError>> {
+    let table = decode_params(bytes)?;
+    Some(offer_params(program, &table))
+}
+
+/// The decoder's temporaries (serde builds the table field by field, then moves it) in a
+/// stack frame of their own, gone before the table is validated.
+#[inline(never)]
+fn decode_params(bytes: &[u8]) -> Option<ParamTable> {
+    frame::decode::<ParamTable>(bytes).ok().map(|(_, t)| t)
+}
+
+/// [`FlightProgram::load_params`] in a stack frame of its own.
+#[inline(never)]
+fn offer_params(program: &mut FlightProgram, table: &ParamTable) -> Option<ParamError> {
+    program.load_params(table).err()
+}
 
 /// Brackets each core cycle, e.g. to count its instructions; `()` measures nothing.
 pub trait CycleMeter {
@@ -81,7 +133,7 @@ pub struct Replay {
     gate: SequenceGate,
     sequence: u32,
     stats: ReplayStats,
-    out: [u8; RECORD_CAPACITY],
+    out: [u8; OUT_CAPACITY],
 }
 
 impl Default for Replay {
@@ -106,7 +158,7 @@ impl Replay {
                 ignored: 0,
                 frames_out: 0,
             },
-            out: [0; RECORD_CAPACITY],
+            out: [0; OUT_CAPACITY],
         }
     }
 
@@ -129,10 +181,9 @@ impl Replay {
         sink: &mut impl FnMut(&[u8]) -> Result<(), E>,
     ) -> Result<Fed, ReplayError<E>> {
         self.stats.frames_in = self.stats.frames_in.saturating_add(1);
-        match classify(frame, &mut self.gate) {
-            Received::Params(table) => {
+        match self.classify(frame) {
+            Uplink::Params(refusal) => {
                 self.stats.params_offered = self.stats.params_offered.saturating_add(1);
-                let refusal = self.program.load_params(&table).err();
                 let ack = ParamAck {
                     expected_version: ParamTable::VERSION,
                     refusal,
@@ -140,37 +191,59 @@ impl Replay {
                 self.emit(&ack, 0, sink)?;
                 Ok(Fed::Params)
             }
-            Received::Sensor(input, sim_time_ns) => {
-                if input == SensorInput::Rejected {
-                    self.stats.rejected = self.stats.rejected.saturating_add(1);
-                }
-                let mut ports = CyclePorts::with_input(input);
-                let guidance_before = self.program.guidance_runs();
-                meter.start();
-                self.program.run_cycle(&mut ports);
-                let guidance = self.program.guidance_runs() != guidance_before;
-                meter.stop(guidance);
-                self.stats.cycles = self.stats.cycles.saturating_add(1);
-                if guidance {
-                    self.stats.guidance_cycles = self.stats.guidance_cycles.saturating_add(1);
-                }
-                if let Some(cmd) = ports.command {
-                    self.emit(&cmd, sim_time_ns, sink)?;
-                }
+            Uplink::Sensor(input, sim_time_ns) => {
+                self.cycle(input, sim_time_ns, meter, sink)?;
                 Ok(Fed::Cycle)
             }
-            Received::Control(ControlMessage::Shutdown) => {
+            Uplink::Control(ControlMessage::Shutdown) => {
                 let bye = ControlMessage::Goodbye {
                     last_cycle: self.program.cycle(),
                 };
                 self.emit(&bye, 0, sink)?;
                 Ok(Fed::Shutdown)
             }
-            Received::Control(_) | Received::Ignored => {
+            Uplink::Control(_) | Uplink::Ignored => {
                 self.stats.ignored = self.stats.ignored.saturating_add(1);
                 Ok(Fed::Ignored)
             }
         }
+    }
+
+    /// The frame decoded (a parameter table straight into the program), in a stack frame of
+    /// its own: the decoder's temporaries are gone when the cycle runs.
+    #[inline(never)]
+    fn classify(&mut self, frame: &[u8]) -> Uplink<Option<ParamError>> {
+        let program = &mut self.program;
+        classify_with(frame, &mut self.gate, |b| load_params_frame(program, b))
+    }
+
+    /// One minor cycle on `input` and its commands out, in a stack frame of its own (the
+    /// cycle's temporaries never sit beside a parameter table being decoded).
+    #[inline(never)]
+    fn cycle<E>(
+        &mut self,
+        input: SensorInput,
+        sim_time_ns: u64,
+        meter: &mut impl CycleMeter,
+        sink: &mut impl FnMut(&[u8]) -> Result<(), E>,
+    ) -> Result<(), ReplayError<E>> {
+        if input == SensorInput::Rejected {
+            self.stats.rejected = self.stats.rejected.saturating_add(1);
+        }
+        let mut ports = CyclePorts::with_input(input);
+        let guidance_before = self.program.guidance_runs();
+        meter.start();
+        self.program.run_cycle(&mut ports);
+        let guidance = self.program.guidance_runs() != guidance_before;
+        meter.stop(guidance);
+        self.stats.cycles = self.stats.cycles.saturating_add(1);
+        if guidance {
+            self.stats.guidance_cycles = self.stats.guidance_cycles.saturating_add(1);
+        }
+        if let Some(cmd) = ports.command {
+            self.emit(&cmd, sim_time_ns, sink)?;
+        }
+        Ok(())
     }
 
     fn emit<T: Frame, E>(
