@@ -6,10 +6,8 @@
 //! Per frame ([`crate::uplink::classify`], the same sequence gate as the host):
 //! - parameter table: [`FlightProgram::load_params`], then a [`ParamAck`] is emitted;
 //! - sensor frame (fresh or rejected): one [`FlightProgram::run_cycle`], then its
-//!   [`interfaces::ActuatorFrame`] is emitted, stamped with the sensor frame's sim time. The
-//!   telemetry frame is not: its encoder alone is 1.9 KB of Cortex-M4F flash, which the 64 KiB
-//!   budget does not have since the issue-5 GNC landed; every estimate it carries (navigation,
-//!   IIP, control terms) reaches the commands, which are compared;
+//!   [`interfaces::ActuatorFrame`] and [`interfaces::FswTelemetry`] (navigation, IIP, control
+//!   terms) are emitted, stamped with the sensor frame's sim time; timing fields stay 0;
 //! - shutdown: a `Goodbye` is emitted and the replay ends; anything else is ignored.
 //!
 //! Emitted frames are numbered from 1 and written as records ([`interfaces::record`]).
@@ -17,8 +15,8 @@
 use interfaces::frame::{self, max_frame_len};
 use interfaces::record::{LEN_BYTES, encode_record};
 use interfaces::{
-    ActuatorFrame, ControlMessage, EncodeError, Frame, ParamAck, ParamError, ParamTable,
-    SequenceGate,
+    ActuatorFrame, ControlMessage, EncodeError, Frame, FswTelemetry, ParamAck, ParamError,
+    ParamTable, SequenceGate,
 };
 
 use crate::executive::FlightProgram;
@@ -29,12 +27,15 @@ const fn max(a: usize, b: usize) -> usize {
     if a > b { a } else { b }
 }
 
-/// Largest record the replay emits: an actuator frame, a parameter acknowledgement or a
-/// control message behind its length prefix (not a whole wire buffer: RAM is scarce on the
-/// target).
+/// Largest record the replay emits: an actuator or telemetry frame, a parameter
+/// acknowledgement or a control message behind its length prefix (not a whole wire buffer:
+/// RAM is scarce on the target).
 pub const OUT_CAPACITY: usize = LEN_BYTES
     + max(
-        max_frame_len::<ActuatorFrame>(),
+        max(
+            max_frame_len::<ActuatorFrame>(),
+            max_frame_len::<FswTelemetry>(),
+        ),
         max(
             max_frame_len::<ParamAck>(),
             max_frame_len::<ControlMessage>(),
@@ -243,6 +244,9 @@ impl Replay {
         if let Some(cmd) = ports.command {
             self.emit(&cmd, sim_time_ns, sink)?;
         }
+        if let Some(tm) = ports.telemetry {
+            self.emit(&tm, sim_time_ns, sink)?;
+        }
         Ok(())
     }
 
@@ -280,7 +284,7 @@ mod tests {
     }
 
     #[test]
-    fn params_then_cycles_then_shutdown_emit_ack_commands_goodbye() {
+    fn params_then_cycles_then_shutdown_emit_ack_commands_telemetry_goodbye() {
         let mut replay = Replay::new();
         let mut out = std::vec::Vec::new();
         let mut sink = |r: &[u8]| -> Result<(), ()> {
@@ -314,14 +318,15 @@ mod tests {
         let stats = replay.stats();
         assert_eq!(stats.cycles, 3);
         assert_eq!(stats.rejected, 1);
-        assert_eq!(stats.frames_out, 1 + 3 + 1);
+        assert_eq!(stats.frames_out, 1 + 3 * 2 + 1);
         let kinds: std::vec::Vec<FrameKind> = records(&out)
             .map(|r| peek_header(r.expect("record")).expect("frame").0.kind)
             .collect();
-        assert_eq!(kinds.len(), 5);
+        assert_eq!(kinds.len(), 8);
         assert_eq!(kinds[0], FrameKind::ParamAck);
-        assert!(kinds[1..4].iter().all(|k| *k == FrameKind::Actuator));
-        assert_eq!(kinds[4], FrameKind::Control);
+        assert_eq!(kinds[1], FrameKind::Actuator);
+        assert_eq!(kinds[2], FrameKind::Telemetry);
+        assert_eq!(kinds[7], FrameKind::Control);
         let ack = records(&out).next().expect("first").expect("record");
         let (_, ack) = decode::<ParamAck>(ack).expect("ack");
         assert_eq!(ack.refusal, None);
