@@ -177,10 +177,5 @@ echo "compare: RAM $ram bytes (.data $data + .bss $bss + .uninit $uninit + stack
 sed -n 's/^firmware: instructions per cycle: /compare: instructions per cycle (QEMU -icount): /p' "$work/qemu.log"
 echo "compare: QEMU run ${qemu_s} s for $fw_cycles cycles; outputs in $work"
 [[ $flash -le $flash_budget ]] || fail "flash $flash bytes over the $flash_budget budget"
-if [[ $ram -le $ram_budget ]]; then
-    echo "compare: budgets met"
-elif [[ "${FW_ENFORCE_RAM_BUDGET:-0}" == 1 ]]; then
-    fail "RAM $ram bytes over the $ram_budget budget"
-else
-    echo "compare: OVER BUDGET: RAM $ram bytes > $ram_budget (set FW_ENFORCE_RAM_BUDGET=1 to fail on it); flash budget met"
-fi
+[[ $ram -le $ram_budget ]] || fail "RAM $ram bytes over the $ram_budget budget"
+echo "compare: budgets met"

@@ -53,19 +53,13 @@ pub const IN_CAPACITY: usize = max(
     ),
 );
 
-/// Decodes the parameter table of a frame and offers it to `program`: the 1 KB table lives in
-/// this function's own stack frame only, never beside a cycle's. `None` when it does not decode.
+/// Decodes the parameter table of a frame in place, in this function's own stack frame (never
+/// beside a cycle's), and offers it to `program`. `None` when it does not decode.
 #[inline(never)]
 fn load_params_frame(program: &mut FlightProgram, bytes: &[u8]) -> Option<Option<ParamError>> {
-    let table = decode_params(bytes)?;
+    let mut table = ParamTable::blank();
+    frame::decode_into(bytes, &mut table).ok()?;
     Some(offer_params(program, &table))
-}
-
-/// The decoder's temporaries (serde builds the table field by field, then moves it) in a
-/// stack frame of their own, gone before the table is validated.
-#[inline(never)]
-fn decode_params(bytes: &[u8]) -> Option<ParamTable> {
-    frame::decode::<ParamTable>(bytes).ok().map(|(_, t)| t)
 }
 
 /// [`FlightProgram::load_params`] in a stack frame of its own.
@@ -144,7 +138,10 @@ impl Default for Replay {
 }
 
 impl Replay {
-    /// A fresh, unarmed flight program.
+    /// A fresh, unarmed flight program. Not inlined: the caller's slot is written through the
+    /// return pointer, and any temporary of the 3.9 KB state lives in this short-lived frame
+    /// only, never beside the caller's replay (stack RAM on the target).
+    #[inline(never)]
     pub const fn new() -> Self {
         Self {
             program: FlightProgram::new(),

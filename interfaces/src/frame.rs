@@ -235,6 +235,31 @@ pub fn decode<T: Frame>(bytes: &[u8]) -> Result<(Header, T), DecodeError> {
     Ok((header, value))
 }
 
+/// [`decode`] into `place`, field by field where it lies (serde's in-place deserialization:
+/// no temporary copies of a large payload on the stack). On an error `place` holds a partly
+/// decoded, unchecked value.
+pub fn decode_into<T: Frame>(bytes: &[u8], place: &mut T) -> Result<Header, DecodeError> {
+    let (header, version, payload) = peek_header(bytes)?;
+    if header.kind != T::KIND {
+        return Err(DecodeError::WrongKind {
+            found: header.kind as u8,
+        });
+    }
+    if version != T::VERSION {
+        return Err(DecodeError::BadVersion { found: version });
+    }
+    let mut de = postcard::Deserializer::from_bytes(payload);
+    T::deserialize_in_place(&mut de, place).map_err(|_| DecodeError::Malformed)?;
+    let remainder = de.finalize().map_err(|_| DecodeError::Malformed)?;
+    if !remainder.is_empty() {
+        return Err(DecodeError::Malformed);
+    }
+    if !place.all_finite() {
+        return Err(DecodeError::NonFinite);
+    }
+    Ok(header)
+}
+
 /// Rejects repeated or stale sequence numbers from one publisher.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct SequenceGate {

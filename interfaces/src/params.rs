@@ -425,6 +425,52 @@ fn gains_in_range(field: ParamField, gains: &[f64; TVC_GAIN_LEN]) -> Result<(), 
 }
 
 impl ParamTable {
+    /// A table of zeros (not a valid one: [`ParamTable::check`] refuses it), the slot a
+    /// received table is decoded into in place ([`crate::frame::decode_into`]).
+    pub const fn blank() -> Self {
+        Self {
+            minor_cycle_s: 0.0,
+            guidance_divider: 0,
+            guidance_mode: GuidanceMode::Baseline,
+            tensioning: TensioningMode::Engine,
+            ignition_time_s: 0.0,
+            racs_tension_duration_s: 0.0,
+            ignition_timeout_s: 0.0,
+            cutoff_delta_v_mps: 0.0,
+            boost_max_duration_s: 0.0,
+            tether_cut_delay_s: 0.0,
+            thrust_nominal_n: 0.0,
+            engine_tail_off_impulse_n_s: 0.0,
+            debris_mass_kg: 0.0,
+            tvc_gain_baseline: [0.0; TVC_GAIN_LEN],
+            tvc_gain_paper: [0.0; TVC_GAIN_LEN],
+            tvc_integral_gain_per_s: 0.0,
+            tvc_limit_rad: 0.0,
+            racs_roll_kp_nm_per_rad: 0.0,
+            racs_roll_kd_nm_s_per_rad: 0.0,
+            racs_att_kp_nm_per_rad: 0.0,
+            racs_att_kd_nm_s_per_rad: 0.0,
+            racs_thrust_n: 0.0,
+            racs_roll_arm_m: 0.0,
+            racs_pitch_arm_m: 0.0,
+            racs_min_on_time_s: 0.0,
+            iip_lat_min_rad: 0.0,
+            iip_lat_max_rad: 0.0,
+            max_stale_cycles: 0,
+            iip_pass: IipPass::Descending,
+            iip_window_margin_rad: 0.0,
+            iip_entry_altitude_m: 0.0,
+            earth_rotation_angle_t0_rad: 0.0,
+            ballistic_coeff_avum_kg_m2: 0.0,
+            ballistic_coeff_debris_kg_m2: 0.0,
+            iip_table: IipCorrectionTable::zero(),
+            nav_gnss_pos_sigma_m: 0.0,
+            nav_gnss_vel_sigma_mps: 0.0,
+            nav_dv_sigma_mps: 0.0,
+            nav_gate_chi2: 0.0,
+        }
+    }
+
     /// Format version of the table (the frame version of [`FrameKind::ParamUpload`]).
     pub const VERSION: u8 = <Self as Frame>::VERSION;
 
