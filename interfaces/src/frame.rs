@@ -213,8 +213,8 @@ pub fn peek_header(bytes: &[u8]) -> Result<(Header, u8, &[u8]), DecodeError> {
     Ok((header, head[2], payload))
 }
 
-/// Decodes a frame of payload `T` from exactly `bytes`, checking every header field.
-pub fn decode<T: Frame>(bytes: &[u8]) -> Result<(Header, T), DecodeError> {
+/// The payload of a frame of `T` after every header check (magic, length, CRC, kind, version).
+fn payload_of<T: Frame>(bytes: &[u8]) -> Result<(Header, &[u8]), DecodeError> {
     let (header, version, payload) = peek_header(bytes)?;
     if header.kind != T::KIND {
         return Err(DecodeError::WrongKind {
@@ -224,14 +224,26 @@ pub fn decode<T: Frame>(bytes: &[u8]) -> Result<(Header, T), DecodeError> {
     if version != T::VERSION {
         return Err(DecodeError::BadVersion { found: version });
     }
-    let (value, remainder) =
-        postcard::take_from_bytes::<T>(payload).map_err(|_| DecodeError::Malformed)?;
+    Ok((header, payload))
+}
+
+/// The checks after a payload decode: nothing left over, every float finite.
+fn check_decoded<T: Frame>(remainder: &[u8], value: &T) -> Result<(), DecodeError> {
     if !remainder.is_empty() {
         return Err(DecodeError::Malformed);
     }
     if !value.all_finite() {
         return Err(DecodeError::NonFinite);
     }
+    Ok(())
+}
+
+/// Decodes a frame of payload `T` from exactly `bytes`, checking every header field.
+pub fn decode<T: Frame>(bytes: &[u8]) -> Result<(Header, T), DecodeError> {
+    let (header, payload) = payload_of::<T>(bytes)?;
+    let (value, remainder) =
+        postcard::take_from_bytes::<T>(payload).map_err(|_| DecodeError::Malformed)?;
+    check_decoded(remainder, &value)?;
     Ok((header, value))
 }
 
@@ -239,24 +251,11 @@ pub fn decode<T: Frame>(bytes: &[u8]) -> Result<(Header, T), DecodeError> {
 /// no temporary copies of a large payload on the stack). On an error `place` holds a partly
 /// decoded, unchecked value.
 pub fn decode_into<T: Frame>(bytes: &[u8], place: &mut T) -> Result<Header, DecodeError> {
-    let (header, version, payload) = peek_header(bytes)?;
-    if header.kind != T::KIND {
-        return Err(DecodeError::WrongKind {
-            found: header.kind as u8,
-        });
-    }
-    if version != T::VERSION {
-        return Err(DecodeError::BadVersion { found: version });
-    }
+    let (header, payload) = payload_of::<T>(bytes)?;
     let mut de = postcard::Deserializer::from_bytes(payload);
     T::deserialize_in_place(&mut de, place).map_err(|_| DecodeError::Malformed)?;
     let remainder = de.finalize().map_err(|_| DecodeError::Malformed)?;
-    if !remainder.is_empty() {
-        return Err(DecodeError::Malformed);
-    }
-    if !place.all_finite() {
-        return Err(DecodeError::NonFinite);
-    }
+    check_decoded(remainder, place)?;
     Ok(header)
 }
 
