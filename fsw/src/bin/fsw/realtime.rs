@@ -10,8 +10,9 @@ use interfaces::{ControlMessage, SensorFrame};
 
 use crate::lockstep::{PEER_TIMEOUT, Received, classify, cycle_and_send};
 
-/// Final busy-wait before each deadline, ns (DESIGN §9: cuts p99 lateness to the µs range).
-const SPIN_NS: u64 = 500_000;
+/// Final busy-wait before each deadline, ns. DESIGN §9 found 0.5 ms enough for a µs-range p99; on an
+/// idle 2-core guest the halted vCPU wakes later (p99 72 µs measured with 0.5 ms): 1.5 ms covers it.
+const SPIN_NS: u64 = 1_500_000;
 
 /// The cycle schedule sent by the bench.
 pub struct Schedule {
