@@ -227,12 +227,19 @@ impl FlightProgram {
                 .step(&self.nav.last_dv_eci_mps(), &f.lateral(), input.dt_s);
         }
 
-        // Guidance, on its divider.
+        // Guidance, on its divider: the AVUM's stage, then the debris' on the next cycle.
         let tasks = self.schedule.tasks(input.cycle);
-        if tasks.guidance {
+        if tasks.guidance || tasks.guidance_debris || self.guidance.debris_refresh_due() {
             let thrusting = self.fm.mode() == FlightMode::Boost;
             let g = self.guidance_inputs(p, &nav_health, &input, thrusting);
-            self.guidance.step(input.t_s, input.cycle, &g);
+            if tasks.guidance {
+                self.guidance.step(input.t_s, input.cycle, &g);
+            }
+            if tasks.guidance_debris {
+                self.guidance.step_debris(input.t_s, &g);
+            } else {
+                self.guidance.refresh_debris(input.t_s, &g);
+            }
         }
 
         // Flight management, every cycle.
@@ -257,9 +264,9 @@ impl FlightProgram {
             if out.boost_ended {
                 self.guidance.end_boost();
                 // Report the IIP at the cut-off instant itself (§5.4), not the last cycle's,
-                // with the tail-off the engine is about to give.
+                // with the tail-off the engine is about to give; the debris' next cycle.
                 let g = self.guidance_inputs(p, &nav_health, &input, true);
-                self.guidance.refresh_iips(input.t_s, &g);
+                self.guidance.refresh_avum(input.t_s, &g);
             }
             if out.boost_started {
                 events |= Self::start_boost(

@@ -16,21 +16,6 @@ pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
 pub const WGS84_E2: f64 = WGS84_F * (2.0 - WGS84_F);
 /// Earth rotation rate (WGS-84), rad/s.
 pub const OMEGA_EARTH_RAD_S: f64 = 7.292_115e-5;
-/// Iterations of the geodetic latitude: from the Bowring start the error falls by about
-/// `e^2 h / (N + h)` per iteration, under a millimetre after three at LEO altitudes.
-const GEODETIC_ITERATIONS: u32 = 5;
-
-/// Geodetic coordinates on WGS-84.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Geodetic {
-    /// Geodetic latitude, rad.
-    pub lat_rad: f64,
-    /// Longitude, east positive, rad in (-pi, pi].
-    pub lon_rad: f64,
-    /// Height above the ellipsoid, m.
-    pub alt_m: f64,
-}
-
 /// Earth rotation angle at sim time `t_s`, rad (not wrapped).
 pub fn earth_rotation_angle_rad(era_t0_rad: f64, t_s: f64) -> f64 {
     era_t0_rad + OMEGA_EARTH_RAD_S * t_s
@@ -46,32 +31,21 @@ pub fn eci_to_ecef(r_eci: &Vec3, era_rad: f64) -> Vec3 {
     )
 }
 
-/// Geodetic latitude, longitude and height of an ECEF position (iterative, fixed count).
-/// The height uses `p cos(lat) + z sin(lat) - a sqrt(1 - e^2 sin^2 lat)`, well conditioned at
-/// the poles too.
-pub fn geodetic_from_ecef(r_ecef: &Vec3) -> Geodetic {
-    let p = libm::sqrt(r_ecef.x * r_ecef.x + r_ecef.y * r_ecef.y);
-    let z = r_ecef.z;
-    let mut lat = libm::atan2(z, p * (1.0 - WGS84_E2));
-    for _ in 0..GEODETIC_ITERATIONS {
-        let (s, c) = (libm::sin(lat), libm::cos(lat));
-        let w = libm::sqrt(1.0 - WGS84_E2 * s * s);
-        let n = WGS84_A_M / w;
-        let alt = p * c + z * s - WGS84_A_M * w;
-        lat = libm::atan2(z, p * (1.0 - WGS84_E2 * n / (n + alt)));
-    }
-    let (s, c) = (libm::sin(lat), libm::cos(lat));
-    let w = libm::sqrt(1.0 - WGS84_E2 * s * s);
-    Geodetic {
-        lat_rad: lat,
-        lon_rad: libm::atan2(r_ecef.y, r_ecef.x),
-        alt_m: p * c + z * s - WGS84_A_M * w,
-    }
-}
-
-/// Height above the ellipsoid of an ECI position (independent of the rotation angle), m.
-pub fn altitude_m(r_eci: &Vec3) -> f64 {
-    geodetic_from_ecef(r_eci).alt_m
+/// Height above the WGS-84 ellipsoid of a position, m (ECI or ECEF alike: the ellipsoid is
+/// symmetric about z). Closed form, no iteration: the distance `r - R` to the ellipsoid along
+/// the radial, times the cosine of the angle between the radial and the ellipsoid normal (the
+/// deflection `e^2 sin(lat) cos(lat)`, to first order in `e^2`). Against the exact height: under
+/// 1 cm up to 200 km, under 0.5 m at 800 km (test); the IIP's entry interface is at 120 km.
+pub fn altitude_m(r_m: &Vec3) -> f64 {
+    let b_m = WGS84_A_M * (1.0 - WGS84_F);
+    let p2 = r_m.x * r_m.x + r_m.y * r_m.y;
+    let z2 = r_m.z * r_m.z;
+    let r2 = p2 + z2;
+    // Radius of the ellipsoid along the radial: 1 / R^2 = cos^2 / a^2 + sin^2 / b^2.
+    let q = p2 / (WGS84_A_M * WGS84_A_M) + z2 / (b_m * b_m);
+    let r_ell_m = libm::sqrt(r2 / q);
+    let deflection2 = WGS84_E2 * WGS84_E2 * (p2 * z2) / (r2 * r2);
+    (libm::sqrt(r2) - r_ell_m) * (1.0 - 0.5 * deflection2)
 }
 
 /// Geodetic latitude of the point of the ellipsoid surface seen along the unit direction
@@ -84,6 +58,43 @@ pub fn surface_geodetic_lat_rad(u: &Vec3) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Reference for the closed-form height: the iterative geodetic latitude and height
+    /// (Bowring start, five iterations; the error falls by about `e^2 h / (N + h)` each).
+
+    /// Geodetic coordinates on WGS-84.
+    #[derive(Debug, Clone, Copy, PartialEq, Default)]
+    struct Geodetic {
+        /// Geodetic latitude, rad.
+        lat_rad: f64,
+        /// Longitude, east positive, rad in (-pi, pi].
+        lon_rad: f64,
+        /// Height above the ellipsoid, m.
+        alt_m: f64,
+    }
+
+    /// Geodetic latitude, longitude and height of an ECEF position (iterative, fixed count).
+    /// The height uses `p cos(lat) + z sin(lat) - a sqrt(1 - e^2 sin^2 lat)`, well conditioned at
+    /// the poles too.
+    fn geodetic_from_ecef(r_ecef: &Vec3) -> Geodetic {
+        let p = libm::sqrt(r_ecef.x * r_ecef.x + r_ecef.y * r_ecef.y);
+        let z = r_ecef.z;
+        let mut lat = libm::atan2(z, p * (1.0 - WGS84_E2));
+        for _ in 0..5 {
+            let (s, c) = (libm::sin(lat), libm::cos(lat));
+            let w = libm::sqrt(1.0 - WGS84_E2 * s * s);
+            let n = WGS84_A_M / w;
+            let alt = p * c + z * s - WGS84_A_M * w;
+            lat = libm::atan2(z, p * (1.0 - WGS84_E2 * n / (n + alt)));
+        }
+        let (s, c) = (libm::sin(lat), libm::cos(lat));
+        let w = libm::sqrt(1.0 - WGS84_E2 * s * s);
+        Geodetic {
+            lat_rad: lat,
+            lon_rad: libm::atan2(r_ecef.y, r_ecef.x),
+            alt_m: p * c + z * s - WGS84_A_M * w,
+        }
+    }
 
     fn ecef_from_geodetic(lat: f64, lon: f64, h: f64) -> Vec3 {
         let (s, c) = (libm::sin(lat), libm::cos(lat));
@@ -104,6 +115,10 @@ mod tests {
                 let g = geodetic_from_ecef(&ecef_from_geodetic(lat, lon, h));
                 // Millimetre and nano-radian: far below anything the IIP needs.
                 assert!((g.alt_m - h).abs() < 1e-3, "{lat_deg} {h}: {}", g.alt_m);
+                // The closed form of the flight code: 1 cm to 200 km, 0.5 m at 800 km.
+                let tol = if h <= 200.0e3 { 0.01 } else { 0.5 };
+                let fast = altitude_m(&ecef_from_geodetic(lat, lon, h));
+                assert!((fast - h).abs() < tol, "{lat_deg} {h}: {fast}");
                 assert!((g.lat_rad - lat).abs() < 1e-9, "{lat_deg} {h}");
                 if lat_deg.abs() < 90.0 {
                     assert!((g.lon_rad - lon).abs() < 1e-12);

@@ -28,13 +28,14 @@ pub fn accel_eci(r_eci_m: &Vec3) -> Result<Vec3, GravityError> {
         return Err(GravityError::NonFinite);
     }
     let r2 = r_eci_m.norm_squared();
-    let r = libm::sqrt(r2);
-    if r < MIN_RADIUS_M {
+    if !(r2 >= MIN_RADIUS_M * MIN_RADIUS_M) {
         return Err(GravityError::BelowMinimumRadius);
     }
-    let k = MU_M3_S2 / (r2 * r);
-    let z2_r2 = (r_eci_m.z * r_eci_m.z) / r2;
-    let j = 1.5 * J2 * (RE_M * RE_M) / r2;
+    // One division and one square root (soft double on the Cortex-M4F).
+    let inv_r2 = 1.0 / r2;
+    let k = MU_M3_S2 * inv_r2 * libm::sqrt(inv_r2);
+    let z2_r2 = (r_eci_m.z * r_eci_m.z) * inv_r2;
+    let j = 1.5 * J2 * (RE_M * RE_M) * inv_r2;
     let fxy = 1.0 + j * (1.0 - 5.0 * z2_r2);
     let fz = 1.0 + j * (3.0 - 5.0 * z2_r2);
     Ok(Vec3::new(

@@ -5,8 +5,9 @@
 //! the minor rate (the law is linear in time, so the extrapolation is exact).
 //!
 //! Each guidance cycle also computes the IIP (§5.4, [`crate::iip`]) of the AVUM (navigated
-//! state, its ballistic coefficient) and of the debris (probe track, its own ballistic
-//! coefficient), and predicts the cut-off instant of the paper's guidance: the first instant
+//! state, its ballistic coefficient) and, on the next minor cycle ([`crate::schedule`]: one
+//! ballistic arc per minor cycle), of the debris (probe track, its own ballistic
+//! coefficient), then predicts the cut-off instant of the paper's guidance: the first instant
 //! at which every IIP lies inside the admissible latitude window on the chosen pass. The
 //! instant is interpolated between guidance cycles (each IIP latitude extrapolated linearly
 //! from the last two cycles to the window edge it approaches) and handed to the flight
@@ -166,6 +167,7 @@ pub struct Guidance {
     runs: u32,
     avum_track: IipTrack,
     debris_track: IipTrack,
+    debris_refresh_due: bool,
 }
 
 impl Default for Guidance {
@@ -196,6 +198,7 @@ impl Guidance {
                 now: None,
                 prev: None,
             },
+            debris_refresh_due: false,
         }
     }
 
@@ -214,55 +217,85 @@ impl Guidance {
         self.output.reference = None;
     }
 
-    /// One guidance cycle at `t_s`: the boost law sample, both IIPs, the cut-off prediction.
+    /// First stage of a guidance cycle at `t_s`: the boost law sample and the AVUM's IIP.
     pub fn step(&mut self, t_s: f64, cycle: u32, g: &GuidanceInputs<'_>) {
         self.runs = self.runs.wrapping_add(1);
-        let (iip_avum, iip_debris) = Self::iips(t_s, g);
+        let iip_avum = Self::avum_iip(t_s, g);
         self.avum_track.push(t_s, iip_avum);
+        self.output.t_s = t_s;
+        self.output.cycle = cycle;
+        self.output.reference = self.law.map(|l| l.frame_at(t_s));
+        self.output.iip_avum = iip_avum;
+    }
+
+    /// Second stage, the minor cycle after the first: the debris' IIP at `t_s` and the
+    /// cut-off prediction from both tracks.
+    pub fn step_debris(&mut self, t_s: f64, g: &GuidanceInputs<'_>) {
+        self.debris_refresh_due = false;
+        let iip_debris = Self::debris_iip(t_s, g);
         self.debris_track.push(t_s, iip_debris);
         let p = g.params;
         let horizon_s = p.minor_cycle_s * f64::from(p.guidance_divider);
-        let cutoff_time_s = predict_cutoff_s(
+        self.output.cutoff_time_s = predict_cutoff_s(
             &self.avum_track,
             iip_debris.is_some().then_some(&self.debris_track),
             &IipWindow::from_params(p).shrunk(p.iip_window_margin_rad),
             t_s,
             horizon_s,
         );
-        self.output = GuidanceOutput {
-            t_s,
-            cycle,
-            reference: self.law.map(|l| l.frame_at(t_s)),
-            iip_avum,
-            iip_debris,
-            cutoff_time_s,
-        };
+        self.output.iip_debris = iip_debris;
     }
 
-    /// The IIP of each body at `t_s` (no state change).
-    pub fn iips(t_s: f64, g: &GuidanceInputs<'_>) -> (Option<Iip>, Option<Iip>) {
-        let p = g.params;
-        let cfg = |bc| IipConfig {
+    fn config(p: &ParamTable, ballistic_coeff_kg_m2: f64) -> IipConfig<'_> {
+        IipConfig {
             table: &p.iip_table,
             entry_alt_m: p.iip_entry_altitude_m,
             era_t0_rad: p.earth_rotation_angle_t0_rad,
-            ballistic_coeff_kg_m2: bc,
-        };
-        let one =
-            |s: Option<(Vec3, Vec3)>, bc| s.and_then(|(r, v)| predict(&r, &v, t_s, &cfg(bc)).ok());
-        let avum_after_cutoff = g.avum.map(|(r, v)| (r, v + g.avum_tail_off_dv_eci_mps));
-        (
-            one(avum_after_cutoff, p.ballistic_coeff_avum_kg_m2),
-            one(g.debris, p.ballistic_coeff_debris_kg_m2),
-        )
+            ballistic_coeff_kg_m2,
+        }
     }
 
-    /// Replaces the IIPs reported with ones computed at `t_s` (the cut-off cycle: the IIP
-    /// at the cut-off instant, not the guidance cycle's), leaving the prediction tracks alone.
-    pub fn refresh_iips(&mut self, t_s: f64, g: &GuidanceInputs<'_>) {
-        let (a, d) = Self::iips(t_s, g);
-        self.output.iip_avum = a;
-        self.output.iip_debris = d;
+    /// The AVUM's IIP at `t_s`: its state after the tail-off increment (no state change).
+    pub fn avum_iip(t_s: f64, g: &GuidanceInputs<'_>) -> Option<Iip> {
+        let p = g.params;
+        let (r, v) = g.avum?;
+        let cfg = Self::config(p, p.ballistic_coeff_avum_kg_m2);
+        predict(&r, &(v + g.avum_tail_off_dv_eci_mps), t_s, &cfg).ok()
+    }
+
+    /// The debris' IIP at `t_s` (no state change).
+    pub fn debris_iip(t_s: f64, g: &GuidanceInputs<'_>) -> Option<Iip> {
+        let p = g.params;
+        let (r, v) = g.debris?;
+        predict(
+            &r,
+            &v,
+            t_s,
+            &Self::config(p, p.ballistic_coeff_debris_kg_m2),
+        )
+        .ok()
+    }
+
+    /// The cut-off cycle: replaces the AVUM's IIP reported with the one at `t_s` (the IIP at
+    /// the cut-off instant, not the guidance cycle's) and marks the debris' for the next minor
+    /// cycle ([`Self::refresh_debris`]), leaving the prediction tracks alone.
+    pub fn refresh_avum(&mut self, t_s: f64, g: &GuidanceInputs<'_>) {
+        self.output.iip_avum = Self::avum_iip(t_s, g);
+        self.debris_refresh_due = true;
+    }
+
+    /// The debris' IIP reported, refreshed at `t_s` if [`Self::refresh_avum`] asked for it.
+    /// The tether is cut at the cut-off (§5.4): from then on the debris' arc is ballistic, so
+    /// one minor cycle later it is the same arc.
+    pub fn refresh_debris(&mut self, t_s: f64, g: &GuidanceInputs<'_>) {
+        if core::mem::take(&mut self.debris_refresh_due) {
+            self.output.iip_debris = Self::debris_iip(t_s, g);
+        }
+    }
+
+    /// A debris refresh is waiting for this minor cycle.
+    pub fn debris_refresh_due(&self) -> bool {
+        self.debris_refresh_due
     }
 
     /// The latest output.
@@ -408,8 +441,9 @@ mod tests {
             avum_tail_off_dv_eci_mps: tail,
             debris: Some((r, v)),
         };
-        let (corrected, debris) = Guidance::iips(100.0, &inputs(dv_eci));
-        let (plain, _) = Guidance::iips(100.0, &inputs(Vec3::zeros()));
+        let corrected = Guidance::avum_iip(100.0, &inputs(dv_eci));
+        let debris = Guidance::debris_iip(100.0, &inputs(dv_eci));
+        let plain = Guidance::avum_iip(100.0, &inputs(Vec3::zeros()));
         let cfg = |bc| IipConfig {
             table: &p.iip_table,
             entry_alt_m: p.iip_entry_altitude_m,

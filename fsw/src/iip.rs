@@ -15,9 +15,13 @@
 //! cost at nothing while the orbit cannot reach the entry interface.
 //!
 //! Error budget of the arc (tests below, against a 1 s RK4 reference): RK4 at
-//! [`ARC_STEP_S`] on a 100-minute orbit makes under 1 m per revolution; the entry instant is
-//! found on the cubic Hermite interpolant of the crossing step (position error about
-//! `r w^4 h^4 / 384`, under 1 m at 30 s), so the arc contributes well under 100 m.
+//! [`ARC_STEP_S`] = 60 s puts the entry point 37-80 m from the reference on the test arcs
+//! (4-6 m at 30 s: the error goes as the fourth power of the step), under 1 % of the 10 km IIP
+//! budget; the entry instant is found on the cubic Hermite interpolant of the crossing step
+//! (position error about `r w^4 h^4 / 384`, about 10 m at 60 s) to a millimetre of altitude.
+//! The altitude is the closed form of [`crate::geodesy::altitude_m`] (1 cm at 120 km). On
+//! the Cortex-M4F's soft double an arc costs about a million instructions; the 30 s step and
+//! the iterative geodetic height it replaced cost twenty (firmware/README.md).
 //!
 //! The paper's IIP assumes "the thrust is stopped immediately" (§5.4). The engine does not
 //! stop at once: its tail-off still gives the AVUM an impulse after the cut-off command
@@ -38,11 +42,17 @@ use crate::gravity::{self, MU_M3_S2};
 use crate::math::{Vec3, finite3, unit};
 
 /// RK4 step of the ballistic arc, s (error budget in the module doc).
-pub const ARC_STEP_S: f64 = 30.0;
+pub const ARC_STEP_S: f64 = 60.0;
 /// Steps of the arc at most: 7200 s, more than one revolution at 800 km (100 min).
-pub const ARC_MAX_STEPS: u32 = 240;
-/// Bisection iterations on the crossing step: 30 s / 2^26, under a microsecond.
-const CROSSING_ITERATIONS: u32 = 26;
+pub const ARC_MAX_STEPS: u32 = 120;
+/// Iterations of the crossing search at most (Illinois false position: superlinear, about
+/// five iterations to the tolerance from a 60 s step).
+const CROSSING_ITERATIONS: u32 = 16;
+/// Altitude tolerance of the crossing, m (a millimetre: 2 cm along the arc at -3 deg).
+const CROSSING_TOLERANCE_M: f64 = 1.0e-3;
+/// Margin on the radius under which the altitude is tested, m (the closed-form height differs
+/// from `r - R` by under a metre at the entry interface).
+const ENTRY_RADIUS_MARGIN_M: f64 = 10.0;
 /// An osculating perigee this far above the entry interface cannot reach it: J2's
 /// short-period radial terms stay under about 15 km at LEO.
 pub const PERIGEE_MARGIN_M: f64 = 30.0e3;
@@ -94,7 +104,8 @@ pub enum IipError {
     NonFinite,
     /// The body is already below the entry interface.
     BelowEntry,
-    /// The arc does not reach the entry interface (within [`ARC_MAX_STEPS`]).
+    /// The arc does not reach the entry interface before its perigee (or within
+    /// [`ARC_MAX_STEPS`]).
     NoEntry,
 }
 
@@ -177,6 +188,45 @@ fn hermite(a: &State, b: &State, h: f64, x: f64) -> State {
     (pos, vel)
 }
 
+/// The fraction `x` in [0, 1] of the step `a` to `b` at which the Hermite interpolant crosses
+/// `entry_alt_m`, given `altitude(a) >= entry > altitude(b)`: Illinois false position, bracket
+/// kept, bounded iterations.
+fn crossing_fraction(a: &State, b: &State, entry_alt_m: f64) -> f64 {
+    let f = |x: f64| altitude_m(&hermite(a, b, ARC_STEP_S, x).0) - entry_alt_m;
+    let (mut lo, mut hi) = (0.0, 1.0);
+    let (mut f_lo, mut f_hi) = (f(lo), f(hi));
+    let mut side = 0_i8;
+    let mut x = 1.0;
+    for _ in 0..CROSSING_ITERATIONS {
+        let denom = f_lo - f_hi;
+        x = if denom > 0.0 {
+            (lo * -f_hi + hi * f_lo) / denom
+        } else {
+            0.5 * (lo + hi)
+        };
+        let fx = f(x);
+        if !(fx.abs() > CROSSING_TOLERANCE_M) {
+            break;
+        }
+        if fx > 0.0 {
+            lo = x;
+            f_lo = fx;
+            if side > 0 {
+                f_hi *= 0.5;
+            }
+            side = 1;
+        } else {
+            hi = x;
+            f_hi = fx;
+            if side < 0 {
+                f_lo *= 0.5;
+            }
+            side = -1;
+        }
+    }
+    x.clamp(0.0, 1.0)
+}
+
 /// Osculating perigee radius, m (`None` if not on a closed orbit).
 fn perigee_radius_m(r: &Vec3, v: &Vec3) -> Option<f64> {
     let h = r.cross(v);
@@ -202,22 +252,16 @@ pub fn entry_point(r: &Vec3, v: &Vec3, entry_alt_m: f64) -> Result<EntryPoint, I
     if rp > WGS84_A_M + entry_alt_m + PERIGEE_MARGIN_M {
         return Err(IipError::NoEntry);
     }
+    // Only below this radius can the altitude be under the entry interface (the ellipsoid's
+    // radius is at most `a`; the closed-form height is within 1e-5 of `r - R`).
+    let r_test_m = WGS84_A_M + entry_alt_m + ENTRY_RADIUS_MARGIN_M;
+    let r_test2 = r_test_m * r_test_m;
     let mut a: State = (*r, *v);
     let mut t = 0.0;
     for _ in 0..ARC_MAX_STEPS {
         let b = rk4(&a, ARC_STEP_S)?;
-        if altitude_m(&b.0) < entry_alt_m {
-            // Bisection on the Hermite interpolant: altitude(x=0) >= entry > altitude(x=1).
-            let (mut lo, mut hi) = (0.0, 1.0);
-            for _ in 0..CROSSING_ITERATIONS {
-                let mid = 0.5 * (lo + hi);
-                if altitude_m(&hermite(&a, &b, ARC_STEP_S, mid).0) >= entry_alt_m {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            let x = 0.5 * (lo + hi);
+        if b.0.norm_squared() < r_test2 && altitude_m(&b.0) < entry_alt_m {
+            let x = crossing_fraction(&a, &b, entry_alt_m);
             let (pos, vel) = hermite(&a, &b, ARC_STEP_S, x);
             let sin_fpa = pos.dot(&vel) / (pos.norm() * vel.norm());
             let fpa_rad = libm::asin(sin_fpa.clamp(-1.0, 1.0));
@@ -227,6 +271,10 @@ pub fn entry_point(r: &Vec3, v: &Vec3, entry_alt_m: f64) -> Result<EntryPoint, I
                 time_of_flight_s: t + x * ARC_STEP_S,
                 fpa_rad,
             });
+        }
+        // Past the perigee without crossing: the arc climbs again, no entry on this pass.
+        if a.0.dot(&a.1) < 0.0 && b.0.dot(&b.1) >= 0.0 {
+            return Err(IipError::NoEntry);
         }
         a = b;
         t += ARC_STEP_S;
@@ -356,6 +404,10 @@ mod tests {
             let ei = entry_point(&r, &v, 120.0e3).unwrap();
             let (p_ref, t_ref) = reference_entry(&r, &v, 120.0e3);
             let err = (ei.pos_eci_m - p_ref).norm();
+            std::println!(
+                "u {u_deg} dv {dv}: entry {err:.2} m, {:.4} s from the 1 s reference",
+                ei.time_of_flight_s - t_ref
+            );
             // Budget (module doc): well under 100 m; the reference itself is good to ~1 m.
             assert!(err < 100.0, "u {u_deg} dv {dv}: {err} m");
             assert!((ei.time_of_flight_s - t_ref).abs() < 0.05);

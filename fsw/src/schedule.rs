@@ -7,6 +7,11 @@
 //! flight manager. The flight manager's event checks (thrust confirmation, the cut-off
 //! condition, timers) run at the minor rate so a transition is executed at the right minor
 //! cycle rather than rounded to the next guidance cycle (DESIGN §2).
+//!
+//! A guidance cycle is spread over two minor cycles so that no minor cycle carries more than
+//! one ballistic arc (about a million soft-double instructions on the Cortex-M4F, issue 6):
+//! the boost law and the AVUM's IIP on the guidance cycle, the debris' IIP and the cut-off
+//! prediction on the minor cycle after it.
 
 /// Minor cycles per guidance cycle used before a parameter table is loaded.
 pub const DEFAULT_GUIDANCE_DIVIDER: u32 = 64;
@@ -16,8 +21,11 @@ pub const DEFAULT_GUIDANCE_DIVIDER: u32 = 64;
 pub struct CycleTasks {
     /// Navigation propagation and fix processing (every cycle).
     pub navigation: bool,
-    /// Guidance (every `guidance_divider`-th cycle).
+    /// Guidance, first stage: boost law and AVUM IIP (every `guidance_divider`-th cycle).
     pub guidance: bool,
+    /// Guidance, second stage: debris IIP and cut-off prediction (the cycle after the first
+    /// stage; the same cycle when the divider is 1).
+    pub guidance_debris: bool,
     /// Flight-management event checks and mode transitions (every cycle).
     pub flight_management: bool,
     /// Control laws, commands and telemetry (every cycle).
@@ -58,6 +66,7 @@ impl Schedule {
         CycleTasks {
             navigation: true,
             guidance: cycle.is_multiple_of(self.guidance_divider),
+            guidance_debris: cycle % self.guidance_divider == 1 % self.guidance_divider,
             flight_management: true,
             control: true,
         }
@@ -76,6 +85,16 @@ mod tests {
         assert!(s.tasks(0).guidance && s.tasks(64).guidance && s.tasks(128).guidance);
         assert!(!s.tasks(1).guidance && !s.tasks(63).guidance && !s.tasks(65).guidance);
         assert!((0..640).all(|k| s.tasks(k).navigation && s.tasks(k).control));
+        // The second stage follows each first stage by one minor cycle.
+        let second: u32 = (0..640)
+            .map(|k| u32::from(s.tasks(k).guidance_debris))
+            .sum();
+        assert_eq!(second, 10);
+        assert!(s.tasks(1).guidance_debris && s.tasks(65).guidance_debris);
+        assert!(!s.tasks(0).guidance_debris && !s.tasks(64).guidance_debris);
+        // Divider 1: both stages every cycle.
+        let every = Schedule::new(1);
+        assert!((0..8).all(|k| every.tasks(k).guidance && every.tasks(k).guidance_debris));
     }
 
     #[test]
