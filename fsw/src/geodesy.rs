@@ -59,9 +59,6 @@ pub fn surface_geodetic_lat_rad(u: &Vec3) -> f64 {
 mod tests {
     use super::*;
 
-    /// Reference for the closed-form height: the iterative geodetic latitude and height
-    /// (Bowring start, five iterations; the error falls by about `e^2 h / (N + h)` each).
-
     /// Geodetic coordinates on WGS-84.
     #[derive(Debug, Clone, Copy, PartialEq, Default)]
     struct Geodetic {
@@ -73,7 +70,8 @@ mod tests {
         alt_m: f64,
     }
 
-    /// Geodetic latitude, longitude and height of an ECEF position (iterative, fixed count).
+    /// Reference for the closed-form height: the iterative geodetic latitude and height
+    /// (Bowring start, five iterations; the error falls by about `e^2 h / (N + h)` each).
     /// The height uses `p cos(lat) + z sin(lat) - a sqrt(1 - e^2 sin^2 lat)`, well conditioned at
     /// the poles too.
     fn geodetic_from_ecef(r_ecef: &Vec3) -> Geodetic {

@@ -28,7 +28,7 @@ pub fn accel_eci(r_eci_m: &Vec3) -> Result<Vec3, GravityError> {
         return Err(GravityError::NonFinite);
     }
     let r2 = r_eci_m.norm_squared();
-    if !(r2 >= MIN_RADIUS_M * MIN_RADIUS_M) {
+    if r2 < MIN_RADIUS_M * MIN_RADIUS_M {
         return Err(GravityError::BelowMinimumRadius);
     }
     // One division and one square root (soft double on the Cortex-M4F).

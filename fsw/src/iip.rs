@@ -205,7 +205,7 @@ fn crossing_fraction(a: &State, b: &State, entry_alt_m: f64) -> f64 {
             0.5 * (lo + hi)
         };
         let fx = f(x);
-        if !(fx.abs() > CROSSING_TOLERANCE_M) {
+        if fx.is_nan() || fx.abs() <= CROSSING_TOLERANCE_M {
             break;
         }
         if fx > 0.0 {
