@@ -4,7 +4,9 @@
 //! commands and telemetry. Time comes only from the sensor frames and the parameter table.
 
 use interfaces::telemetry::{event, health};
-use interfaces::{ActuatorFrame, FlightMode, FswTelemetry, GuidanceMode, ParamError, ParamTable};
+use interfaces::{
+    ActuatorFrame, FlightMode, FswTelemetry, GuidanceMode, IgnitionMode, ParamError, ParamTable,
+};
 
 use crate::control::pwm::{PwmConfig, modulate};
 use crate::control::racs::{rate_damping, retrograde_target, roll_pd, three_axis};
@@ -13,7 +15,7 @@ use crate::flight_manager::{FlightManager, FmInputs};
 use crate::guidance::{Guidance, GuidanceInputs, IipWindow};
 use crate::iip::tail_off_dv_mps;
 use crate::inputs::{CycleInput, DEFAULT_MINOR_CYCLE_S, InputMonitor, UNARMED_MAX_STALE_CYCLES};
-use crate::math::{Vec3, v3};
+use crate::math::{Vec3, unit, v3};
 use crate::navigation::drift::Drift;
 use crate::navigation::kalman::KalmanConfig;
 use crate::navigation::{NavHealth, NavInput, Navigation};
@@ -119,7 +121,21 @@ impl FlightProgram {
             avum: nav.nav_ok.then(|| (v3(&a.pos_eci_m), v3(&a.vel_eci_mps))),
             avum_tail_off_dv_eci_mps: tail_off_dv_eci_mps,
             debris: nav.probe_ok.then(|| (v3(&d.pos_eci_m), v3(&d.vel_eci_mps))),
+            ignition_dv_eci_mps: self.ignition_impulse_eci_mps(p, nav),
         }
+    }
+
+    /// The planned boost as an impulse along its initial thrust axis (retrograde,
+    /// [`BoostReference::capture`]), ECI, m/s, while the IIP ignition waits in StandOff.
+    fn ignition_impulse_eci_mps(&self, p: &ParamTable, nav: &NavHealth) -> Option<Vec3> {
+        let waiting = matches!(
+            self.fm.mode(),
+            FlightMode::StandOff | FlightMode::Tensioning
+        );
+        if !(p.ignition_mode == IgnitionMode::Iip && waiting && nav.nav_ok) {
+            return None;
+        }
+        unit(&-v3(&self.nav.avum().vel_eci_mps)).map(|e1| e1 * p.cutoff_delta_v_mps)
     }
 
     /// Checks the table ([`ParamTable::check`] and [`crate::params::validate`]) and, if it
@@ -258,6 +274,7 @@ impl FlightProgram {
                     axial_accel_mps2: axial_accel,
                     axial_dv_total_mps: self.nav.axial_dv_total_mps(),
                     iip_cutoff_time_s: self.guidance.output().cutoff_time_s,
+                    iip_ignition_time_s: self.guidance.output().ignition_time_s,
                 },
             );
             events |= out.events;

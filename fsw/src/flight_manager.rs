@@ -3,7 +3,8 @@
 //! | from | condition | timeout (then) | event |
 //! | --- | --- | --- | --- |
 //! | Unarmed | table accepted (executive) | none: waits for a table | `ARMED` |
-//! | StandOff | `t >= ignition_time_s` and nav ok | `ignition_time_s + ignition_timeout_s` (Safe) | `IGNITION_COMMAND` (`SAFE, TIMEOUT`) |
+//! | StandOff, `ignition = time` | `t >= ignition_time_s` and nav ok | `ignition_time_s + ignition_timeout_s` (Safe) | `IGNITION_COMMAND` (`SAFE, TIMEOUT`) |
+//! | StandOff, `ignition = iip` | from `ignition_time_s - ignition_window_s`, nav ok: the ignition instant predicted on the IIP of the planned boost reached (§5.4) | `ignition_time_s + ignition_window_s` (lit anyway, nav ok), then `+ ignition_timeout_s` (Safe) | `IGNITION_COMMAND, IGNITION_IIP` (`IGNITION_COMMAND, TIMEOUT`; `SAFE, TIMEOUT`) |
 //! | Ignition | thrust confirmed on 2 cycles | `ignition_timeout_s` (Safe) | `BOOST` (`SAFE, TIMEOUT`) |
 //! | Boost | paper: IIP cut-off instant reached (§5.4); baseline, or paper without navigation: delta-v `>= cutoff_delta_v_mps` (§4.3) | `boost_max_duration_s` (CutOff) | `CUTOFF` (+ `CUTOFF_IIP`) (`CUTOFF, TIMEOUT`) |
 //! | CutOff | `tether_cut_delay_s` elapsed (§5.4: cut after the cut-off) | the delay is the timer | `TETHER_CUT, COAST` |
@@ -20,7 +21,7 @@
 //! The StandOff row therefore also covers the `Tensioning` mode, which is never entered.
 
 use interfaces::telemetry::event;
-use interfaces::{FlightMode, GuidanceMode, ParamTable};
+use interfaces::{FlightMode, GuidanceMode, IgnitionMode, ParamTable};
 
 /// Thrust fraction above which the engine is taken as lit.
 pub const IGNITION_THRUST_FRACTION: f64 = 0.5;
@@ -48,6 +49,8 @@ pub struct FmInputs {
     pub axial_dv_total_mps: f64,
     /// Cut-off instant predicted by the IIP guidance, s.
     pub iip_cutoff_time_s: Option<f64>,
+    /// Ignition instant predicted by the IIP guidance (IIP ignition), s.
+    pub iip_ignition_time_s: Option<f64>,
 }
 
 /// What the flight manager decided this cycle.
@@ -160,12 +163,33 @@ impl FlightManager {
         let mut out = FmOutput::default();
         match self.mode {
             FlightMode::StandOff | FlightMode::Tensioning => {
-                if i.t_s >= p.ignition_time_s && i.nav_ok {
+                // When the engine may be lit, and when it must be at the latest.
+                let (t_open, t_close, iip_due) = match p.ignition_mode {
+                    IgnitionMode::Time => (p.ignition_time_s, p.ignition_time_s, false),
+                    IgnitionMode::Iip => (
+                        p.ignition_time_s - p.ignition_window_s,
+                        p.ignition_time_s + p.ignition_window_s,
+                        i.iip_ignition_time_s
+                            .is_some_and(|t_i| i.t_s + 0.5 * p.minor_cycle_s >= t_i),
+                    ),
+                };
+                let ignite = if i.t_s >= t_open && i.nav_ok && iip_due {
+                    Some(event::IGNITION_COMMAND | event::IGNITION_IIP)
+                } else if i.t_s >= t_close && i.nav_ok {
+                    // Time ignition; or the IIP condition never came: lit at the window's end.
+                    Some(match p.ignition_mode {
+                        IgnitionMode::Time => event::IGNITION_COMMAND,
+                        IgnitionMode::Iip => event::IGNITION_COMMAND | event::TIMEOUT,
+                    })
+                } else {
+                    None
+                };
+                if let Some(events) = ignite {
                     self.ignition_commanded = true;
                     self.dv_at_ignition_mps = i.axial_dv_total_mps;
                     self.enter(FlightMode::Ignition, Some(i.t_s));
-                    out.events = event::IGNITION_COMMAND;
-                } else if i.t_s >= p.ignition_time_s + p.ignition_timeout_s {
+                    out.events = events;
+                } else if i.t_s >= t_close + p.ignition_timeout_s {
                     // Navigation never became usable for the ignition.
                     self.enter(FlightMode::Safe, Some(i.t_s));
                     out.events = event::SAFE | event::TIMEOUT;
@@ -235,6 +259,7 @@ mod tests {
             axial_accel_mps2: 0.24,
             axial_dv_total_mps: 0.0,
             iip_cutoff_time_s: None,
+            iip_ignition_time_s: None,
         }
     }
 
@@ -295,6 +320,71 @@ mod tests {
         assert_eq!(fm.step(&p, &i).events, 0);
         i.axial_dv_total_mps = p.cutoff_delta_v_mps;
         assert_eq!(fm.step(&p, &i).events, event::CUTOFF);
+    }
+
+    fn iip_ignition_params() -> ParamTable {
+        let mut p = nominal_params();
+        p.ignition_mode = IgnitionMode::Iip;
+        p.ignition_time_s = 100.0;
+        p.ignition_window_s = 30.0;
+        p
+    }
+
+    /// Steps StandOff from `t0` until a transition; the time and events of it.
+    fn first_transition(p: &ParamTable, i: &mut FmInputs, t0: f64) -> (f64, u32) {
+        let mut fm = FlightManager::new();
+        fm.arm();
+        for k in 0..20_000 {
+            i.t_s = t0 + 0.02 * f64::from(k);
+            let out = fm.step(p, i);
+            if out.events != 0 {
+                return (i.t_s, out.events);
+            }
+        }
+        panic!("no transition");
+    }
+
+    #[test]
+    fn iip_ignition_anticipates_and_delays_within_its_window() {
+        let p = iip_ignition_params();
+        // Predicted 20 s early: lit at the minor cycle nearest to it (80.031 -> 80.04).
+        let mut i = inputs(0.0);
+        i.iip_ignition_time_s = Some(80.031);
+        let (t, ev) = first_transition(&p, &mut i, 60.0);
+        assert_eq!(ev, event::IGNITION_COMMAND | event::IGNITION_IIP);
+        assert!((t - 80.04).abs() < 1e-9, "{t}");
+        // 20 s late: waits for it past ignition_time_s.
+        i.iip_ignition_time_s = Some(120.0);
+        let (t, ev) = first_transition(&p, &mut i, 60.0);
+        assert_eq!(ev, event::IGNITION_COMMAND | event::IGNITION_IIP);
+        assert!((t - 120.0).abs() < 1e-9, "{t}");
+        // Already past before the window opens: lit when it opens, not before.
+        i.iip_ignition_time_s = Some(10.0);
+        let (t, ev) = first_transition(&p, &mut i, 60.0);
+        assert_eq!(ev, event::IGNITION_COMMAND | event::IGNITION_IIP);
+        assert!((t - 70.0).abs() < 1e-9, "{t}");
+        // Never: lit at the window's end, flagged as a timeout.
+        i.iip_ignition_time_s = None;
+        let (t, ev) = first_transition(&p, &mut i, 60.0);
+        assert_eq!(ev, event::IGNITION_COMMAND | event::TIMEOUT);
+        assert!((t - 130.0).abs() < 1e-9, "{t}");
+        // No navigation: no IIP ignition; Safe after the window and the timeout.
+        i.iip_ignition_time_s = Some(80.0);
+        i.nav_ok = false;
+        let (t, ev) = first_transition(&p, &mut i, 60.0);
+        assert_eq!(ev, event::SAFE | event::TIMEOUT);
+        assert!((t - (130.0 + p.ignition_timeout_s)).abs() < 1e-9, "{t}");
+    }
+
+    #[test]
+    fn time_ignition_ignores_the_iip_prediction() {
+        let p = nominal_params();
+        assert_eq!(p.ignition_mode, IgnitionMode::Time);
+        let mut i = inputs(0.0);
+        i.iip_ignition_time_s = Some(5.0);
+        let (t, ev) = first_transition(&p, &mut i, 0.0);
+        assert_eq!(ev, event::IGNITION_COMMAND);
+        assert!((t - p.ignition_time_s).abs() < 1e-9, "{t}");
     }
 
     #[test]

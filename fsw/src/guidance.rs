@@ -16,6 +16,13 @@
 //! is what puts both bodies in the window (DESIGN §8). Without a probe track the AVUM's IIP
 //! alone decides. The baseline's delta-v cut-off stays in the flight manager.
 //!
+//! With the IIP ignition (§5.4: "a condition for AVUM ignition ... based on IIP"), guidance
+//! also computes, while the flight manager waits in StandOff, the IIP of the planned boost
+//! applied now as an impulse (`cutoff_delta_v_mps` along the boost's initial thrust axis,
+//! retrograde) and predicts the instant its latitude reaches `ignition_iip_lat_rad`, the value
+//! it has at the nominal ignition point (computed on the ground): an orbit early or late
+//! along the track moves the ignition by as much, and with it the whole footprint.
+//!
 //! The AVUM's IIP is that of the state after the cut-off: the navigated velocity plus the
 //! velocity the engine's tail-off still gives it ([`crate::iip::tail_off_dv_mps`]), which the
 //! executive supplies along the thrust axis while the engine thrusts. The debris' IIP needs no
@@ -75,7 +82,7 @@ impl IipWindow {
 /// One body's IIP at the last two guidance cycles.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct IipTrack {
-    /// Latest IIP and its time, s.
+    /// Latest IIP and its sample time, s.
     pub now: Option<(f64, Iip)>,
     /// The one before.
     pub prev: Option<(f64, Iip)>,
@@ -112,6 +119,46 @@ impl IipTrack {
     }
 }
 
+impl IipTrack {
+    /// Predicted time at which this IIP's latitude reaches `lat_rad` moving along the ground
+    /// track of `pass` (southward on a descending pass): now if it is there or past it, the
+    /// extrapolated crossing otherwise; `None` if it is off the pass or not approaching.
+    pub fn latitude_time_s(&self, lat_rad: f64, pass: IipPass) -> Option<f64> {
+        let w = IipWindow {
+            lat_min_rad: -core::f64::consts::FRAC_PI_2,
+            lat_max_rad: core::f64::consts::FRAC_PI_2,
+            pass,
+        };
+        let (t1, i1) = self.now?;
+        if !w.on_pass(&i1) {
+            return None;
+        }
+        let rate = self
+            .prev
+            .filter(|(t0, i0)| w.on_pass(i0) && t1 > *t0)
+            .map(|(t0, i0)| (i1.lat_rad - i0.lat_rad) / (t1 - t0));
+        let southward = match pass {
+            IipPass::Descending => true,
+            IipPass::Ascending => false,
+            IipPass::Either => rate? < 0.0,
+        };
+        let to_go_rad = if southward {
+            i1.lat_rad - lat_rad
+        } else {
+            lat_rad - i1.lat_rad
+        };
+        if to_go_rad <= 0.0 {
+            return Some(t1);
+        }
+        let speed = if southward { -rate? } else { rate? };
+        if speed.is_nan() || speed <= 0.0 {
+            return None;
+        }
+        let t = t1 + to_go_rad / speed;
+        t.is_finite().then_some(t)
+    }
+}
+
 /// Cut-off instant: when every tracked IIP is inside the window, if that falls within
 /// `horizon_s` of `t_s` (beyond it the next guidance cycle predicts again, closer).
 pub fn predict_cutoff_s(
@@ -140,6 +187,9 @@ pub struct GuidanceInputs<'a> {
     pub avum_tail_off_dv_eci_mps: Vec3,
     /// Debris position and velocity, ECI, if the probe track is usable.
     pub debris: Option<(Vec3, Vec3)>,
+    /// The planned boost as an impulse, ECI, m/s, while the IIP ignition waits for its
+    /// condition (StandOff, `ignition = iip`); `None` otherwise.
+    pub ignition_dv_eci_mps: Option<Vec3>,
 }
 
 /// What guidance hands to the flight manager and the control.
@@ -157,6 +207,10 @@ pub struct GuidanceOutput {
     pub iip_debris: Option<Iip>,
     /// Predicted cut-off instant of the IIP guidance, s.
     pub cutoff_time_s: Option<f64>,
+    /// IIP of the planned boost applied now (IIP ignition armed).
+    pub iip_ignition: Option<Iip>,
+    /// Predicted ignition instant of the IIP ignition, s.
+    pub ignition_time_s: Option<f64>,
 }
 
 /// The guidance function.
@@ -167,6 +221,7 @@ pub struct Guidance {
     runs: u32,
     avum_track: IipTrack,
     debris_track: IipTrack,
+    ignition_track: IipTrack,
     debris_refresh_due: bool,
 }
 
@@ -188,6 +243,8 @@ impl Guidance {
                 iip_avum: None,
                 iip_debris: None,
                 cutoff_time_s: None,
+                iip_ignition: None,
+                ignition_time_s: None,
             },
             runs: 0,
             avum_track: IipTrack {
@@ -195,6 +252,10 @@ impl Guidance {
                 prev: None,
             },
             debris_track: IipTrack {
+                now: None,
+                prev: None,
+            },
+            ignition_track: IipTrack {
                 now: None,
                 prev: None,
             },
@@ -217,11 +278,25 @@ impl Guidance {
         self.output.reference = None;
     }
 
-    /// First stage of a guidance cycle at `t_s`: the boost law sample and the AVUM's IIP.
+    /// First stage of a guidance cycle at `t_s`: the boost law sample, the AVUM's IIP and,
+    /// armed, the IIP ignition's prediction.
     pub fn step(&mut self, t_s: f64, cycle: u32, g: &GuidanceInputs<'_>) {
         self.runs = self.runs.wrapping_add(1);
         let iip_avum = Self::avum_iip(t_s, g);
         self.avum_track.push(t_s, iip_avum);
+        let p = g.params;
+        let iip_ignition = g.ignition_dv_eci_mps.and_then(|dv| {
+            let (r, v) = g.avum?;
+            let cfg = Self::config(p, p.ballistic_coeff_avum_kg_m2);
+            predict(&r, &(v + dv), t_s, &cfg).ok()
+        });
+        self.ignition_track.push(t_s, iip_ignition);
+        let horizon_s = p.minor_cycle_s * f64::from(p.guidance_divider);
+        self.output.ignition_time_s = self
+            .ignition_track
+            .latitude_time_s(p.ignition_iip_lat_rad, p.iip_pass)
+            .filter(|t| *t <= t_s + horizon_s);
+        self.output.iip_ignition = iip_ignition;
         self.output.t_s = t_s;
         self.output.cycle = cycle;
         self.output.reference = self.law.map(|l| l.frame_at(t_s));
@@ -340,6 +415,7 @@ mod tests {
                 avum: None,
                 avum_tail_off_dv_eci_mps: Vec3::zeros(),
                 debris: None,
+                ignition_dv_eci_mps: None,
             },
         );
         let f = g.reference_at(7.0).unwrap();
@@ -398,6 +474,87 @@ mod tests {
     }
 
     #[test]
+    fn ignition_instant_is_interpolated_to_the_target_latitude() {
+        // The IIP of the planned boost moving south at 1 deg per guidance cycle.
+        let mut a = IipTrack::default();
+        a.push(100.0, Some(iip_at(-40.0, true)));
+        a.push(101.28, Some(iip_at(-41.0, true)));
+        let t = a.latitude_time_s(f64::to_radians(-41.5), IipPass::Descending);
+        assert!((t.unwrap() - (101.28 + 0.64)).abs() < 1e-9, "{t:?}");
+        // Reached or passed: now, even from a single sample.
+        assert_eq!(
+            a.latitude_time_s(f64::to_radians(-40.5), IipPass::Descending),
+            Some(101.28)
+        );
+        let mut one = IipTrack::default();
+        one.push(5.0, Some(iip_at(-45.0, true)));
+        assert_eq!(
+            one.latitude_time_s(f64::to_radians(-44.0), IipPass::Descending),
+            Some(5.0)
+        );
+        assert_eq!(
+            one.latitude_time_s(f64::to_radians(-46.0), IipPass::Descending),
+            None,
+            "one sample short of it: no rate yet"
+        );
+        // Off the pass, or moving away: never.
+        assert_eq!(
+            a.latitude_time_s(f64::to_radians(-41.5), IipPass::Ascending),
+            None
+        );
+        let mut north = IipTrack::default();
+        north.push(100.0, Some(iip_at(-41.0, true)));
+        north.push(101.28, Some(iip_at(-40.0, true)));
+        assert_eq!(
+            north.latitude_time_s(f64::to_radians(-41.5), IipPass::Descending),
+            None
+        );
+        // Either pass: the direction from the samples.
+        let t = north.latitude_time_s(f64::to_radians(-39.5), IipPass::Either);
+        assert!((t.unwrap() - (101.28 + 0.64)).abs() < 1e-9, "{t:?}");
+    }
+
+    #[test]
+    fn ignition_iip_is_that_of_the_planned_boost_as_an_impulse() {
+        use crate::gravity::{MU_M3_S2, RE_M};
+        use crate::math::rotate_about;
+        // On the 800 km circular orbit: no IIP of its own, one after the planned 270 m/s.
+        let r0 = RE_M + 800.0e3;
+        let n = rotate_about(&Vec3::z(), &Vec3::x(), -98.6_f64.to_radians());
+        let r = rotate_about(&Vec3::new(r0, 0.0, 0.0), &n, 0.5);
+        let v = n.cross(&r).normalize() * libm::sqrt(MU_M3_S2 / r0);
+        let mut p = crate::test_support::nominal_params();
+        p.cutoff_delta_v_mps = 270.0;
+        let dv = -v.normalize() * p.cutoff_delta_v_mps;
+        let inputs = GuidanceInputs {
+            params: &p,
+            avum: Some((r, v)),
+            avum_tail_off_dv_eci_mps: Vec3::zeros(),
+            debris: None,
+            ignition_dv_eci_mps: Some(dv),
+        };
+        let mut g = Guidance::new();
+        g.step(0.0, 0, &inputs);
+        assert_eq!(g.output().iip_avum, None, "circular: no IIP");
+        let cfg = Guidance::config(&p, p.ballistic_coeff_avum_kg_m2);
+        let expected = predict(&r, &(v + dv), 0.0, &cfg).ok();
+        assert!(expected.is_some());
+        assert_eq!(g.output().iip_ignition, expected);
+        // Not armed: nothing.
+        let mut g = Guidance::new();
+        g.step(
+            0.0,
+            0,
+            &GuidanceInputs {
+                ignition_dv_eci_mps: None,
+                ..inputs
+            },
+        );
+        assert_eq!(g.output().iip_ignition, None);
+        assert_eq!(g.output().ignition_time_s, None);
+    }
+
+    #[test]
     fn cutoff_waits_for_the_debris_too() {
         let mut a = IipTrack::default();
         a.push(100.0, Some(iip_at(-50.0, true)));
@@ -440,6 +597,7 @@ mod tests {
             avum: Some((r, v)),
             avum_tail_off_dv_eci_mps: tail,
             debris: Some((r, v)),
+            ignition_dv_eci_mps: None,
         };
         let corrected = Guidance::avum_iip(100.0, &inputs(dv_eci));
         let debris = Guidance::debris_iip(100.0, &inputs(dv_eci));

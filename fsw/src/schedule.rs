@@ -11,7 +11,9 @@
 //! A guidance cycle is spread over two minor cycles so that no minor cycle carries more than
 //! one ballistic arc (about a million soft-double instructions on the Cortex-M4F, issue 6):
 //! the boost law and the AVUM's IIP on the guidance cycle, the debris' IIP and the cut-off
-//! prediction on the minor cycle after it.
+//! prediction on the minor cycle after it. The cut-off cycle adds the AVUM's IIP at the
+//! cut-off instant (and the debris' on the cycle after): once per flight, a cut-off that falls
+//! on a debris-stage cycle runs two arcs (firmware/README.md).
 
 /// Minor cycles per guidance cycle used before a parameter table is loaded.
 pub const DEFAULT_GUIDANCE_DIVIDER: u32 = 64;

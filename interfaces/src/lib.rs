@@ -25,8 +25,8 @@ pub use actuator::{ActuatorFrame, RACS_LAYOUT, RACS_THRUSTERS};
 pub use control::{ControlMessage, ParamAck};
 pub use frame::{DecodeError, EncodeError, Frame, FrameKind, Header, SequenceGate, WIRE_CAPACITY};
 pub use params::{
-    GuidanceMode, IIP_TABLE_BC_LEN, IIP_TABLE_FPA_LEN, IIP_TABLE_LEN, IipCorrectionTable, IipPass,
-    ParamError, ParamField, ParamTable, TVC_GAIN_LEN, TensioningMode,
+    GuidanceMode, IIP_TABLE_BC_LEN, IIP_TABLE_FPA_LEN, IIP_TABLE_LEN, IgnitionMode,
+    IipCorrectionTable, IipPass, ParamError, ParamField, ParamTable, TVC_GAIN_LEN, TensioningMode,
 };
 pub use sensor::{EquipmentStatus, GnssFix, IrsSample, SensorFrame};
 pub use telemetry::{FlightMode, FswTelemetry};

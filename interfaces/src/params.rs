@@ -32,6 +32,18 @@ pub enum TensioningMode {
     Racs,
 }
 
+/// What commands the ignition (§4.3, §5.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, MaxSize)]
+pub enum IgnitionMode {
+    /// At `ignition_time_s` (the baseline's range condition, computed on the ground).
+    #[default]
+    Time,
+    /// When the IIP of the planned boost, applied as an impulse now, reaches
+    /// `ignition_iip_lat_rad` (§5.4: "a condition for AVUM ignition ... based on IIP"), within
+    /// `ignition_window_s` of `ignition_time_s`.
+    Iip,
+}
+
 /// Flight-path angles tabulated in the atmospheric range correction (§5.4).
 pub const IIP_TABLE_FPA_LEN: usize = 8;
 /// Ballistic coefficients tabulated in the atmospheric range correction (§5.4).
@@ -111,6 +123,15 @@ pub struct ParamTable {
     pub racs_tension_duration_s: f64,
     /// Time allowed from ignition command to the engine reporting thrust, s.
     pub ignition_timeout_s: f64,
+    /// What commands the ignition.
+    pub ignition_mode: IgnitionMode,
+    /// IIP ignition: geodetic latitude the IIP of the planned boost (`cutoff_delta_v_mps` as an
+    /// impulse along the boost thrust axis) reaches at the nominal ignition, rad (computed on
+    /// the ground: `plant ignition-target`).
+    pub ignition_iip_lat_rad: f64,
+    /// IIP ignition: the condition is armed from `ignition_time_s - ignition_window_s`; at
+    /// `ignition_time_s + ignition_window_s` the engine is lit without it, s.
+    pub ignition_window_s: f64,
     /// Baseline cut-off: sensed delta-v since ignition, m/s (§4.3).
     pub cutoff_delta_v_mps: f64,
     /// Longest boost before a forced cut-off, s.
@@ -221,7 +242,7 @@ all_finite_fields!(ParamTable {
 
 impl Frame for ParamTable {
     const KIND: FrameKind = FrameKind::ParamUpload;
-    const VERSION: u8 = 3;
+    const VERSION: u8 = 4;
 }
 
 /// A field of the parameter table, named in a refusal.
@@ -237,6 +258,10 @@ pub enum ParamField {
     RacsTensionDuration,
     /// [`ParamTable::ignition_timeout_s`]
     IgnitionTimeout,
+    /// [`ParamTable::ignition_iip_lat_rad`]
+    IgnitionIipLat,
+    /// [`ParamTable::ignition_window_s`]
+    IgnitionWindow,
     /// [`ParamTable::cutoff_delta_v_mps`]
     CutoffDeltaV,
     /// [`ParamTable::boost_max_duration_s`]
@@ -329,6 +354,8 @@ impl ParamField {
             Self::IgnitionTime => "ignition_time_s",
             Self::RacsTensionDuration => "racs_tension_duration_s",
             Self::IgnitionTimeout => "ignition_timeout_s",
+            Self::IgnitionIipLat => "ignition_iip_lat_rad",
+            Self::IgnitionWindow => "ignition_window_s",
             Self::CutoffDeltaV => "cutoff_delta_v_mps",
             Self::BoostMaxDuration => "boost_max_duration_s",
             Self::TetherCutDelay => "tether_cut_delay_s",
@@ -436,6 +463,9 @@ impl ParamTable {
             ignition_time_s: 0.0,
             racs_tension_duration_s: 0.0,
             ignition_timeout_s: 0.0,
+            ignition_mode: IgnitionMode::Time,
+            ignition_iip_lat_rad: 0.0,
+            ignition_window_s: 0.0,
             cutoff_delta_v_mps: 0.0,
             boost_max_duration_s: 0.0,
             tether_cut_delay_s: 0.0,
@@ -493,6 +523,24 @@ impl ParamTable {
             600.0,
         )?;
         in_range(P::IgnitionTimeout, self.ignition_timeout_s, 0.1, 60.0)?;
+        let half_pi = core::f64::consts::FRAC_PI_2;
+        in_range(
+            P::IgnitionIipLat,
+            self.ignition_iip_lat_rad,
+            -half_pi,
+            half_pi,
+        )?;
+        // An IIP ignition needs a window of at least one guidance cycle to see the crossing.
+        let min_window_s = match self.ignition_mode {
+            IgnitionMode::Time => 0.0,
+            IgnitionMode::Iip => self.minor_cycle_s * f64::from(self.guidance_divider),
+        };
+        in_range(
+            P::IgnitionWindow,
+            self.ignition_window_s,
+            min_window_s,
+            3600.0,
+        )?;
         in_range(P::CutoffDeltaV, self.cutoff_delta_v_mps, 1.0, 2000.0)?;
         in_range(
             P::BoostMaxDuration,
@@ -527,7 +575,6 @@ impl ParamTable {
             0.001,
             self.minor_cycle_s,
         )?;
-        let half_pi = core::f64::consts::FRAC_PI_2;
         in_range(P::IipLatMin, self.iip_lat_min_rad, -half_pi, half_pi)?;
         in_range(
             P::IipLatMax,

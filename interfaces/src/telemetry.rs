@@ -78,6 +78,8 @@ pub mod event {
     pub const PROBE_LOST: u32 = 1 << 14;
     /// The AVUM GNSS was lost: navigation on the IRS only.
     pub const GNSS_LOST: u32 = 1 << 15;
+    /// The ignition was triggered by the IIP of the planned boost reaching its latitude (§5.4).
+    pub const IGNITION_IIP: u32 = 1 << 16;
 }
 
 /// Health flag bits (`FswTelemetry::health`), set while the condition lasts.

@@ -7,6 +7,7 @@ pub mod design;
 pub mod dynamics;
 pub mod earth;
 pub mod fonts;
+pub mod ignition;
 pub mod initial;
 pub mod plot;
 pub mod reentry;

@@ -75,6 +75,15 @@ enum Command {
         /// Output directory of a `plant run`.
         run_dir: PathBuf,
     },
+    /// Design the IIP ignition (§5.4): the IIP latitude of the planned boost, as an impulse at
+    /// the nominal ignition, computed with the bench's re-entry propagation.
+    IgnitionTarget {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Write it into the scenario's `fsw.ignition_iip_lat_deg`.
+        #[arg(long)]
+        write: bool,
+    },
     /// Compute the IIP atmospheric range correction table (§5.4) with the bench's re-entry
     /// propagation and write it where the scenario's `reentry.iip_table_file` points.
     IipTable {
@@ -261,6 +270,13 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
+        Command::IgnitionTarget { scenario, write } => match ignition_target(&scenario, write) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("plant ignition-target: {e}");
+                ExitCode::from(2)
+            }
+        },
         Command::IipTable { scenario, out } => match iip_table(&scenario, out) {
             Ok(path) => {
                 println!("plant: wrote {}", path.display());
@@ -272,6 +288,30 @@ fn main() -> ExitCode {
             }
         },
     }
+}
+
+fn ignition_target(scenario: &std::path::Path, write: bool) -> Result<(), String> {
+    let s = plant::scenario::Scenario::load(scenario).map_err(|e| e.to_string())?;
+    let t =
+        plant::ignition::ignition_target(&s).map_err(|e| format!("{}: {e}", scenario.display()))?;
+    println!(
+        "ignition_iip_lat_deg = {:.6}   # flight IIP of {} m/s as an impulse at t = {} s: {:.3} deg, {:.3} deg (re-entry propagation: {:.3} deg, {:.3} deg)",
+        t.iip_lat_deg,
+        s.fsw.cutoff_delta_v_mps,
+        s.fsw.ignition_time_s,
+        t.iip_lat_deg,
+        t.iip_lon_deg,
+        t.propagated_lat_deg,
+        t.propagated_lon_deg
+    );
+    if write {
+        plant::ignition::write_target_into_scenario(scenario, t.iip_lat_deg)?;
+        println!(
+            "plant: wrote fsw.ignition_iip_lat_deg into {}",
+            scenario.display()
+        );
+    }
+    Ok(())
 }
 
 fn iip_table(scenario: &std::path::Path, out: Option<PathBuf>) -> Result<PathBuf, String> {

@@ -5,7 +5,8 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use interfaces::{
-    GuidanceMode, IipCorrectionTable, IipPass, ParamTable, TVC_GAIN_LEN, TensioningMode,
+    GuidanceMode, IgnitionMode, IipCorrectionTable, IipPass, ParamTable, TVC_GAIN_LEN,
+    TensioningMode,
 };
 use serde::Deserialize;
 
@@ -332,6 +333,17 @@ pub struct FswSection {
     pub racs_tension_duration_s: f64,
     /// Ignition confirmation timeout, s.
     pub ignition_timeout_s: f64,
+    /// `"time"` (at `ignition_time_s`) or `"iip"` (§5.4: on the IIP of the planned boost).
+    #[serde(default)]
+    pub ignition: IgnitionName,
+    /// IIP ignition: latitude the IIP of the planned boost reaches at the nominal ignition,
+    /// deg (written by `plant ignition-target`).
+    #[serde(default)]
+    pub ignition_iip_lat_deg: Option<f64>,
+    /// IIP ignition: the condition is armed this long before `ignition_time_s`, and the
+    /// engine lit without it this long after, s.
+    #[serde(default)]
+    pub ignition_window_s: f64,
     /// Baseline cut-off delta-v, m/s.
     pub cutoff_delta_v_mps: f64,
     /// Forced cut-off after this boost duration, s.
@@ -379,6 +391,17 @@ pub enum GuidanceName {
     Baseline,
     /// The paper's.
     Paper,
+}
+
+/// `ignition = ...`
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum IgnitionName {
+    /// At `ignition_time_s`.
+    #[default]
+    Time,
+    /// On the IIP of the planned boost.
+    Iip,
 }
 
 /// `tensioning = ...`
@@ -774,6 +797,36 @@ impl Scenario {
             c.range(&format!("analysis.lqr_q_diag[{i}]"), *g, 0.0, 1e12, "")?;
         }
         c.range("analysis.lqr_r", self.analysis.lqr_r, 1e-12, 1e12, "")?;
+        if let Some(lat) = f.ignition_iip_lat_deg {
+            c.range("fsw.ignition_iip_lat_deg", lat, -90.0, 90.0, "deg")?;
+        }
+        if f.ignition == IgnitionName::Iip {
+            if f.ignition_iip_lat_deg.is_none() {
+                return Err(ScenarioError {
+                    path: path.to_path_buf(),
+                    message: "fsw.ignition = \"iip\" needs fsw.ignition_iip_lat_deg, the IIP \
+                              latitude of the planned boost at the nominal ignition (printed by \
+                              `plant ignition-target`)"
+                        .into(),
+                });
+            }
+            let guidance_cycle_s = f.minor_cycle_s * f64::from(f.guidance_divider);
+            c.range(
+                "fsw.ignition_window_s",
+                f.ignition_window_s,
+                guidance_cycle_s,
+                3600.0,
+                "s (at least one guidance cycle)",
+            )?;
+        } else {
+            c.range(
+                "fsw.ignition_window_s",
+                f.ignition_window_s,
+                0.0,
+                3600.0,
+                "s",
+            )?;
+        }
         let re = &self.reentry;
         c.range("reentry.step_s", re.step_s, 0.01, 10.0, "s")?;
         if self.fsw.guidance == GuidanceName::Paper && self.iip_table.is_none() {
@@ -817,6 +870,12 @@ impl Scenario {
             ignition_time_s: f.ignition_time_s,
             racs_tension_duration_s: f.racs_tension_duration_s,
             ignition_timeout_s: f.ignition_timeout_s,
+            ignition_mode: match f.ignition {
+                IgnitionName::Time => IgnitionMode::Time,
+                IgnitionName::Iip => IgnitionMode::Iip,
+            },
+            ignition_iip_lat_rad: f.ignition_iip_lat_deg.unwrap_or(0.0).to_radians(),
+            ignition_window_s: f.ignition_window_s,
             cutoff_delta_v_mps: f.cutoff_delta_v_mps,
             boost_max_duration_s: f.boost_max_duration_s,
             tether_cut_delay_s: f.tether_cut_delay_s,
@@ -1023,6 +1082,35 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.message.contains("avum.inertia_pitch_dry_kg_m2"), "{e}");
+    }
+
+    #[test]
+    fn iip_ignition_needs_its_trigger_and_a_window() {
+        let iip = NOMINAL.replacen("ignition = \"time\"", "ignition = \"iip\"", 1);
+        let s = Scenario::parse(&iip, Path::new("x.toml")).expect("nominal with iip ignition");
+        assert_eq!(s.param_table().ignition_mode, IgnitionMode::Iip);
+        assert_eq!(s.param_table().check(), Ok(()));
+        let no_lat: String = iip
+            .lines()
+            .filter(|l| !l.starts_with("ignition_iip_lat_deg"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let e = Scenario::parse(&no_lat, Path::new("x.toml")).unwrap_err();
+        assert!(e.message.contains("needs fsw.ignition_iip_lat_deg"), "{e}");
+        let short = iip.replacen("ignition_window_s = 60.0", "ignition_window_s = 1.0", 1);
+        let e = Scenario::parse(&short, Path::new("x.toml")).unwrap_err();
+        assert!(
+            e.message
+                .starts_with("fsw.ignition_window_s = 1: out of range, allowed [1.28, 3600]"),
+            "{e}"
+        );
+        let e = parse_with("ignition_iip_lat_deg = -16", "ignition_iip_lat_deg = -96").unwrap_err();
+        assert!(
+            e.message.starts_with("fsw.ignition_iip_lat_deg = -96"),
+            "{e}"
+        );
+        // Timed, the window may be 0.
+        parse_with("ignition_window_s = 60.0", "ignition_window_s = 0.0").expect("timed");
     }
 
     #[test]
