@@ -71,36 +71,12 @@ pub fn gain_mismatch(scenario: &Scenario) -> Option<String> {
 /// Rewrites the `tvc_gain_paper = [...]` line of the scenario file at `path` with `gain`,
 /// keeping every other line (and its comments) as it was.
 pub fn write_gain_into_scenario(path: &Path, gain: &[f64; TVC_GAIN_LEN]) -> Result<(), String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     let values: Vec<String> = gain.iter().map(|g| format!("{g:e}")).collect();
     let new_line = format!(
         "tvc_gain_paper = [{}]   # LQR design of [analysis] by `plant analyze --write-gains` (alpha gains zeroed: not measured)",
         values.join(", ")
     );
-    let mut found = 0;
-    let lines: Vec<String> = text
-        .lines()
-        .map(|l| {
-            if l.trim_start().starts_with("tvc_gain_paper") {
-                found += 1;
-                new_line.clone()
-            } else {
-                l.to_string()
-            }
-        })
-        .collect();
-    if found != 1 {
-        return Err(format!(
-            "{}: expected one `tvc_gain_paper` line in [fsw], found {found}",
-            path.display()
-        ));
-    }
-    let mut out = lines.join("\n");
-    out.push('\n');
-    // Written only if the result still parses and validates.
-    Scenario::parse(&out, path).map_err(|e| e.to_string())?;
-    std::fs::write(path, out).map_err(|e| format!("{}: cannot write: {e}", path.display()))
+    crate::scenario::rewrite_line(path, "tvc_gain_paper", &new_line)
 }
 
 #[cfg(test)]
@@ -109,13 +85,7 @@ mod tests {
     use crate::analysis::linear_model::state_space;
     use crate::analysis::poles::closed_loop_poles;
 
-    fn nominal() -> Scenario {
-        let path = Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../config/nominal.toml"
-        ));
-        Scenario::load(path).expect("nominal scenario loads")
-    }
+    use crate::scenario::load_nominal as nominal;
 
     #[test]
     fn nominal_scenario_flies_the_gain_its_analysis_designs() {

@@ -135,48 +135,19 @@ pub fn ignition_target(s: &Scenario) -> Result<IgnitionTarget, TargetError> {
 }
 
 /// Rewrites the `ignition_iip_lat_deg = ...` line of the scenario file at `path`, keeping
-/// every other line as it was; written only if the result still parses and validates.
+/// every other line as it was.
 pub fn write_target_into_scenario(path: &Path, lat_deg: f64) -> Result<(), String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     let new_line = format!(
         "ignition_iip_lat_deg = {lat_deg:.6}   # IIP of the planned boost at the nominal ignition: `plant ignition-target --write`"
     );
-    let mut found = 0;
-    let lines: Vec<String> = text
-        .lines()
-        .map(|l| {
-            if l.trim_start().starts_with("ignition_iip_lat_deg") {
-                found += 1;
-                new_line.clone()
-            } else {
-                l.to_string()
-            }
-        })
-        .collect();
-    if found != 1 {
-        return Err(format!(
-            "{}: expected one `ignition_iip_lat_deg` line in [fsw], found {found}",
-            path.display()
-        ));
-    }
-    let mut out = lines.join("\n");
-    out.push('\n');
-    Scenario::parse(&out, path).map_err(|e| e.to_string())?;
-    std::fs::write(path, out).map_err(|e| format!("{}: cannot write: {e}", path.display()))
+    crate::scenario::rewrite_line(path, "ignition_iip_lat_deg", &new_line)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn nominal() -> Scenario {
-        let path = Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../config/nominal.toml"
-        ));
-        Scenario::load(path).expect("nominal scenario loads")
-    }
+    use crate::scenario::load_nominal as nominal;
 
     #[test]
     fn nominal_scenario_carries_its_designed_trigger() {

@@ -441,6 +441,44 @@ impl fmt::Display for ScenarioError {
 
 impl std::error::Error for ScenarioError {}
 
+/// Replaces the one line of the scenario file at `path` that sets `key` with `new_line`,
+/// keeping every other line (and its comments) as it was; written only if the result still
+/// parses and validates.
+pub fn rewrite_line(path: &Path, key: &str, new_line: &str) -> Result<(), String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let sets_key = |l: &str| {
+        l.trim_start()
+            .strip_prefix(key)
+            .is_some_and(|rest| rest.trim_start().starts_with('='))
+    };
+    let found = text.lines().filter(|l| sets_key(l)).count();
+    if found != 1 {
+        return Err(format!(
+            "{}: expected one `{key}` line, found {found}",
+            path.display()
+        ));
+    }
+    let mut out = text
+        .lines()
+        .map(|l| if sets_key(l) { new_line } else { l })
+        .collect::<Vec<_>>()
+        .join("\n");
+    out.push('\n');
+    Scenario::parse(&out, path).map_err(|e| e.to_string())?;
+    std::fs::write(path, out).map_err(|e| format!("{}: cannot write: {e}", path.display()))
+}
+
+/// The repository's `config/nominal.toml`, loaded and validated (unit tests).
+#[cfg(test)]
+pub(crate) fn load_nominal() -> Scenario {
+    let path = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../config/nominal.toml"
+    ));
+    Scenario::load(path).expect("nominal scenario loads")
+}
+
 /// Accumulates the range check of each key.
 struct Checker<'a> {
     path: &'a Path,
@@ -1111,6 +1149,41 @@ mod tests {
         );
         // Timed, the window may be 0.
         parse_with("ignition_window_s = 60.0", "ignition_window_s = 0.0").expect("timed");
+    }
+
+    #[test]
+    fn a_key_line_is_rewritten_only_if_it_is_unique_and_the_result_valid() {
+        let dir = std::env::temp_dir().join(format!("rewrite-line-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("s.toml");
+        // The table file is not needed: parse() does not read it.
+        std::fs::write(&path, NOMINAL).unwrap();
+        rewrite_line(
+            &path,
+            "ignition_iip_lat_deg",
+            "ignition_iip_lat_deg = -20.5",
+        )
+        .unwrap();
+        let s = Scenario::parse(&std::fs::read_to_string(&path).unwrap(), &path).unwrap();
+        assert_eq!(s.fsw.ignition_iip_lat_deg, Some(-20.5));
+        let before = std::fs::read_to_string(&path).unwrap();
+        let e = rewrite_line(
+            &path,
+            "ignition_iip_lat_deg",
+            "ignition_iip_lat_deg = -95.0",
+        );
+        assert!(e.unwrap_err().contains("fsw.ignition_iip_lat_deg = -95"));
+        let e = rewrite_line(&path, "no_such_key", "no_such_key = 1");
+        assert!(
+            e.unwrap_err()
+                .contains("expected one `no_such_key` line, found 0")
+        );
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            before,
+            "nothing written"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
