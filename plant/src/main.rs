@@ -197,11 +197,12 @@ fn main() -> ExitCode {
                         result.out_dir.display()
                     );
                     println!(
-                        "  sim {:.1} s in {:.2} s wall ({:.0}x), {} cycles, cut-off at {}, tether cut at {}",
+                        "  sim {:.1} s in {:.2} s wall ({:.0}x), {} cycles, ignition at {}, cut-off at {}, tether cut at {}",
                         s.sim_time_s,
                         s.wall_time_s,
                         s.sim_to_wall_ratio,
                         s.cycles,
+                        opt_s(s.ignition_time_s),
                         opt_s(s.cutoff_time_s),
                         opt_s(s.tether_cut_time_s)
                     );
