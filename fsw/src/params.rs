@@ -80,4 +80,30 @@ mod tests {
         p.minor_cycle_s = f64::NAN;
         assert_eq!(validate(&p).unwrap_err().field, ParamField::MinorCycle);
     }
+
+    #[test]
+    fn accel_bias_fields_are_ranged_and_zero_is_the_six_state_filter() {
+        let mut p = nominal_params();
+        p.nav_accel_bias_sigma_mps2 = -1.0e-4;
+        assert_eq!(
+            validate(&p).unwrap_err().field,
+            ParamField::NavAccelBiasSigma
+        );
+        let mut p = nominal_params();
+        p.nav_accel_bias_walk_mps2_per_sqrt_s = f64::NAN;
+        assert_eq!(
+            validate(&p).unwrap_err().field,
+            ParamField::NavAccelBiasWalk
+        );
+        let mut p = nominal_params();
+        p.nav_accel_bias_walk_mps2_per_sqrt_s = 2.0e-3;
+        assert_eq!(
+            validate(&p).unwrap_err().field,
+            ParamField::NavAccelBiasWalk
+        );
+        let mut p = nominal_params();
+        p.nav_accel_bias_sigma_mps2 = 0.0;
+        p.nav_accel_bias_walk_mps2_per_sqrt_s = 0.0;
+        assert_eq!(validate(&p), Ok(()));
+    }
 }

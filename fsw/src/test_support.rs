@@ -55,6 +55,8 @@ pub fn nominal_params() -> ParamTable {
         nav_gnss_vel_sigma_mps: 0.05,
         nav_dv_sigma_mps: 1.0e-4,
         nav_gate_chi2: 30.0,
+        nav_accel_bias_sigma_mps2: 5.0e-4,
+        nav_accel_bias_walk_mps2_per_sqrt_s: 2.0e-6,
     }
 }
 

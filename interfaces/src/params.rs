@@ -175,11 +175,22 @@ pub struct ParamTable {
     pub nav_gnss_pos_sigma_m: f64,
     /// Navigation: 1-sigma GNSS velocity noise per axis, m/s.
     pub nav_gnss_vel_sigma_mps: f64,
-    /// Navigation: 1-sigma error of one minor cycle's sensed velocity increment per axis, m/s
-    /// (IRS noise and unmodelled acceleration: the process noise of the Kalman filter).
+    /// Navigation: 1-sigma white error of one minor cycle's sensed velocity increment per axis,
+    /// m/s: the IRS velocity random walk and quantization (and any unmodelled acceleration),
+    /// the increment process noise of the Kalman filter. The accelerometer bias is a state of
+    /// its own ([`ParamTable::nav_accel_bias_sigma_mps2`]), not part of this.
     pub nav_dv_sigma_mps: f64,
     /// Navigation: chi-square gate on the 6-degree-of-freedom GNSS innovation.
     pub nav_gate_chi2: f64,
+    /// Navigation: prior of the accelerometer bias the Kalman filter estimates, 1 sigma per
+    /// body axis, m/s^2 (the IRS's specified bias, e.g. 5e-4 for 50 micro-g); 0 with a zero
+    /// [`ParamTable::nav_accel_bias_walk_mps2_per_sqrt_s`] leaves the bias out (6 states).
+    pub nav_accel_bias_sigma_mps2: f64,
+    /// Navigation: random walk of the estimated accelerometer bias, 1 sigma per body axis,
+    /// m/s^2 per square root of a second: the bias instability, and the slow apparent bias
+    /// the estimate also carries (scale factor times the thrust acceleration, gyro-drift
+    /// misalignment times the thrust acceleration).
+    pub nav_accel_bias_walk_mps2_per_sqrt_s: f64,
 }
 
 all_finite_fields!(ParamTable {
@@ -217,6 +228,8 @@ all_finite_fields!(ParamTable {
     nav_gnss_vel_sigma_mps,
     nav_dv_sigma_mps,
     nav_gate_chi2,
+    nav_accel_bias_sigma_mps2,
+    nav_accel_bias_walk_mps2_per_sqrt_s,
 });
 
 impl Frame for ParamTable {
@@ -307,6 +320,10 @@ pub enum ParamField {
     NavDvSigma,
     /// [`ParamTable::nav_gate_chi2`]
     NavGateChi2,
+    /// [`ParamTable::nav_accel_bias_sigma_mps2`]
+    NavAccelBiasSigma,
+    /// [`ParamTable::nav_accel_bias_walk_mps2_per_sqrt_s`]
+    NavAccelBiasWalk,
 }
 
 /// Why a parameter table was refused: the field and its allowed range, in the field's unit.
@@ -364,6 +381,8 @@ impl ParamField {
             Self::NavGnssVelSigma => "nav_gnss_vel_sigma_mps",
             Self::NavDvSigma => "nav_dv_sigma_mps",
             Self::NavGateChi2 => "nav_gate_chi2",
+            Self::NavAccelBiasSigma => "nav_accel_bias_sigma_mps2",
+            Self::NavAccelBiasWalk => "nav_accel_bias_walk_mps2_per_sqrt_s",
         }
     }
 }
@@ -468,6 +487,8 @@ impl ParamTable {
             nav_gnss_vel_sigma_mps: 0.0,
             nav_dv_sigma_mps: 0.0,
             nav_gate_chi2: 0.0,
+            nav_accel_bias_sigma_mps2: 0.0,
+            nav_accel_bias_walk_mps2_per_sqrt_s: 0.0,
         }
     }
 
@@ -596,6 +617,20 @@ impl ParamTable {
         in_range(P::NavDvSigma, self.nav_dv_sigma_mps, 1.0e-7, 1.0)?;
         // Above the 6-dof chi-square median (5.35), at most a far tail.
         in_range(P::NavGateChi2, self.nav_gate_chi2, 6.0, 1000.0)?;
+        // Up to 10 milli-g (a poor MEMS unit); 0: no bias state.
+        in_range(
+            P::NavAccelBiasSigma,
+            self.nav_accel_bias_sigma_mps2,
+            0.0,
+            0.1,
+        )?;
+        // Up to 0.1 milli-g per sqrt(s): the largest prior in 10^4 s; 0: a constant bias.
+        in_range(
+            P::NavAccelBiasWalk,
+            self.nav_accel_bias_walk_mps2_per_sqrt_s,
+            0.0,
+            1.0e-3,
+        )?;
         Ok(())
     }
 }

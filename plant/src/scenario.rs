@@ -123,6 +123,15 @@ fn default_gate_chi2() -> f64 {
     // 6 dof: P(chi2 > 30) = 4e-5.
     30.0
 }
+fn default_accel_bias_sigma_mps2() -> f64 {
+    // A navigation-grade accelerometer: 50 micro-g.
+    5.0e-4
+}
+fn default_accel_bias_walk_mps2_per_sqrt_s() -> f64 {
+    // 6e-5 m/s^2 over a 1000 s boost: the apparent bias a 0.05 deg/h gyro drift gives at
+    // 0.25 m/s^2 of thrust (misalignment 2.4e-4 rad after 1000 s).
+    2.0e-6
+}
 
 /// `[run]`
 #[derive(Debug, Clone, Deserialize)]
@@ -369,6 +378,12 @@ pub struct FswSection {
     /// Navigation filter: chi-square innovation gate (6 dof).
     #[serde(default = "default_gate_chi2")]
     pub nav_gate_chi2: f64,
+    /// Navigation filter: prior of the accelerometer bias, 1 sigma per body axis, m/s^2.
+    #[serde(default = "default_accel_bias_sigma_mps2")]
+    pub nav_accel_bias_sigma_mps2: f64,
+    /// Navigation filter: random walk of the accelerometer bias, m/s^2 per sqrt(s).
+    #[serde(default = "default_accel_bias_walk_mps2_per_sqrt_s")]
+    pub nav_accel_bias_walk_mps2_per_sqrt_s: f64,
 }
 
 /// `guidance = ...`
@@ -850,6 +865,8 @@ impl Scenario {
             nav_gnss_vel_sigma_mps: f.nav_gnss_vel_sigma_mps,
             nav_dv_sigma_mps: f.nav_dv_sigma_mps,
             nav_gate_chi2: f.nav_gate_chi2,
+            nav_accel_bias_sigma_mps2: f.nav_accel_bias_sigma_mps2,
+            nav_accel_bias_walk_mps2_per_sqrt_s: f.nav_accel_bias_walk_mps2_per_sqrt_s,
         }
     }
 
@@ -1023,6 +1040,32 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.message.contains("avum.inertia_pitch_dry_kg_m2"), "{e}");
+    }
+
+    #[test]
+    fn accel_bias_keys_reach_the_table_and_are_range_checked_by_name() {
+        let s = Scenario::parse(NOMINAL, Path::new("nominal.toml")).unwrap();
+        let p = s.param_table();
+        assert_eq!(p.nav_accel_bias_sigma_mps2, 5.0e-4);
+        assert_eq!(p.nav_accel_bias_walk_mps2_per_sqrt_s, 2.0e-6);
+        for (from, to, key) in [
+            (
+                "nav_accel_bias_sigma_mps2 = 5.0e-4",
+                "nav_accel_bias_sigma_mps2 = -1.0e-4",
+                "nav_accel_bias_sigma_mps2",
+            ),
+            (
+                "nav_accel_bias_walk_mps2_per_sqrt_s = 2.0e-6",
+                "nav_accel_bias_walk_mps2_per_sqrt_s = 0.1",
+                "nav_accel_bias_walk_mps2_per_sqrt_s",
+            ),
+        ] {
+            let e = parse_with(from, to).unwrap_err();
+            assert!(e.message.contains(&format!("{key} must be within")), "{e}");
+        }
+        // Left out, they take the navigation-grade default.
+        let s = parse_with("nav_accel_bias_sigma_mps2 = 5.0e-4\n", "").unwrap();
+        assert_eq!(s.param_table().nav_accel_bias_sigma_mps2, 5.0e-4);
     }
 
     #[test]
