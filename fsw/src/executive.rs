@@ -85,6 +85,8 @@ impl FlightProgram {
             pos_sigma_m: p.nav_gnss_pos_sigma_m,
             vel_sigma_mps: p.nav_gnss_vel_sigma_mps,
             dv_sigma_mps: p.nav_dv_sigma_mps,
+            accel_bias_sigma_mps2: p.nav_accel_bias_sigma_mps2,
+            accel_bias_walk_mps2_per_sqrt_s: p.nav_accel_bias_walk_mps2_per_sqrt_s,
             gate_chi2: p.nav_gate_chi2,
         }
     }

@@ -1,6 +1,8 @@
 //! Sensed velocity increments of the last minor cycles, in ECI, so a GNSS fix measured in
 //! the past (its latency, DESIGN §8) can be carried to the present with the thrust that acted
-//! since (§4.2: IRS increments plus a gravity model).
+//! since (§4.2: IRS increments plus a gravity model). The increments are the navigation's:
+//! less the accelerometer bias estimated when they were sensed (a later update of the
+//! estimate changes a 100 ms latency's share by under 1e-5 m/s, not worth re-rotating).
 
 use crate::gravity;
 use crate::math::{Vec3, v3};
@@ -16,7 +18,8 @@ pub struct Increment {
     pub t_start_s: f64,
     /// End of the interval, s.
     pub t_end_s: f64,
-    /// Sensed (non-gravitational) velocity increment over the interval, ECI, m/s.
+    /// Sensed (non-gravitational) velocity increment over the interval, less the estimated
+    /// accelerometer bias, ECI, m/s.
     pub dv_eci_mps: [f64; 3],
 }
 

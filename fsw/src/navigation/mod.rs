@@ -1,7 +1,20 @@
 //! Navigation (§4.2, §5.1, DESIGN §6): the AVUM state by integration of the IRS sensed
-//! velocity increments (body increments rotated to ECI by the IRS attitude) with the gravity
-//! model, hybridized with the AVUM GNSS fixes by the Kalman filter of [`kalman`]; the debris
-//! track from the probe fixes; the sensed delta-v; health flags.
+//! velocity increments (body increments less the accelerometer bias the Kalman filter of
+//! [`kalman`] estimates, rotated to ECI by the IRS attitude) with the gravity model,
+//! hybridized with the AVUM GNSS fixes by that filter; the debris track from the probe fixes;
+//! the sensed delta-v; health flags.
+//!
+//! The bias-corrected ECI increment is the navigation's one: the mechanization, the history
+//! that brings a latent fix to the present, the debris track and the drift all use it (the
+//! drift of the baseline law no longer integrates the lateral bias: 0.5 b t^2 = 290 m over the
+//! boost at 5e-4 m/s^2). The axial sums (the delta-v of the baseline cut-off, the low-passed
+//! acceleration of the tail-off estimate) stay the instrument's own, by choice: the delta-v
+//! cut-off is the VEGA baseline's inertial criterion, the one the paper's scheme is compared
+//! with, and the fallback of that scheme when navigation is lost, so it is kept independent of
+//! the GNSS-driven filter. What it leaves is known: on the realistic nominal run (seed 1) the
+//! thrust-axis bias, 7.9e-4 m/s^2 with the scale factor, brings the sensed 270 m/s 0.79 m/s
+//! early, the cut-off 3.2 s before the ideal-sensor run and the impact 33 km up-track, 280 km
+//! inside the window; with the estimate subtracted it would be 0.16 s and 3 km.
 //!
 //! Degraded modes (DESIGN §6): without GNSS fixes the estimate flies on the IRS alone (its
 //! covariance growing, `gnss_ok` false); a fix failing the innovation gate is not used
@@ -99,7 +112,7 @@ pub struct Navigation {
     gnss_seen: bool,
     /// Sensed increments along the body x axis summed since start, m/s.
     axial_dv_total_mps: f64,
-    /// Sensed increment of the last cycle, ECI, m/s.
+    /// Sensed increment of the last cycle less the estimated bias, ECI, m/s.
     last_dv_eci_mps: [f64; 3],
     /// Sensed acceleration along the body x axis, low-passed ([`AXIAL_ACCEL_TAU_S`]), m/s^2.
     axial_accel_mps2: f64,
@@ -138,16 +151,19 @@ impl Navigation {
         } else {
             0.0
         };
-        let dv_eci = match input.irs {
+        // The navigation's increment: the sensed one less the estimated accelerometer bias,
+        // rotated to ECI (module kalman). The axial sums stay the instrument's own (module doc).
+        let (attitude, dv_eci) = match input.irs {
             Some((q, dv_body)) if finite3(&dv_body) => {
                 self.axial_dv_total_mps += dv_body.x;
                 if dt > 0.0 {
                     let w = (dt / AXIAL_ACCEL_TAU_S).min(1.0);
                     self.axial_accel_mps2 += (dv_body.x / dt - self.axial_accel_mps2) * w;
                 }
-                q * dv_body
+                let bias_dv = self.hybrid.accel_bias_body_mps2() * dt;
+                (Some(q), q * (dv_body - bias_dv))
             }
-            _ => Vec3::zeros(),
+            _ => (None, Vec3::zeros()),
         };
         self.last_dv_eci_mps = arr3(&dv_eci);
         let mut reset_now = false;
@@ -158,8 +174,12 @@ impl Navigation {
                 t_end_s: input.t_s,
                 dv_eci_mps: arr3(&dv_eci),
             });
-            self.hybrid
-                .predict(&v3(&self.avum.pos_eci_m), dt, &input.kalman);
+            self.hybrid.predict(
+                &v3(&self.avum.pos_eci_m),
+                attitude.as_ref(),
+                dt,
+                &input.kalman,
+            );
             if self.avum.valid {
                 match gravity::step(
                     &v3(&self.avum.pos_eci_m),
@@ -266,7 +286,7 @@ impl Navigation {
         self.axial_accel_mps2
     }
 
-    /// Sensed increment of the last cycle, ECI, m/s.
+    /// Sensed increment of the last cycle less the estimated accelerometer bias, ECI, m/s.
     pub fn last_dv_eci_mps(&self) -> Vec3 {
         v3(&self.last_dv_eci_mps)
     }
@@ -281,6 +301,8 @@ mod tests {
         pos_sigma_m: 5.0,
         vel_sigma_mps: 0.05,
         dv_sigma_mps: 1.0e-4,
+        accel_bias_sigma_mps2: 5.0e-4,
+        accel_bias_walk_mps2_per_sqrt_s: 2.0e-6,
         gate_chi2: 30.0,
     };
 
@@ -378,5 +400,49 @@ mod tests {
         assert!((dv.y + 0.1).abs() < 1e-3, "{dv:?}");
         assert!((nav.axial_dv_total_mps() - 0.1).abs() < 1e-15);
         assert!((nav.last_dv_eci_mps() - Vec3::new(0.0, -0.1, 0.0)).norm() < 1e-15);
+    }
+
+    /// A biased IRS in free fall, exact fixes 100 ms late: the filter learns the body-frame
+    /// bias, the navigation's increment (mechanization, history, debris, drift) has it
+    /// removed, the axial sum keeps the instrument's own.
+    #[test]
+    fn the_estimated_bias_is_removed_from_the_increment_but_not_the_axial_sum() {
+        let bias_body = Vec3::new(4.0e-4, -6.0e-4, 3.0e-4);
+        let q = crate::math::quat_from_axes(&-Vec3::y(), &Vec3::x(), &Vec3::z());
+        let mut nav = Navigation::new();
+        let cycles = 15_000;
+        for k in 0..=cycles {
+            let t = f64::from(k) * 0.02;
+            let fix = (k % 50 == 5).then(|| {
+                let (r, v) = orbit(t - 0.1);
+                GnssFix {
+                    t_fix_s: t - 0.1,
+                    pos_eci_m: arr3(&r),
+                    vel_eci_mps: arr3(&v),
+                }
+            });
+            let dt = if k == 0 { 0.0 } else { 0.02 };
+            nav.step(&NavInput {
+                t_s: t,
+                dt_s: dt,
+                irs: Some((q, bias_body * dt)),
+                gnss: fix.as_ref(),
+                probe: None,
+                kalman: TEST_KALMAN,
+            });
+        }
+        let est = nav.filter().accel_bias_body_mps2();
+        assert!(
+            (est - bias_body).norm() < 0.05 * bias_body.norm(),
+            "{est:?}"
+        );
+        // What is left of the increment is the estimation error, not the bias (1.5e-5 m/s).
+        let raw = (q * bias_body * 0.02).norm();
+        assert!(nav.last_dv_eci_mps().norm() < 0.05 * raw);
+        let (r, v) = orbit(f64::from(cycles) * 0.02);
+        assert!((v3(&nav.avum().pos_eci_m) - r).norm() < 1.0);
+        assert!((v3(&nav.avum().vel_eci_mps) - v).norm() < 1.0e-3);
+        let axial = f64::from(cycles) * bias_body.x * 0.02;
+        assert!((nav.axial_dv_total_mps() - axial).abs() < 1e-12);
     }
 }
