@@ -64,62 +64,89 @@ impl IipWindow {
         }
     }
 
-    /// The IIP lies on the window's pass.
-    pub fn on_pass(&self, iip: &Iip) -> bool {
+    /// A ground-track direction (southward: `descending`) is the window's pass.
+    pub fn on_pass(&self, descending: bool) -> bool {
         match self.pass {
-            IipPass::Descending => iip.descending,
-            IipPass::Ascending => !iip.descending,
+            IipPass::Descending => descending,
+            IipPass::Ascending => !descending,
             IipPass::Either => true,
         }
     }
 
     /// The IIP lies inside the window.
     pub fn contains(&self, iip: &Iip) -> bool {
-        self.on_pass(iip) && iip.lat_rad >= self.lat_min_rad && iip.lat_rad <= self.lat_max_rad
+        self.contains_sample(&IipSample::of(0.0, iip))
+    }
+
+    fn contains_sample(&self, s: &IipSample) -> bool {
+        self.on_pass(s.descending) && s.lat_rad >= self.lat_min_rad && s.lat_rad <= self.lat_max_rad
+    }
+}
+
+/// What the extrapolation of an IIP needs of one guidance cycle's sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct IipSample {
+    /// Sample time, s.
+    pub t_s: f64,
+    /// Geodetic latitude, rad.
+    pub lat_rad: f64,
+    /// Moving southward on its ground track.
+    pub descending: bool,
+}
+
+impl IipSample {
+    /// The sample of `iip` computed at `t_s`.
+    pub fn of(t_s: f64, iip: &Iip) -> Self {
+        Self {
+            t_s,
+            lat_rad: iip.lat_rad,
+            descending: iip.descending,
+        }
     }
 }
 
 /// One body's IIP at the last two guidance cycles.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct IipTrack {
-    /// Latest IIP and its sample time, s.
-    pub now: Option<(f64, Iip)>,
+    /// Latest sample.
+    pub now: Option<IipSample>,
     /// The one before.
-    pub prev: Option<(f64, Iip)>,
+    pub prev: Option<IipSample>,
 }
 
 impl IipTrack {
     /// Records a new sample (or its absence).
     pub fn push(&mut self, t_s: f64, iip: Option<Iip>) {
         self.prev = self.now;
-        self.now = iip.map(|i| (t_s, i));
+        self.now = iip.map(|i| IipSample::of(t_s, &i));
+    }
+
+    /// Latitude rate between the two samples, rad/s, if both are on the pass of `w`.
+    fn rate_rad_s(&self, w: &IipWindow) -> Option<f64> {
+        let (s0, s1) = (self.prev?, self.now?);
+        let ok = w.on_pass(s0.descending) && w.on_pass(s1.descending) && s1.t_s > s0.t_s;
+        ok.then(|| (s1.lat_rad - s0.lat_rad) / (s1.t_s - s0.t_s))
     }
 
     /// Predicted time at which this body's IIP is inside `w`: now if it is, the extrapolated
     /// crossing of the edge it approaches otherwise; `None` if it is not approaching.
     pub fn entry_time_s(&self, w: &IipWindow) -> Option<f64> {
-        let (t1, i1) = self.now?;
-        if w.contains(&i1) {
-            return Some(t1);
+        let s1 = self.now?;
+        if w.contains_sample(&s1) {
+            return Some(s1.t_s);
         }
-        let (t0, i0) = self.prev?;
-        if !(w.on_pass(&i0) && w.on_pass(&i1)) || t1 <= t0 {
-            return None;
-        }
-        let rate = (i1.lat_rad - i0.lat_rad) / (t1 - t0);
-        let edge = if rate > 0.0 && i1.lat_rad < w.lat_min_rad {
+        let rate = self.rate_rad_s(w)?;
+        let edge = if rate > 0.0 && s1.lat_rad < w.lat_min_rad {
             w.lat_min_rad
-        } else if rate < 0.0 && i1.lat_rad > w.lat_max_rad {
+        } else if rate < 0.0 && s1.lat_rad > w.lat_max_rad {
             w.lat_max_rad
         } else {
             return None;
         };
-        let t = t1 + (edge - i1.lat_rad) / rate;
+        let t = s1.t_s + (edge - s1.lat_rad) / rate;
         t.is_finite().then_some(t)
     }
-}
 
-impl IipTrack {
     /// Predicted time at which this IIP's latitude reaches `lat_rad` moving along the ground
     /// track of `pass` (southward on a descending pass): now if it is there or past it, the
     /// extrapolated crossing otherwise; `None` if it is off the pass or not approaching.
@@ -129,32 +156,29 @@ impl IipTrack {
             lat_max_rad: core::f64::consts::FRAC_PI_2,
             pass,
         };
-        let (t1, i1) = self.now?;
-        if !w.on_pass(&i1) {
+        let s1 = self.now?;
+        if !w.on_pass(s1.descending) {
             return None;
         }
-        let rate = self
-            .prev
-            .filter(|(t0, i0)| w.on_pass(i0) && t1 > *t0)
-            .map(|(t0, i0)| (i1.lat_rad - i0.lat_rad) / (t1 - t0));
+        let rate = self.rate_rad_s(&w);
         let southward = match pass {
             IipPass::Descending => true,
             IipPass::Ascending => false,
             IipPass::Either => rate? < 0.0,
         };
         let to_go_rad = if southward {
-            i1.lat_rad - lat_rad
+            s1.lat_rad - lat_rad
         } else {
-            lat_rad - i1.lat_rad
+            lat_rad - s1.lat_rad
         };
         if to_go_rad <= 0.0 {
-            return Some(t1);
+            return Some(s1.t_s);
         }
         let speed = if southward { -rate? } else { rate? };
         if speed.is_nan() || speed <= 0.0 {
             return None;
         }
-        let t = t1 + to_go_rad / speed;
+        let t = s1.t_s + to_go_rad / speed;
         t.is_finite().then_some(t)
     }
 }
@@ -207,8 +231,6 @@ pub struct GuidanceOutput {
     pub iip_debris: Option<Iip>,
     /// Predicted cut-off instant of the IIP guidance, s.
     pub cutoff_time_s: Option<f64>,
-    /// IIP of the planned boost applied now (IIP ignition armed).
-    pub iip_ignition: Option<Iip>,
     /// Predicted ignition instant of the IIP ignition, s.
     pub ignition_time_s: Option<f64>,
 }
@@ -243,7 +265,6 @@ impl Guidance {
                 iip_avum: None,
                 iip_debris: None,
                 cutoff_time_s: None,
-                iip_ignition: None,
                 ignition_time_s: None,
             },
             runs: 0,
@@ -296,7 +317,7 @@ impl Guidance {
             .ignition_track
             .latitude_time_s(p.ignition_iip_lat_rad, p.iip_pass)
             .filter(|t| *t <= t_s + horizon_s);
-        self.output.iip_ignition = iip_ignition;
+
         self.output.t_s = t_s;
         self.output.cycle = cycle;
         self.output.reference = self.law.map(|l| l.frame_at(t_s));
@@ -539,7 +560,10 @@ mod tests {
         let cfg = Guidance::config(&p, p.ballistic_coeff_avum_kg_m2);
         let expected = predict(&r, &(v + dv), 0.0, &cfg).ok();
         assert!(expected.is_some());
-        assert_eq!(g.output().iip_ignition, expected);
+        assert_eq!(
+            g.ignition_track.now,
+            expected.map(|i| IipSample::of(0.0, &i))
+        );
         // Not armed: nothing.
         let mut g = Guidance::new();
         g.step(
@@ -550,7 +574,7 @@ mod tests {
                 ..inputs
             },
         );
-        assert_eq!(g.output().iip_ignition, None);
+        assert_eq!(g.ignition_track.now, None);
         assert_eq!(g.output().ignition_time_s, None);
     }
 
