@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# CI for issue 6: installs what the firmware comparison needs, then runs compare.sh.
-# The whole nominal recording is compared (about 25 s of QEMU on these machines); set
-# FW_MAX_CYCLES=N (>= 5000) to compare only the first N minor cycles.
+# CI for issue 6: installs what the firmware comparison needs, then runs compare.sh twice:
+# on the nominal recording (baseline guidance, timed ignition, ideal sensors) and on a
+# recording of the realistic-sensor scenario flown with the paper's guidance and the IIP
+# ignition (the accelerometer-bias estimate, the IIP ignition and cut-off on the target).
+# Each whole recording is about 25 s of QEMU on these machines; set FW_MAX_CYCLES=N (>= 5000)
+# to compare only the first N minor cycles.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -23,4 +26,12 @@ if [[ ${#missing[@]} -gt 0 ]]; then
     apt-get install -y --no-install-recommends "${missing[@]}"
 fi
 
-exec "$here/compare.sh"
+"$here/compare.sh"
+
+root="$(cd "$here/.." && pwd)"
+work="$(mktemp -d -t fsw-firmware-ci-XXXXXX)"
+echo "ci: recording config/nominal-sensors.toml --guidance paper --ignition iip"
+"$root/target/release/plant" run "$root/config/nominal-sensors.toml" --guidance paper \
+    --ignition iip --out "$work/run" --record "$work/sensors-paper-iip.rec" >"$work/plant.log" 2>&1 ||
+    { cat "$work/plant.log" >&2; echo "ci: FAIL: plant run failed" >&2; exit 1; }
+RECORDING="$work/sensors-paper-iip.rec" WORK_DIR="$work/compare" "$here/compare.sh"

@@ -12,7 +12,8 @@
 //! an entry angle of -3 deg a radial error `dr` moves the entry point by `dr / tan(3 deg)`,
 //! 19 times as much, far outside the 10 km budget of the IIP (the unit test
 //! `j2_matters_for_the_entry_point` measures it). A quick osculating-perigee test keeps the
-//! cost at nothing while the orbit cannot reach the entry interface.
+//! cost at nothing while the orbit cannot reach the entry interface, and an arc that passes
+//! its perigee above it stops there (no entry on this pass).
 //!
 //! Error budget of the arc (tests below, against a 1 s RK4 reference): RK4 at
 //! [`ARC_STEP_S`] = 60 s puts the entry point 37-80 m from the reference on the test arcs
@@ -20,8 +21,9 @@
 //! budget; the entry instant is found on the cubic Hermite interpolant of the crossing step
 //! (position error about `r w^4 h^4 / 384`, about 10 m at 60 s) to a millimetre of altitude.
 //! The altitude is the closed form of [`crate::geodesy::altitude_m`] (1 cm at 120 km). On
-//! the Cortex-M4F's soft double an arc costs about a million instructions; the 30 s step and
-//! the iterative geodetic height it replaced cost twenty (firmware/README.md).
+//! the Cortex-M4F's soft double an arc costs up to 1.5 M instructions; with the 30 s step,
+//! the iterative geodetic height and a full revolution when missing, up to 21 M
+//! (firmware/README.md).
 //!
 //! The paper's IIP assumes "the thrust is stopped immediately" (§5.4). The engine does not
 //! stop at once: its tail-off still gives the AVUM an impulse after the cut-off command

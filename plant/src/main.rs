@@ -55,6 +55,9 @@ enum Command {
         /// Fly this guidance instead of the scenario's (`baseline` or `paper`).
         #[arg(long, value_parser = parse_guidance)]
         guidance: Option<plant::scenario::GuidanceName>,
+        /// Fly this ignition instead of the scenario's (`time` or `iip`).
+        #[arg(long, value_parser = parse_ignition)]
+        ignition: Option<plant::scenario::IgnitionName>,
     },
     /// Linear model, LQR design, poles and Nichols plots of a scenario (§6.2-§7.1).
     Analyze {
@@ -100,6 +103,14 @@ fn parse_guidance(s: &str) -> Result<plant::scenario::GuidanceName, String> {
         "baseline" => Ok(plant::scenario::GuidanceName::Baseline),
         "paper" => Ok(plant::scenario::GuidanceName::Paper),
         other => Err(format!("{other}: expected baseline or paper")),
+    }
+}
+
+fn parse_ignition(s: &str) -> Result<plant::scenario::IgnitionName, String> {
+    match s {
+        "time" => Ok(plant::scenario::IgnitionName::Time),
+        "iip" => Ok(plant::scenario::IgnitionName::Iip),
+        other => Err(format!("{other}: expected time or iip")),
     }
 }
 
@@ -171,9 +182,11 @@ fn main() -> ExitCode {
             pin,
             record,
             guidance,
+            ignition,
         } => {
             let opts = RunOptions {
                 guidance,
+                ignition,
                 scenario,
                 out_dir: out,
                 realtime,
@@ -190,9 +203,10 @@ fn main() -> ExitCode {
                 Ok(result) => {
                     let s = &result.summary;
                     println!(
-                        "plant: {} ({}, {}) in {}",
+                        "plant: {} ({}, {} ignition, {}) in {}",
                         s.outcome,
                         s.guidance,
+                        s.ignition,
                         s.pacing,
                         result.out_dir.display()
                     );

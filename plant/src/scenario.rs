@@ -541,9 +541,20 @@ impl Scenario {
         Ok(s)
     }
 
-    /// The same scenario flying guidance `g`, checked again (the paper's needs its table).
-    pub fn with_guidance(mut self, g: GuidanceName, path: &Path) -> Result<Self, ScenarioError> {
-        self.fsw.guidance = g;
+    /// The same scenario flying guidance `g` and ignition `i` where given, checked again (the
+    /// paper's guidance needs its table, the IIP ignition its trigger).
+    pub fn with_overrides(
+        mut self,
+        g: Option<GuidanceName>,
+        i: Option<IgnitionName>,
+        path: &Path,
+    ) -> Result<Self, ScenarioError> {
+        if let Some(g) = g {
+            self.fsw.guidance = g;
+        }
+        if let Some(i) = i {
+            self.fsw.ignition = i;
+        }
         self.validate(path)?;
         Ok(self)
     }

@@ -25,7 +25,7 @@ use crate::initial::initial_world;
 use crate::reentry::{
     Impact, PointMass, ReentryConfig, impact_report, propagate, surface_distance_m,
 };
-use crate::scenario::{GuidanceName, Scenario};
+use crate::scenario::{GuidanceName, IgnitionName, Scenario};
 use crate::sensors::{EquipmentEcho, Sensors};
 
 /// Options of `plant run`.
@@ -55,6 +55,8 @@ pub struct RunOptions {
     pub record: Option<PathBuf>,
     /// Fly this guidance instead of the scenario's `[fsw] guidance`.
     pub guidance: Option<GuidanceName>,
+    /// Fly this ignition instead of the scenario's `[fsw] ignition`.
+    pub ignition: Option<IgnitionName>,
 }
 
 /// Impact points of both bodies after the tether cut (DESIGN §5).
@@ -107,6 +109,8 @@ pub struct Summary {
     pub scenario: String,
     /// `baseline` or `paper`.
     pub guidance: String,
+    /// `time` or `iip`.
+    pub ignition: String,
     /// `lockstep` or `realtime`.
     pub pacing: String,
     /// Run id (iceoryx2 service prefix).
@@ -466,9 +470,9 @@ enum EndReason {
 #[allow(clippy::result_large_err)]
 pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
     let mut scenario = Scenario::load(&opts.scenario).map_err(|e| fail(2)(e.to_string()))?;
-    if let Some(g) = opts.guidance {
+    if opts.guidance.is_some() || opts.ignition.is_some() {
         scenario = scenario
-            .with_guidance(g, &opts.scenario)
+            .with_overrides(opts.guidance, opts.ignition, &opts.scenario)
             .map_err(|e| fail(2)(e.to_string()))?;
     }
     let table = scenario.param_table();
@@ -658,6 +662,7 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
         fault: fault.clone(),
         scenario: opts.scenario.display().to_string(),
         guidance: format!("{:?}", scenario.fsw.guidance).to_lowercase(),
+        ignition: format!("{:?}", scenario.fsw.ignition).to_lowercase(),
         pacing: if opts.realtime {
             "realtime"
         } else {
