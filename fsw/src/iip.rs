@@ -47,8 +47,8 @@ use crate::math::{Vec3, finite3, unit};
 pub const ARC_STEP_S: f64 = 60.0;
 /// Steps of the arc at most: 7200 s, more than one revolution at 800 km (100 min).
 pub const ARC_MAX_STEPS: u32 = 120;
-/// Iterations of the crossing search at most (Illinois false position: superlinear, about
-/// five iterations to the tolerance from a 60 s step).
+/// Iterations of the crossing search at most (Illinois false position: superlinear; four
+/// iterations reach the tolerance on the test arcs at a 60 s step).
 const CROSSING_ITERATIONS: u32 = 16;
 /// Altitude tolerance of the crossing, m (a millimetre: 2 cm along the arc at -3 deg).
 const CROSSING_TOLERANCE_M: f64 = 1.0e-3;
