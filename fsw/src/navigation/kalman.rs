@@ -378,6 +378,16 @@ mod tests {
         accel_bias_walk_mps2_per_sqrt_s: 2.0e-6,
         gate_chi2: 1.0e9,
     };
+
+    /// [`CFG`] with the scenario's default gate (6 dof: P(chi2 > 30) = 4e-5).
+    const GATED: KalmanConfig = KalmanConfig {
+        gate_chi2: 30.0,
+        ..CFG
+    };
+
+    /// A LEO position and velocity, ECI (m, m/s), for the gate and bias tests.
+    const LEO_STATE: (Vec3, Vec3) = (Vec3::new(7.0e6, 0.0, 0.0), Vec3::new(0.0, 7.5e3, 0.0));
+
     /// The 6-state behaviour of before: no bias state, the bias absorbed by an inflated
     /// increment noise (the former nominal-sensors value).
     const CFG_6: KalmanConfig = KalmanConfig {
@@ -703,12 +713,9 @@ mod tests {
 
     #[test]
     fn bias_walks_and_a_zero_prior_leaves_it_out() {
-        let cfg = KalmanConfig {
-            gate_chi2: 30.0,
-            ..CFG
-        };
+        let cfg = GATED;
         let mut kf = GnssKalman::new();
-        let (mut r, mut v) = (Vec3::new(7.0e6, 0.0, 0.0), Vec3::new(0.0, 7.5e3, 0.0));
+        let (mut r, mut v) = LEO_STATE;
         let (r0, v0) = (r, v);
         kf.correct(&mut r, &mut v, &r0, &v0, &cfg);
         let q = Quat::from_scaled_axis(Vec3::z() * core::f64::consts::FRAC_PI_2);
@@ -741,12 +748,9 @@ mod tests {
 
     #[test]
     fn gate_rejects_a_jump_and_restarts_after_five() {
-        let cfg = KalmanConfig {
-            gate_chi2: 30.0,
-            ..CFG
-        };
+        let cfg = GATED;
         let mut kf = GnssKalman::new();
-        let (mut r, mut v) = (Vec3::new(7.0e6, 0.0, 0.0), Vec3::new(0.0, 7.5e3, 0.0));
+        let (mut r, mut v) = LEO_STATE;
         let (r0, v0) = (r, v);
         assert_eq!(
             kf.correct(&mut r, &mut v, &r0, &v0, &cfg),
