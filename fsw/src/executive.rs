@@ -15,13 +15,13 @@ use crate::flight_manager::{FlightManager, FmInputs};
 use crate::guidance::{Guidance, GuidanceInputs, IipWindow};
 use crate::iip::tail_off_dv_mps;
 use crate::inputs::{CycleInput, DEFAULT_MINOR_CYCLE_S, InputMonitor, UNARMED_MAX_STALE_CYCLES};
-use crate::math::{Vec3, unit, v3};
+use crate::math::{Vec3, v3};
 use crate::navigation::drift::Drift;
 use crate::navigation::kalman::KalmanConfig;
 use crate::navigation::{NavHealth, NavInput, Navigation};
 use crate::params::{IN_FLIGHT_REFUSAL, validate};
 use crate::ports::Ports;
-use crate::reference::{BoostReference, Measurement, PlanarState};
+use crate::reference::{BoostReference, Measurement, PlanarState, initial_thrust_axis};
 use crate::schedule::Schedule;
 
 /// The flight program.
@@ -127,8 +127,8 @@ impl FlightProgram {
         }
     }
 
-    /// The planned boost as an impulse along its initial thrust axis (retrograde,
-    /// [`BoostReference::capture`]), ECI, m/s, while the IIP ignition waits in StandOff.
+    /// The planned boost as an impulse along its initial thrust axis
+    /// ([`initial_thrust_axis`]), ECI, m/s, while the IIP ignition waits in StandOff.
     fn ignition_impulse_eci_mps(&self, p: &ParamTable, nav: &NavHealth) -> Option<Vec3> {
         let waiting = matches!(
             self.fm.mode(),
@@ -137,7 +137,10 @@ impl FlightProgram {
         if !(p.ignition_mode == IgnitionMode::Iip && waiting && nav.nav_ok) {
             return None;
         }
-        unit(&-v3(&self.nav.avum().vel_eci_mps)).map(|e1| e1 * p.cutoff_delta_v_mps)
+        let a = self.nav.avum();
+        initial_thrust_axis(&v3(&a.pos_eci_m), &v3(&a.vel_eci_mps))
+            .ok()
+            .map(|e1| e1 * p.cutoff_delta_v_mps)
     }
 
     /// Checks the table ([`ParamTable::check`] and [`crate::params::validate`]) and, if it

@@ -176,6 +176,15 @@ pub struct PlanarState {
     pub roll_error_rad: f64,
 }
 
+/// The thrust axis `e1_0` a boost started from `(r, v)` (ECI) begins on: retrograde,
+/// `-unit(v)` made exactly orthogonal to the orbit normal (v may carry a radial component; it
+/// is in-plane), unit, ECI.
+pub fn initial_thrust_axis(r_eci_m: &Vec3, v_eci_mps: &Vec3) -> Result<Vec3, ReferenceError> {
+    let n = unit(&r_eci_m.cross(v_eci_mps)).ok_or(ReferenceError::Degenerate)?;
+    let e1 = unit(&-v_eci_mps).ok_or(ReferenceError::Degenerate)?;
+    unit(&(e1 - n * e1.dot(&n))).ok_or(ReferenceError::Degenerate)
+}
+
 /// The reference captured at boost start.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BoostReference {
@@ -194,14 +203,12 @@ impl BoostReference {
     pub fn capture(r_eci_m: &Vec3, v_eci_mps: &Vec3, t0_s: f64) -> Result<Self, ReferenceError> {
         let h = r_eci_m.cross(v_eci_mps);
         let n = unit(&h).ok_or(ReferenceError::Degenerate)?;
-        let e1 = unit(&-v_eci_mps).ok_or(ReferenceError::Degenerate)?;
+        let e1 = initial_thrust_axis(r_eci_m, v_eci_mps)?;
         let r2 = r_eci_m.norm_squared();
         let w0 = h.norm() / r2;
         if !(w0.is_finite() && t0_s.is_finite()) {
             return Err(ReferenceError::Degenerate);
         }
-        // Make e1 exactly orthogonal to n (v may carry a radial component; it is in-plane).
-        let e1 = unit(&(e1 - n * e1.dot(&n))).ok_or(ReferenceError::Degenerate)?;
         Ok(Self {
             t0_s,
             e1_0: arr3(&e1),

@@ -8,7 +8,7 @@
 //! calibration of the flight's own function, so it is computed with it (`fsw::iip::predict`,
 //! the parameter table's correction table): the scenario's initial AVUM state coasted under
 //! central gravity plus J2 to `ignition_time_s`, the impulse along the boost's initial thrust
-//! axis (retrograde: `-unit(v)`). The bench's own re-entry propagation of the same state is
+//! axis (retrograde, `fsw::reference::initial_thrust_axis`). The bench's own re-entry propagation of the same state is
 //! reported beside it: the two differ by about 40 km on the nominal, because the correction
 //! table is computed for the boost's footprint (entry near the window, DESIGN §8), not for
 //! an impulse landing 37 deg uprange; calibrated on the bench's value, the nominal would
@@ -99,9 +99,11 @@ pub fn ignition_target(s: &Scenario) -> Result<IgnitionTarget, TargetError> {
         vel_eci_mps: v,
     };
     let at_ignition = coast(&start, s.fsw.ignition_time_s);
-    let v_hat = at_ignition.vel_eci_mps.normalize();
+    // The flight's own boost axis (fsw::reference), so both sides aim the same impulse.
+    let e1 = fsw::reference::initial_thrust_axis(&at_ignition.pos_eci_m, &at_ignition.vel_eci_mps)
+        .map_err(|_| TargetError::Flight(fsw::iip::IipError::NonFinite))?;
     let after = PointMass {
-        vel_eci_mps: at_ignition.vel_eci_mps - v_hat * s.fsw.cutoff_delta_v_mps,
+        vel_eci_mps: at_ignition.vel_eci_mps + e1 * s.fsw.cutoff_delta_v_mps,
         ..at_ignition
     };
     let p = s.param_table();
