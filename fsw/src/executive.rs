@@ -19,7 +19,7 @@ use crate::math::{Vec3, v3};
 use crate::navigation::drift::Drift;
 use crate::navigation::kalman::KalmanConfig;
 use crate::navigation::{NavHealth, NavInput, Navigation};
-use crate::params::{IN_FLIGHT_REFUSAL, validate};
+use crate::params::IN_FLIGHT_REFUSAL;
 use crate::ports::Ports;
 use crate::reference::{BoostReference, Measurement, PlanarState, initial_thrust_axis};
 use crate::schedule::Schedule;
@@ -143,7 +143,7 @@ impl FlightProgram {
             .map(|e1| e1 * p.cutoff_delta_v_mps)
     }
 
-    /// Checks the table ([`ParamTable::check`] and [`crate::params::validate`]) and, if it
+    /// Checks the table ([`ParamTable::check`]) and, if it
     /// passes, applies it from the next cycle and arms (Unarmed to StandOff). A table is
     /// accepted only in Unarmed or StandOff (re-arming keeps StandOff); later it is refused
     /// with [`IN_FLIGHT_REFUSAL`]. A refused table changes nothing: the flight program stays in
@@ -151,7 +151,7 @@ impl FlightProgram {
     /// `PARAMS_REFUSED`.
     pub fn load_params(&mut self, table: &ParamTable) -> Result<(), ParamError> {
         let result = match self.fm.mode() {
-            FlightMode::Unarmed | FlightMode::StandOff => validate(table),
+            FlightMode::Unarmed | FlightMode::StandOff => table.check(),
             _ => Err(IN_FLIGHT_REFUSAL),
         };
         match result {
@@ -542,7 +542,6 @@ impl FlightProgram {
 mod tests {
     use super::*;
     use crate::test_support::{Fault, SimPorts, nominal_params};
-    use interfaces::TensioningMode;
     use std::format;
     use std::vec::Vec;
 
@@ -678,18 +677,6 @@ mod tests {
             "{:?}",
             last.tether_angle_rad
         );
-    }
-
-    #[test]
-    fn racs_tensioning_is_flown_as_engine_tensioning() {
-        let mut p = nominal_params();
-        p.tensioning = TensioningMode::Racs;
-        p.racs_tension_duration_s = 5.0;
-        let mut fp = armed(&p);
-        let mut sim = SimPorts::new();
-        sim.run(&mut fp, 600);
-        assert_eq!(sim.first_event(event::IGNITION_COMMAND).unwrap().cycle, 500);
-        assert!(sim.first_event(event::TENSIONING).is_none());
     }
 
     #[test]

@@ -15,10 +15,10 @@
 //! the right cycle (DESIGN §2): the IIP cut-off instant predicted by guidance between its
 //! cycles is executed at the minor cycle nearest to it.
 //!
-//! Tensioning by the RACS (§5.3) is flown as engine tensioning: the RACS layout
+//! The tether is tensioned by the engine at ignition (§5.3, first option): the RACS layout
 //! ([`interfaces::RACS_LAYOUT`]) has no thruster along the body x axis, so it can only give
-//! torques and a lateral force, never the axial pull that would bring the tether taut.
-//! The StandOff row therefore also covers the `Tensioning` mode, which is never entered.
+//! torques and a lateral force, never the axial pull of the second option; the table has no
+//! tensioning choice. The StandOff row also covers the `Tensioning` mode, never entered.
 
 use interfaces::telemetry::event;
 use interfaces::{FlightMode, GuidanceMode, IgnitionMode, ParamTable};

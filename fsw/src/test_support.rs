@@ -6,7 +6,7 @@ use std::vec::Vec;
 
 use interfaces::{
     ActuatorFrame, EquipmentStatus, FswTelemetry, GnssFix, GuidanceMode, IipCorrectionTable,
-    IipPass, IrsSample, ParamTable, SensorFrame, TensioningMode,
+    IipPass, IrsSample, ParamTable, SensorFrame,
 };
 
 use crate::gravity::{self, RE_M};
@@ -19,9 +19,7 @@ pub fn nominal_params() -> ParamTable {
         minor_cycle_s: 0.02,
         guidance_divider: 64,
         guidance_mode: GuidanceMode::Baseline,
-        tensioning: TensioningMode::Engine,
         ignition_time_s: 10.0,
-        racs_tension_duration_s: 0.0,
         ignition_timeout_s: 2.0,
         ignition_mode: interfaces::IgnitionMode::Time,
         ignition_iip_lat_rad: 0.0,

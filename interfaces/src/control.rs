@@ -65,7 +65,7 @@ impl AllFinite for ParamAck {
 
 impl Frame for ParamAck {
     const KIND: FrameKind = FrameKind::ParamAck;
-    const VERSION: u8 = 1;
+    const VERSION: u8 = 2;
 }
 
 // The worst case of every field (postcard's maximum varint and option sizes) fits one wire buffer.

@@ -26,7 +26,7 @@ pub use control::{ControlMessage, ParamAck};
 pub use frame::{DecodeError, EncodeError, Frame, FrameKind, Header, SequenceGate, WIRE_CAPACITY};
 pub use params::{
     GuidanceMode, IIP_TABLE_BC_LEN, IIP_TABLE_FPA_LEN, IIP_TABLE_LEN, IgnitionMode,
-    IipCorrectionTable, IipPass, ParamError, ParamField, ParamTable, TVC_GAIN_LEN, TensioningMode,
+    IipCorrectionTable, IipPass, ParamError, ParamField, ParamTable, TVC_GAIN_LEN,
 };
 pub use sensor::{EquipmentStatus, GnssFix, IrsSample, SensorFrame};
 pub use telemetry::{FlightMode, FswTelemetry};

@@ -1,0 +1,401 @@
+//! Mission parameters (DESIGN §1, §10, STYLE 12): the table uploaded by the bench at boot and
+//! checked by the flight program before it arms, and the declaration of every scenario key.
+//! Each parameter is declared once ([`table`] for the table's fields, [`bench_keys`] for the
+//! keys only the bench reads): key, unit, range, default, scale to SI. The bench validates a
+//! scenario and the flight program its table with the same declarations and the same
+//! [`ParamTable::check`], so a scenario the bench accepts is never refused at arming.
+
+use postcard::experimental::max_size::MaxSize;
+use serde::{Deserialize, Serialize};
+
+use crate::all_finite_fields;
+use crate::frame::{Frame, FrameKind};
+
+pub mod bench_keys;
+pub mod spec;
+mod table;
+
+pub use spec::{DEG, ParamDefault, ParamKind, ParamSpec, Source};
+pub use table::{ParamField, ParamTable};
+
+/// Length of a TVC gain vector: state `z = [x, psi, theta, alpha, x', psi', theta', alpha']`
+/// of the planar model (§6.2), law `delta = -K z` per channel.
+pub const TVC_GAIN_LEN: usize = 8;
+
+/// Which GNC the flight program flies (§4 baseline, §5 the paper's).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, MaxSize)]
+#[serde(rename_all = "lowercase")]
+pub enum GuidanceMode {
+    /// VEGA baseline: PD attitude + PD drift, cut-off on a delta-v condition (§4.3, §4.4).
+    #[default]
+    Baseline,
+    /// The paper's: debris-angle feedback (LQR gains), cut-off on the IIP (§5.2, §5.4).
+    Paper,
+}
+
+/// What commands the ignition (§4.3, §5.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, MaxSize)]
+#[serde(rename_all = "lowercase")]
+pub enum IgnitionMode {
+    /// At `ignition_time_s` (the baseline's range condition, computed on the ground).
+    #[default]
+    Time,
+    /// When the IIP of the planned boost, applied as an impulse now, reaches
+    /// `ignition_iip_lat_rad` (§5.4: "a condition for AVUM ignition ... based on IIP"), within
+    /// `ignition_window_s` of `ignition_time_s`.
+    Iip,
+}
+
+/// Flight-path angles tabulated in the atmospheric range correction (§5.4).
+pub const IIP_TABLE_FPA_LEN: usize = 8;
+/// Ballistic coefficients tabulated in the atmospheric range correction (§5.4).
+pub const IIP_TABLE_BC_LEN: usize = 3;
+/// Entries of each quantity of the correction table (`fpa` major, `bc` minor).
+pub const IIP_TABLE_LEN: usize = IIP_TABLE_FPA_LEN * IIP_TABLE_BC_LEN;
+
+/// Which pass of the ground track the admissible IIP window lies on (§5.4: the window is an
+/// interval of latitudes on the ground track; a track crosses each latitude twice per orbit).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, MaxSize)]
+#[serde(rename_all = "lowercase")]
+pub enum IipPass {
+    /// The impact point moves southward on the ground track.
+    #[default]
+    Descending,
+    /// The impact point moves northward on the ground track.
+    Ascending,
+    /// Either pass.
+    Either,
+}
+
+/// The atmospheric range correction of the IIP (§5.4, DESIGN §8), computed on the ground by the
+/// bench's re-entry propagation (`plant iip-table`): from the entry interface (the Keplerian
+/// arc's crossing of `iip_entry_altitude_m` above the WGS-84 ellipsoid) to the impact, as a
+/// function of the inertial flight-path angle at the entry interface and the ballistic
+/// coefficient. Entry `[i * IIP_TABLE_BC_LEN + j]` is for `fpa_rad[i]`, `ballistic_coeff[j]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, MaxSize)]
+pub struct IipCorrectionTable {
+    /// Inertial flight-path angles at the entry interface, rad, strictly increasing (negative:
+    /// descending), e.g. -6 deg to -1 deg.
+    pub fpa_rad: [f64; IIP_TABLE_FPA_LEN],
+    /// Ballistic coefficients `m / (Cd A)`, kg/m^2, strictly increasing.
+    pub ballistic_coeff_kg_m2: [f64; IIP_TABLE_BC_LEN],
+    /// Central angle from the entry-interface position to the impact, measured in the inertial
+    /// orbit plane in the direction of motion, rad.
+    pub downrange_rad: [f64; IIP_TABLE_LEN],
+    /// Central angle of the impact out of the orbit plane, positive along the orbit normal, rad.
+    pub crossrange_rad: [f64; IIP_TABLE_LEN],
+    /// Flight time from the entry interface to the impact, s.
+    pub flight_time_s: [f64; IIP_TABLE_LEN],
+}
+
+all_finite_fields!(IipCorrectionTable {
+    fpa_rad,
+    ballistic_coeff_kg_m2,
+    downrange_rad,
+    crossrange_rad,
+    flight_time_s,
+});
+
+impl IipCorrectionTable {
+    /// No correction (Keplerian IIP at the entry interface), for tests and analysis.
+    pub const fn zero() -> Self {
+        Self {
+            fpa_rad: [-0.10, -0.08, -0.06, -0.05, -0.04, -0.03, -0.02, -0.01],
+            ballistic_coeff_kg_m2: [50.0, 150.0, 450.0],
+            downrange_rad: [0.0; IIP_TABLE_LEN],
+            crossrange_rad: [0.0; IIP_TABLE_LEN],
+            flight_time_s: [0.0; IIP_TABLE_LEN],
+        }
+    }
+}
+
+/// Index of the debris attitude `alpha` in a TVC gain vector (not measured: its gain must be 0).
+pub const GAIN_ALPHA: usize = 3;
+/// Index of the debris attitude rate `alpha'` in a TVC gain vector (not measured either).
+pub const GAIN_ALPHA_DOT: usize = 7;
+
+/// Shortest and longest guidance cycle (`minor_cycle_s * guidance_divider`) accepted, s.
+pub const GUIDANCE_PERIOD_RANGE_S: (f64, f64) = (0.1, 10.0);
+/// Longest time inputs may be held (`max_stale_cycles` minor cycles) before the flight program
+/// degrades, s.
+pub const MAX_HOLD_S: f64 = 1.0;
+/// Shortest ignition timeout, in minor cycles: the thrust must be confirmed on this many
+/// consecutive cycles (the flight manager's confirmation count).
+pub const MIN_IGNITION_TIMEOUT_CYCLES: u32 = 4;
+/// Largest tail-off impulse, in seconds of full thrust: a tail-off, not a burn.
+pub const MAX_TAIL_OFF_FULL_THRUST_S: f64 = 10.0;
+/// Largest IIP window margin, as a fraction of the window on each side.
+pub const MAX_IIP_MARGIN_FRACTION: f64 = 0.25;
+
+/// Why a parameter table was refused: the field and its allowed range, in the unit of the
+/// field's scenario key ([`ParamSpec::unit`]: degrees for a `_deg` key flown in radians).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, MaxSize)]
+pub struct ParamError {
+    /// Offending field.
+    pub field: ParamField,
+    /// Smallest allowed value, in the key's unit.
+    pub min: f64,
+    /// Largest allowed value, in the key's unit.
+    pub max: f64,
+}
+
+impl core::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let spec = self.field.spec();
+        match spec.source {
+            Source::Key(key) => write!(f, "{key}")?,
+            Source::Derived(from) => write!(f, "{} (from {from})", spec.key)?,
+        }
+        write!(f, " must be within [{}, {}]", self.min, self.max)?;
+        if !spec.unit.is_empty() {
+            write!(f, " {}", spec.unit)?;
+        }
+        Ok(())
+    }
+}
+
+/// The refusal of `field` unless `value_si` is within `[min_si, max_si]` (NaN fails); the
+/// error reports the bounds in the key's unit.
+fn range_si(field: ParamField, value_si: f64, min_si: f64, max_si: f64) -> Result<(), ParamError> {
+    if value_si >= min_si && value_si <= max_si {
+        Ok(())
+    } else {
+        let scale = field.spec().scale;
+        Err(ParamError {
+            field,
+            min: min_si / scale,
+            max: max_si / scale,
+        })
+    }
+}
+
+/// The refusal of `field` unless `value_si` is within its declared range.
+fn declared_range(field: ParamField, value_si: f64) -> Result<(), ParamError> {
+    let spec = field.spec();
+    if value_si >= spec.min * spec.scale && value_si <= spec.max * spec.scale {
+        Ok(())
+    } else {
+        Err(ParamError {
+            field,
+            min: spec.min,
+            max: spec.max,
+        })
+    }
+}
+
+/// A field's range check against its declaration ([`ParamField::spec`]).
+trait CheckRange {
+    fn check_range(&self, field: ParamField) -> Result<(), ParamError>;
+}
+
+impl CheckRange for f64 {
+    fn check_range(&self, field: ParamField) -> Result<(), ParamError> {
+        declared_range(field, *self)
+    }
+}
+
+impl CheckRange for u32 {
+    fn check_range(&self, field: ParamField) -> Result<(), ParamError> {
+        declared_range(field, f64::from(*self))
+    }
+}
+
+impl<const N: usize> CheckRange for [f64; N] {
+    fn check_range(&self, field: ParamField) -> Result<(), ParamError> {
+        self.iter().try_for_each(|&v| declared_range(field, v))
+    }
+}
+
+impl CheckRange for IipCorrectionTable {
+    fn check_range(&self, _: ParamField) -> Result<(), ParamError> {
+        use ParamField as P;
+        increasing(P::IipTableFpa, &self.fpa_rad)?;
+        increasing(P::IipTableBallisticCoeff, &self.ballistic_coeff_kg_m2)?;
+        self.downrange_rad.check_range(P::IipTableDownrange)?;
+        self.crossrange_rad.check_range(P::IipTableCrossrange)?;
+        self.flight_time_s.check_range(P::IipTableFlightTime)
+    }
+}
+
+/// Every node within the declared range and strictly above the previous one.
+fn increasing(field: ParamField, nodes: &[f64]) -> Result<(), ParamError> {
+    let mut lower = f64::NEG_INFINITY;
+    for &x in nodes {
+        declared_range(field, x)?;
+        if x <= lower {
+            return Err(ParamError {
+                field,
+                min: lower,
+                max: field.spec().max,
+            });
+        }
+        lower = x;
+    }
+    Ok(())
+}
+
+macro_rules! no_range {
+    ($($ty:ty),*) => {$(
+        impl CheckRange for $ty {
+            fn check_range(&self, _: ParamField) -> Result<(), ParamError> {
+                Ok(())
+            }
+        }
+        impl crate::finite::AllFinite for $ty {
+            fn all_finite(&self) -> bool {
+                true
+            }
+        }
+    )*};
+}
+no_range!(GuidanceMode, IgnitionMode, IipPass);
+
+impl crate::finite::AllFinite for u32 {
+    fn all_finite(&self) -> bool {
+        true
+    }
+}
+
+/// The value of a field in [`ParamTable::blank`].
+trait Blank {
+    const BLANK: Self;
+}
+impl Blank for f64 {
+    const BLANK: Self = 0.0;
+}
+impl Blank for u32 {
+    const BLANK: Self = 0;
+}
+impl<const N: usize> Blank for [f64; N] {
+    const BLANK: Self = [0.0; N];
+}
+impl Blank for GuidanceMode {
+    const BLANK: Self = GuidanceMode::Baseline;
+}
+impl Blank for IgnitionMode {
+    const BLANK: Self = IgnitionMode::Time;
+}
+impl Blank for IipPass {
+    const BLANK: Self = IipPass::Descending;
+}
+impl Blank for IipCorrectionTable {
+    const BLANK: Self = IipCorrectionTable::zero();
+}
+
+impl Frame for ParamTable {
+    const KIND: FrameKind = FrameKind::ParamUpload;
+    const VERSION: u8 = 5;
+}
+
+impl ParamTable {
+    /// Format version of the table (the frame version of [`FrameKind::ParamUpload`]).
+    pub const VERSION: u8 = <Self as Frame>::VERSION;
+
+    /// The one validation of the table, run by the bench before it starts anything and by the
+    /// flight program before it arms: every field against its declared range, then the fields
+    /// against each other. The first violation found is returned.
+    pub fn check(&self) -> Result<(), ParamError> {
+        self.check_ranges()?;
+        self.check_relations()
+    }
+
+    /// The rules between fields (each bound in SI, reported in the key's unit).
+    fn check_relations(&self) -> Result<(), ParamError> {
+        use ParamField as P;
+        let dt = self.minor_cycle_s;
+        let guidance_cycle_s = dt * f64::from(self.guidance_divider);
+        let (lo, hi) = GUIDANCE_PERIOD_RANGE_S;
+        range_si(
+            P::GuidanceDivider,
+            f64::from(self.guidance_divider),
+            libm::ceil(lo / dt),
+            libm::floor(hi / dt),
+        )?;
+        range_si(
+            P::MaxStaleCycles,
+            f64::from(self.max_stale_cycles),
+            1.0,
+            libm::floor(MAX_HOLD_S / dt),
+        )?;
+        range_si(
+            P::IgnitionTimeout,
+            self.ignition_timeout_s,
+            f64::from(MIN_IGNITION_TIMEOUT_CYCLES) * dt,
+            P::IgnitionTimeout.spec().max,
+        )?;
+        // An IIP ignition needs a window of at least one guidance cycle to see the crossing.
+        if self.ignition_mode == IgnitionMode::Iip {
+            range_si(
+                P::IgnitionWindow,
+                self.ignition_window_s,
+                guidance_cycle_s,
+                P::IgnitionWindow.spec().max,
+            )?;
+        }
+        range_si(
+            P::EngineTailOffImpulse,
+            self.engine_tail_off_impulse_n_s,
+            0.0,
+            MAX_TAIL_OFF_FULL_THRUST_S * self.thrust_nominal_n,
+        )?;
+        range_si(
+            P::RacsMinOnTime,
+            self.racs_min_on_time_s,
+            P::RacsMinOnTime.spec().min,
+            dt,
+        )?;
+        range_si(
+            P::IipLatMax,
+            self.iip_lat_max_rad,
+            self.iip_lat_min_rad,
+            P::IipLatMax.spec().max * DEG,
+        )?;
+        range_si(
+            P::IipWindowMargin,
+            self.iip_window_margin_rad,
+            0.0,
+            MAX_IIP_MARGIN_FRACTION * (self.iip_lat_max_rad - self.iip_lat_min_rad),
+        )?;
+        // The debris attitude is not measured: a gain on it would be silently dropped.
+        for (field, k) in [
+            (P::TvcGainBaseline, &self.tvc_gain_baseline),
+            (P::TvcGainPaper, &self.tvc_gain_paper),
+        ] {
+            for i in [GAIN_ALPHA, GAIN_ALPHA_DOT] {
+                range_si(field, k.get(i).copied().unwrap_or(f64::NAN), 0.0, 0.0)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Every declared field of the table, in table order.
+pub fn table_specs() -> impl Iterator<Item = &'static ParamSpec> {
+    ParamField::ALL.iter().map(|f| f.spec())
+}
+
+/// Every scenario key: the table's keyed fields, then the bench's own keys.
+pub fn scenario_specs() -> impl Iterator<Item = &'static ParamSpec> {
+    table_specs()
+        .filter(|s| s.scenario_key().is_some())
+        .chain(bench_keys::BENCH_KEYS.iter())
+}
+
+/// The declaration of a scenario key, if it is one.
+pub fn scenario_spec(key: &str) -> Option<&'static ParamSpec> {
+    scenario_specs().find(|s| s.key == key)
+}
+
+/// The table field a scenario key feeds, if the flight program uses it.
+pub fn field_of_key(key: &str) -> Option<ParamField> {
+    ParamField::ALL
+        .iter()
+        .copied()
+        .find(|f| f.spec().scenario_key() == Some(key))
+}
+
+#[cfg(test)]
+mod tests;
+
+// The worst case of every field (postcard's maximum varint and option sizes) fits one wire buffer.
+const _: () = assert!(crate::frame::max_frame_len::<ParamTable>() <= crate::frame::WIRE_CAPACITY);
