@@ -7,6 +7,7 @@ use interfaces::{ParamError, ParamField};
 /// The refusal of a table uploaded after stand-off: no ignition time is acceptable then.
 pub const IN_FLIGHT_REFUSAL: ParamError = ParamError {
     field: ParamField::IgnitionTime,
+    value: f64::NAN,
     min: f64::INFINITY,
     max: f64::INFINITY,
 };

@@ -68,15 +68,19 @@ pub fn gain_mismatch(scenario: &Scenario) -> Option<String> {
     })
 }
 
-/// Rewrites the `tvc_gain_paper = [...]` line of the scenario file at `path` with `gain`,
+/// Rewrites the `fsw.tvc_gain_paper = [...]` line with `gain` in the file of the scenario at
+/// `path` that sets it (see [`crate::scenario::rewrite_line`]), returning that file,
 /// keeping every other line (and its comments) as it was.
-pub fn write_gain_into_scenario(path: &Path, gain: &[f64; TVC_GAIN_LEN]) -> Result<(), String> {
+pub fn write_gain_into_scenario(
+    path: &Path,
+    gain: &[f64; TVC_GAIN_LEN],
+) -> Result<std::path::PathBuf, String> {
     let values: Vec<String> = gain.iter().map(|g| format!("{g:e}")).collect();
     let new_line = format!(
         "tvc_gain_paper = [{}]   # LQR design of [analysis] by `plant analyze --write-gains` (alpha gains zeroed: not measured)",
         values.join(", ")
     );
-    crate::scenario::rewrite_line(path, "tvc_gain_paper", &new_line)
+    crate::scenario::rewrite_line(path, "fsw.tvc_gain_paper", &new_line)
 }
 
 #[cfg(test)]

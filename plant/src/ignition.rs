@@ -126,7 +126,7 @@ pub fn ignition_target(s: &Scenario) -> Result<IgnitionTarget, TargetError> {
     };
     let tr = reentry::propagate(&after, &cfg).map_err(TargetError::Reentry)?;
     let window = (s.fsw.iip_lat_min_deg, s.fsw.iip_lat_max_deg);
-    let impact = reentry::impact_report(&tr, &cfg, window, s.reentry.iip_pass.pass());
+    let impact = reentry::impact_report(&tr, &cfg, window, s.reentry.iip_pass);
     Ok(IgnitionTarget {
         at_ignition,
         iip_lat_deg: flight.lat_rad.to_degrees(),
@@ -138,11 +138,14 @@ pub fn ignition_target(s: &Scenario) -> Result<IgnitionTarget, TargetError> {
 
 /// Rewrites the `ignition_iip_lat_deg = ...` line of the scenario file at `path`, keeping
 /// every other line as it was.
-pub fn write_target_into_scenario(path: &Path, lat_deg: f64) -> Result<(), String> {
+pub fn write_target_into_scenario(
+    path: &Path,
+    lat_deg: f64,
+) -> Result<std::path::PathBuf, String> {
     let new_line = format!(
         "ignition_iip_lat_deg = {lat_deg:.6}   # IIP of the planned boost at the nominal ignition: `plant ignition-target --write`"
     );
-    crate::scenario::rewrite_line(path, "ignition_iip_lat_deg", &new_line)
+    crate::scenario::rewrite_line(path, "fsw.ignition_iip_lat_deg", &new_line)
 }
 
 #[cfg(test)]

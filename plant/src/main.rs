@@ -141,10 +141,10 @@ fn analyze(
             }
         }
         if write_gains {
-            plant::design::write_gain_into_scenario(path, &flight)?;
+            let written = plant::design::write_gain_into_scenario(path, &flight)?;
             println!(
                 "fsw.tvc_gain_paper of {} now holds the designed gain",
-                path.display()
+                written.display()
             );
         } else if let Some(m) = plant::design::gain_mismatch(&scenario) {
             println!("note: {m}");
@@ -320,10 +320,10 @@ fn ignition_target(scenario: &std::path::Path, write: bool) -> Result<(), String
         t.propagated_lon_deg
     );
     if write {
-        plant::ignition::write_target_into_scenario(scenario, t.iip_lat_deg)?;
+        let written = plant::ignition::write_target_into_scenario(scenario, t.iip_lat_deg)?;
         println!(
             "plant: wrote fsw.ignition_iip_lat_deg into {}",
-            scenario.display()
+            written.display()
         );
     }
     Ok(())
@@ -335,7 +335,7 @@ fn iip_table(scenario: &std::path::Path, out: Option<PathBuf>) -> Result<PathBuf
         std::fs::read_to_string(scenario).map_err(|e| format!("{}: {e}", scenario.display()))?;
     let s: plant::scenario::Scenario =
         toml::from_str(&text).map_err(|e| format!("{}: {e}", scenario.display()))?;
-    let path = out.or_else(|| s.iip_table_path(scenario)).ok_or_else(|| {
+    let path = out.or_else(|| s.iip_table_path()).ok_or_else(|| {
         format!(
             "{}: no reentry.iip_table_file and no --out",
             scenario.display()
@@ -355,7 +355,7 @@ fn iip_table(scenario: &std::path::Path, out: Option<PathBuf>) -> Result<PathBuf
         apoapsis_radius_m: plant::dynamics::gravity::RE_M + s.orbit.altitude_m,
         inclination_rad: s.orbit.inclination_deg.to_radians(),
         target_lat_rad: (0.5 * (s.fsw.iip_lat_min_deg + s.fsw.iip_lat_max_deg)).to_radians(),
-        pass: s.reentry.iip_pass.pass(),
+        pass: s.reentry.iip_pass,
         step_s: s.reentry.step_s,
     };
     let t = plant::reentry::compute_table(&geo, [lo, (lo * hi).sqrt(), hi])

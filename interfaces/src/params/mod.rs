@@ -133,6 +133,8 @@ pub const MAX_IIP_MARGIN_FRACTION: f64 = 0.25;
 pub struct ParamError {
     /// Offending field.
     pub field: ParamField,
+    /// The value refused (the offending element of an array), in the key's unit.
+    pub value: f64,
     /// Smallest allowed value, in the key's unit.
     pub min: f64,
     /// Largest allowed value, in the key's unit.
@@ -146,7 +148,11 @@ impl core::fmt::Display for ParamError {
             Source::Key(key) => write!(f, "{key}")?,
             Source::Derived(from) => write!(f, "{} (from {from})", spec.key)?,
         }
-        write!(f, " must be within [{}, {}]", self.min, self.max)?;
+        write!(
+            f,
+            " = {}: out of range, allowed [{}, {}]",
+            self.value, self.min, self.max
+        )?;
         if !spec.unit.is_empty() {
             write!(f, " {}", spec.unit)?;
         }
@@ -163,6 +169,7 @@ fn range_si(field: ParamField, value_si: f64, min_si: f64, max_si: f64) -> Resul
         let scale = field.spec().scale;
         Err(ParamError {
             field,
+            value: value_si / scale,
             min: min_si / scale,
             max: max_si / scale,
         })
@@ -177,6 +184,7 @@ fn declared_range(field: ParamField, value_si: f64) -> Result<(), ParamError> {
     } else {
         Err(ParamError {
             field,
+            value: value_si / spec.scale,
             min: spec.min,
             max: spec.max,
         })
@@ -225,6 +233,7 @@ fn increasing(field: ParamField, nodes: &[f64]) -> Result<(), ParamError> {
         if x <= lower {
             return Err(ParamError {
                 field,
+                value: x,
                 min: lower,
                 max: field.spec().max,
             });

@@ -35,22 +35,24 @@ fn every_key_is_declared_once_and_its_default_is_allowed() {
 fn a_refusal_names_the_scenario_key_in_its_unit() {
     let e = ParamError {
         field: ParamField::IipLatMax,
+        value: 95.0,
         min: -90.0,
         max: 90.0,
     };
     assert_eq!(
         std::format!("{e}"),
-        "fsw.iip_lat_max_deg must be within [-90, 90] deg"
+        "fsw.iip_lat_max_deg = 95: out of range, allowed [-90, 90] deg"
     );
     let e = ParamError {
         field: ParamField::EngineTailOffImpulse,
+        value: 3.0e4,
         min: 0.0,
         max: 24_000.0,
     };
     assert_eq!(
         std::format!("{e}"),
-        "engine_tail_off_impulse_n_s (from avum.thrust_n * avum.engine_tail_off_s) must be \
-         within [0, 24000] N s"
+        "engine_tail_off_impulse_n_s (from avum.thrust_n * avum.engine_tail_off_s) = 30000: \
+         out of range, allowed [0, 24000] N s"
     );
 }
 

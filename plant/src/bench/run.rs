@@ -472,7 +472,7 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
     let mut scenario = Scenario::load(&opts.scenario).map_err(|e| fail(2)(e.to_string()))?;
     if opts.guidance.is_some() || opts.ignition.is_some() {
         scenario = scenario
-            .with_overrides(opts.guidance, opts.ignition, &opts.scenario)
+            .with_overrides(opts.guidance, opts.ignition)
             .map_err(|e| fail(2)(e.to_string()))?;
     }
     let table = scenario.param_table();
@@ -602,7 +602,7 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
     };
     // Re-entry of both bodies, as point masses, once the tether is cut (DESIGN §5).
     let window_deg = [scenario.fsw.iip_lat_min_deg, scenario.fsw.iip_lat_max_deg];
-    let pass = scenario.reentry.iip_pass.pass();
+    let pass = scenario.reentry.iip_pass;
     let mut reentry_error = None;
     let impact = (matches!(flown, Ok(EndReason::Complete))
         && bench.world.tether_cut

@@ -1,14 +1,20 @@
-//! Scenario files (`config/*.toml`): loading, validation with errors that name the file, the key
-//! and the allowed range, and the translation into plant parameters and the fsw parameter table.
+//! Scenario files (`config/*.toml`): loading (a file may start from another: `base = ...`),
+//! validation against the parameter declarations of `interfaces::params` with errors that name
+//! the file, the line, the key and the allowed range, and the translation into plant parameters
+//! and the fsw parameter table.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use interfaces::{
-    GuidanceMode, IgnitionMode, IipCorrectionTable, IipPass, ParamTable, TVC_GAIN_LEN,
-    TensioningMode,
-};
+pub use interfaces::{GuidanceMode, IgnitionMode, IipPass};
+use interfaces::params::Source;
+use interfaces::{IipCorrectionTable, ParamTable, TVC_GAIN_LEN};
 use serde::Deserialize;
+
+mod load;
+mod rules;
+
+pub use load::{Origin, Origins};
 
 use crate::dynamics::PlantParams;
 use crate::dynamics::gravity::GravityModel;
@@ -39,18 +45,20 @@ pub struct Scenario {
     pub fsw: FswSection,
     /// Ground analysis (LQR weights).
     pub analysis: AnalysisSection,
-    /// Earth, re-entry and IIP (optional: defaults of the nominal scenario).
-    #[serde(default)]
+    /// Earth, re-entry and IIP.
     pub reentry: ReentrySection,
     /// The IIP correction table read from `reentry.iip_table_file` (not a TOML key).
     #[serde(skip)]
     pub iip_table: Option<IipCorrectionTable>,
+    /// The file and line of every key (not a TOML key).
+    #[serde(skip)]
+    pub origins: Origins,
 }
 
 /// `[reentry]`: the Earth's orientation, the bodies' ballistic coefficients, the re-entry
 /// propagation and the IIP correction table (§5.4, DESIGN §5, §8).
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(deny_unknown_fields)]
 pub struct ReentrySection {
     /// Earth rotation angle (ECEF x from ECI x) at t = 0, deg: the scenario's epoch.
     pub earth_rotation_angle_t0_deg: f64,
@@ -58,80 +66,16 @@ pub struct ReentrySection {
     pub avum_ballistic_coeff_kg_m2: f64,
     /// Debris ballistic coefficient, kg/m^2.
     pub debris_ballistic_coeff_kg_m2: f64,
-    /// RK4 step of the re-entry propagation, s (validation 7(g)).
+    /// RK4 step of the re-entry propagation, s.
     pub step_s: f64,
     /// Propagate both bodies to the ground after the run.
     pub propagate: bool,
-    /// IIP correction table written by `plant iip-table`, relative to the scenario file.
+    /// IIP correction table written by `plant iip-table`, relative to the file that sets it.
     pub iip_table_file: Option<String>,
-    /// `"descending"`, `"ascending"` or `"either"`: the pass of the IIP window.
-    pub iip_pass: PassName,
+    /// Pass of the IIP window.
+    pub iip_pass: IipPass,
     /// Entry interface above the ellipsoid, m (§5.4).
     pub entry_altitude_m: f64,
-}
-
-impl Default for ReentrySection {
-    fn default() -> Self {
-        Self {
-            earth_rotation_angle_t0_deg: 0.0,
-            // AVUM at cut-off about 1100 kg, Cd 2.2 on 4 m^2; debris 8 t, Cd 2.2 on 4 m x 3 m.
-            avum_ballistic_coeff_kg_m2: 125.0,
-            debris_ballistic_coeff_kg_m2: 300.0,
-            step_s: 1.0,
-            propagate: true,
-            iip_table_file: None,
-            iip_pass: PassName::Descending,
-            entry_altitude_m: 120.0e3,
-        }
-    }
-}
-
-/// `iip_pass = ...`
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum PassName {
-    /// Southward.
-    Descending,
-    /// Northward.
-    Ascending,
-    /// Either.
-    Either,
-}
-
-impl PassName {
-    /// The parameter-table value.
-    pub fn pass(self) -> IipPass {
-        match self {
-            Self::Descending => IipPass::Descending,
-            Self::Ascending => IipPass::Ascending,
-            Self::Either => IipPass::Either,
-        }
-    }
-}
-
-fn default_gnss_pos_sigma_m() -> f64 {
-    5.0
-}
-fn default_gnss_vel_sigma_mps() -> f64 {
-    0.05
-}
-fn default_dv_sigma_mps() -> f64 {
-    // 1e-3 m/s^2 of unmodelled acceleration (tether surges seen by the IRS, thrust noise) over
-    // a 20 ms cycle.
-    2.0e-5
-}
-fn default_gate_chi2() -> f64 {
-    // 6 dof: P(chi2 > 30) = 4e-5.
-    30.0
-}
-fn default_accel_bias_sigma_mps2() -> f64 {
-    // A navigation-grade accelerometer: 50 micro-g.
-    5.0e-4
-}
-fn default_accel_bias_walk_mps2_per_sqrt_s() -> f64 {
-    // 6e-5 m/s^2 over a 1000 s boost: the apparent bias a 0.05 deg/h gyro drift gives at
-    // 0.25 m/s^2 of thrust (misalignment 2.4e-4 rad after 1000 s).
-    2.0e-6
 }
 
 /// `[run]`
@@ -333,25 +277,18 @@ pub struct FswSection {
     /// Minor cycles per guidance cycle.
     pub guidance_divider: u32,
     /// `"baseline"` or `"paper"`.
-    pub guidance: GuidanceName,
-    /// `"engine"` or `"racs"`.
-    pub tensioning: TensioningName,
+    pub guidance: GuidanceMode,
     /// Ignition command time, s.
     pub ignition_time_s: f64,
-    /// RACS tensioning duration, s.
-    pub racs_tension_duration_s: f64,
     /// Ignition confirmation timeout, s.
     pub ignition_timeout_s: f64,
     /// `"time"` (at `ignition_time_s`) or `"iip"` (§5.4: on the IIP of the planned boost).
-    #[serde(default)]
-    pub ignition: IgnitionName,
+    pub ignition: IgnitionMode,
     /// IIP ignition: latitude the IIP of the planned boost reaches at the nominal ignition,
     /// deg (written by `plant ignition-target`).
-    #[serde(default)]
     pub ignition_iip_lat_deg: Option<f64>,
     /// IIP ignition: the condition is armed this long before `ignition_time_s`, and the
     /// engine lit without it this long after, s.
-    #[serde(default)]
     pub ignition_window_s: f64,
     /// Baseline cut-off delta-v, m/s.
     pub cutoff_delta_v_mps: f64,
@@ -365,10 +302,14 @@ pub struct FswSection {
     pub tvc_gain_paper: [f64; TVC_GAIN_LEN],
     /// Integral gain on attitude, 1/s.
     pub tvc_integral_gain_per_s: f64,
-    /// RACS roll gains [Kp N m/rad, Kd N m s/rad].
-    pub racs_roll_gains: [f64; 2],
-    /// RACS three-axis gains [Kp N m/rad, Kd N m s/rad].
-    pub racs_attitude_gains: [f64; 2],
+    /// RACS roll proportional gain, N m/rad.
+    pub racs_roll_kp_nm_per_rad: f64,
+    /// RACS roll derivative gain, N m s/rad.
+    pub racs_roll_kd_nm_s_per_rad: f64,
+    /// RACS three-axis proportional gain, N m/rad.
+    pub racs_attitude_kp_nm_per_rad: f64,
+    /// RACS three-axis derivative gain, N m s/rad.
+    pub racs_attitude_kd_nm_s_per_rad: f64,
     /// IIP window southern edge, deg.
     pub iip_lat_min_deg: f64,
     /// IIP window northern edge, deg.
@@ -376,58 +317,25 @@ pub struct FswSection {
     /// Cycles an input may be missing before its source is declared lost.
     pub max_stale_cycles: u32,
     /// Margin inside the IIP window edges for the cut-off, deg.
-    #[serde(default)]
     pub iip_window_margin_deg: f64,
     /// Navigation filter: GNSS position noise, 1 sigma per axis, m.
-    #[serde(default = "default_gnss_pos_sigma_m")]
     pub nav_gnss_pos_sigma_m: f64,
     /// Navigation filter: GNSS velocity noise, 1 sigma per axis, m/s.
-    #[serde(default = "default_gnss_vel_sigma_mps")]
     pub nav_gnss_vel_sigma_mps: f64,
     /// Navigation filter: error of one cycle's sensed increment, 1 sigma per axis, m/s.
-    #[serde(default = "default_dv_sigma_mps")]
     pub nav_dv_sigma_mps: f64,
     /// Navigation filter: chi-square innovation gate (6 dof).
-    #[serde(default = "default_gate_chi2")]
     pub nav_gate_chi2: f64,
     /// Navigation filter: prior of the accelerometer bias, 1 sigma per body axis, m/s^2.
-    #[serde(default = "default_accel_bias_sigma_mps2")]
     pub nav_accel_bias_sigma_mps2: f64,
     /// Navigation filter: random walk of the accelerometer bias, m/s^2 per sqrt(s).
-    #[serde(default = "default_accel_bias_walk_mps2_per_sqrt_s")]
     pub nav_accel_bias_walk_mps2_per_sqrt_s: f64,
 }
 
-/// `guidance = ...`
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum GuidanceName {
-    /// VEGA baseline.
-    Baseline,
-    /// The paper's.
-    Paper,
-}
-
-/// `ignition = ...`
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum IgnitionName {
-    /// At `ignition_time_s`.
-    #[default]
-    Time,
-    /// On the IIP of the planned boost.
-    Iip,
-}
-
-/// `tensioning = ...`
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum TensioningName {
-    /// Main engine.
-    Engine,
-    /// RACS.
-    Racs,
-}
+/// The scenario's `fsw.guidance` (the table's own enum).
+pub type GuidanceName = GuidanceMode;
+/// The scenario's `fsw.ignition` (the table's own enum).
+pub type IgnitionName = IgnitionMode;
 
 /// `[analysis]`
 #[derive(Debug, Clone, Deserialize)]
@@ -439,49 +347,59 @@ pub struct AnalysisSection {
     pub lqr_r: f64,
 }
 
-/// A scenario that could not be used, with the file and the reason.
+/// A scenario that could not be used: the file, the line where known, and the reason.
 #[derive(Debug)]
 pub struct ScenarioError {
-    /// File read.
+    /// File at fault (the one of the `base` chain that sets the offending key).
     pub path: PathBuf,
+    /// Line of the offending key in that file, 1-based.
+    pub line: Option<usize>,
     /// What is wrong.
     pub message: String,
 }
 
 impl fmt::Display for ScenarioError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: {}", self.path.display(), self.message)
+        match self.line {
+            Some(line) => write!(f, "{}:{line}: {}", self.path.display(), self.message),
+            None => write!(f, "{}: {}", self.path.display(), self.message),
+        }
     }
 }
 
 impl std::error::Error for ScenarioError {}
 
-/// Replaces the one line of the scenario file at `path` that sets `key` with `new_line`,
-/// keeping every other line (and its comments) as it was; written only if the result still
-/// parses and validates.
-pub fn rewrite_line(path: &Path, key: &str, new_line: &str) -> Result<(), String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    let sets_key = |l: &str| {
-        l.trim_start()
-            .strip_prefix(key)
-            .is_some_and(|rest| rest.trim_start().starts_with('='))
-    };
-    let found = text.lines().filter(|l| sets_key(l)).count();
-    if found != 1 {
-        return Err(format!(
-            "{}: expected one `{key}` line, found {found}",
+/// Replaces the line that sets `key` (`section.name`) in the file of the scenario at `path`
+/// that sets it (the scenario itself or one of its bases) with `new_line`, keeping every other
+/// line (and its comments) as it was; written only if the scenario at `path` still loads and
+/// validates with it. Returns the file written.
+pub fn rewrite_line(path: &Path, key: &str, new_line: &str) -> Result<PathBuf, String> {
+    let scenario = Scenario::load(path).map_err(|e| e.to_string())?;
+    let origin = scenario.origins.get(key).cloned().ok_or_else(|| {
+        format!(
+            "{}: `{key}` is set by no file of this scenario (add it, then rerun)",
             path.display()
-        ));
-    }
-    let mut out = text
+        )
+    })?;
+    let target = origin.path;
+    let before = std::fs::read_to_string(&target)
+        .map_err(|e| format!("{}: cannot read: {e}", target.display()))?;
+    let mut out = before
         .lines()
-        .map(|l| if sets_key(l) { new_line } else { l })
+        .enumerate()
+        .map(|(i, l)| if i + 1 == origin.line { new_line } else { l })
         .collect::<Vec<_>>()
         .join("\n");
     out.push('\n');
-    Scenario::parse(&out, path).map_err(|e| e.to_string())?;
-    std::fs::write(path, out).map_err(|e| format!("{}: cannot write: {e}", path.display()))
+    let write = |text: &str| {
+        std::fs::write(&target, text).map_err(|e| format!("{}: cannot write: {e}", target.display()))
+    };
+    write(&out)?;
+    if let Err(e) = Scenario::load(path) {
+        write(&before)?;
+        return Err(e.to_string());
+    }
+    Ok(target)
 }
 
 /// The repository's `config/nominal.toml`, loaded and validated (unit tests).
@@ -494,50 +412,36 @@ pub(crate) fn load_nominal() -> Scenario {
     Scenario::load(path).expect("nominal scenario loads")
 }
 
-/// Accumulates the range check of each key.
-struct Checker<'a> {
-    path: &'a Path,
-}
-
-impl Checker<'_> {
-    fn range(
-        &self,
-        key: &str,
-        value: f64,
-        min: f64,
-        max: f64,
-        unit: &str,
-    ) -> Result<(), ScenarioError> {
-        if value >= min && value <= max {
-            return Ok(());
-        }
-        Err(ScenarioError {
-            path: self.path.to_path_buf(),
-            message: format!("{key} = {value}: out of range, allowed [{min}, {max}] {unit}"),
-        })
-    }
-}
-
 impl Scenario {
-    /// Reads and validates `path`, and the IIP table file it references.
+    /// Reads and validates the scenario at `path`, its `base` chain and the IIP table file it
+    /// references.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
             path: path.to_path_buf(),
+            line: None,
             message: format!("cannot read: {e}"),
         })?;
-        let mut s: Scenario = toml::from_str(&text).map_err(|e| ScenarioError {
-            path: path.to_path_buf(),
-            message: e.to_string().trim_end().replace('\n', "\n    "),
-        })?;
-        if let Some(file) = &s.reentry.iip_table_file {
-            let table_path = path.parent().unwrap_or(Path::new(".")).join(file);
-            let t = crate::reentry::IipTableFile::load(&table_path).map_err(|m| ScenarioError {
+        Self::parse(&text, path)
+    }
+
+    /// Parses and validates scenario text, as if read from `path` (named in errors; its `base`
+    /// and its IIP table file are found relative to it).
+    pub fn parse(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        let merged = load::merged(text, path)?;
+        let mut s: Scenario = toml::Value::Table(merged.table)
+            .try_into()
+            .map_err(|e: toml::de::Error| ScenarioError {
                 path: path.to_path_buf(),
-                message: format!("reentry.iip_table_file: {m}"),
+                line: None,
+                message: e.to_string().trim_end().replace('\n', "\n    "),
             })?;
+        s.origins = merged.origins;
+        if let Some(table_path) = s.iip_table_path() {
+            let t = crate::reentry::IipTableFile::load(&table_path)
+                .map_err(|m| s.origins.error("reentry.iip_table_file", format!("reentry.iip_table_file: {m}")))?;
             s.iip_table = Some(t.to_table());
         }
-        s.validate(path)?;
+        s.validate()?;
         Ok(s)
     }
 
@@ -545,9 +449,8 @@ impl Scenario {
     /// paper's guidance needs its table, the IIP ignition its trigger).
     pub fn with_overrides(
         mut self,
-        g: Option<GuidanceName>,
-        i: Option<IgnitionName>,
-        path: &Path,
+        g: Option<GuidanceMode>,
+        i: Option<IgnitionMode>,
     ) -> Result<Self, ScenarioError> {
         if let Some(g) = g {
             self.fsw.guidance = g;
@@ -555,360 +458,32 @@ impl Scenario {
         if let Some(i) = i {
             self.fsw.ignition = i;
         }
-        self.validate(path)?;
+        self.validate()?;
         Ok(self)
     }
 
-    /// The IIP table file named by the scenario at `path`, if any.
-    pub fn iip_table_path(&self, path: &Path) -> Option<PathBuf> {
-        self.reentry
-            .iip_table_file
-            .as_ref()
-            .map(|f| path.parent().unwrap_or(Path::new(".")).join(f))
+    /// The IIP table file the scenario names, relative to the file of its chain that names it.
+    pub fn iip_table_path(&self) -> Option<PathBuf> {
+        let file = self.reentry.iip_table_file.as_ref()?;
+        let from = self
+            .origins
+            .get("reentry.iip_table_file")
+            .map_or(self.origins.top.as_path(), |o| o.path.as_path());
+        Some(from.parent().unwrap_or(Path::new(".")).join(file))
     }
 
-    /// Parses and validates scenario text; `path` is named in errors.
-    pub fn parse(text: &str, path: &Path) -> Result<Self, ScenarioError> {
-        let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError {
-            path: path.to_path_buf(),
-            message: e.to_string().trim_end().replace('\n', "\n    "),
-        })?;
-        scenario.validate(path)?;
-        Ok(scenario)
-    }
-
-    fn validate(&self, path: &Path) -> Result<(), ScenarioError> {
-        let c = Checker { path };
-        let r = &self.run;
-        c.range("run.max_duration_s", r.max_duration_s, 1.0, 86_400.0, "s")?;
-        c.range("run.coast_duration_s", r.coast_duration_s, 0.0, 3600.0, "s")?;
-        c.range(
-            "run.integrator_max_step_s",
-            r.integrator_max_step_s,
-            1e-4,
-            self.fsw.minor_cycle_s,
-            "s",
-        )?;
-        c.range(
-            "run.command_delay_cycles",
-            f64::from(r.command_delay_cycles),
-            0.0,
-            10.0,
-            "cycles",
-        )?;
-        let o = &self.orbit;
-        c.range("orbit.altitude_m", o.altitude_m, 150e3, 2000e3, "m")?;
-        c.range(
-            "orbit.inclination_deg",
-            o.inclination_deg,
-            0.0,
-            180.0,
-            "deg",
-        )?;
-        c.range("orbit.raan_deg", o.raan_deg, -360.0, 360.0, "deg")?;
-        c.range(
-            "orbit.arg_latitude_deg",
-            o.arg_latitude_deg,
-            -360.0,
-            360.0,
-            "deg",
-        )?;
-        c.range(
-            "orbit.tether_slack_m",
-            o.tether_slack_m,
-            0.0,
-            0.5 * self.tether.length_m,
-            "m",
-        )?;
-        let a = &self.avum;
-        c.range("avum.mass_kg", a.mass_kg, 100.0, 1e5, "kg")?;
-        c.range(
-            "avum.propellant_kg",
-            a.propellant_kg,
-            0.0,
-            0.95 * a.mass_kg,
-            "kg",
-        )?;
-        c.range("avum.thrust_n", a.thrust_n, 10.0, 1e5, "N")?;
-        c.range("avum.isp_s", a.isp_s, 50.0, 500.0, "s")?;
-        c.range(
-            "avum.engine_rise_time_s",
-            a.engine_rise_time_s,
-            1e-3,
-            10.0,
-            "s",
-        )?;
-        c.range(
-            "avum.engine_tail_off_s",
-            a.engine_tail_off_s,
-            1e-3,
-            10.0,
-            "s",
-        )?;
-        c.range("avum.pivot_arm_m", a.pivot_arm_m, 0.05, 10.0, "m")?;
-        c.range(
-            "avum.inertia_roll_kg_m2",
-            a.inertia_roll_kg_m2,
-            1.0,
-            1e7,
-            "kg m^2",
-        )?;
-        c.range(
-            "avum.inertia_pitch_kg_m2",
-            a.inertia_pitch_kg_m2,
-            1.0,
-            1e7,
-            "kg m^2",
-        )?;
-        c.range("avum.pivot_arm_dry_m", a.pivot_arm_dry_m, 0.05, 10.0, "m")?;
-        c.range(
-            "avum.inertia_roll_dry_kg_m2",
-            a.inertia_roll_dry_kg_m2,
-            1.0,
-            a.inertia_roll_kg_m2,
-            "kg m^2 (not above the full value)",
-        )?;
-        c.range(
-            "avum.inertia_pitch_dry_kg_m2",
-            a.inertia_pitch_dry_kg_m2,
-            1.0,
-            a.inertia_pitch_kg_m2,
-            "kg m^2 (not above the full value)",
-        )?;
-        let t = &self.tvc;
-        c.range("tvc.limit_rad", t.limit_rad, 0.001, 0.3, "rad")?;
-        c.range(
-            "tvc.rate_limit_rad_s",
-            t.rate_limit_rad_s,
-            0.01,
-            10.0,
-            "rad/s",
-        )?;
-        c.range(
-            "tvc.natural_freq_rad_s",
-            t.natural_freq_rad_s,
-            1.0,
-            200.0,
-            "rad/s",
-        )?;
-        c.range("tvc.damping", t.damping, 0.1, 2.0, "")?;
-        let rc = &self.racs;
-        c.range("racs.thrust_n", rc.thrust_n, 0.1, 2000.0, "N")?;
-        c.range("racs.roll_arm_m", rc.roll_arm_m, 0.01, 10.0, "m")?;
-        c.range("racs.pitch_arm_m", rc.pitch_arm_m, 0.01, 10.0, "m")?;
-        c.range(
-            "racs.min_on_time_s",
-            rc.min_on_time_s,
-            0.001,
-            self.fsw.minor_cycle_s,
-            "s",
-        )?;
-        let d = &self.debris;
-        c.range("debris.mass_kg", d.mass_kg, 1.0, 1e6, "kg")?;
-        c.range("debris.attach_arm_m", d.attach_arm_m, 0.0, 50.0, "m")?;
-        c.range(
-            "debris.inertia_roll_kg_m2",
-            d.inertia_roll_kg_m2,
-            1.0,
-            1e9,
-            "kg m^2",
-        )?;
-        c.range(
-            "debris.inertia_pitch_kg_m2",
-            d.inertia_pitch_kg_m2,
-            1.0,
-            1e9,
-            "kg m^2",
-        )?;
-        c.range(
-            "debris.tumble_rate_deg_s",
-            d.tumble_rate_deg_s,
-            0.0,
-            10.0,
-            "deg/s",
-        )?;
-        let te = &self.tether;
-        c.range("tether.length_m", te.length_m, 10.0, 1e5, "m")?;
-        c.range(
-            "tether.axial_stiffness_n",
-            te.axial_stiffness_n,
-            1e3,
-            1e9,
-            "N",
-        )?;
-        c.range(
-            "tether.axial_damping_ratio",
-            te.axial_damping_ratio,
-            0.0,
-            1.0,
-            "",
-        )?;
-        c.range(
-            "tether.line_density_kg_per_m",
-            te.line_density_kg_per_m,
-            1e-6,
-            10.0,
-            "kg/m",
-        )?;
-        if te.model == TetherModelName::Lumped {
-            c.range("tether.beads", f64::from(te.beads), 1.0, 200.0, "beads")?;
-        }
-        let s = &self.sensors;
-        c.range(
-            "sensors.gnss_period_s",
-            s.gnss_period_s,
-            self.fsw.minor_cycle_s,
-            60.0,
-            "s",
-        )?;
-        c.range(
-            "sensors.probe_period_s",
-            s.probe_period_s,
-            self.fsw.minor_cycle_s,
-            60.0,
-            "s",
-        )?;
-        for (key, v, max, unit) in [
-            ("sensors.gnss_pos_noise_m", s.gnss_pos_noise_m, 1e3, "m"),
-            (
-                "sensors.gnss_vel_noise_mps",
-                s.gnss_vel_noise_mps,
-                10.0,
-                "m/s",
-            ),
-            ("sensors.gnss_latency_s", s.gnss_latency_s, 10.0, "s"),
-            ("sensors.probe_pos_noise_m", s.probe_pos_noise_m, 1e3, "m"),
-            (
-                "sensors.probe_vel_noise_mps",
-                s.probe_vel_noise_mps,
-                10.0,
-                "m/s",
-            ),
-            ("sensors.probe_latency_s", s.probe_latency_s, 10.0, "s"),
-            (
-                "sensors.probe_dropout_probability",
-                s.probe_dropout_probability,
-                1.0,
-                "",
-            ),
-            (
-                "sensors.irs_gyro_bias_rad_s",
-                s.irs_gyro_bias_rad_s,
-                1e-2,
-                "rad/s",
-            ),
-            (
-                "sensors.irs_gyro_scale_factor",
-                s.irs_gyro_scale_factor,
-                0.1,
-                "",
-            ),
-            (
-                "sensors.irs_gyro_noise_rad_s",
-                s.irs_gyro_noise_rad_s,
-                1e-1,
-                "rad/s",
-            ),
-            (
-                "sensors.irs_angle_quantum_rad",
-                s.irs_angle_quantum_rad,
-                1e-2,
-                "rad",
-            ),
-            (
-                "sensors.irs_accel_bias_mps2",
-                s.irs_accel_bias_mps2,
-                1.0,
-                "m/s^2",
-            ),
-            (
-                "sensors.irs_accel_scale_factor",
-                s.irs_accel_scale_factor,
-                0.1,
-                "",
-            ),
-            ("sensors.irs_dv_noise_mps", s.irs_dv_noise_mps, 1.0, "m/s"),
-            (
-                "sensors.irs_dv_quantum_mps",
-                s.irs_dv_quantum_mps,
-                1.0,
-                "m/s",
-            ),
-        ] {
-            c.range(key, v, 0.0, max, unit)?;
-        }
-        for (key, list) in [
-            ("sensors.gnss_outages_s", &s.gnss_outages_s),
-            ("sensors.probe_outages_s", &s.probe_outages_s),
-        ] {
-            for (i, [a, b]) in list.iter().enumerate() {
-                c.range(&format!("{key}[{i}][0]"), *a, 0.0, 86_400.0, "s")?;
-                c.range(
-                    &format!("{key}[{i}][1]"),
-                    *b,
-                    *a,
-                    86_400.0,
-                    "s (not before the start of the outage)",
-                )?;
-            }
-        }
-        let f = &self.fsw;
-        c.range("fsw.minor_cycle_s", f.minor_cycle_s, 0.001, 0.1, "s")?;
-        for (i, g) in f.baseline_gains.iter().enumerate() {
-            c.range(&format!("fsw.baseline_gains[{i}]"), *g, 0.0, 100.0, "")?;
-        }
-        for (i, g) in self.analysis.lqr_q_diag.iter().enumerate() {
-            c.range(&format!("analysis.lqr_q_diag[{i}]"), *g, 0.0, 1e12, "")?;
-        }
-        c.range("analysis.lqr_r", self.analysis.lqr_r, 1e-12, 1e12, "")?;
-        if let Some(lat) = f.ignition_iip_lat_deg {
-            c.range("fsw.ignition_iip_lat_deg", lat, -90.0, 90.0, "deg")?;
-        }
-        if f.ignition == IgnitionName::Iip {
-            if f.ignition_iip_lat_deg.is_none() {
-                return Err(ScenarioError {
-                    path: path.to_path_buf(),
-                    message: "fsw.ignition = \"iip\" needs fsw.ignition_iip_lat_deg, the IIP \
-                              latitude of the planned boost at the nominal ignition (printed by \
-                              `plant ignition-target`)"
-                        .into(),
-                });
-            }
-            let guidance_cycle_s = f.minor_cycle_s * f64::from(f.guidance_divider);
-            c.range(
-                "fsw.ignition_window_s",
-                f.ignition_window_s,
-                guidance_cycle_s,
-                3600.0,
-                "s (at least one guidance cycle)",
-            )?;
-        } else {
-            c.range(
-                "fsw.ignition_window_s",
-                f.ignition_window_s,
-                0.0,
-                3600.0,
-                "s",
-            )?;
-        }
-        let re = &self.reentry;
-        c.range("reentry.step_s", re.step_s, 0.01, 10.0, "s")?;
-        if self.fsw.guidance == GuidanceName::Paper && self.iip_table.is_none() {
-            return Err(ScenarioError {
-                path: path.to_path_buf(),
-                message: "guidance = \"paper\" cuts off on the IIP and needs its atmospheric \
-                          correction: set reentry.iip_table_file (written by `plant iip-table`)"
-                    .into(),
-            });
-        }
-        // The flight program's own rule on the table, named by its scenario key.
-        self.param_table().check().map_err(|e| ScenarioError {
-            path: path.to_path_buf(),
-            message: format!(
-                "the parameter table built from it is refused by the flight program's check: {e}"
-            ),
-        })?;
-        Ok(())
+    /// The rules between keys (the bench's, then the flight program's own check of the table
+    /// built from them, named by the scenario key).
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        rules::check(self)?;
+        self.param_table().check().map_err(|e| {
+            let spec = e.field.spec();
+            let key = match spec.source {
+                Source::Key(key) => key,
+                Source::Derived(_) => "",
+            };
+            self.origins.error(key, e.to_string())
+        })
     }
 
     /// Baseline gain vector (`delta = -K z`) from `[Kp, Kd, Kz, Kzd]` (§4.4, paper-parameters.md).
@@ -923,21 +498,10 @@ impl Scenario {
         ParamTable {
             minor_cycle_s: f.minor_cycle_s,
             guidance_divider: f.guidance_divider,
-            guidance_mode: match f.guidance {
-                GuidanceName::Baseline => GuidanceMode::Baseline,
-                GuidanceName::Paper => GuidanceMode::Paper,
-            },
-            tensioning: match f.tensioning {
-                TensioningName::Engine => TensioningMode::Engine,
-                TensioningName::Racs => TensioningMode::Racs,
-            },
+            guidance_mode: f.guidance,
             ignition_time_s: f.ignition_time_s,
-            racs_tension_duration_s: f.racs_tension_duration_s,
             ignition_timeout_s: f.ignition_timeout_s,
-            ignition_mode: match f.ignition {
-                IgnitionName::Time => IgnitionMode::Time,
-                IgnitionName::Iip => IgnitionMode::Iip,
-            },
+            ignition_mode: f.ignition,
             ignition_iip_lat_rad: f.ignition_iip_lat_deg.unwrap_or(0.0).to_radians(),
             ignition_window_s: f.ignition_window_s,
             cutoff_delta_v_mps: f.cutoff_delta_v_mps,
@@ -951,10 +515,10 @@ impl Scenario {
             tvc_gain_paper: f.tvc_gain_paper,
             tvc_integral_gain_per_s: f.tvc_integral_gain_per_s,
             tvc_limit_rad: self.tvc.limit_rad,
-            racs_roll_kp_nm_per_rad: f.racs_roll_gains[0],
-            racs_roll_kd_nm_s_per_rad: f.racs_roll_gains[1],
-            racs_att_kp_nm_per_rad: f.racs_attitude_gains[0],
-            racs_att_kd_nm_s_per_rad: f.racs_attitude_gains[1],
+            racs_roll_kp_nm_per_rad: f.racs_roll_kp_nm_per_rad,
+            racs_roll_kd_nm_s_per_rad: f.racs_roll_kd_nm_s_per_rad,
+            racs_att_kp_nm_per_rad: f.racs_attitude_kp_nm_per_rad,
+            racs_att_kd_nm_s_per_rad: f.racs_attitude_kd_nm_s_per_rad,
             racs_thrust_n: self.racs.thrust_n,
             racs_roll_arm_m: self.racs.roll_arm_m,
             racs_pitch_arm_m: self.racs.pitch_arm_m,
@@ -962,7 +526,7 @@ impl Scenario {
             iip_lat_min_rad: f.iip_lat_min_deg.to_radians(),
             iip_lat_max_rad: f.iip_lat_max_deg.to_radians(),
             max_stale_cycles: f.max_stale_cycles,
-            iip_pass: self.reentry.iip_pass.pass(),
+            iip_pass: self.reentry.iip_pass,
             iip_window_margin_rad: f.iip_window_margin_deg.to_radians(),
             iip_entry_altitude_m: self.reentry.entry_altitude_m,
             earth_rotation_angle_t0_rad: self.reentry.earth_rotation_angle_t0_deg.to_radians(),

@@ -1,0 +1,424 @@
+//! Reading a scenario file: its `base` chain merged into one table (DESIGN §10), every key
+//! checked against its declaration in `interfaces::params` (kind, range in the key's unit),
+//! defaults filled in, and the file and line of every key kept for the error messages.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use interfaces::params::{ParamDefault, ParamKind, ParamSpec, scenario_spec, scenario_specs};
+use toml::{Table, Value};
+
+use super::ScenarioError;
+
+/// Longest `base` chain (a scenario on a scenario on ...).
+pub const MAX_BASE_DEPTH: usize = 8;
+
+/// Where a key was set: the file, and the line there (1-based).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Origin {
+    /// File that sets the key (the last of the `base` chain to set it).
+    pub path: PathBuf,
+    /// Line of the key in that file.
+    pub line: usize,
+}
+
+/// The file and line of every key a scenario sets, by `section.key`.
+#[derive(Debug, Clone, Default)]
+pub struct Origins {
+    by_key: HashMap<String, Origin>,
+    /// The scenario file itself (the top of the `base` chain).
+    pub top: PathBuf,
+}
+
+impl Origins {
+    /// Where `key` was set, if a file of the chain sets it (not a default).
+    pub fn get(&self, key: &str) -> Option<&Origin> {
+        self.by_key.get(key)
+    }
+
+    /// The error at `key`: `file:line: message` where the key is set, else at the top file.
+    pub fn error(&self, key: &str, message: String) -> ScenarioError {
+        match self.get(key) {
+            Some(o) => ScenarioError {
+                path: o.path.clone(),
+                line: Some(o.line),
+                message,
+            },
+            None => ScenarioError {
+                path: self.top.clone(),
+                line: None,
+                message,
+            },
+        }
+    }
+
+    /// Whether the file at `path` itself sets `key` (not only a file it is based on).
+    pub fn sets(&self, key: &str, path: &Path) -> bool {
+        self.get(key).is_some_and(|o| same_file(&o.path, path))
+    }
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    }
+}
+
+/// A scenario's merged table with its defaults and the origin of every key.
+pub struct Merged {
+    /// `section -> key -> value`, every declared key present unless optional.
+    pub table: Table,
+    /// Where each key was set.
+    pub origins: Origins,
+}
+
+/// Reads `text` (the file at `path`) and its `base` chain, checks and completes it.
+pub fn merged(text: &str, path: &Path) -> Result<Merged, ScenarioError> {
+    let mut origins = Origins {
+        top: path.to_path_buf(),
+        ..Origins::default()
+    };
+    let mut chain = Vec::new();
+    let mut table = layer(text, path, &mut origins, &mut chain)?;
+    check_declared(&table, &origins)?;
+    fill_defaults(&mut table, &origins)?;
+    Ok(Merged { table, origins })
+}
+
+/// One file of the chain: its base merged first, then its own keys over it.
+fn layer(
+    text: &str,
+    path: &Path,
+    origins: &mut Origins,
+    chain: &mut Vec<PathBuf>,
+) -> Result<Table, ScenarioError> {
+    let at = |message: String| ScenarioError {
+        path: path.to_path_buf(),
+        line: None,
+        message,
+    };
+    let own: Table = toml::from_str(text).map_err(|e| {
+        at(e.to_string().trim_end().replace('\n', "\n    "))
+    })?;
+    let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+    if chain.contains(&canonical) {
+        return Err(at(format!(
+            "base: the chain of `base` files comes back to this file ({})",
+            chain_text(chain)
+        )));
+    }
+    if chain.len() >= MAX_BASE_DEPTH {
+        return Err(at(format!(
+            "base: more than {MAX_BASE_DEPTH} files deep ({})",
+            chain_text(chain)
+        )));
+    }
+    chain.push(canonical);
+    let lines = key_lines(text);
+    let mut merged = match own.get("base") {
+        None => Table::new(),
+        Some(Value::String(base)) => {
+            let base_path = path.parent().unwrap_or(Path::new(".")).join(base);
+            let base_text = std::fs::read_to_string(&base_path).map_err(|e| ScenarioError {
+                path: path.to_path_buf(),
+                line: lines.get("base").copied(),
+                message: format!("base = {base:?}: cannot read {}: {e}", base_path.display()),
+            })?;
+            layer(&base_text, &base_path, origins, chain)?
+        }
+        Some(other) => {
+            return Err(ScenarioError {
+                path: path.to_path_buf(),
+                line: lines.get("base").copied(),
+                message: format!(
+                    "base = {other}: expected the path of a scenario file, as a string"
+                ),
+            });
+        }
+    };
+    for (name, value) in own {
+        match value {
+            Value::Table(section) => {
+                let into = merged
+                    .entry(name.clone())
+                    .or_insert_with(|| Value::Table(Table::new()));
+                let Value::Table(into) = into else {
+                    return Err(ScenarioError {
+                        path: path.to_path_buf(),
+                        line: lines.get(&name).copied(),
+                        message: format!("[{name}]: its base sets `{name}` as a value, not a section"),
+                    });
+                };
+                for (k, v) in section {
+                    let key = format!("{name}.{k}");
+                    let line = lines.get(&key).copied().unwrap_or(0);
+                    origins.by_key.insert(
+                        key,
+                        Origin {
+                            path: path.to_path_buf(),
+                            line,
+                        },
+                    );
+                    into.insert(k, v);
+                }
+            }
+            v => {
+                let line = lines.get(&name).copied().unwrap_or(0);
+                origins.by_key.insert(
+                    name.clone(),
+                    Origin {
+                        path: path.to_path_buf(),
+                        line,
+                    },
+                );
+                if name != "base" {
+                    merged.insert(name, v);
+                }
+            }
+        }
+    }
+    chain.pop();
+    Ok(merged)
+}
+
+fn chain_text(chain: &[PathBuf]) -> String {
+    chain
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(" -> ")
+}
+
+/// Line (1-based) of every `key = ...` of `text`, by `section.key` (top-level keys by name).
+/// Scenario files write one key per line under `[section]` headers; a key written otherwise
+/// (an inline table) is reported without its line.
+fn key_lines(text: &str) -> HashMap<String, usize> {
+    let mut section = String::new();
+    let mut lines = HashMap::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if let Some(rest) = line.strip_prefix('[') {
+            if let Some(name) = rest.split(']').next() {
+                section = name.trim().to_string();
+            }
+            continue;
+        }
+        let Some((name, _)) = line.split_once('=') else {
+            continue;
+        };
+        let name = name.trim().trim_matches('"');
+        if name.is_empty() || name.starts_with('#') || !name.chars().all(is_key_char) {
+            continue;
+        }
+        let key = if section.is_empty() {
+            name.to_string()
+        } else {
+            format!("{section}.{name}")
+        };
+        lines.entry(key).or_insert(i + 1);
+    }
+    lines
+}
+
+fn is_key_char(c: char) -> bool {
+    c.is_ascii_alphanumeric() || c == '_' || c == '-'
+}
+
+/// Every key of the merged table is declared and of its declared kind and range.
+fn check_declared(table: &Table, origins: &Origins) -> Result<(), ScenarioError> {
+    for (name, value) in table {
+        let Value::Table(section) = value else {
+            return Err(origins.error(name, unknown(name)));
+        };
+        for (k, v) in section {
+            let key = format!("{name}.{k}");
+            let spec = scenario_spec(&key).ok_or_else(|| origins.error(&key, unknown(&key)))?;
+            check_value(spec, v).map_err(|m| origins.error(&key, m))?;
+        }
+    }
+    Ok(())
+}
+
+fn unknown(key: &str) -> String {
+    let section = key.split('.').next().unwrap_or(key);
+    let known: Vec<&str> = scenario_specs()
+        .filter_map(|s| s.key.strip_prefix(section)?.strip_prefix('.'))
+        .collect();
+    if known.is_empty() {
+        let sections: Vec<&str> = {
+            let mut v: Vec<&str> = scenario_specs()
+                .filter_map(|s| s.key.split_once('.').map(|(sec, _)| sec))
+                .collect();
+            v.dedup();
+            v
+        };
+        format!(
+            "unknown key `{key}`: not a parameter of this bench (sections: {})",
+            sections.join(", ")
+        )
+    } else {
+        format!(
+            "unknown key `{key}`: not a parameter of this bench (the keys of [{section}]: {})",
+            known.join(", ")
+        )
+    }
+}
+
+/// The key's value against its declaration; the message names the key (and element).
+pub fn check_value(spec: &ParamSpec, v: &Value) -> Result<(), String> {
+    let key = spec.key;
+    match spec.kind {
+        ParamKind::Real => in_range(spec, key, number(key, v)?),
+        ParamKind::Count => match v {
+            Value::Integer(i) if *i >= 0 => in_range(spec, key, *i as f64),
+            _ => Err(format!("{key} = {v}: expected a non-negative integer")),
+        },
+        ParamKind::Flag => match v {
+            Value::Boolean(_) => Ok(()),
+            _ => Err(format!("{key} = {v}: expected true or false")),
+        },
+        ParamKind::Choice(names) => match v {
+            Value::String(s) if names.contains(&s.as_str()) => Ok(()),
+            _ => Err(format!(
+                "{key} = {v}: expected one of {}",
+                names
+                    .iter()
+                    .map(|n| format!("\"{n}\""))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )),
+        },
+        ParamKind::File => match v {
+            Value::String(_) => Ok(()),
+            _ => Err(format!("{key} = {v}: expected a file path, as a string")),
+        },
+        ParamKind::Reals(n) => {
+            let items = match v {
+                Value::Array(a) if a.len() == n => a,
+                _ => return Err(format!("{key} = {v}: expected an array of {n} numbers")),
+            };
+            for (i, item) in items.iter().enumerate() {
+                let name = format!("{key}[{i}]");
+                in_range(spec, &name, number(&name, item)?)?;
+            }
+            Ok(())
+        }
+        ParamKind::Intervals => {
+            let Value::Array(items) = v else {
+                return Err(format!(
+                    "{key} = {v}: expected a list of [start, end] pairs"
+                ));
+            };
+            for (i, item) in items.iter().enumerate() {
+                let pair = match item {
+                    Value::Array(p) if p.len() == 2 => p,
+                    _ => {
+                        return Err(format!(
+                            "{key}[{i}] = {item}: expected a [start, end] pair"
+                        ));
+                    }
+                };
+                let start = number(&format!("{key}[{i}][0]"), &pair[0])?;
+                let end = number(&format!("{key}[{i}][1]"), &pair[1])?;
+                in_range(spec, &format!("{key}[{i}][0]"), start)?;
+                let end_spec = ParamSpec {
+                    min: start,
+                    ..*spec
+                };
+                in_range(&end_spec, &format!("{key}[{i}][1]"), end)
+                    .map_err(|m| m + " (not before the start of the interval)")?;
+            }
+            Ok(())
+        }
+    }
+}
+
+fn number(name: &str, v: &Value) -> Result<f64, String> {
+    match v {
+        Value::Float(x) => Ok(*x),
+        Value::Integer(i) => Ok(*i as f64),
+        _ => Err(format!("{name} = {v}: expected a number")),
+    }
+}
+
+/// `name = value: out of range, allowed [min, max] unit` unless within (NaN fails).
+pub fn in_range(spec: &ParamSpec, name: &str, value: f64) -> Result<(), String> {
+    if value >= spec.min && value <= spec.max {
+        Ok(())
+    } else {
+        Err(range_message(name, value, spec.min, spec.max, spec.unit))
+    }
+}
+
+/// The one wording of a range refusal, as the flight program's (`interfaces::ParamError`).
+pub fn range_message(name: &str, value: f64, min: f64, max: f64, unit: &str) -> String {
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
+    format!("{name} = {value}: out of range, allowed [{min}, {max}]{unit}")
+}
+
+/// Inserts the declared default of every key left out; a required key left out is an error.
+fn fill_defaults(table: &mut Table, origins: &Origins) -> Result<(), ScenarioError> {
+    for spec in scenario_specs() {
+        let Some((section, name)) = spec.key.split_once('.') else {
+            continue;
+        };
+        let present = table
+            .get(section)
+            .and_then(Value::as_table)
+            .is_some_and(|t| t.contains_key(name));
+        if present {
+            continue;
+        }
+        let value = match spec.default {
+            ParamDefault::Required => {
+                return Err(origins.error(
+                    spec.key,
+                    format!(
+                        "missing key `{}`: {} ({})",
+                        spec.key,
+                        spec.doc.trim(),
+                        allowed(spec)
+                    ),
+                ));
+            }
+            ParamDefault::Absent => continue,
+            ParamDefault::Real(x) => Value::Float(x),
+            ParamDefault::Count(n) => Value::Integer(n as i64),
+            ParamDefault::Flag(b) => Value::Boolean(b),
+            ParamDefault::Choice(c) => Value::String(c.to_string()),
+            ParamDefault::Empty => Value::Array(Vec::new()),
+        };
+        let Value::Table(t) = table
+            .entry(section.to_string())
+            .or_insert_with(|| Value::Table(Table::new()))
+        else {
+            return Err(origins.error(section, unknown(section)));
+        };
+        t.insert(name.to_string(), value);
+    }
+    Ok(())
+}
+
+/// What a key accepts, in words.
+fn allowed(spec: &ParamSpec) -> String {
+    let unit = if spec.unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {}", spec.unit)
+    };
+    match spec.kind {
+        ParamKind::Real | ParamKind::Count => {
+            format!("allowed [{}, {}]{unit}", spec.min, spec.max)
+        }
+        ParamKind::Reals(n) => format!("{n} values, each in [{}, {}]{unit}", spec.min, spec.max),
+        ParamKind::Intervals => format!("[start, end] pairs in [{}, {}]{unit}", spec.min, spec.max),
+        ParamKind::Flag => "true or false".into(),
+        ParamKind::Choice(names) => format!("one of {}", names.join(", ")),
+        ParamKind::File => "a file path".into(),
+    }
+}

@@ -1,0 +1,125 @@
+//! The bench's rules between scenario keys, on top of each key's declared range (checked when
+//! the file is read) and the flight program's check of the table (DESIGN §10). Each rule is
+//! written once, here, and names the key it refuses, where it is set, and why.
+
+use interfaces::params::{ParamSpec, scenario_spec};
+
+use super::load::range_message;
+use super::{GuidanceMode, IgnitionMode, Scenario, ScenarioError, SensorModelName, TetherModelName};
+
+/// Refuses `key = value` unless within `[min, max]` (in the key's unit), saying why.
+fn within(
+    s: &Scenario,
+    key: &str,
+    value: f64,
+    min: f64,
+    max: f64,
+    why: &str,
+) -> Result<(), ScenarioError> {
+    if value >= min && value <= max {
+        return Ok(());
+    }
+    let unit = scenario_spec(key).map_or("", |spec: &ParamSpec| spec.unit);
+    Err(s.origins.error(
+        key,
+        format!("{} ({why})", range_message(key, value, min, max, unit)),
+    ))
+}
+
+/// Every rule between keys of `s`, first violation first.
+pub fn check(s: &Scenario) -> Result<(), ScenarioError> {
+    let dt = s.fsw.minor_cycle_s;
+    within(
+        s,
+        "run.integrator_max_step_s",
+        s.run.integrator_max_step_s,
+        1.0e-4,
+        dt,
+        "not above the minor cycle fsw.minor_cycle_s",
+    )?;
+    within(
+        s,
+        "orbit.tether_slack_m",
+        s.orbit.tether_slack_m,
+        0.0,
+        0.5 * s.tether.length_m,
+        "at most half of tether.length_m",
+    )?;
+    let a = &s.avum;
+    within(
+        s,
+        "avum.propellant_kg",
+        a.propellant_kg,
+        0.0,
+        0.95 * a.mass_kg,
+        "at most 95 % of avum.mass_kg",
+    )?;
+    within(
+        s,
+        "avum.inertia_roll_dry_kg_m2",
+        a.inertia_roll_dry_kg_m2,
+        1.0,
+        a.inertia_roll_kg_m2,
+        "not above the full value avum.inertia_roll_kg_m2",
+    )?;
+    within(
+        s,
+        "avum.inertia_pitch_dry_kg_m2",
+        a.inertia_pitch_dry_kg_m2,
+        1.0,
+        a.inertia_pitch_kg_m2,
+        "not above the full value avum.inertia_pitch_kg_m2",
+    )?;
+    if s.tether.model == TetherModelName::Lumped {
+        within(
+            s,
+            "tether.beads",
+            f64::from(s.tether.beads),
+            1.0,
+            200.0,
+            "the lumped model needs at least one bead",
+        )?;
+    }
+    for key in ["sensors.gnss_period_s", "sensors.probe_period_s"] {
+        let period_s = if key == "sensors.gnss_period_s" {
+            s.sensors.gnss_period_s
+        } else {
+            s.sensors.probe_period_s
+        };
+        within(s, key, period_s, dt, 60.0, "not below the minor cycle fsw.minor_cycle_s")?;
+    }
+    if s.sensors.model == SensorModelName::Ideal {
+        // Ideal sensors have no outages: a scenario that writes some wants realistic ones.
+        for (key, list) in [
+            ("sensors.gnss_outages_s", &s.sensors.gnss_outages_s),
+            ("sensors.probe_outages_s", &s.sensors.probe_outages_s),
+        ] {
+            if !list.is_empty() {
+                return Err(s.origins.error(
+                    key,
+                    format!(
+                        "{key}: outages are flown by sensors.model = \"realistic\" only (this \
+                         scenario's sensors are ideal)"
+                    ),
+                ));
+            }
+        }
+    }
+    if s.fsw.ignition == IgnitionMode::Iip && s.fsw.ignition_iip_lat_deg.is_none() {
+        return Err(s.origins.error(
+            "fsw.ignition",
+            "fsw.ignition = \"iip\" needs fsw.ignition_iip_lat_deg, the IIP latitude of the \
+             planned boost at the nominal ignition (printed by `plant ignition-target`)"
+                .into(),
+        ));
+    }
+    if s.fsw.guidance == GuidanceMode::Paper && s.iip_table.is_none() {
+        return Err(s.origins.error(
+            "fsw.guidance",
+            "fsw.guidance = \"paper\" cuts off on the IIP and needs its atmospheric correction: \
+             set reentry.iip_table_file (written by `plant iip-table`)"
+                .into(),
+        ));
+    }
+    Ok(())
+}
