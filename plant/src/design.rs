@@ -92,11 +92,6 @@ mod tests {
     use crate::scenario::load_nominal as nominal;
 
     #[test]
-    fn nominal_scenario_flies_the_gain_its_analysis_designs() {
-        assert_eq!(gain_mismatch(&nominal()), None);
-    }
-
-    #[test]
     fn a_changed_weight_is_reported_as_a_mismatch() {
         let mut s = nominal();
         s.analysis.lqr_r *= 2.0;

@@ -16,31 +16,20 @@ const IRS_ONLY: u32 = 1 << 6;
 const CUTOFF: u32 = 1 << 5;
 
 fn scenario(dir: &Path, name: &str, bias_states: bool) -> std::path::PathBuf {
-    let mut text = std::fs::read_to_string(workspace_root().join("config/nominal-sensors.toml"))
-        .expect("config/nominal-sensors.toml");
-    let mut set = |from: &str, to: &str| {
-        assert!(text.contains(from), "nominal-sensors.toml has no {from:?}");
-        text = text.replacen(from, to, 1);
-    };
-    set("gnss_outages_s = []", "gnss_outages_s = [[800.0, 1100.0]]");
+    // An overlay of the realistic-sensor scenario (itself an overlay of the nominal).
+    let base = workspace_root().join("config/nominal-sensors.toml");
+    let mut text = format!(
+        "base = {:?}\n[sensors]\ngnss_outages_s = [[800.0, 1100.0]]\n",
+        base.display().to_string()
+    );
     if !bias_states {
-        set("nav_dv_sigma_mps = 3.8e-5", "nav_dv_sigma_mps = 2.0e-4");
-        set(
-            "nav_accel_bias_sigma_mps2 = 5.0e-4",
-            "nav_accel_bias_sigma_mps2 = 0.0",
-        );
-        set(
-            "nav_accel_bias_walk_mps2_per_sqrt_s = 2.0e-6",
-            "nav_accel_bias_walk_mps2_per_sqrt_s = 0.0",
+        text.push_str(
+            "[fsw]\nnav_dv_sigma_mps = 2.0e-4\nnav_accel_bias_sigma_mps2 = 0.0\n\
+             nav_accel_bias_walk_mps2_per_sqrt_s = 0.0\n",
         );
     }
     let path = dir.join(name);
     std::fs::write(&path, text).expect("scenario written");
-    std::fs::copy(
-        workspace_root().join("config/nominal-iip.toml"),
-        dir.join("nominal-iip.toml"),
-    )
-    .expect("IIP table copied");
     path
 }
 

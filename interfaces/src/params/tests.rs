@@ -15,11 +15,18 @@ fn every_key_is_declared_once_and_its_default_is_allowed() {
         match s.default {
             ParamDefault::Real(v) => assert!(v >= s.min && v <= s.max, "{}", s.key),
             ParamDefault::Choice(c) => {
-                assert!(matches!(s.kind, ParamKind::Choice(n) if n.contains(&c)), "{}", s.key)
+                assert!(
+                    matches!(s.kind, ParamKind::Choice(n) if n.contains(&c)),
+                    "{}",
+                    s.key
+                )
             }
             _ => {}
         }
-        if matches!(s.kind, ParamKind::Real | ParamKind::Count | ParamKind::Reals(_)) {
+        if matches!(
+            s.kind,
+            ParamKind::Real | ParamKind::Count | ParamKind::Reals(_)
+        ) {
             assert!(s.min <= s.max, "{}", s.key);
         }
         assert!(!s.doc.trim().is_empty(), "{} has no doc", s.key);

@@ -98,9 +98,8 @@ fn layer(
         line: None,
         message,
     };
-    let own: Table = toml::from_str(text).map_err(|e| {
-        at(e.to_string().trim_end().replace('\n', "\n    "))
-    })?;
+    let own: Table =
+        toml::from_str(text).map_err(|e| at(e.to_string().trim_end().replace('\n', "\n    ")))?;
     let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
     if chain.contains(&canonical) {
         return Err(at(format!(
@@ -147,7 +146,9 @@ fn layer(
                     return Err(ScenarioError {
                         path: path.to_path_buf(),
                         line: lines.get(&name).copied(),
-                        message: format!("[{name}]: its base sets `{name}` as a value, not a section"),
+                        message: format!(
+                            "[{name}]: its base sets `{name}` as a value, not a section"
+                        ),
                     });
                 };
                 for (k, v) in section {
@@ -250,6 +251,7 @@ fn unknown(key: &str) -> String {
             let mut v: Vec<&str> = scenario_specs()
                 .filter_map(|s| s.key.split_once('.').map(|(sec, _)| sec))
                 .collect();
+            v.sort_unstable();
             v.dedup();
             v
         };
@@ -314,9 +316,7 @@ pub fn check_value(spec: &ParamSpec, v: &Value) -> Result<(), String> {
                 let pair = match item {
                     Value::Array(p) if p.len() == 2 => p,
                     _ => {
-                        return Err(format!(
-                            "{key}[{i}] = {item}: expected a [start, end] pair"
-                        ));
+                        return Err(format!("{key}[{i}] = {item}: expected a [start, end] pair"));
                     }
                 };
                 let start = number(&format!("{key}[{i}][0]"), &pair[0])?;

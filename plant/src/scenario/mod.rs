@@ -6,8 +6,8 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-pub use interfaces::{GuidanceMode, IgnitionMode, IipPass};
 use interfaces::params::Source;
+pub use interfaces::{GuidanceMode, IgnitionMode, IipPass};
 use interfaces::{IipCorrectionTable, ParamTable, TVC_GAIN_LEN};
 use serde::Deserialize;
 
@@ -392,7 +392,8 @@ pub fn rewrite_line(path: &Path, key: &str, new_line: &str) -> Result<PathBuf, S
         .join("\n");
     out.push('\n');
     let write = |text: &str| {
-        std::fs::write(&target, text).map_err(|e| format!("{}: cannot write: {e}", target.display()))
+        std::fs::write(&target, text)
+            .map_err(|e| format!("{}: cannot write: {e}", target.display()))
     };
     write(&out)?;
     if let Err(e) = Scenario::load(path) {
@@ -428,17 +429,22 @@ impl Scenario {
     /// and its IIP table file are found relative to it).
     pub fn parse(text: &str, path: &Path) -> Result<Self, ScenarioError> {
         let merged = load::merged(text, path)?;
-        let mut s: Scenario = toml::Value::Table(merged.table)
-            .try_into()
-            .map_err(|e: toml::de::Error| ScenarioError {
-                path: path.to_path_buf(),
-                line: None,
-                message: e.to_string().trim_end().replace('\n', "\n    "),
-            })?;
+        let mut s: Scenario =
+            toml::Value::Table(merged.table)
+                .try_into()
+                .map_err(|e: toml::de::Error| ScenarioError {
+                    path: path.to_path_buf(),
+                    line: None,
+                    message: e.to_string().trim_end().replace('\n', "\n    "),
+                })?;
         s.origins = merged.origins;
         if let Some(table_path) = s.iip_table_path() {
-            let t = crate::reentry::IipTableFile::load(&table_path)
-                .map_err(|m| s.origins.error("reentry.iip_table_file", format!("reentry.iip_table_file: {m}")))?;
+            let t = crate::reentry::IipTableFile::load(&table_path).map_err(|m| {
+                s.origins.error(
+                    "reentry.iip_table_file",
+                    format!("reentry.iip_table_file: {m}"),
+                )
+            })?;
             s.iip_table = Some(t.to_table());
         }
         s.validate()?;
@@ -633,181 +639,4 @@ impl Scenario {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    const NOMINAL: &str = include_str!("../../config/nominal.toml");
-
-    fn parse_with(from: &str, to: &str) -> Result<Scenario, ScenarioError> {
-        assert!(NOMINAL.contains(from), "{from}");
-        Scenario::parse(&NOMINAL.replacen(from, to, 1), Path::new("x.toml"))
-    }
-
-    #[test]
-    fn nominal_table_passes_the_flight_check_and_damping_is_five_percent() {
-        let s = Scenario::parse(NOMINAL, Path::new("nominal.toml")).expect("valid");
-        assert_eq!(s.param_table().check(), Ok(()));
-        // Axial damping of 5 % on the reduced mass: c = 2 zeta sqrt(k m_red) = 211.7 N s/m.
-        let c = s.plant_params().tether.damping_n_s_per_m;
-        assert!((c - 0.1 * (2800.0f64 * 1600.0).sqrt()).abs() < 1e-9);
-    }
-
-    #[test]
-    fn missing_key_is_named() {
-        let e = parse_with("isp_s = 315.0\n", "").expect_err("refused");
-        assert!(e.to_string().contains("missing field `isp_s`"), "{e}");
-    }
-
-    #[test]
-    fn cross_section_rule_names_the_key_and_range() {
-        let e = parse_with(
-            "integrator_max_step_s = 0.01",
-            "integrator_max_step_s = 0.05",
-        )
-        .expect_err("refused");
-        assert!(
-            e.to_string()
-                .contains("run.integrator_max_step_s = 0.05: out of range, allowed [0.0001, 0.02]"),
-            "{e}"
-        );
-    }
-
-    #[test]
-    fn nominal_parses() {
-        let s = Scenario::parse(NOMINAL, Path::new("nominal.toml")).unwrap();
-        assert_eq!(s.plant_params().tether.beads, 0);
-        assert_eq!(s.sensor_model(), SensorModel::Ideal);
-    }
-
-    #[test]
-    fn new_keys_are_range_checked_by_name() {
-        let lumped = NOMINAL
-            .replacen("model = \"massless\"", "model = \"lumped\"", 1)
-            .replacen("beads = 20", "beads = 0", 1);
-        let e = Scenario::parse(&lumped, Path::new("x.toml")).unwrap_err();
-        assert!(
-            e.message.starts_with("tether.beads = 0: out of range"),
-            "{e}"
-        );
-        let massless = parse_with("beads = 20", "beads = 0").unwrap();
-        assert_eq!(
-            massless.plant_params().tether.beads,
-            0,
-            "massless ignores beads"
-        );
-        let e = parse_with("gnss_outages_s = []", "gnss_outages_s = [[100.0, 90.0]]").unwrap_err();
-        assert!(e.message.contains("sensors.gnss_outages_s[0][1]"), "{e}");
-        let e = parse_with(
-            "probe_dropout_probability = 0.02",
-            "probe_dropout_probability = 2.0",
-        )
-        .unwrap_err();
-        assert!(
-            e.message.contains("sensors.probe_dropout_probability"),
-            "{e}"
-        );
-        let e = parse_with(
-            "inertia_pitch_dry_kg_m2 = 1008.0",
-            "inertia_pitch_dry_kg_m2 = 3000.0",
-        )
-        .unwrap_err();
-        assert!(e.message.contains("avum.inertia_pitch_dry_kg_m2"), "{e}");
-    }
-
-    #[test]
-    fn iip_ignition_needs_its_trigger_and_a_window() {
-        let iip = NOMINAL.replacen("ignition = \"time\"", "ignition = \"iip\"", 1);
-        let s = Scenario::parse(&iip, Path::new("x.toml")).expect("nominal with iip ignition");
-        assert_eq!(s.param_table().ignition_mode, IgnitionMode::Iip);
-        assert_eq!(s.param_table().check(), Ok(()));
-        let no_lat: String = iip
-            .lines()
-            .filter(|l| !l.starts_with("ignition_iip_lat_deg"))
-            .map(|l| format!("{l}\n"))
-            .collect();
-        let e = Scenario::parse(&no_lat, Path::new("x.toml")).unwrap_err();
-        assert!(e.message.contains("needs fsw.ignition_iip_lat_deg"), "{e}");
-        let short = iip.replacen("ignition_window_s = 60.0", "ignition_window_s = 1.0", 1);
-        let e = Scenario::parse(&short, Path::new("x.toml")).unwrap_err();
-        assert!(
-            e.message
-                .starts_with("fsw.ignition_window_s = 1: out of range, allowed [1.28, 3600]"),
-            "{e}"
-        );
-        let e = parse_with("ignition_iip_lat_deg = -16", "ignition_iip_lat_deg = -96").unwrap_err();
-        assert!(
-            e.message.starts_with("fsw.ignition_iip_lat_deg = -96"),
-            "{e}"
-        );
-        // Timed, the window may be 0.
-        parse_with("ignition_window_s = 60.0", "ignition_window_s = 0.0").expect("timed");
-    }
-
-    #[test]
-    fn a_key_line_is_rewritten_only_if_it_is_unique_and_the_result_valid() {
-        let dir = std::env::temp_dir().join(format!("rewrite-line-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("s.toml");
-        // The table file is not needed: parse() does not read it.
-        std::fs::write(&path, NOMINAL).unwrap();
-        rewrite_line(
-            &path,
-            "ignition_iip_lat_deg",
-            "ignition_iip_lat_deg = -20.5",
-        )
-        .unwrap();
-        let s = Scenario::parse(&std::fs::read_to_string(&path).unwrap(), &path).unwrap();
-        assert_eq!(s.fsw.ignition_iip_lat_deg, Some(-20.5));
-        let before = std::fs::read_to_string(&path).unwrap();
-        let e = rewrite_line(
-            &path,
-            "ignition_iip_lat_deg",
-            "ignition_iip_lat_deg = -95.0",
-        );
-        assert!(e.unwrap_err().contains("fsw.ignition_iip_lat_deg = -95"));
-        let e = rewrite_line(&path, "no_such_key", "no_such_key = 1");
-        assert!(
-            e.unwrap_err()
-                .contains("expected one `no_such_key` line, found 0")
-        );
-        assert_eq!(
-            std::fs::read_to_string(&path).unwrap(),
-            before,
-            "nothing written"
-        );
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-
-    #[test]
-    fn accel_bias_keys_reach_the_table_and_are_range_checked_by_name() {
-        let s = Scenario::parse(NOMINAL, Path::new("nominal.toml")).unwrap();
-        let p = s.param_table();
-        assert_eq!(p.nav_accel_bias_sigma_mps2, 5.0e-4);
-        assert_eq!(p.nav_accel_bias_walk_mps2_per_sqrt_s, 2.0e-6);
-        for (from, to, key) in [
-            (
-                "nav_accel_bias_sigma_mps2 = 5.0e-4",
-                "nav_accel_bias_sigma_mps2 = -1.0e-4",
-                "nav_accel_bias_sigma_mps2",
-            ),
-            (
-                "nav_accel_bias_walk_mps2_per_sqrt_s = 2.0e-6",
-                "nav_accel_bias_walk_mps2_per_sqrt_s = 0.1",
-                "nav_accel_bias_walk_mps2_per_sqrt_s",
-            ),
-        ] {
-            let e = parse_with(from, to).unwrap_err();
-            assert!(e.message.contains(&format!("{key} must be within")), "{e}");
-        }
-        // Left out, they take the navigation-grade default.
-        let s = parse_with("nav_accel_bias_sigma_mps2 = 5.0e-4\n", "").unwrap();
-        assert_eq!(s.param_table().nav_accel_bias_sigma_mps2, 5.0e-4);
-    }
-
-    #[test]
-    fn realistic_sensors_file_parses() {
-        let text = include_str!("../../config/nominal-sensors.toml");
-        let s = Scenario::parse(text, Path::new("nominal-sensors.toml")).unwrap();
-        assert!(matches!(s.sensor_model(), SensorModel::Realistic { .. }));
-    }
-}
+mod tests;

@@ -5,7 +5,9 @@
 use interfaces::params::{ParamSpec, scenario_spec};
 
 use super::load::range_message;
-use super::{GuidanceMode, IgnitionMode, Scenario, ScenarioError, SensorModelName, TetherModelName};
+use super::{
+    GuidanceMode, IgnitionMode, Scenario, ScenarioError, SensorModelName, TetherModelName,
+};
 
 /// Refuses `key = value` unless within `[min, max]` (in the key's unit), saying why.
 fn within(
@@ -86,7 +88,14 @@ pub fn check(s: &Scenario) -> Result<(), ScenarioError> {
         } else {
             s.sensors.probe_period_s
         };
-        within(s, key, period_s, dt, 60.0, "not below the minor cycle fsw.minor_cycle_s")?;
+        within(
+            s,
+            key,
+            period_s,
+            dt,
+            60.0,
+            "not below the minor cycle fsw.minor_cycle_s",
+        )?;
     }
     if s.sensors.model == SensorModelName::Ideal {
         // Ideal sensors have no outages: a scenario that writes some wants realistic ones.
