@@ -151,13 +151,28 @@ impl core::fmt::Display for ParamError {
         write!(
             f,
             " = {}: out of range, allowed [{}, {}]",
-            self.value, self.min, self.max
+            shown(self.value),
+            shown(self.min),
+            shown(self.max)
         )?;
         if !spec.unit.is_empty() {
             write!(f, " {}", spec.unit)?;
         }
         Ok(())
     }
+}
+
+/// `x` to 12 significant digits, so that a bound or value converted back from SI reads as the
+/// user wrote it (`-60`, not `-59.99999999999999`).
+fn shown(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let scale = libm::pow(10.0, 11.0 - libm::floor(libm::log10(libm::fabs(x))));
+    if !scale.is_finite() || scale == 0.0 {
+        return x;
+    }
+    libm::round(x * scale) / scale
 }
 
 /// The refusal of `field` unless `value_si` is within `[min_si, max_si]` (NaN fails); the
