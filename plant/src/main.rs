@@ -87,6 +87,9 @@ enum Command {
         #[arg(long)]
         write: bool,
     },
+    /// Every scenario key: unit, allowed range, default, whether the flight program uses it
+    /// (declared once in interfaces/src/params), as a Markdown table.
+    Keys,
     /// Compute the IIP atmospheric range correction table (§5.4) with the bench's re-entry
     /// propagation and write it where the scenario's `reentry.iip_table_file` points.
     IipTable {
@@ -274,6 +277,10 @@ fn main() -> ExitCode {
                     ExitCode::from(u8::try_from(e.code).unwrap_or(1))
                 }
             }
+        }
+        Command::Keys => {
+            print!("{}", plant::scenario::keys_reference());
+            ExitCode::SUCCESS
         }
         Command::Plot { run_dir } => match plant::plot::plot_run(&run_dir) {
             Ok(path) => {

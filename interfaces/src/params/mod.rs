@@ -15,7 +15,7 @@ pub mod bench_keys;
 pub mod spec;
 mod table;
 
-pub use spec::{DEG, ParamDefault, ParamKind, ParamSpec, Source};
+pub use spec::{Bounds, DEG, ParamDefault, ParamKind, ParamSpec, Source};
 pub use table::{ParamField, ParamTable};
 
 /// Length of a TVC gain vector: state `z = [x, psi, theta, alpha, x', psi', theta', alpha']`
@@ -119,8 +119,8 @@ pub const GUIDANCE_PERIOD_RANGE_S: (f64, f64) = (0.1, 10.0);
 /// Longest time inputs may be held (`max_stale_cycles` minor cycles) before the flight program
 /// degrades, s.
 pub const MAX_HOLD_S: f64 = 1.0;
-/// Shortest ignition timeout, in minor cycles: the thrust must be confirmed on this many
-/// consecutive cycles (the flight manager's confirmation count).
+/// Shortest ignition timeout, in minor cycles: twice the flight manager's confirmation (the
+/// thrust seen on 2 consecutive cycles), so that one missed sample does not end the ignition.
 pub const MIN_IGNITION_TIMEOUT_CYCLES: u32 = 4;
 /// Largest tail-off impulse, in seconds of full thrust: a tail-off, not a burn.
 pub const MAX_TAIL_OFF_FULL_THRUST_S: f64 = 10.0;
@@ -181,7 +181,7 @@ fn range_si(field: ParamField, value_si: f64, min_si: f64, max_si: f64) -> Resul
     if value_si >= min_si && value_si <= max_si {
         Ok(())
     } else {
-        let scale = field.spec().scale;
+        let scale = field.bounds().scale;
         Err(ParamError {
             field,
             value: value_si / scale,
@@ -193,7 +193,7 @@ fn range_si(field: ParamField, value_si: f64, min_si: f64, max_si: f64) -> Resul
 
 /// The refusal of `field` unless `value_si` is within its declared range.
 fn declared_range(field: ParamField, value_si: f64) -> Result<(), ParamError> {
-    let spec = field.spec();
+    let spec = field.bounds();
     if value_si >= spec.min * spec.scale && value_si <= spec.max * spec.scale {
         Ok(())
     } else {
@@ -250,7 +250,7 @@ fn increasing(field: ParamField, nodes: &[f64]) -> Result<(), ParamError> {
                 field,
                 value: x,
                 min: lower,
-                max: field.spec().max,
+                max: field.bounds().max,
             });
         }
         lower = x;
@@ -345,7 +345,7 @@ impl ParamTable {
             P::IgnitionTimeout,
             self.ignition_timeout_s,
             f64::from(MIN_IGNITION_TIMEOUT_CYCLES) * dt,
-            P::IgnitionTimeout.spec().max,
+            P::IgnitionTimeout.bounds().max,
         )?;
         // An IIP ignition needs a window of at least one guidance cycle to see the crossing.
         if self.ignition_mode == IgnitionMode::Iip {
@@ -353,7 +353,7 @@ impl ParamTable {
                 P::IgnitionWindow,
                 self.ignition_window_s,
                 guidance_cycle_s,
-                P::IgnitionWindow.spec().max,
+                P::IgnitionWindow.bounds().max,
             )?;
         }
         range_si(
@@ -365,14 +365,14 @@ impl ParamTable {
         range_si(
             P::RacsMinOnTime,
             self.racs_min_on_time_s,
-            P::RacsMinOnTime.spec().min,
+            P::RacsMinOnTime.bounds().min,
             dt,
         )?;
         range_si(
             P::IipLatMax,
             self.iip_lat_max_rad,
             self.iip_lat_min_rad,
-            P::IipLatMax.spec().max * DEG,
+            P::IipLatMax.bounds().max * DEG,
         )?;
         range_si(
             P::IipWindowMargin,

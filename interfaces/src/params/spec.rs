@@ -53,6 +53,17 @@ pub enum Source {
     Derived(&'static str),
 }
 
+/// The numbers of a declaration: range in the key's unit and scale to SI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bounds {
+    /// Smallest allowed value, in the key's unit.
+    pub min: f64,
+    /// Largest allowed value, in the key's unit.
+    pub max: f64,
+    /// SI value per unit of the key.
+    pub scale: f64,
+}
+
 /// One declared parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ParamSpec {

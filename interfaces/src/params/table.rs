@@ -7,7 +7,7 @@
 use postcard::experimental::max_size::MaxSize;
 use serde::{Deserialize, Serialize};
 
-use super::spec::{DEG, ParamDefault as D, ParamKind as K, ParamSpec, Source};
+use super::spec::{Bounds, DEG, ParamDefault as D, ParamKind as K, ParamSpec, Source};
 use super::{CheckRange, GuidanceMode, IgnitionMode, IipCorrectionTable, IipPass, TVC_GAIN_LEN};
 
 /// A `ParamSpec`'s key: the scenario key, or the field's own name for a derived field.
@@ -53,6 +53,15 @@ macro_rules! declare_table {
         impl ParamField {
             /// Every field and part, in table order.
             pub const ALL: &'static [ParamField] = &[$(Self::$variant,)* $(Self::$pvariant,)*];
+
+            /// The declared range and scale alone (what [`ParamTable::check`] needs, without
+            /// the names and docs of [`ParamField::spec`], which a flight build leaves out).
+            pub const fn bounds(self) -> Bounds {
+                match self {
+                    $( Self::$variant => Bounds { min: $min, max: $max, scale: $scale }, )*
+                    $( Self::$pvariant => Bounds { min: $pmin, max: $pmax, scale: 1.0 }, )*
+                }
+            }
 
             /// The declaration of the field.
             pub const fn spec(self) -> &'static ParamSpec {

@@ -67,3 +67,16 @@ fn a_refusal_names_the_scenario_key_in_its_unit() {
 fn the_blank_table_is_refused() {
     assert!(ParamTable::blank().check().is_err());
 }
+
+#[test]
+fn the_flight_bounds_are_the_declared_ones() {
+    for f in ParamField::ALL {
+        let (s, b) = (f.spec(), f.bounds());
+        assert_eq!(
+            (s.min, s.max, s.scale),
+            (b.min, b.max, b.scale),
+            "{}",
+            s.key
+        );
+    }
+}

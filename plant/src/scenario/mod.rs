@@ -11,9 +11,11 @@ pub use interfaces::{GuidanceMode, IgnitionMode, IipPass};
 use interfaces::{IipCorrectionTable, ParamTable, TVC_GAIN_LEN};
 use serde::Deserialize;
 
+mod keys;
 mod load;
 mod rules;
 
+pub use keys::reference as keys_reference;
 pub use load::{Origin, Origins};
 
 use crate::dynamics::PlantParams;

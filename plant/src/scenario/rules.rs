@@ -9,6 +9,11 @@ use super::{
     GuidanceMode, IgnitionMode, Scenario, ScenarioError, SensorModelName, TetherModelName,
 };
 
+/// The declared range of `key`, `[min, max]` in its unit.
+fn declared(key: &str) -> (f64, f64) {
+    scenario_spec(key).map_or((f64::NAN, f64::NAN), |s| (s.min, s.max))
+}
+
 /// Refuses `key = value` unless within `[min, max]` (in the key's unit), saying why.
 fn within(
     s: &Scenario,
@@ -35,7 +40,7 @@ pub fn check(s: &Scenario) -> Result<(), ScenarioError> {
         s,
         "run.integrator_max_step_s",
         s.run.integrator_max_step_s,
-        1.0e-4,
+        declared("run.integrator_max_step_s").0,
         dt,
         "not above the minor cycle fsw.minor_cycle_s",
     )?;
@@ -60,7 +65,7 @@ pub fn check(s: &Scenario) -> Result<(), ScenarioError> {
         s,
         "avum.inertia_roll_dry_kg_m2",
         a.inertia_roll_dry_kg_m2,
-        1.0,
+        declared("avum.inertia_roll_dry_kg_m2").0,
         a.inertia_roll_kg_m2,
         "not above the full value avum.inertia_roll_kg_m2",
     )?;
@@ -68,7 +73,7 @@ pub fn check(s: &Scenario) -> Result<(), ScenarioError> {
         s,
         "avum.inertia_pitch_dry_kg_m2",
         a.inertia_pitch_dry_kg_m2,
-        1.0,
+        declared("avum.inertia_pitch_dry_kg_m2").0,
         a.inertia_pitch_kg_m2,
         "not above the full value avum.inertia_pitch_kg_m2",
     )?;
@@ -78,7 +83,7 @@ pub fn check(s: &Scenario) -> Result<(), ScenarioError> {
             "tether.beads",
             f64::from(s.tether.beads),
             1.0,
-            200.0,
+            declared("tether.beads").1,
             "the lumped model needs at least one bead",
         )?;
     }

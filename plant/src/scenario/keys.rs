@@ -1,0 +1,80 @@
+//! `plant keys`: every scenario key as declared in `interfaces::params` (DESIGN §10), the
+//! reference a scenario author writes against.
+
+use interfaces::params::{ParamDefault, ParamKind, ParamSpec, scenario_specs};
+
+/// One line per key: key, unit, range or choices, default, whether the flight program uses
+/// it, and what it is.
+pub fn reference() -> String {
+    let mut out = String::from(
+        "key | unit | allowed | default | fsw | meaning\n--- | --- | --- | --- | --- | ---\n",
+    );
+    let mut specs: Vec<&ParamSpec> = scenario_specs().collect();
+    specs.sort_by_key(|s| section_rank(s.key));
+    for s in specs {
+        out.push_str(&format!(
+            "`{}` | {} | {} | {} | {} | {}\n",
+            s.key,
+            s.unit,
+            allowed(s),
+            default(s),
+            if s.fsw { "yes" } else { "" },
+            s.doc.trim().replace('\n', " ")
+        ));
+    }
+    out
+}
+
+/// Sections in the order of `config/nominal.toml`.
+fn section_rank(key: &str) -> usize {
+    const ORDER: [&str; 11] = [
+        "run", "orbit", "avum", "tvc", "racs", "debris", "tether", "sensors", "fsw", "analysis",
+        "reentry",
+    ];
+    let section = key.split_once('.').map_or("", |(s, _)| s);
+    ORDER
+        .iter()
+        .position(|s| *s == section)
+        .map_or(0, |i| i + 1)
+}
+
+fn allowed(s: &ParamSpec) -> String {
+    match s.kind {
+        ParamKind::Real | ParamKind::Count => format!("[{}, {}]", s.min, s.max),
+        ParamKind::Reals(n) => format!("{n} values in [{}, {}]", s.min, s.max),
+        ParamKind::Intervals => format!("[start, end] pairs in [{}, {}]", s.min, s.max),
+        ParamKind::Flag => "true, false".into(),
+        ParamKind::Choice(names) => names.join(", "),
+        ParamKind::File => "file path".into(),
+    }
+}
+
+fn default(s: &ParamSpec) -> String {
+    match s.default {
+        ParamDefault::Required => "required".into(),
+        ParamDefault::Absent => "none".into(),
+        ParamDefault::Real(x) => format!("{x}"),
+        ParamDefault::Count(n) => format!("{n}"),
+        ParamDefault::Flag(b) => format!("{b}"),
+        ParamDefault::Choice(c) => c.into(),
+        ParamDefault::Empty => "[]".into(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn every_key_of_the_nominal_is_listed_once() {
+        let text = super::reference();
+        let nominal: toml::Table = include_str!("../../../config/nominal.toml")
+            .parse()
+            .unwrap();
+        for (section, keys) in &nominal {
+            for key in keys.as_table().unwrap().keys() {
+                let row = format!("`{section}.{key}` |");
+                assert_eq!(text.matches(&row).count(), 1, "{row}");
+            }
+        }
+        assert!(text.contains("`fsw.iip_lat_max_deg` | deg | [-90, 90] | required | yes |"));
+    }
+}
