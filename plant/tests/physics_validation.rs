@@ -610,3 +610,116 @@ fn slack_take_up_is_reproduced_within_bounds_at_any_step() {
         assert!(dpos < 0.02 && datt < 1e-3 && dt < 1.0, "step {h} s");
     }
 }
+
+/// Thrust fraction of the engine's first-order build-up `t_s` after the valve opened from rest.
+fn rise_fraction(t_s: f64, tau_s: f64) -> f64 {
+    if tau_s > 0.0 {
+        -(-t_s / tau_s).exp_m1()
+    } else {
+        1.0
+    }
+}
+
+/// Impulse of a build-up from rest over `t_s` at full thrust `thrust_n`, N s:
+/// `F (t - tau (1 - e^(-t/tau)))`, i.e. the full-thrust impulse minus the rise's own loss.
+fn rise_impulse_n_s(thrust_n: f64, t_s: f64, tau_s: f64) -> f64 {
+    thrust_n * (t_s - tau_s * rise_fraction(t_s, tau_s))
+}
+
+/// What 130 s of engine on from rest gives AVUM alone (tether cut) at the nominal 10 ms step
+/// with an engine time constant `tau_s` (rise and tail-off): the axial sensed delta-v (m/s), the
+/// propellant used (kg), and the largest difference (N) between the logged thrust at a cycle and
+/// the closed form `F (1 - e^(-t/tau))`, through the boost and 1 s of tail-off after it (whose
+/// propellant, `F f tau (1 - e^(-1 s/tau)) / (Isp g0)`, is checked here).
+fn lag_boost(tau_s: f64, burn_s: f64) -> (f64, f64, f64) {
+    let mut s = nominal();
+    s.avum.engine_rise_time_s = tau_s;
+    s.avum.engine_tail_off_s = tau_s;
+    let params = s.plant_params();
+    let (r, v) = circular_orbit(RE_M + 800e3, 98.6_f64.to_radians(), 0.0, 0.0);
+    let q = retrograde_attitude(&r, &v);
+    let mut w = World::new(params, still(r, v, q), still(-r, -v, q), 0.01);
+    w.tether_cut = true;
+    let (mut dv_mps, mut worst_thrust_n) = (0.0, 0.0_f64);
+    let cycles = (burn_s / MINOR_CYCLE_S).round() as usize;
+    for k in 1..=cycles {
+        w.advance(MINOR_CYCLE_S, &engine_on(), &[0.0; 6]);
+        let dv = w.take_sensed_dv_eci();
+        dv_mps += (AVUM.q_eci_from_body(&w.y).inverse() * dv).x;
+        let t = k as f64 * MINOR_CYCLE_S;
+        let expected_n = params.thrust_n * rise_fraction(t, tau_s);
+        worst_thrust_n = worst_thrust_n.max((w.derived().thrust_n - expected_n).abs());
+    }
+    let used_kg = params.avum_mass_kg - w.y[state::MASS];
+    // Cut-off: the thrust tails off as F f(t1) e^(-t/tau); the log shows it, the mass flows
+    // with it, and nothing stays on.
+    let f_cutoff = rise_fraction(burn_s, tau_s);
+    let cut_s = 1.0;
+    for k in 1..=(cut_s / MINOR_CYCLE_S).round() as usize {
+        w.advance(MINOR_CYCLE_S, &HeldCommands::default(), &[0.0; 6]);
+        let t = k as f64 * MINOR_CYCLE_S;
+        let expected_n = params.thrust_n * f_cutoff * (-t / tau_s).exp();
+        worst_thrust_n = worst_thrust_n.max((w.derived().thrust_n - expected_n).abs());
+    }
+    let tail_kg = params.avum_mass_kg - w.y[state::MASS] - used_kg;
+    let tail_expected_kg =
+        params.thrust_n * f_cutoff * tau_s * -(-cut_s / tau_s).exp_m1() / (params.isp_s * G0_MPS2);
+    assert!(
+        (tail_kg - tail_expected_kg).abs() < 1e-9 * used_kg,
+        "tail-off propellant {tail_kg} kg, expected {tail_expected_kg} kg"
+    );
+    (dv_mps, used_kg, worst_thrust_n)
+}
+
+/// The engine's first-order lag is advanced in closed form (issue 10): a 2 ms build-up at a 10 ms
+/// step applies the thrust the log shows, and the delta-v of a 130 s boost is the rocket
+/// equation's on the impulse `F (t - tau (1 - e^(-t/tau)))`, for a 0.3 s and a 2 ms lag alike.
+#[test]
+fn engine_lag_is_exact_for_any_time_constant() {
+    let params = nominal().plant_params();
+    let c_mps = params.isp_s * G0_MPS2;
+    let burn_s = 130.0;
+    let mut flown = Vec::new();
+    for tau_s in [0.3, 0.002] {
+        let (dv_mps, used_kg, worst_thrust_n) = lag_boost(tau_s, burn_s);
+        let used_expected_kg = rise_impulse_n_s(params.thrust_n, burn_s, tau_s) / c_mps;
+        let dv_expected_mps =
+            c_mps * (params.avum_mass_kg / (params.avum_mass_kg - used_expected_kg)).ln();
+        println!(
+            "engine lag {tau_s} s, {burn_s} s on: delta-v {dv_mps:.6} m/s (rocket equation on \
+             the lagged impulse {dv_expected_mps:.6}), propellant {used_kg:.6} kg (expected \
+             {used_expected_kg:.6}), logged thrust off the closed form by {worst_thrust_n:.2e} N"
+        );
+        // The logged thrust is the closed form at every cycle: only rounding separates them
+        // (1e-9 of 2400 N).
+        assert!(
+            worst_thrust_n < 1e-6,
+            "logged thrust off by {worst_thrust_n} N"
+        );
+        // The propellant is the integral of that thrust over c, exactly per step: 1e-9 relative
+        // is the rounding of 6500 steps of 1e-12.
+        assert!(
+            ((used_kg - used_expected_kg) / used_expected_kg).abs() < 1e-9,
+            "{used_kg} vs {used_expected_kg} kg"
+        );
+        // The delta-v is the rocket equation's on that propellant: RK4 on dv = F/m dt with the
+        // mass linear in each step, 1e-9 relative (the 0.1 % of the issue, with room).
+        assert!(
+            ((dv_mps - dv_expected_mps) / dv_expected_mps).abs() < 1e-9,
+            "{dv_mps} vs {dv_expected_mps} m/s"
+        );
+        flown.push((dv_mps, dv_expected_mps));
+    }
+    // Issue 10's acceptance: the 2 ms case is the 0.3 s case plus the 0.298 s less of rise loss,
+    // within 0.1 % (here within 1e-6 of the difference itself).
+    let (slow, fast) = (flown[0], flown[1]);
+    let gain_expected_mps = fast.1 - slow.1;
+    let gain_mps = fast.0 - slow.0;
+    println!(
+        "2 ms vs 0.3 s: {gain_mps:.6} m/s more, expected {gain_expected_mps:.6} m/s \
+         (F (0.3 - 0.002) s / m = {:.6} m/s)",
+        params.thrust_n * 0.298 / (params.avum_mass_kg - 100.8)
+    );
+    assert!(((fast.0 - (slow.0 + gain_expected_mps)) / fast.0).abs() < 1e-3);
+    assert!(((gain_mps - gain_expected_mps) / gain_expected_mps).abs() < 1e-6);
+}

@@ -141,6 +141,61 @@ pub fn racs_delivered_on_time_s(on_s: f64, min_s: f64, dt_s: f64) -> f64 {
     on.min(dt_s)
 }
 
+/// The engine's first-order lag over one integration step, in closed form (issue 10).
+///
+/// The chamber's thrust fraction `f` relaxes toward 1 while the valve is open (time constant
+/// `engine_rise_time_s`) and toward 0 once it closes (`engine_tail_off_s`). Over a step `h`
+/// from `f0` toward the target `g` it is `f(s) = g + (f0 - g) e^(-s/tau)`, so
+///
+/// - at the step's end `f(h) = g + (f0 - g) e^(-h/tau)`: the state (and the logged thrust) is
+///   the exact solution at every step, stable for any `tau >= 0` (`tau = 0`: a step change);
+/// - the thrust inside the RK4 stages is held at the step's mean
+///   `g + (f0 - g) (tau/h) (1 - e^(-h/tau))`, so the impulse of every step, hence its
+///   propellant (the mass flow is the thrust over `Isp g0`) and its delta-v (the rocket
+///   equation on that propellant), are exact too. Only where within the step the impulse falls
+///   is approximated, an error in position of order `F h^2 / m` during the transients alone
+///   (2e-5 m for a whole rise at the nominal 10 ms step).
+///
+/// Evaluating `f(s)` at the stage times instead would be exact for slow lags but integrates a
+/// fast one (`tau` well below `h`) by Simpson's rule, missing `F h / 6` of impulse per switch.
+/// An explicit RK4 of `df/dt = (g - f)/tau`, what the plant did before, is unstable for
+/// `h > 2.8 tau`: a 2 ms build-up at a 10 ms step applied half the thrust while the state,
+/// clamped to [0, 1], logged none.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EngineLag {
+    /// Thrust fraction at the step's end.
+    pub end: f64,
+    /// Mean thrust fraction over the step (what the RK4 stages apply).
+    pub mean: f64,
+}
+
+impl EngineLag {
+    /// Over a step of `h_s` from the fraction `f0`, valve open (`burning`) or closed, with the
+    /// time constant `tau_s` of that direction (0 or less: an immediate change).
+    pub fn over(f0: f64, burning: bool, tau_s: f64, h_s: f64) -> Self {
+        let target = if burning { 1.0 } else { 0.0 };
+        let f0 = if f0.is_finite() {
+            f0.clamp(0.0, 1.0)
+        } else {
+            target
+        };
+        if tau_s.is_nan() || tau_s <= 0.0 || h_s.is_nan() || h_s <= 0.0 {
+            return Self {
+                end: target,
+                mean: target,
+            };
+        }
+        let x = h_s / tau_s;
+        // 1 - e^(-x), accurate for small x; (1 - e^(-x)) / x is then accurate too.
+        let decayed = -(-x).exp_m1();
+        let gap = f0 - target;
+        Self {
+            end: target + gap * (1.0 - decayed),
+            mean: target + gap * decayed / x,
+        }
+    }
+}
+
 impl World {
     /// Fraction of the usable propellant left, 0..1.
     pub fn propellant_fraction(&self, y: &[f64]) -> f64 {
@@ -287,15 +342,46 @@ impl World {
     /// (the chamber empties in far less than a step, and a thrust without mass flow would break
     /// the rocket equation).
     pub fn thrust_fraction(&self, y: &[f64]) -> f64 {
+        self.applied_fraction(y, y[state::ENGINE])
+    }
+
+    /// `fraction` of the thrust, or none once the propellant is out.
+    fn applied_fraction(&self, y: &[f64], fraction: f64) -> f64 {
         if self.propellant_left(y) {
-            y[state::ENGINE].clamp(0.0, 1.0)
+            fraction.clamp(0.0, 1.0)
         } else {
             0.0
         }
     }
 
-    /// Time derivative of the state under held commands, written into `d`.
+    /// The engine lag over a step of `h_s` from the state `y` with `cmd` held.
+    fn engine_lag(&self, y: &[f64], cmd: &HeldCommands, h_s: f64) -> EngineLag {
+        let burning = cmd.engine_on && self.propellant_left(y);
+        let p = &self.params;
+        EngineLag::over(
+            y[state::ENGINE],
+            burning,
+            if burning {
+                p.engine_rise_time_s
+            } else {
+                p.engine_tail_off_s
+            },
+            h_s,
+        )
+    }
+
+    /// Time derivative of the state under held commands, written into `d`, with the thrust at
+    /// the chamber state `y[ENGINE]`.
+    ///
+    /// The engine lag is not part of it (its entry is zero): [`World::advance`] advances the
+    /// chamber in closed form ([`EngineLag`]) and holds each step's mean thrust in the stages.
     pub fn derivative_into(&self, y: &[f64], cmd: &HeldCommands, d: &mut [f64]) {
+        self.derivative_at(y, cmd, y[state::ENGINE], d);
+    }
+
+    /// Time derivative of the state under held commands with the engine at `engine_fraction`
+    /// of its thrust (before the depletion cut), written into `d`.
+    fn derivative_at(&self, y: &[f64], cmd: &HeldCommands, engine_fraction: f64, d: &mut [f64]) {
         let p = &self.params;
         let q_a = AVUM.q_eci_from_body(y);
         let q_d = DEBRIS.q_eci_from_body(y);
@@ -306,15 +392,10 @@ impl World {
         let r_d = DEBRIS.pos_eci_m(y);
         let l1 = self.pivot_arm_m(y);
 
-        // Engine: first-order build-up and tail-off; the valve closes at depletion.
-        let burning = cmd.engine_on && self.propellant_left(y);
-        let f = y[state::ENGINE];
-        d[state::ENGINE] = if burning {
-            (1.0 - f) / p.engine_rise_time_s
-        } else {
-            -f / p.engine_tail_off_s
-        };
-        let thrust = p.thrust_n * self.thrust_fraction(y);
+        // Engine: the chamber is advanced in closed form by `integrate` (EngineLag), and the
+        // thrust stops at depletion; the mass flow is the thrust's, so the rocket equation holds.
+        d[state::ENGINE] = 0.0;
+        let thrust = p.thrust_n * self.applied_fraction(y, engine_fraction);
         d[state::MASS] = -thrust / (p.isp_s * G0_MPS2);
 
         // TVC: second-order actuator on the position-limited command, its rate limited.
@@ -435,7 +516,13 @@ impl World {
         let mut rk = std::mem::replace(&mut self.rk, Rk4::new(0));
         let mut y = std::mem::take(&mut self.y);
         for _ in 0..steps {
-            rk.step(|s, out| self.derivative_into(s, cmd, out), &mut y, h);
+            let lag = self.engine_lag(&y, cmd, h);
+            rk.step(
+                |s, out| self.derivative_at(s, cmd, lag.mean, out),
+                &mut y,
+                h,
+            );
+            y[state::ENGINE] = lag.end;
             AVUM.normalize_attitude(&mut y);
             DEBRIS.normalize_attitude(&mut y);
             let p = &self.params;
