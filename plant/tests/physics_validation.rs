@@ -723,3 +723,41 @@ fn engine_lag_is_exact_for_any_time_constant() {
     assert!(((fast.0 - (slow.0 + gain_expected_mps)) / fast.0).abs() < 1e-3);
     assert!(((gain_mps - gain_expected_mps) / gain_expected_mps).abs() < 1e-6);
 }
+
+/// Issue 10: an integration that diverges in flight is a physics error naming the state, found
+/// within the minor cycle it happens in. The issue's stiff tether (10 m, EA 1e9: axial mode
+/// 330 rad/s, h omega = 3.3 at 10 ms, beyond RK4's 2.8) flown past `plant check`'s refusal.
+#[test]
+fn a_diverging_integration_is_a_physics_error_naming_the_state() {
+    let mut s = nominal();
+    s.tether.length_m = 10.0;
+    s.tether.axial_stiffness_n = 1e9;
+    assert!(plant::check::stability(&s).is_err(), "check refuses it");
+    let mut w = initial_world(&s);
+    let mut failed = None;
+    for _ in 0..(100.0 / MINOR_CYCLE_S) as usize {
+        if let Err(e) = w.advance_checked(MINOR_CYCLE_S, &engine_on(), &[0.0; 6]) {
+            failed = Some(e);
+            break;
+        }
+    }
+    let e = failed.expect("the stiff tether diverges");
+    println!("{e}");
+    // The AVUM's rate runs away first (1e4 rad/s within a few cycles of the tether's tension
+    // reaching 1e9 N), about 40 s after the engine lit.
+    let named = ["tether", "AVUM", "debris"];
+    assert!(named.iter().any(|n| e.what.starts_with(n)), "{e}");
+    assert!(
+        e.to_string().contains(&format!("t = {:.2} s", w.t_s)),
+        "{e}"
+    );
+    // Caught before anything became non-finite elsewhere: the bodies are still numbers.
+    assert!(AVUM.pos_eci_m(&w.y).iter().all(|v| v.is_finite()));
+
+    // The nominal flies through the same checks.
+    let mut w = initial_world(&nominal());
+    for _ in 0..(100.0 / MINOR_CYCLE_S) as usize {
+        w.advance_checked(MINOR_CYCLE_S, &engine_on(), &[0.0; 6])
+            .expect("nominal stays physical");
+    }
+}
