@@ -413,9 +413,9 @@ pub fn stability(s: &Scenario) -> Result<StabilityReport, StabilityError> {
             _ => String::new(),
         };
         let stability = if m.h_lambda > RK4_STABILITY_LIMIT {
-            "unstable"
+            format!("RK4 is unstable above {RK4_STABILITY_LIMIT}")
         } else {
-            "stable but inaccurate"
+            format!("RK4 is stable up to {RK4_STABILITY_LIMIT} but inaccurate")
         };
         let name = m.name.clone();
         return Err(StabilityError {
@@ -425,7 +425,7 @@ pub fn stability(s: &Scenario) -> Result<StabilityReport, StabilityError> {
             reason: format!(
                 "{}{context}: {} {:.4} rad/s (damping {:.3}, |lambda| {:.4} 1/s), h |lambda| = \
                  {:.3} at the {:.4e} s step (run.integrator_max_step_s = {}), over the {} limit \
-                 of `plant check` (RK4 {stability} there; unstable above {})",
+                 of `plant check` ({stability})",
                 m.name,
                 "natural frequency",
                 m.natural_freq_rad_s,
@@ -435,7 +435,6 @@ pub fn stability(s: &Scenario) -> Result<StabilityReport, StabilityError> {
                 step_s,
                 max_step_s,
                 ACCURACY_LIMIT,
-                RK4_STABILITY_LIMIT
             ),
             stable_value: boundary(s, m.key, value, m.bound, |t| mode_passes(t, &name)),
             bound: m.bound,
@@ -673,17 +672,19 @@ pub fn report(s: &Scenario, name: &str) -> Result<String, StabilityError> {
     ));
     let margin = s.fsw.iip_window_margin_deg;
     line(format!(
-        "IIP window = [{}, {}] deg latitude, margin = {} deg (cut-off aims in [{}, {}] deg), {:?} pass",
+        "IIP window = [{}, {}] deg latitude, margin = {} deg (cut-off aims in [{}, {}] deg), {} pass",
         s.fsw.iip_lat_min_deg,
         s.fsw.iip_lat_max_deg,
         margin,
         s.fsw.iip_lat_min_deg + margin,
         s.fsw.iip_lat_max_deg - margin,
-        s.reentry.iip_pass
+        format!("{:?}", s.reentry.iip_pass).to_lowercase()
     ));
     line(format!(
-        "modes: guidance = {:?}, ignition = {:?}, tensioning = {:?}",
-        s.fsw.guidance, s.fsw.ignition, s.fsw.tensioning
+        "modes: guidance = {}, ignition = {}, tensioning = {}",
+        format!("{:?}", s.fsw.guidance).to_lowercase(),
+        format!("{:?}", s.fsw.ignition).to_lowercase(),
+        format!("{:?}", s.fsw.tensioning).to_lowercase()
     ));
     Ok(o)
 }
@@ -720,7 +721,7 @@ mod tests {
         let m_r: f64 = 1050.0 * 8000.0 / 9050.0;
         let omega = (1e8 / m_r).sqrt();
         assert!(text.contains(&format!("{omega:.4} rad/s")), "{text}");
-        assert!(text.contains("unstable"), "{text}");
+        assert!(text.contains("RK4 is unstable"), "{text}");
         // Largest EA: omega h = 0.5 -> EA = (0.5 / 0.01)^2 m_r L (the damping ratio, 0.05
         // at ignition and 0.066 at depletion, keeps the mode underdamped).
         let ea = (0.5_f64 / 0.01).powi(2) * m_r * 10.0;

@@ -59,6 +59,13 @@ enum Command {
         #[arg(long, value_parser = parse_ignition)]
         ignition: Option<plant::scenario::IgnitionName>,
     },
+    /// Validate a scenario without running it and print its masses, modes (Eq. 6-7), the
+    /// integration step against the fastest mode and every lag, the planned boost and the IIP
+    /// window. Exit 0 when valid, 2 when not (with the reason).
+    Check {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+    },
     /// Linear model, LQR design, poles and Nichols plots of a scenario (§6.2-§7.1).
     Analyze {
         /// Scenario file (TOML).
@@ -160,9 +167,32 @@ fn analyze(
     }
 }
 
+/// `plant check SCENARIO`: exit 0 and the report when valid, 2 and the reason when not.
+fn check(path: &std::path::Path) -> ExitCode {
+    let result = plant::scenario::Scenario::load(path)
+        .map_err(|e| e.to_string())
+        .and_then(|s| {
+            plant::check::report(&s, &path.display().to_string())
+                .map_err(|e| format!("{}: {e}", path.display()))
+        });
+    match result {
+        Ok(text) => {
+            use std::io::Write;
+            // A closed stdout (`| head`) ends quietly.
+            let _ = std::io::stdout().write_all(text.as_bytes());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("plant check: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Command::Check { scenario } => check(&scenario),
         Command::Analyze {
             scenario,
             json,

@@ -20,7 +20,7 @@ use super::judge::{Judge, Timing};
 use super::link::{BenchLink, Incoming, LinkFault, PEER_TIMEOUT};
 use super::telemetry_log::{TelemetryLog, tether_angle_rad};
 use crate::dynamics::state::{AVUM, DEBRIS};
-use crate::dynamics::{HeldCommands, World};
+use crate::dynamics::{HeldCommands, PhysicsError, World};
 use crate::initial::initial_world;
 use crate::reentry::{
     Impact, PointMass, ReentryConfig, impact_report, propagate, surface_distance_m,
@@ -90,7 +90,7 @@ pub struct GncFigures {
 pub struct BenchError {
     /// Message for the user.
     pub message: String,
-    /// Process exit code: 2 bad input, 3 peer fault, 4 refused table, 5 I/O.
+    /// Process exit code: 2 bad input, 3 peer fault, 4 refused table, 5 I/O, 6 physics error.
     pub code: i32,
 }
 
@@ -101,9 +101,10 @@ fn fail(code: i32) -> impl Fn(String) -> BenchError {
 /// `summary.json`.
 #[derive(Debug, Serialize)]
 pub struct Summary {
-    /// `cut_off_and_tether_cut`, `safe`, `stopped_early`, `max_duration`, or `fault`.
+    /// `cut_off_and_tether_cut`, `safe`, `stopped_early`, `max_duration`, `fault`, or
+    /// `physics_error` (the plant's state diverged: [`PhysicsError`]).
     pub outcome: String,
-    /// Fault message when `outcome` is `fault`.
+    /// Fault message when `outcome` is `fault`, the physics error's when `physics_error`.
     pub fault: Option<String>,
     /// Scenario file.
     pub scenario: String,
@@ -230,6 +231,8 @@ struct Bench {
     applied: ActuatorFrame,
     last_telemetry: FswTelemetry,
     stale_frames_rt: u32,
+    /// The plant's state diverged (ends the run with `physics_error`).
+    physics_error: Option<PhysicsError>,
 }
 
 fn sim_ns(t_s: f64) -> u64 {
@@ -243,8 +246,9 @@ impl Bench {
         }
     }
 
-    /// Applies `frame` after the transport delay and integrates one minor cycle.
-    fn integrate_cycle(&mut self, cycle: u32, frame: ActuatorFrame) {
+    /// Applies `frame` after the transport delay and integrates one minor cycle; a state that
+    /// is no longer physical afterwards is a [`PhysicsError`].
+    fn integrate_cycle(&mut self, cycle: u32, frame: ActuatorFrame) -> Result<(), PhysicsError> {
         self.pending.push_back(frame);
         while self.pending.len() > self.delay_cycles {
             if let Some(f) = self.pending.pop_front() {
@@ -262,6 +266,7 @@ impl Bench {
             .advance(self.minor_cycle_s, &held, &a.racs_on_time_s);
         // Sim time from the cycle count, so no rounding accumulates over a run.
         self.world.t_s = f64::from(cycle + 1) * self.minor_cycle_s;
+        self.world.check_state()
     }
 
     fn log_cycle(
@@ -361,7 +366,10 @@ impl Bench {
             self.log_cycle(&sensor, &tm, &cmd)
                 .map_err(|e| LinkFault(e.message))?;
             self.last_telemetry = tm;
-            self.integrate_cycle(k, cmd);
+            if let Err(e) = self.integrate_cycle(k, cmd) {
+                self.physics_error = Some(e);
+                return Ok(EndReason::Physics);
+            }
             if let Some(reason) = self.check_end(&tm, coast_cycles, &mut end_countdown) {
                 return Ok(reason);
             }
@@ -445,7 +453,10 @@ impl Bench {
             let tm = latest_tm;
             self.log_cycle(&sensor, &tm, &latest_cmd)
                 .map_err(|e| LinkFault(e.message))?;
-            self.integrate_cycle(k, latest_cmd);
+            if let Err(e) = self.integrate_cycle(k, latest_cmd) {
+                self.physics_error = Some(e);
+                return Ok(EndReason::Physics);
+            }
             if let Some(reason) = self.check_end(&tm, coast_cycles, &mut end_countdown) {
                 return Ok(reason);
             }
@@ -464,6 +475,8 @@ enum EndReason {
     Complete,
     Safe,
     Duration,
+    /// The plant's state diverged ([`Bench::physics_error`]).
+    Physics,
 }
 
 /// Runs a scenario; writes `telemetry.csv` and `summary.json` into the output directory.
@@ -475,6 +488,9 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
             .with_overrides(opts.guidance, opts.ignition, &opts.scenario)
             .map_err(|e| fail(2)(e.to_string()))?;
     }
+    // The integration-step rule of `plant check` (issue 10). To move into scenario validation.
+    crate::check::stability(&scenario)
+        .map_err(|e| fail(2)(format!("{}: {e}", opts.scenario.display())))?;
     let table = scenario.param_table();
     let gain_mismatch = crate::design::gain_mismatch(&scenario);
     if let Some(m) = &gain_mismatch {
@@ -545,6 +561,7 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
         applied: ActuatorFrame::default(),
         last_telemetry: FswTelemetry::default(),
         stale_frames_rt: 0,
+        physics_error: None,
     };
     let started = Instant::now();
     let boot_timeout = if opts.attach {
@@ -598,6 +615,10 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
         Ok(EndReason::Safe) => ("safe".to_string(), None),
         Ok(EndReason::Duration) if opts.duration_s.is_some() => ("stopped_early".to_string(), None),
         Ok(EndReason::Duration) => ("max_duration".to_string(), None),
+        Ok(EndReason::Physics) => (
+            "physics_error".to_string(),
+            bench.physics_error.as_ref().map(PhysicsError::to_string),
+        ),
         Err(f) => ("fault".to_string(), Some(f.0.clone())),
     };
     // Re-entry of both bodies, as point masses, once the tether is cut (DESIGN §5).
@@ -703,6 +724,15 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
     let json = serde_json::to_string_pretty(&summary).map_err(|e| fail(5)(e.to_string()))?;
     std::fs::write(out_dir.join("summary.json"), json + "\n")
         .map_err(|e| fail(5)(format!("cannot write summary.json: {e}")))?;
+    if let Some(e) = &bench.physics_error {
+        return Err(BenchError {
+            message: format!(
+                "plant: {e}; telemetry up to that cycle is in {}",
+                out_dir.display()
+            ),
+            code: 6,
+        });
+    }
     if let Some(f) = fault {
         let mut message = if refused {
             format!("plant: {f}")
