@@ -391,7 +391,10 @@ pub fn stability(s: &Scenario) -> Result<StabilityReport, StabilityError> {
     } else {
         f64::INFINITY
     };
-    if let Some(m) = all.iter().find(|m| !(m.h_lambda <= ACCURACY_LIMIT + SLACK)) {
+    if let Some(m) = all
+        .iter()
+        .find(|m| m.h_lambda.is_nan() || m.h_lambda > ACCURACY_LIMIT + SLACK)
+    {
         let value = match m.key {
             "tether.axial_stiffness_n" => s.tether.axial_stiffness_n,
             "tvc.natural_freq_rad_s" => s.tvc.natural_freq_rad_s,

@@ -188,10 +188,16 @@ impl EngineLag {
         let x = h_s / tau_s;
         // 1 - e^(-x), accurate for small x; (1 - e^(-x)) / x is then accurate too.
         let decayed = -(-x).exp_m1();
+        // (1 - e^(-x)) / x, which tends to 1 - x/2 as x -> 0 (an infinite time constant).
+        let mean_ratio = if x > 1e-12 {
+            decayed / x
+        } else {
+            1.0 - 0.5 * x
+        };
         let gap = f0 - target;
         Self {
             end: target + gap * (1.0 - decayed),
-            mean: target + gap * decayed / x,
+            mean: target + gap * mean_ratio,
         }
     }
 }
@@ -768,6 +774,38 @@ mod tests {
         assert_eq!(racs_delivered_on_time_s(0.03, min, dt), dt);
         assert_eq!(racs_delivered_on_time_s(f64::NAN, min, dt), 0.0);
         assert_eq!(racs_delivered_on_time_s(0.015, 0.01, dt), 0.015);
+    }
+
+    #[test]
+    fn engine_lag_is_the_closed_form_for_any_time_constant() {
+        // From rest over 10 ms: end 1 - e^(-h/tau), mean 1 - (tau/h)(1 - e^(-h/tau)).
+        for tau in [0.3, 0.01, 0.002, 1e-6] {
+            let l = EngineLag::over(0.0, true, tau, 0.01);
+            let e = (-0.01 / tau).exp();
+            assert!((l.end - (1.0 - e)).abs() < 1e-15, "{tau}: {l:?}");
+            assert!(
+                (l.mean - (1.0 - tau / 0.01 * (1.0 - e))).abs() < 1e-14,
+                "{tau}: {l:?}"
+            );
+        }
+        // Tail-off from full: f e^(-h/tau); a zero time constant is a step change.
+        let l = EngineLag::over(1.0, false, 0.3, 0.01);
+        assert!((l.end - (-0.01_f64 / 0.3).exp()).abs() < 1e-15);
+        assert_eq!(
+            EngineLag::over(1.0, false, 0.0, 0.01),
+            EngineLag {
+                end: 0.0,
+                mean: 0.0
+            }
+        );
+        // Nothing non-finite comes out of a non-finite chamber state or time constant.
+        for (f0, tau) in [(f64::NAN, 0.3), (0.5, f64::NAN), (0.5, f64::INFINITY)] {
+            let l = EngineLag::over(f0, true, tau, 0.01);
+            assert!(l.end.is_finite() && l.mean.is_finite(), "{f0} {tau}: {l:?}");
+        }
+        // The steady states stay exactly where they are.
+        assert_eq!(EngineLag::over(1.0, true, 0.3, 0.01).end, 1.0);
+        assert_eq!(EngineLag::over(0.0, false, 0.3, 0.01).mean, 0.0);
     }
 
     #[test]
