@@ -7,10 +7,10 @@
 //! root `omega (zeta + sqrt(zeta^2 - 1))` when overdamped). RK4 is *stable* up to
 //! `h |lambda| = 2 sqrt 2 = 2.83` on the imaginary axis (2.79 on the real one), but far from
 //! accurate there. At `h omega = 0.5` the amplification factor of an undamped mode,
-//! `|R(i y)|^2 = 1 - y^6/72 + y^8/576`, loses 7.5e-5 of amplitude per step: an artificial
-//! damping ratio of 1.5e-4, 0.3 % of the smallest physical damping in the plant (the tether's
-//! 5 %); its phase error is `y^5/120`, 2.6e-4 rad per step, a frequency 5e-4 low. At
-//! `h omega = 1` the artificial damping would be 6e-3, 12 % of the tether's: too much for the
+//! `|R(i y)|^2 = 1 - y^6/72 + y^8/576`, loses 1.05e-4 of amplitude per step: an artificial
+//! damping ratio of 2.1e-4, 0.4 % of the smallest physical damping in the plant (the tether's
+//! 5 %); its phase lags 2.4e-4 rad per step (about `y^5/120`), a frequency 5e-4 low. At
+//! `h omega = 1` the artificial damping would be 6.1e-3, 12 % of the tether's: too much for the
 //! axial mode whose damping the bench is meant to show. The nominal's fastest mode is the TVC
 //! actuator, `25 rad/s x 0.01 s = 0.25`.
 //!
@@ -608,7 +608,7 @@ pub fn report(s: &Scenario, name: &str) -> Result<String, StabilityError> {
     }
     if let Some(m) = st.fastest() {
         line(format!(
-            "  fastest mode: {} at h |lambda| = {:.4}; largest stable step = {:.4e} s",
+            "  fastest mode: {} at h |lambda| = {:.4}; largest stable step (run.integrator_max_step_s) = {:.4e} s",
             m.name, m.h_lambda, st.largest_step_s
         ));
     }
@@ -699,6 +699,31 @@ mod tests {
     fn nominal() -> Scenario {
         let text = include_str!("../../config/nominal.toml");
         Scenario::parse(text, std::path::Path::new("nominal.toml")).expect("nominal parses")
+    }
+
+    /// RK4's amplification factor for `y' = lambda y` at `h lambda = i y`: (|R|, arg R).
+    fn rk4_on_imaginary_axis(y: f64) -> (f64, f64) {
+        // R = 1 + z + z^2/2 + z^3/6 + z^4/24 with z = i y.
+        let re = 1.0 - y * y / 2.0 + y.powi(4) / 24.0;
+        let im = y - y.powi(3) / 6.0;
+        (re.hypot(im), im.atan2(re))
+    }
+
+    #[test]
+    fn the_accuracy_limit_is_what_the_module_header_says() {
+        // At h omega = 0.5: 1.05e-4 of amplitude lost per step (damping ratio 2.1e-4), phase
+        // 2.4e-4 rad per step behind.
+        let (mag, arg) = rk4_on_imaginary_axis(ACCURACY_LIMIT);
+        assert!(((1.0 - mag) - 1.05e-4).abs() < 0.01e-4, "{mag}");
+        assert!((((1.0 - mag) / ACCURACY_LIMIT) - 2.1e-4).abs() < 0.05e-4);
+        assert!(((ACCURACY_LIMIT - arg) - 2.4e-4).abs() < 0.05e-4, "{arg}");
+        // At 1: 6.1e-3 per step, 12 % of the tether's 5 % damping.
+        let (mag, _) = rk4_on_imaginary_axis(1.0);
+        assert!(((1.0 - mag) - 6.1e-3).abs() < 0.05e-3, "{mag}");
+        // Neutral at 2 sqrt 2, growing beyond.
+        let (mag, _) = rk4_on_imaginary_axis(8.0_f64.sqrt());
+        assert!((mag - 1.0).abs() < 1e-12);
+        assert!(rk4_on_imaginary_axis(RK4_STABILITY_LIMIT + 0.01).0 > 1.0);
     }
 
     #[test]
