@@ -141,6 +141,67 @@ pub fn racs_delivered_on_time_s(on_s: f64, min_s: f64, dt_s: f64) -> f64 {
     on.min(dt_s)
 }
 
+/// The engine's first-order lag over one integration step, in closed form (issue 10).
+///
+/// The chamber's thrust fraction `f` relaxes toward 1 while the valve is open (time constant
+/// `engine_rise_time_s`) and toward 0 once it closes (`engine_tail_off_s`). Over a step `h`
+/// from `f0` toward the target `g` it is `f(s) = g + (f0 - g) e^(-s/tau)`, so
+///
+/// - at the step's end `f(h) = g + (f0 - g) e^(-h/tau)`: the state (and the logged thrust) is
+///   the exact solution at every step, stable for any `tau >= 0` (`tau = 0`: a step change);
+/// - the thrust inside the RK4 stages is held at the step's mean
+///   `g + (f0 - g) (tau/h) (1 - e^(-h/tau))`, so the impulse of every step, hence its
+///   propellant (the mass flow is the thrust over `Isp g0`) and its delta-v (the rocket
+///   equation on that propellant), are exact too. Only where within the step the impulse falls
+///   is approximated, an error in position of order `F h^2 / m` during the transients alone
+///   (2e-5 m for a whole rise at the nominal 10 ms step).
+///
+/// Evaluating `f(s)` at the stage times instead would be exact for slow lags but integrates a
+/// fast one (`tau` well below `h`) by Simpson's rule, missing `F h / 6` of impulse per switch.
+/// An explicit RK4 of `df/dt = (g - f)/tau`, what the plant did before, is unstable for
+/// `h > 2.8 tau`: a 2 ms build-up at a 10 ms step applied half the thrust while the state,
+/// clamped to [0, 1], logged none.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EngineLag {
+    /// Thrust fraction at the step's end.
+    pub end: f64,
+    /// Mean thrust fraction over the step (what the RK4 stages apply).
+    pub mean: f64,
+}
+
+impl EngineLag {
+    /// Over a step of `h_s` from the fraction `f0`, valve open (`burning`) or closed, with the
+    /// time constant `tau_s` of that direction (0 or less: an immediate change).
+    pub fn over(f0: f64, burning: bool, tau_s: f64, h_s: f64) -> Self {
+        let target = if burning { 1.0 } else { 0.0 };
+        let f0 = if f0.is_finite() {
+            f0.clamp(0.0, 1.0)
+        } else {
+            target
+        };
+        if tau_s.is_nan() || tau_s <= 0.0 || h_s.is_nan() || h_s <= 0.0 {
+            return Self {
+                end: target,
+                mean: target,
+            };
+        }
+        let x = h_s / tau_s;
+        // 1 - e^(-x), accurate for small x; (1 - e^(-x)) / x is then accurate too.
+        let decayed = -(-x).exp_m1();
+        // (1 - e^(-x)) / x, which tends to 1 - x/2 as x -> 0 (an infinite time constant).
+        let mean_ratio = if x > 1e-12 {
+            decayed / x
+        } else {
+            1.0 - 0.5 * x
+        };
+        let gap = f0 - target;
+        Self {
+            end: target + gap * (1.0 - decayed),
+            mean: target + gap * mean_ratio,
+        }
+    }
+}
+
 impl World {
     /// Fraction of the usable propellant left, 0..1.
     pub fn propellant_fraction(&self, y: &[f64]) -> f64 {
@@ -287,15 +348,46 @@ impl World {
     /// (the chamber empties in far less than a step, and a thrust without mass flow would break
     /// the rocket equation).
     pub fn thrust_fraction(&self, y: &[f64]) -> f64 {
+        self.applied_fraction(y, y[state::ENGINE])
+    }
+
+    /// `fraction` of the thrust, or none once the propellant is out.
+    fn applied_fraction(&self, y: &[f64], fraction: f64) -> f64 {
         if self.propellant_left(y) {
-            y[state::ENGINE].clamp(0.0, 1.0)
+            fraction.clamp(0.0, 1.0)
         } else {
             0.0
         }
     }
 
-    /// Time derivative of the state under held commands, written into `d`.
+    /// The engine lag over a step of `h_s` from the state `y` with `cmd` held.
+    fn engine_lag(&self, y: &[f64], cmd: &HeldCommands, h_s: f64) -> EngineLag {
+        let burning = cmd.engine_on && self.propellant_left(y);
+        let p = &self.params;
+        EngineLag::over(
+            y[state::ENGINE],
+            burning,
+            if burning {
+                p.engine_rise_time_s
+            } else {
+                p.engine_tail_off_s
+            },
+            h_s,
+        )
+    }
+
+    /// Time derivative of the state under held commands, written into `d`, with the thrust at
+    /// the chamber state `y[ENGINE]`.
+    ///
+    /// The engine lag is not part of it (its entry is zero): [`World::advance`] advances the
+    /// chamber in closed form ([`EngineLag`]) and holds each step's mean thrust in the stages.
     pub fn derivative_into(&self, y: &[f64], cmd: &HeldCommands, d: &mut [f64]) {
+        self.derivative_at(y, cmd, y[state::ENGINE], d);
+    }
+
+    /// Time derivative of the state under held commands with the engine at `engine_fraction`
+    /// of its thrust (before the depletion cut), written into `d`.
+    fn derivative_at(&self, y: &[f64], cmd: &HeldCommands, engine_fraction: f64, d: &mut [f64]) {
         let p = &self.params;
         let q_a = AVUM.q_eci_from_body(y);
         let q_d = DEBRIS.q_eci_from_body(y);
@@ -306,15 +398,10 @@ impl World {
         let r_d = DEBRIS.pos_eci_m(y);
         let l1 = self.pivot_arm_m(y);
 
-        // Engine: first-order build-up and tail-off; the valve closes at depletion.
-        let burning = cmd.engine_on && self.propellant_left(y);
-        let f = y[state::ENGINE];
-        d[state::ENGINE] = if burning {
-            (1.0 - f) / p.engine_rise_time_s
-        } else {
-            -f / p.engine_tail_off_s
-        };
-        let thrust = p.thrust_n * self.thrust_fraction(y);
+        // Engine: the chamber is advanced in closed form by `integrate` (EngineLag), and the
+        // thrust stops at depletion; the mass flow is the thrust's, so the rocket equation holds.
+        d[state::ENGINE] = 0.0;
+        let thrust = p.thrust_n * self.applied_fraction(y, engine_fraction);
         d[state::MASS] = -thrust / (p.isp_s * G0_MPS2);
 
         // TVC: second-order actuator on the position-limited command, its rate limited.
@@ -435,7 +522,13 @@ impl World {
         let mut rk = std::mem::replace(&mut self.rk, Rk4::new(0));
         let mut y = std::mem::take(&mut self.y);
         for _ in 0..steps {
-            rk.step(|s, out| self.derivative_into(s, cmd, out), &mut y, h);
+            let lag = self.engine_lag(&y, cmd, h);
+            rk.step(
+                |s, out| self.derivative_at(s, cmd, lag.mean, out),
+                &mut y,
+                h,
+            );
+            y[state::ENGINE] = lag.end;
             AVUM.normalize_attitude(&mut y);
             DEBRIS.normalize_attitude(&mut y);
             let p = &self.params;
@@ -469,6 +562,138 @@ impl World {
         let dv = vec3(&self.y, state::SENSED_DV);
         set_vec3(&mut self.y, state::SENSED_DV, &Vector3::zeros());
         dv
+    }
+}
+
+/// A plant state that is no longer physical: the integration diverged (or was given a state it
+/// cannot integrate). It names the state that blew up and when, for the run's summary.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhysicsError {
+    /// Sim time of the check that failed, s.
+    pub t_s: f64,
+    /// Which state, and its value.
+    pub what: String,
+}
+
+impl std::fmt::Display for PhysicsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "physics error: {} at t = {:.2} s (the integration diverged: see `plant check`)",
+            self.what, self.t_s
+        )
+    }
+}
+
+impl std::error::Error for PhysicsError {}
+
+/// Largest body rate a state may have, rad/s: 950 rpm, 100 times what RACS or TVC could give
+/// either body in a whole boost; above it only a diverging integration goes.
+pub const ABSURD_RATE_RAD_S: f64 = 100.0;
+/// Largest speed a state may have (ECI), m/s: three times the escape speed from low orbit.
+pub const ABSURD_SPEED_MPS: f64 = 3.0e4;
+/// Largest tether strain (stretch over unstretched length) a state may have: a braid breaks at a
+/// few per cent; 100 % means the spring has run away.
+pub const ABSURD_TETHER_STRAIN: f64 = 1.0;
+
+impl World {
+    /// Advances like [`World::advance`], then checks the state ([`World::check_state`]): the
+    /// bench's step, once per minor cycle.
+    pub fn advance_checked(
+        &mut self,
+        dt_s: f64,
+        cmd: &HeldCommands,
+        racs_on_time_s: &[f64; RACS_THRUSTERS],
+    ) -> Result<(), PhysicsError> {
+        self.advance(dt_s, cmd, racs_on_time_s);
+        self.check_state()
+    }
+
+    /// Whether the state is still physical: every entry finite, the tether tension finite and
+    /// its strain at most [`ABSURD_TETHER_STRAIN`], body rates at most [`ABSURD_RATE_RAD_S`],
+    /// speeds at most [`ABSURD_SPEED_MPS`], both bodies above half the Earth's radius. About
+    /// 100 comparisons for the massless tether: cheap enough for every minor cycle.
+    pub fn check_state(&self) -> Result<(), PhysicsError> {
+        let y = &self.y;
+        let err = |what: String| {
+            Err(PhysicsError {
+                t_s: self.t_s,
+                what,
+            })
+        };
+        // The tether first: a stiff tether is what diverges first and drags the bodies along.
+        if !self.tether_cut {
+            let tension_n = self.tether(y).1;
+            if !tension_n.is_finite() {
+                return err(format!("tether tension non-finite ({tension_n} N)"));
+            }
+            let [(p1, _), (p2, _)] = self.attachments(y);
+            let strain =
+                ((p2 - p1).norm() - self.params.tether.length_m) / self.params.tether.length_m;
+            if strain.is_finite() && strain > ABSURD_TETHER_STRAIN {
+                return err(format!(
+                    "tether strain {:.3e} (stretch {:.3e} m, tension {tension_n:.3e} N), above {}",
+                    strain,
+                    strain * self.params.tether.length_m,
+                    ABSURD_TETHER_STRAIN
+                ));
+            }
+        }
+        for (name, b) in [("AVUM", AVUM), ("debris", DEBRIS)] {
+            for (what, at) in [
+                ("position", b.0),
+                ("velocity", b.0 + 3),
+                ("attitude quaternion", b.0 + 6),
+                ("body rate", b.0 + 10),
+            ] {
+                let n = if what == "attitude quaternion" { 4 } else { 3 };
+                if let Some(v) = y[at..at + n].iter().find(|v| !v.is_finite()) {
+                    return err(format!("{name} {what} not finite ({v})"));
+                }
+            }
+            let rate = b.rate_body_rad_s(y).norm();
+            if rate > ABSURD_RATE_RAD_S {
+                return err(format!(
+                    "{name} body rate {rate:.3e} rad/s, above {ABSURD_RATE_RAD_S} rad/s"
+                ));
+            }
+            let speed = b.vel_eci_mps(y).norm();
+            if speed > ABSURD_SPEED_MPS {
+                return err(format!(
+                    "{name} speed {speed:.3e} m/s, above {ABSURD_SPEED_MPS} m/s"
+                ));
+            }
+            let radius = b.pos_eci_m(y).norm();
+            if radius < 0.5 * super::gravity::RE_M {
+                return err(format!(
+                    "{name} position {radius:.3e} m from the Earth's centre, below half its radius"
+                ));
+            }
+        }
+        for (what, at, n) in [
+            ("AVUM mass", state::MASS, 1),
+            ("TVC deflection", state::TVC_POS, 2),
+            ("TVC deflection rate", state::TVC_RATE, 2),
+            ("engine thrust fraction", state::ENGINE, 1),
+            ("AVUM sensed velocity increment", state::SENSED_DV, 3),
+        ] {
+            if let Some(v) = y[at..at + n].iter().find(|v| !v.is_finite()) {
+                return err(format!("{what} not finite ({v})"));
+            }
+        }
+        for i in 0..self.beads() {
+            let (pos, vel) = self.bead(y, i);
+            if !(pos.iter().all(|v| v.is_finite()) && vel.iter().all(|v| v.is_finite())) {
+                return err(format!("tether bead {i} state not finite"));
+            }
+            let speed = vel.norm();
+            if speed > ABSURD_SPEED_MPS {
+                return err(format!(
+                    "tether bead {i} speed {speed:.3e} m/s, above {ABSURD_SPEED_MPS} m/s"
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -549,6 +774,38 @@ mod tests {
         assert_eq!(racs_delivered_on_time_s(0.03, min, dt), dt);
         assert_eq!(racs_delivered_on_time_s(f64::NAN, min, dt), 0.0);
         assert_eq!(racs_delivered_on_time_s(0.015, 0.01, dt), 0.015);
+    }
+
+    #[test]
+    fn engine_lag_is_the_closed_form_for_any_time_constant() {
+        // From rest over 10 ms: end 1 - e^(-h/tau), mean 1 - (tau/h)(1 - e^(-h/tau)).
+        for tau in [0.3, 0.01, 0.002, 1e-6] {
+            let l = EngineLag::over(0.0, true, tau, 0.01);
+            let e = (-0.01 / tau).exp();
+            assert!((l.end - (1.0 - e)).abs() < 1e-15, "{tau}: {l:?}");
+            assert!(
+                (l.mean - (1.0 - tau / 0.01 * (1.0 - e))).abs() < 1e-14,
+                "{tau}: {l:?}"
+            );
+        }
+        // Tail-off from full: f e^(-h/tau); a zero time constant is a step change.
+        let l = EngineLag::over(1.0, false, 0.3, 0.01);
+        assert!((l.end - (-0.01_f64 / 0.3).exp()).abs() < 1e-15);
+        assert_eq!(
+            EngineLag::over(1.0, false, 0.0, 0.01),
+            EngineLag {
+                end: 0.0,
+                mean: 0.0
+            }
+        );
+        // Nothing non-finite comes out of a non-finite chamber state or time constant.
+        for (f0, tau) in [(f64::NAN, 0.3), (0.5, f64::NAN), (0.5, f64::INFINITY)] {
+            let l = EngineLag::over(f0, true, tau, 0.01);
+            assert!(l.end.is_finite() && l.mean.is_finite(), "{f0} {tau}: {l:?}");
+        }
+        // The steady states stay exactly where they are.
+        assert_eq!(EngineLag::over(1.0, true, 0.3, 0.01).end, 1.0);
+        assert_eq!(EngineLag::over(0.0, false, 0.3, 0.01).mean, 0.0);
     }
 
     #[test]
