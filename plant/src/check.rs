@@ -684,10 +684,9 @@ pub fn report(s: &Scenario, name: &str) -> Result<String, StabilityError> {
         format!("{:?}", s.reentry.iip_pass).to_lowercase()
     ));
     line(format!(
-        "modes: guidance = {}, ignition = {}, tensioning = {}",
+        "modes: guidance = {}, ignition = {}, tether tensioned by the engine (§5.3)",
         format!("{:?}", s.fsw.guidance).to_lowercase(),
-        format!("{:?}", s.fsw.ignition).to_lowercase(),
-        format!("{:?}", s.fsw.tensioning).to_lowercase()
+        format!("{:?}", s.fsw.ignition).to_lowercase()
     ));
     Ok(o)
 }
@@ -697,8 +696,7 @@ mod tests {
     use super::*;
 
     fn nominal() -> Scenario {
-        let text = include_str!("../../config/nominal.toml");
-        Scenario::parse(text, std::path::Path::new("nominal.toml")).expect("nominal parses")
+        crate::scenario::load_nominal()
     }
 
     /// RK4's amplification factor for `y' = lambda y` at `h lambda = i y`: (|R|, arg R).

@@ -323,8 +323,7 @@ mod tests {
     use crate::scenario::Scenario;
 
     fn realistic() -> (Scenario, SensorModel) {
-        let text = include_str!("../../config/nominal-sensors.toml");
-        let s = Scenario::parse(text, std::path::Path::new("nominal-sensors.toml")).unwrap();
+        let s = crate::scenario::load_config("nominal-sensors.toml");
         let m = s.sensor_model();
         (s, m)
     }

@@ -488,9 +488,6 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
             .with_overrides(opts.guidance, opts.ignition)
             .map_err(|e| fail(2)(e.to_string()))?;
     }
-    // The integration-step rule of `plant check` (issue 10). To move into scenario validation.
-    crate::check::stability(&scenario)
-        .map_err(|e| fail(2)(format!("{}: {e}", opts.scenario.display())))?;
     let table = scenario.param_table();
     let gain_mismatch = crate::design::gain_mismatch(&scenario);
     if let Some(m) = &gain_mismatch {

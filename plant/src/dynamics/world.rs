@@ -759,11 +759,9 @@ impl World {
 mod tests {
     use super::*;
     use crate::initial::initial_world;
-    use crate::scenario::Scenario;
 
     fn world() -> World {
-        let text = include_str!("../../../config/nominal.toml");
-        initial_world(&Scenario::parse(text, std::path::Path::new("nominal.toml")).unwrap())
+        initial_world(&crate::scenario::load_nominal())
     }
 
     #[test]

@@ -405,14 +405,17 @@ pub fn rewrite_line(path: &Path, key: &str, new_line: &str) -> Result<PathBuf, S
     Ok(target)
 }
 
+/// The repository's `config/NAME`, loaded and validated (unit tests).
+#[cfg(test)]
+pub(crate) fn load_config(name: &str) -> Scenario {
+    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config")).join(name);
+    Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// The repository's `config/nominal.toml`, loaded and validated (unit tests).
 #[cfg(test)]
 pub(crate) fn load_nominal() -> Scenario {
-    let path = Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../config/nominal.toml"
-    ));
-    Scenario::load(path).expect("nominal scenario loads")
+    load_config("nominal.toml")
 }
 
 impl Scenario {
@@ -480,10 +483,13 @@ impl Scenario {
         Some(from.parent().unwrap_or(Path::new(".")).join(file))
     }
 
-    /// The rules between keys (the bench's, then the flight program's own check of the table
-    /// built from them, named by the scenario key).
+    /// The rules between keys (the bench's, the integration step against the fastest mode,
+    /// then the flight program's own check of the table built from them, named by the
+    /// scenario key).
     pub fn validate(&self) -> Result<(), ScenarioError> {
         rules::check(self)?;
+        // The integration step against the fastest mode (`plant check` prints the modes).
+        crate::check::stability(self).map_err(|e| self.origins.error(e.key, e.to_string()))?;
         self.param_table().check().map_err(|e| {
             let spec = e.field.spec();
             let key = match spec.source {

@@ -344,14 +344,13 @@ fn the_bench_refuses_exactly_what_the_flight_program_refuses_field_by_field() {
                 }
                 (Ok(_), Err(f)) => panic!("{key} = {value}: bench accepts, fsw refuses: {f}"),
                 (Err(b), Ok(())) => {
-                    // Only the bench's own rules between keys may refuse a table the fsw
-                    // accepts, and they name the key.
+                    // Only the bench's own rules between keys (a step against the fastest
+                    // mode, a slack against the length) may refuse a table the fsw accepts;
+                    // they name a scenario key and say why.
+                    let named = b.message.split(" = ").next().unwrap_or("");
                     assert!(
-                        b.message.starts_with(&format!("{key} = ")),
-                        "{key} = {value}: {b}"
-                    );
-                    assert!(
-                        b.message.contains('('),
+                        interfaces::params::scenario_spec(named).is_some()
+                            && b.message.contains('('),
                         "{key} = {value}: refused by the bench without a rule: {b}"
                     );
                 }
