@@ -4,13 +4,10 @@
 //! commands and telemetry. Time comes only from the sensor frames and the parameter table.
 
 use interfaces::telemetry::{event, health};
-use interfaces::{
-    ActuatorFrame, FlightMode, FswTelemetry, GuidanceMode, IgnitionMode, ParamError, ParamTable,
-};
+use interfaces::{ActuatorFrame, FlightMode, FswTelemetry, IgnitionMode, ParamError, ParamTable};
 
-use crate::control::pwm::{PwmConfig, modulate};
-use crate::control::racs::{rate_damping, retrograde_target, roll_pd, three_axis};
-use crate::control::tvc::{TvcConfig, TvcLaw};
+use crate::control::law::{self, Available, ControlInputs, ControlOutput};
+use crate::control::tvc::TvcLaw;
 use crate::flight_manager::{FlightManager, FmInputs};
 use crate::guidance::{Guidance, GuidanceInputs, IipWindow};
 use crate::iip::tail_off_dv_mps;
@@ -21,7 +18,7 @@ use crate::navigation::kalman::KalmanConfig;
 use crate::navigation::{NavHealth, NavInput, Navigation};
 use crate::params::{IN_FLIGHT_REFUSAL, validate};
 use crate::ports::Ports;
-use crate::reference::{BoostReference, Measurement, PlanarState, initial_thrust_axis};
+use crate::reference::{BoostReference, initial_thrust_axis};
 use crate::schedule::Schedule;
 
 /// The flight program.
@@ -46,15 +43,6 @@ impl Default for FlightProgram {
     fn default() -> Self {
         Self::new()
     }
-}
-
-/// What the control of one cycle produced, for the commands and the telemetry.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-struct ControlOut {
-    tvc_cmd_rad: [f64; 2],
-    racs_on_time_s: [f64; 6],
-    tvc_saturated: bool,
-    planar: PlanarState,
 }
 
 impl FlightProgram {
@@ -205,7 +193,7 @@ impl FlightProgram {
                 &input,
                 events,
                 0,
-                &ControlOut::default(),
+                &ControlOutput::default(),
                 &NavHealth::default(),
             );
             ports.telemetry(&tm);
@@ -303,14 +291,41 @@ impl FlightProgram {
             }
         }
 
+        // Control: which laws fly is the control module's rule (control::law); wired here.
+        let reference = self.guidance.reference_at(input.t_s);
+        let laws = law::select(
+            self.fm.mode(),
+            p.guidance_mode,
+            Available {
+                irs: input.irs.is_some(),
+                nav: nav_health.nav_ok,
+                probe: nav_health.probe_ok,
+                reference: reference.is_some(),
+            },
+        );
         let ctl = if tasks.control {
-            // The integrator goes out and back so that the table stays borrowed, not copied.
-            let mut tvc = self.tvc;
-            let ctl = self.control(&mut tvc, p, &input, &nav_health);
-            self.tvc = tvc;
-            ctl
+            let (a, d) = (self.nav.avum(), self.nav.debris());
+            law::step(
+                &mut self.tvc,
+                p,
+                &laws,
+                &ControlInputs {
+                    irs: input
+                        .irs
+                        .as_ref()
+                        .map(|i| (&i.q_eci_from_body, &i.rate_body_rad_s)),
+                    avum: nav_health
+                        .nav_ok
+                        .then(|| (v3(&a.pos_eci_m), v3(&a.vel_eci_mps))),
+                    debris: nav_health
+                        .probe_ok
+                        .then(|| (v3(&d.pos_eci_m), v3(&d.vel_eci_mps))),
+                    reference,
+                    drift: &self.drift,
+                },
+            )
         } else {
-            ControlOut::default()
+            ControlOutput::default()
         };
         let cmd = ActuatorFrame {
             cycle: input.cycle,
@@ -321,9 +336,6 @@ impl FlightProgram {
         };
         ports.command(&cmd);
         let mut h = Self::health_bits(&input, &nav_health, ctl.tvc_saturated);
-        let fallback = p.guidance_mode == GuidanceMode::Paper
-            && self.fm.mode() == FlightMode::Boost
-            && !nav_health.probe_ok;
         let in_window = self
             .guidance
             .output()
@@ -331,7 +343,7 @@ impl FlightProgram {
             .is_some_and(|i| IipWindow::from_params(p).contains(&i));
         for (on, bit) in [
             (nav_health.nav_ok && !nav_health.gnss_ok, health::IRS_ONLY),
-            (fallback, health::BASELINE_FALLBACK),
+            (laws.baseline_fallback, health::BASELINE_FALLBACK),
             (nav_health.gnss_gated, health::GNSS_GATED),
             (in_window, health::IIP_IN_WINDOW),
         ] {
@@ -370,93 +382,6 @@ impl FlightProgram {
         }
     }
 
-    /// The control laws of the current mode.
-    fn control(
-        &self,
-        tvc_law: &mut TvcLaw,
-        p: &ParamTable,
-        input: &CycleInput,
-        nav: &NavHealth,
-    ) -> ControlOut {
-        let mut out = ControlOut::default();
-        let Some(irs) = input.irs else {
-            // No attitude or rates: nothing sensible to fire.
-            return out;
-        };
-        let pwm = PwmConfig::from_params(p);
-        let q = &irs.q_eci_from_body;
-        let w = &irs.rate_body_rad_s;
-        let avum = self.nav.avum();
-        let three_axis_torque = |out: &mut ControlOut| -> Vec3 {
-            match retrograde_target(&v3(&avum.pos_eci_m), &v3(&avum.vel_eci_mps)) {
-                Some(t) if nav.nav_ok => {
-                    let r = three_axis(
-                        q,
-                        w,
-                        &t,
-                        p.racs_att_kp_nm_per_rad,
-                        p.racs_att_kd_nm_s_per_rad,
-                    );
-                    out.planar.roll_error_rad = r.roll_error_rad;
-                    r.torque_body_nm
-                }
-                _ => rate_damping(w, p.racs_att_kd_nm_s_per_rad),
-            }
-        };
-        let torque = match self.fm.mode() {
-            FlightMode::Unarmed => Vec3::zeros(),
-            FlightMode::StandOff
-            | FlightMode::Tensioning
-            | FlightMode::Ignition
-            | FlightMode::CutOff
-            | FlightMode::Coast => three_axis_torque(&mut out),
-            FlightMode::Safe => rate_damping(w, p.racs_att_kd_nm_s_per_rad),
-            FlightMode::Boost => match self.guidance.reference_at(input.t_s) {
-                Some(frame) => {
-                    let debris = self.nav.debris();
-                    let tether = (nav.probe_ok && nav.nav_ok).then(|| {
-                        (
-                            v3(&debris.pos_eci_m) - v3(&avum.pos_eci_m),
-                            v3(&debris.vel_eci_mps) - v3(&avum.vel_eci_mps),
-                        )
-                    });
-                    out.planar = frame.measure(&Measurement {
-                        q_eci_from_body: q,
-                        rate_body_rad_s: w,
-                        drift: &self.drift,
-                        tether,
-                    });
-                    // Probe lost: drop the debris-angle feedback, fly the baseline (DESIGN §6).
-                    let gains = if p.guidance_mode == GuidanceMode::Paper && nav.probe_ok {
-                        &p.tvc_gain_paper
-                    } else {
-                        &p.tvc_gain_baseline
-                    };
-                    let tvc = tvc_law.step(
-                        &out.planar.z,
-                        &TvcConfig {
-                            gains,
-                            ki_per_s: p.tvc_integral_gain_per_s,
-                            limit_rad: p.tvc_limit_rad,
-                            dt_s: p.minor_cycle_s,
-                        },
-                    );
-                    out.tvc_cmd_rad = tvc.delta_rad;
-                    out.tvc_saturated = tvc.saturated;
-                    roll_pd(
-                        out.planar.roll_error_rad,
-                        w,
-                        p.racs_roll_kp_nm_per_rad,
-                        p.racs_roll_kd_nm_s_per_rad,
-                    )
-                }
-                None => rate_damping(w, p.racs_roll_kd_nm_s_per_rad),
-            },
-        };
-        out.racs_on_time_s = modulate(&torque, &pwm);
-        out
-    }
-
     fn health_bits(input: &CycleInput, nav: &NavHealth, tvc_saturated: bool) -> u32 {
         let mut h = 0;
         for (on, bit) in [
@@ -479,7 +404,7 @@ impl FlightProgram {
         input: &CycleInput,
         events: u32,
         health: u32,
-        ctl: &ControlOut,
+        ctl: &ControlOutput,
         nav: &NavHealth,
     ) -> FswTelemetry {
         let a = self.nav.avum();
@@ -542,7 +467,7 @@ impl FlightProgram {
 mod tests {
     use super::*;
     use crate::test_support::{Fault, SimPorts, nominal_params};
-    use interfaces::TensioningMode;
+    use interfaces::{GuidanceMode, TensioningMode};
     use std::format;
     use std::vec::Vec;
 
