@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The fsw core on the emulated Cortex-M4F against the host, bit for bit (issue 6).
+# The fsw core on the emulated Cortex-M4F against the host, bit for bit (firmware/README.md).
 #
 # 1. builds plant and fsw (release; a no-op when up to date) and the firmware (release: opt-level
 #    z, LTO, one codegen unit, panic = abort);
@@ -147,7 +147,7 @@ if ! same_outputs "$fw_out" "$host_out"; then
 fi
 [[ "$fw_frames" == "$host_frames" && "$fw_cycles" == "$host_cycles" ]] ||
     fail "counts differ: firmware $fw_frames frames / $fw_cycles cycles, host $host_frames / $host_cycles"
-[[ "$fw_cycles" -ge 5000 ]] || fail "only $fw_cycles cycles replayed (issue 6 needs at least 5000)"
+[[ "$fw_cycles" -ge 5000 ]] || fail "only $fw_cycles cycles replayed (at least 5000 are needed: FW_MAX_CYCLES >= 5000, ci.sh)"
 
 # The check must be able to fail: flip one byte of a copy in the middle and expect a mismatch.
 corrupt="$work/firmware.corrupt"

@@ -1,4 +1,4 @@
-//! The `fsw` core on a Cortex-M4F (QEMU `mps2-an386`), fed a recorded uplink (issue 6).
+//! The `fsw` core on a Cortex-M4F (QEMU `mps2-an386`), fed a recorded uplink (DESIGN §1, §9; README.md here).
 //!
 //! Boot: paint the stack, read the semihosting command line `PROG INPUT OUTPUT [MAX_CYCLES]`.
 //! Then each `[u16 LE length][frame]` record of INPUT (the bench's `plant run --record`) goes

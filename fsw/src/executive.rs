@@ -2,6 +2,14 @@
 //! (DESIGN §2, §6). It owns every piece of state (no statics) and wires the pure functions:
 //! input acceptance, navigation, guidance (on the [`Schedule`]), flight management, control,
 //! commands and telemetry. Time comes only from the sensor frames and the parameter table.
+//!
+//! Rate: [`FlightProgram::run_cycle`] is one minor cycle (20 ms, `minor_cycle_s`); what runs
+//! in which cycle (guidance every 1.28 s) is [`crate::schedule`]'s alone. Inputs: the sensor
+//! frame through [`Ports::read_sensors`] (IRS attitude body to ECI, rates rad/s, increments
+//! body m/s; GNSS and probe fixes ECI m, m/s; equipment status) and the parameter table
+//! ([`FlightProgram::load_params`]). Outputs: one [`ActuatorFrame`] (TVC deflections rad,
+//! RACS on-times s, engine and cutter commands) and one [`FswTelemetry`] (SI units, ECI) per
+//! cycle through [`Ports`].
 
 use interfaces::telemetry::{event, health};
 use interfaces::{ActuatorFrame, FlightMode, FswTelemetry, IgnitionMode, ParamError, ParamTable};
@@ -421,7 +429,7 @@ impl FlightProgram {
         let iip_d = self.guidance.output().iip_debris.filter(finite);
         let pick = |i: usize| {
             if boost_like {
-                [z[0][i], z[1][i]]
+                z.map(|zc| zc.get(i).copied().unwrap_or(0.0))
             } else {
                 [0.0; 2]
             }

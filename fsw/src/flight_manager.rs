@@ -19,6 +19,13 @@
 //! ([`interfaces::RACS_LAYOUT`]) has no thruster along the body x axis, so it can only give
 //! torques and a lateral force, never the axial pull that would bring the tether taut.
 //! The StandOff row therefore also covers the `Tensioning` mode, which is never entered.
+//!
+//! Rate: every minor cycle (20 ms, [`crate::schedule`]), after navigation and guidance.
+//! Inputs ([`FmInputs`]): sim time (s), navigation and input health, engine thrust fraction
+//! (of nominal), sensed axial acceleration (m/s^2) and delta-v (m/s), the IIP guidance's
+//! predicted cut-off and ignition instants (sim time, s); thresholds from the parameter table
+//! (s, m/s). Outputs ([`FmOutput`]): event bits, boost started or ended; the mode, the engine
+//! and tether-cut commands, the delta-v since ignition (m/s).
 
 use interfaces::telemetry::event;
 use interfaces::{FlightMode, GuidanceMode, IgnitionMode, ParamTable};

@@ -27,6 +27,16 @@
 //! velocity the engine's tail-off still gives it ([`crate::iip::tail_off_dv_mps`]), which the
 //! executive supplies along the thrust axis while the engine thrusts. The debris' IIP needs no
 //! such term: the tether is cut at the cut-off (§5.4), so the tail-off acts on the AVUM alone.
+//!
+//! Rate: the guidance cycle (1.28 s = 64 minor cycles, [`crate::schedule`]), in two stages on
+//! consecutive minor cycles ([`Guidance::step`]: boost law sample and AVUM IIP;
+//! [`Guidance::step_debris`]: debris IIP and cut-off prediction), plus the refreshes at the
+//! cut-off cycle. Inputs ([`GuidanceInputs`]): navigated AVUM and debris position and
+//! velocity (ECI, m and m/s), the tail-off increment and the planned ignition impulse (ECI,
+//! m/s), the parameter table. Outputs ([`GuidanceOutput`]): the boost reference frame (ECI
+//! unit vectors, rate rad/s), the IIPs (geodetic latitude and longitude rad, impact sim time
+//! s, entry flight-path angle rad), the predicted cut-off and ignition instants (sim time,
+//! s).
 
 use interfaces::{IipPass, ParamTable};
 

@@ -33,6 +33,14 @@
 //! IIP is computed from the navigated velocity plus this tail-off increment along the thrust
 //! axis ([`tail_off_dv_mps`]), the AVUM mass estimated from the sensed towed acceleration.
 //!
+//! Rate: called by [`crate::guidance`] on the guidance cycle (1.28 s; the AVUM's and the
+//! debris' on consecutive minor cycles, [`crate::schedule`]) and once at the cut-off; on the
+//! ground by `plant ignition-target`. Inputs: position and velocity (ECI, m and m/s), sim time
+//! (s), the entry altitude (m), the Earth rotation angle at time 0 (rad), the ballistic
+//! coefficient (kg/m^2), the correction table. Output ([`Iip`]): geodetic latitude and
+//! longitude (WGS-84, rad), impact sim time (s), inertial flight-path angle at the entry
+//! interface (rad), pass.
+//!
 //! [`ParamTable::engine_tail_off_impulse_n_s`]: interfaces::ParamTable::engine_tail_off_impulse_n_s
 
 use interfaces::{IIP_TABLE_BC_LEN, IIP_TABLE_FPA_LEN, IipCorrectionTable};

@@ -1,5 +1,5 @@
 //! Replay: a recorded uplink (the bench's `plant run --record`) run through the core, one
-//! frame at a time, the way the lockstep host serves it (issue 6). The host binary's
+//! frame at a time, the way the lockstep host serves it (the firmware comparison, firmware/README.md). The host binary's
 //! `--replay` and the Cortex-M4F firmware both drive this, so their outputs can be compared bit
 //! for bit: only the core's own arithmetic differs between them.
 //!

@@ -9,11 +9,20 @@
 //! cycle rather than rounded to the next guidance cycle (DESIGN §2).
 //!
 //! A guidance cycle is spread over two minor cycles so that no minor cycle carries more than
-//! one ballistic arc (about a million soft-double instructions on the Cortex-M4F, issue 6):
+//! one ballistic arc (about a million soft-double instructions on the Cortex-M4F, firmware/README.md):
 //! the boost law and the AVUM's IIP on the guidance cycle, the debris' IIP and the cut-off
 //! prediction on the minor cycle after it. The cut-off cycle adds the AVUM's IIP at the
 //! cut-off instant (and the debris' on the cycle after): once per flight, a cut-off that falls
 //! on a debris-stage cycle runs two arcs (firmware/README.md).
+//!
+//! | task | rate | module | inputs -> outputs (units, frames) |
+//! | --- | --- | --- | --- |
+//! | input acceptance | 20 ms | [`crate::inputs`] | sensor frame -> held or fresh inputs, stale count |
+//! | navigation | 20 ms | [`crate::navigation`] | IRS (body, m/s), GNSS/probe (ECI, m, m/s) -> AVUM, debris state (ECI, m, m/s), health |
+//! | guidance, stage 1 | 1.28 s | [`crate::guidance`], [`crate::iip`] | AVUM state (ECI) -> boost reference (ECI), AVUM IIP (rad, s) |
+//! | guidance, stage 2 | 1.28 s, next minor cycle | [`crate::guidance`], [`crate::iip`] | debris state (ECI) -> debris IIP, cut-off instant (s) |
+//! | flight management | 20 ms | [`crate::flight_manager`] | health, sensed accel (m/s^2), delta-v (m/s), instants (s) -> mode, events |
+//! | control | 20 ms | [`crate::control`] | attitude (body to ECI), rates (rad/s), planar state -> TVC (rad), RACS on-times (s) |
 
 /// Minor cycles per guidance cycle used before a parameter table is loaded.
 pub const DEFAULT_GUIDANCE_DIVIDER: u32 = 64;

@@ -9,6 +9,9 @@ const POLY_REFLECTED: u32 = 0xEDB8_8320;
 
 const TABLE: [u32; 256] = build_table();
 
+// Evaluated by the compiler only (`TABLE` is a constant): an index out of bounds would fail
+// the build, never the flight; `get_mut` is not usable in a `const fn` on this toolchain.
+#[allow(clippy::indexing_slicing)]
 const fn build_table() -> [u32; 256] {
     let mut table = [0u32; 256];
     let mut i = 0;

@@ -161,7 +161,9 @@ pub fn encode<T: Frame>(
     if out.len() < HEADER_LEN + TRAILER_LEN {
         return Err(EncodeError::BufferTooSmall);
     }
-    let (head, rest) = out.split_at_mut(HEADER_LEN);
+    let (head, rest) = out
+        .split_first_chunk_mut::<HEADER_LEN>()
+        .ok_or(EncodeError::BufferTooSmall)?;
     let payload_room = rest.len() - TRAILER_LEN;
     let body = rest
         .get_mut(..payload_room)
@@ -189,7 +191,9 @@ pub fn peek_header(bytes: &[u8]) -> Result<(Header, u8, &[u8]), DecodeError> {
     if bytes.len() < HEADER_LEN + TRAILER_LEN {
         return Err(DecodeError::TooShort);
     }
-    let (head, rest) = bytes.split_at(HEADER_LEN);
+    let (head, rest) = bytes
+        .split_first_chunk::<HEADER_LEN>()
+        .ok_or(DecodeError::TooShort)?;
     if u16::from_le_bytes([head[0], head[1]]) != MAGIC {
         return Err(DecodeError::BadMagic);
     }
@@ -198,8 +202,12 @@ pub fn peek_header(bytes: &[u8]) -> Result<(Header, u8, &[u8]), DecodeError> {
         return Err(DecodeError::BadLength);
     }
     let (payload, trailer) = rest.split_at(payload_len);
-    let stored_crc = u32::from_le_bytes([trailer[0], trailer[1], trailer[2], trailer[3]]);
-    if crc32(&bytes[..HEADER_LEN + payload_len]) != stored_crc {
+    let trailer: &[u8; TRAILER_LEN] = trailer.try_into().map_err(|_| DecodeError::BadLength)?;
+    let framed = bytes
+        .get(..HEADER_LEN + payload_len)
+        .ok_or(DecodeError::BadLength)?;
+    let stored_crc = u32::from_le_bytes(*trailer);
+    if crc32(framed) != stored_crc {
         return Err(DecodeError::BadCrc);
     }
     let kind = FrameKind::from_byte(head[3]).ok_or(DecodeError::WrongKind { found: head[3] })?;

@@ -114,13 +114,13 @@ impl Percentiles {
         let rank = |p: f64| {
             let n = samples.len();
             let i = ((p * n as f64).ceil() as usize).clamp(1, n) - 1;
-            samples[i]
+            samples.get(i).copied().unwrap_or_default()
         };
         Self {
             p50: rank(0.50),
             p99: rank(0.99),
             p999: rank(0.999),
-            max: samples[samples.len() - 1],
+            max: samples.last().copied().unwrap_or_default(),
             count: samples.len(),
         }
     }

@@ -211,7 +211,9 @@ impl Link {
     /// Sends raw bytes as one frame (for fault-injection tests of the peer's decoder).
     pub fn send_raw(&mut self, bytes: &[u8]) -> Result<(), IpcError> {
         let len = bytes.len().min(WIRE_CAPACITY);
-        self.scratch[..len].copy_from_slice(&bytes[..len]);
+        for (d, s) in self.scratch.iter_mut().zip(bytes).take(len) {
+            *d = *s;
+        }
         self.send_bytes(len)
     }
 
@@ -219,7 +221,10 @@ impl Link {
         let mut sample = self.publisher.loan().map_err(|e| err("loan", e))?;
         let wire = sample.payload_mut();
         wire.len = u32::try_from(len).unwrap_or(0);
-        wire.bytes[..len].copy_from_slice(&self.scratch[..len]);
+        // `len` is at most WIRE_CAPACITY, the length of both buffers.
+        for (d, s) in wire.bytes.iter_mut().zip(&self.scratch).take(len) {
+            *d = *s;
+        }
         sample.send().map_err(|e| err("send", e))?;
         self.last_len = len;
         if self.notify {

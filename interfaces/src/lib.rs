@@ -6,6 +6,17 @@
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
+// The flight core never panics (DESIGN §3, STYLE 9): no unwrap, expect, panic or unchecked
+// indexing outside the tests.
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::indexing_slicing
+    )
+)]
 
 pub mod actuator;
 pub mod control;

@@ -112,10 +112,11 @@ impl<'a> Records<'a> {
     fn read_at(&self, offset: usize) -> Result<&'a [u8], RecordError> {
         let bytes: &'a [u8] = self.bytes;
         let head = bytes
-            .get(offset..offset + LEN_BYTES)
+            .get(offset..)
+            .and_then(<[u8]>::first_chunk::<LEN_BYTES>)
             .ok_or(RecordError::Truncated { offset })?;
-        let declared = usize::from(u16::from_le_bytes([head[0], head[1]]));
-        let len = frame_len([head[0], head[1]]).ok_or(RecordError::BadLength {
+        let declared = usize::from(u16::from_le_bytes(*head));
+        let len = frame_len(*head).ok_or(RecordError::BadLength {
             offset,
             len: declared,
         })?;

@@ -1,4 +1,4 @@
-//! Plant cost per simulated second (issue 3, item 8): flies the nominal towed boost open loop
+//! Plant cost per simulated second (DESIGN §5; the README's speed figures): flies the nominal towed boost open loop
 //! (engine on, TVC swept as the flight program would) with the massless tether and with the
 //! 20-bead lumped-mass tether, and prints the CPU time of this thread per simulated second.
 //!

@@ -1,5 +1,5 @@
 //! The link between the ground analysis and the flight: the scenario's planar-model parameters,
-//! the flight gain designed from them, and the check that a run flies what was designed (issue 4).
+//! the flight gain designed from them, and the check that a run flies what was designed (DESIGN §7).
 
 use std::path::Path;
 

@@ -1,5 +1,5 @@
 //! The Earth of the bench's re-entry: WGS-84 geodesy with a uniformly rotating Earth, and an
-//! atmosphere for 0-1000 km (DESIGN §5, §8; issue 3 item 6).
+//! atmosphere for 0-1000 km (DESIGN §5, §8).
 //!
 //! Written independently of the flight program's `fsw::geodesy` (a different latitude
 //! algorithm, iterated to convergence rather than a fixed count), so the bench judges the

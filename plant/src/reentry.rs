@@ -1,4 +1,4 @@
-//! Re-entry to impact (DESIGN §5, §8; issue 3 item 6) and the atmospheric range correction
+//! Re-entry to impact (DESIGN §5, §8) and the atmospheric range correction
 //! table of the IIP (§5.4, `plant iip-table`).
 //!
 //! After the tether cut each body flies as a point mass under gravity (central + J2) and drag
@@ -402,8 +402,8 @@ mod tests {
         }
     }
 
-    /// Validation 7(g): a ballistic re-entry's impact point converged in step size to within
-    /// 1 km. The budget: the IIP has to be judged to 10 km (issue 5), so 1 km is a tenth of
+    /// Validation (g) of the plant (DESIGN §5): a ballistic re-entry's impact point converged in step size to within
+    /// 1 km. The budget: the IIP has to be judged to 10 km (DESIGN §6, paper §5.4), so 1 km is a tenth of
     /// it; the run's step (1 s) against a quarter of it.
     #[test]
     fn impact_point_converges_in_step() {

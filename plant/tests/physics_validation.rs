@@ -1,4 +1,4 @@
-//! Physics validation of the plant (issue 3, item 7): each model against an analytic result or
+//! Physics validation of the plant (DESIGN §5, STYLE 14): each model against an analytic result or
 //! an independent method, with the tolerance justified where it is set. Run in `--release`.
 
 use std::f64::consts::PI;
@@ -155,7 +155,7 @@ fn kepler_orbit_conserves_energy_and_momentum_and_follows_keplers_equation() {
     println!(
         "kepler 10 revs: energy {de:.2e}, momentum {dh:.2e} rel, position {worst_pos_m:.2e} m"
     );
-    // Issue 3: 1e-9 relative on both invariants.
+    // Required: 1e-9 relative on both invariants.
     assert!(de < 1e-9, "energy drift {de:e}");
     assert!(dh < 1e-9, "angular momentum drift {dh:e}");
     // 1 cm over 4.5e8 m of arc (2e-11 relative): 1000 times the truncation estimate above,
@@ -241,7 +241,7 @@ fn towed_pendulum_frequencies_match_equations_6_and_7() {
         let expected = expected.iter().sum::<f64>() / expected.len() as f64;
         let rel = (measured - expected) / expected;
         println!("{name} pendulum: {measured:.4} rad/s, Eq. 6-7 {expected:.4} rad/s, {rel:+.2e}");
-        // Issue 3: 2 %. Eq. 6-7 neglect the coupling through the tether (terms of order
+        // Required: 2 % of Eq. 6-7 (paper §6.2). Eq. 6-7 neglect the coupling through the tether (terms of order
         // l/L ~ 3e-3) and the mass change within the window is averaged out.
         assert!(rel.abs() < 0.02, "{name}: {measured} vs {expected}");
     }
@@ -522,7 +522,7 @@ fn boost_delta_v_matches_the_rocket_equation() {
     let expected = params.isp_s * G0_MPS2 * (params.avum_mass_kg / params.avum_dry_mass_kg).ln();
     let rel = (dv_mps - expected) / expected;
     println!("boost to depletion: {dv_mps:.3} m/s, rocket equation {expected:.3} m/s, {rel:+.2e}");
-    // Issue 3: 0.1 %. Expected error: the step in which the propellant runs out (one 5 ms
+    // Required: 0.1 %. Expected error: the step in which the propellant runs out (one 5 ms
     // step of full thrust, 6e-6 relative) and the rounding of 2.6e5 steps.
     assert!(rel.abs() < 1e-3, "{dv_mps} vs {expected}");
     assert_eq!(w.y[state::MASS], params.avum_dry_mass_kg);

@@ -5,7 +5,7 @@
 //! does). Each test gets its own run id, so parallel tests never share iceoryx2 services.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, ExitStatus, Output, Stdio};
 
 /// The workspace root.
 pub fn workspace_root() -> PathBuf {
@@ -16,6 +16,14 @@ pub fn workspace_root() -> PathBuf {
 }
 
 /// Path of a workspace binary built in the same profile as this test.
+///
+/// Refuses a binary older than its sources: a test must not pass or fail on yesterday's build.
+/// The sources are the workspace files in the binary's Cargo dep-info (`target/<profile>/
+/// <name>.d`: every `.rs` file it was compiled from, and whatever they `include_*!`), or, when
+/// there is none, every `.rs` file under the `src` of `interfaces`, `fsw` and `plant`.
+/// Manifests are left out: a comment in a `Cargo.toml` rebuilds nothing, so the binary would
+/// stay "older" however often it is built; a manifest change that matters (a feature, a
+/// dependency) changes the compiled sources' fingerprint, and Cargo relinks.
 pub fn bin(name: &str) -> PathBuf {
     let exe = std::env::current_exe().expect("test executable path");
     // target/<profile>/deps/<test> -> target/<profile>/<name>
@@ -29,7 +37,66 @@ pub fn bin(name: &str) -> PathBuf {
         "{} not found: build the binaries first (cargo build --release --workspace --bins)",
         path.display()
     );
+    let built = mtime(&path).expect("binary modification time");
+    let sources =
+        dep_info_sources(&profile_dir.join(format!("{name}.d"))).unwrap_or_else(member_sources);
+    if let Some((newest, source)) = sources
+        .iter()
+        .filter_map(|s| Some((mtime(s)?, s)))
+        .max_by_key(|(t, _)| *t)
+        && newest > built
+    {
+        panic!(
+            "{} is older than its source {}: run `cargo build --release --workspace --bins`",
+            path.display(),
+            source.display()
+        );
+    }
     path
+}
+
+fn mtime(path: &Path) -> Option<std::time::SystemTime> {
+    std::fs::metadata(path).and_then(|m| m.modified()).ok()
+}
+
+/// The workspace files a binary was built from, by its Cargo dep-info file (`target: dep dep
+/// ...`, spaces in paths escaped as `\ `).
+fn dep_info_sources(dep_info: &Path) -> Option<Vec<PathBuf>> {
+    let text = std::fs::read_to_string(dep_info).ok()?;
+    let root = workspace_root();
+    let mut out = Vec::new();
+    for line in text.lines() {
+        let Some((_, deps)) = line.split_once(": ") else {
+            continue;
+        };
+        let deps = deps.replace("\\ ", "\u{0}");
+        out.extend(
+            deps.split_whitespace()
+                .map(|d| PathBuf::from(d.replace('\u{0}', " ")))
+                .filter(|p| p.starts_with(&root)),
+        );
+    }
+    (!out.is_empty()).then_some(out)
+}
+
+/// Every `.rs` file under the `src` directories of the crates the binaries are built from.
+fn member_sources() -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut dirs: Vec<PathBuf> = ["interfaces", "fsw", "plant"]
+        .iter()
+        .map(|m| workspace_root().join(m).join("src"))
+        .collect();
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+            let p = entry.path();
+            if p.is_dir() {
+                dirs.push(p);
+            } else if p.extension().is_some_and(|e| e == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    out
 }
 
 /// A fresh scratch directory for one test.
@@ -118,4 +185,55 @@ pub fn nominal_value(section: &str, key: &str) -> f64 {
     doc[section][key]
         .as_float()
         .unwrap_or_else(|| panic!("nominal.toml has no number {section}.{key}"))
+}
+
+/// `plant run config/nominal.toml --attach` and an `fsw --run-id` started beside it, both with
+/// piped output: the two processes of a run started by hand (README "Faults").
+pub fn start_attached(id: &str, out: &Path) -> (Child, Child) {
+    let scenario = workspace_root().join("config/nominal.toml");
+    let plant = Command::new(bin("plant"))
+        .arg("run")
+        .arg(&scenario)
+        .args(["--attach", "--run-id", id, "--out"])
+        .arg(out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("plant starts");
+    let fsw = Command::new(bin("fsw"))
+        .args(["--run-id", id])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("fsw starts");
+    (plant, fsw)
+}
+
+/// Waits until the run in `out` has logged more than `rows` cycles. No time limit: the bench's
+/// own peer watch ends a stuck run, and a bench that ends first fails the test with its output.
+pub fn wait_for_rows(plant: &mut Child, out: &Path, rows: usize) {
+    loop {
+        if let Ok(text) = std::fs::read_to_string(out.join("telemetry.csv"))
+            && text.lines().count() > rows
+        {
+            return;
+        }
+        if let Ok(Some(status)) = plant.try_wait() {
+            let mut err = String::new();
+            if let Some(mut e) = plant.stderr.take() {
+                let _ = std::io::Read::read_to_string(&mut e, &mut err);
+            }
+            panic!("the run ended ({status}) before {rows} cycles: {err}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+/// Waits for `child` to exit; its status and standard error.
+pub fn finish(child: Child) -> (ExitStatus, String) {
+    let out = child.wait_with_output().expect("output");
+    (
+        out.status,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }

@@ -1,11 +1,9 @@
 //! The paper's GNC against the baseline, both flown as two processes on the nominal scenario
-//! (issue 5): Fig. 3 behaviour, the unstable slow pole of the baseline (§7.1), IIP cut-off and
+//! (DESIGN §6, paper §5): Fig. 3 behaviour, the unstable slow pole of the baseline (§7.1), IIP cut-off and
 //! both impacts in the ocean window.
 
+use interfaces::telemetry::event::CUTOFF_IIP;
 use system_tests::{num, plant_run, run_id, scratch, summary, telemetry, workspace_root};
-
-/// Bit of the IIP cut-off event in `events` (interfaces::telemetry::event::CUTOFF_IIP).
-const CUTOFF_IIP: u32 = 1 << 11;
 
 struct Flown {
     summary: serde_json::Value,

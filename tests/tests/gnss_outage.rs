@@ -1,4 +1,4 @@
-//! GNSS outage through the cut-off (issue 5, degraded modes), flown as two processes with the
+//! GNSS outage through the cut-off (DESIGN §6, fault handling), flown as two processes with the
 //! realistic sensors: the AVUM GNSS is lost from 800 s to 1100 s, so the navigation flies the
 //! last 280 s of the boost and the IIP cut-off on the IRS alone. With the accelerometer bias
 //! estimated before the outage (the 9-state filter) the IIP at cut-off stays inside its 10 km
@@ -8,12 +8,9 @@
 
 use std::path::Path;
 
+use interfaces::telemetry::event::CUTOFF;
+use interfaces::telemetry::health::IRS_ONLY;
 use system_tests::{num, plant_run, run_id, scratch, summary, telemetry, workspace_root};
-
-/// interfaces::telemetry::health::IRS_ONLY.
-const IRS_ONLY: u32 = 1 << 6;
-/// interfaces::telemetry::event::CUTOFF.
-const CUTOFF: u32 = 1 << 5;
 
 fn scenario(dir: &Path, name: &str, bias_states: bool) -> std::path::PathBuf {
     let mut text = std::fs::read_to_string(workspace_root().join("config/nominal-sensors.toml"))

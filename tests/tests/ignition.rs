@@ -7,11 +7,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use interfaces::telemetry::event::{IGNITION_COMMAND, IGNITION_IIP};
 use system_tests::{bin, num, plant_run, run_id, scenario_with, scratch, summary, telemetry};
-
-/// interfaces::telemetry::event bits.
-const IGNITION_COMMAND: u32 = 1 << 3;
-const IGNITION_IIP: u32 = 1 << 16;
 
 /// Planned: ignition at 100 s, where the nominal's 10 s ignition was (the orbit starts 90 s
 /// of mean motion earlier: 5.353 deg of argument of latitude at 0.05948 deg/s).

@@ -1,4 +1,4 @@
-//! The nominal lockstep de-orbit as two processes (issue 2, 9a-9b).
+//! The nominal lockstep de-orbit as two processes (DESIGN §2: lockstep, same seed, bit-identical telemetry).
 
 use system_tests::{
     nominal_value, num, plant_run, run_id, scratch, summary, telemetry, workspace_root,

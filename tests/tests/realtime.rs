@@ -1,5 +1,8 @@
-//! A short real-time run reports its timing percentiles (issue 2, 9e). No wall-clock bound is
-//! asserted (STYLE 14): the numbers are reported, their presence and sanity checked.
+//! A short real-time run reports its timing percentiles (DESIGN §2, real time). No wall-clock
+//! bound is asserted (STYLE 14): the numbers are reported, their presence and order checked.
+//! What they must stay under (frame age below a minor cycle, the run paced at about its
+//! simulated time) is measured by the `wall_clock_bounds` benchmark
+//! (`cargo run --release -p system-tests --example wall_clock_bounds`).
 
 use system_tests::{num, plant_run, run_id, scratch, workspace_root};
 
@@ -29,9 +32,11 @@ fn short_realtime_run_reports_timing_percentiles() {
         let (p50, p99, max) = (num(p, "p50"), num(p, "p99"), num(p, "max"));
         assert!(p50 <= p99 && p99 <= max, "{key}: {p}");
     }
-    // The frame the fsw uses is the one published this cycle: younger than a minor cycle.
-    assert!(num(&t["frame_age_us"], "p50") < 20_000.0, "{t}");
     assert!(t["overruns"].as_u64().is_some());
-    // Real time: the run lasted about its simulated time.
-    assert!(num(&s, "sim_to_wall_ratio") < 1.5, "{s}");
+    // Stopped by --duration 3 at the cycle that reaches it: 150 minor cycles of 20 ms.
+    assert!((num(&s, "sim_time_s") - 3.0).abs() <= 0.02 + 1e-9, "{s}");
+    assert!(
+        num(&s, "wall_time_s") > 0.0 && num(&s, "sim_to_wall_ratio") > 0.0,
+        "{s}"
+    );
 }

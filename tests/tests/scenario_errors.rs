@@ -1,4 +1,4 @@
-//! A bad scenario gives its own clear error, naming the file and the key, and no run (issue 2, 9d);
+//! A bad scenario gives its own clear error, naming the file and the key, and no run (DESIGN §1: refused with a reason);
 //! a table the flight program refuses is reported with the field (point 3).
 
 use system_tests::{plant_run, run_id, scenario_with, scratch};

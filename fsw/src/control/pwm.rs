@@ -9,6 +9,9 @@
 //! sum exceeds the cycle both are scaled down to fit, keeping the torque direction; if that
 //! would push one below the minimum on-time, the larger demand gets the cycle and the smaller
 //! waits for the next one.
+//!
+//! Rate: every minor cycle (20 ms); the modulation period is the minor cycle. Input: torque
+//! demand, body axes, N m. Output: on-time per thruster, s from the cycle start.
 
 use interfaces::{ParamTable, RACS_THRUSTERS};
 

@@ -2,6 +2,12 @@
 //! in the ballistic phases (Wie, Weiss and Arapostathis, "Quaternion feedback regulator for
 //! spacecraft eigenaxis rotations", JGCD 1989), rate damping in Safe. Torques in body axes;
 //! [`super::pwm`] turns them into pulses.
+//!
+//! Rate: every minor cycle (20 ms, [`crate::schedule`]; which law, [`super::law`]). Inputs:
+//! IRS attitude (body to ECI) and body rates (rad/s), the target attitude (target to ECI)
+//! and rate (ECI, rad/s) from the navigated AVUM state (ECI, m and m/s), roll error (rad),
+//! gains (N m/rad, N m s/rad). Output: torque demand, body axes, N m; [`super::pwm`] makes
+//! it on-times per thruster (s from the cycle start) over the same cycle.
 
 use crate::math::{Quat, Vec3, quat_from_axes, unit};
 use crate::reference::roll_error;

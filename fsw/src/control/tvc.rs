@@ -9,6 +9,12 @@
 //! convention a positive `delta` gives the lateral force `-F delta` along `e_lat` at the pivot,
 //! `l1` aft of the centre of mass (the paper's `B = -F [1, l1]`), so `psi > 0` (aft end toward
 //! `+e_lat`) gives `delta > 0`, which turns the aft end back toward `-e_lat`.
+//!
+//! Rate: every minor cycle of the boost (20 ms, [`crate::schedule`]; chosen by
+//! [`super::law`]). Inputs: the planar state `z` per channel (m, rad, rad, rad, m/s, rad/s,
+//! rad/s, rad/s), measured in the boost reference frame; gains (rad per unit of each state),
+//! integral gain (1/s), limit (rad), cycle (s). Output ([`TvcOutput`]): deflection commands
+//! `[channel y (in-plane), channel z (out-of-plane)]`, rad, and the saturation flag.
 
 use interfaces::TVC_GAIN_LEN;
 

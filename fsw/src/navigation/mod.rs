@@ -20,6 +20,15 @@
 //! covariance growing, `gnss_ok` false); a fix failing the innovation gate is not used
 //! (`gnss_rejected`); a non-finite estimate is dropped (`reset`) and restarts from the next
 //! fix; without probe fixes the debris track ages out (`probe_ok` false).
+//!
+//! Rate: every minor cycle (20 ms, [`crate::schedule`]), propagation first, then the fixes
+//! that arrived. Inputs ([`NavInput`]): frame time and interval (s), IRS attitude (body to
+//! ECI) and sensed velocity increment (body axes, m/s), AVUM and probe GNSS fixes (ECI
+//! position m, velocity m/s, fix epoch s). Outputs: the AVUM and debris estimates
+//! ([`InertialState`], ECI, m and m/s), the bias-corrected ECI increment (m/s), the axial
+//! sensed delta-v (m/s) and acceleration (m/s^2), the filter's covariance and innovation
+//! (m, NIS), the health flags ([`NavHealth`]). The drift ([`drift`], boost reference lateral
+//! axes, m and m/s) is stepped by the executive on the same minor cycle during the boost.
 
 pub mod debris;
 pub mod drift;

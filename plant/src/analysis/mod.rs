@@ -1,4 +1,4 @@
-//! Ground analysis (DESIGN §7, issue 4): the linearized planar model of §6.2 (Eq. 1-7, corrected
+//! Ground analysis (DESIGN §7, paper §6.2-§7.1): the linearized planar model of §6.2 (Eq. 1-7, corrected
 //! as in `shared/reference/paper-parameters.md`), LQR synthesis by the continuous algebraic Riccati
 //! equation (§6.3), open- and closed-loop poles for the baseline (§4.4) and LQR gains (§7.1), the
 //! Nichols plot of the TVC loop with its margins (Fig. 2), and a mass schedule over the boost.

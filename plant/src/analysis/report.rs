@@ -1,4 +1,4 @@
-//! The ground-analysis report (issue 4): poles of the open loop, the baseline gains (§4.4) and the
+//! The ground-analysis report (DESIGN §7, paper §7.1): poles of the open loop, the baseline gains (§4.4) and the
 //! LQR gain (§6.3, §7.1), margins, the comparison with the paper's §7.1 table and the mass schedule.
 
 use core::fmt::Write as _;
@@ -110,7 +110,7 @@ pub const PAPER_POLES: [(&str, &str, [f64; 2]); 10] = [
     ("LQR", "slow", [-0.0045, 0.013]),
 ];
 
-/// The full report; its JSON starts with the fields of issue 4
+/// The full report; its JSON starts with the fields of DESIGN §7
 /// (`open_loop`, `baseline`, `lqr`, `lqr_gain`, `riccati_residual`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AnalysisReport {

@@ -1,6 +1,6 @@
 //! `--replay FILE --replay-out FILE`: a recording of the bench's frames run through the core
 //! by [`fsw::replay::Replay`], the same driver the firmware uses, without the bench or any
-//! transport; the frames the core emits are written as records (issue 6).
+//! transport; the frames the core emits are written as records (firmware/README.md).
 
 use std::fmt;
 use std::io::Write;
