@@ -438,8 +438,11 @@ fn lumped_tether_tends_to_the_massless_one() {
     }
     // The difference is the inertia of the beads, m_b = N rho L / (N + 1): the whole system
     // accelerates at F / (M + m_b) instead of F / M, so after t the debris lags by
-    // a t^2 m_b / 2M. The bead waves (their amplitude also in proportion to the mass) and the
-    // 0.8 % of mass burnt in 20 s make the 5 % tolerance.
+    // a t^2 m_b / 2M. Left out of that formula: the propellant burnt in 20 s (15.5 kg, 0.16 %
+    // of M: F / M^2 grows by 0.3 % at the end, about 0.1 % on the lag) and the bead waves
+    // (their amplitude also in proportion to the mass). Measured 0.14-0.16 % at every scale;
+    // 1 % is six times that, and a bead mass 2 % off (the lag is in proportion to it) fails.
+    // (It was 5 %, which a bead mass 4 % off would have passed.)
     for (k, scale) in [1.0, 0.1, 0.01].into_iter().enumerate() {
         let m_total = params.avum_mass_kg + params.debris_mass_kg;
         let m_beads = 10.0 / 11.0 * params.tether.line_density_kg_per_m * scale * 1000.0;
@@ -449,7 +452,7 @@ fn lumped_tether_tends_to_the_massless_one() {
             "  debris lag {:.3e} m vs the beads' inertia {lag_m:.3e} m: {rel:.1e}",
             errors[k].0
         );
-        assert!(rel < 0.05, "{errors:?}");
+        assert!(rel < 0.01, "{errors:?}");
     }
     // And the tension differs by an amount in proportion to the mass: a factor 8 (not 10) per
     // decade, for the same reason.
@@ -458,8 +461,158 @@ fn lumped_tether_tends_to_the_massless_one() {
     }
 }
 
+/// The towed bead chain between the two end bodies, linearized in the plane of `lateral`:
+/// an independent model of the same beads (same masses, segment tensions and lengths), for
+/// the string-mode test. Coordinates `q = [y1, psi, u_1..u_N, y2, alpha]`: AVUM lateral
+/// position (m) and attitude (rad), bead lateral positions (m), debris lateral position and
+/// attitude; `q'' = -A q`.
+///
+/// The stack accelerates at `a0 = F / (m1 + m2 + N m_b)`, so segment `k` (0 at the AVUM)
+/// carries `T_k = (m2 + (N - k) m_b) a0` over its stretched length `a_k = L / (N + 1) +
+/// T_k / k_s`. A segment pulls its two ends laterally by `T_k / a_k` times their offset. The
+/// attachments sit at `y1 - l1 psi` (AVUM pivot, `l1` aft) and `y2 + l2 alpha` (debris, `l2`
+/// forward); the thrust follows the AVUM's axis (lateral `F psi`, no torque, TVC at zero);
+/// the axial pull at an attachment turned by the body's angle adds the pendulum's restoring
+/// torque `-l T psi` (Eq. 6-7). Orbital terms (`3 n^2`, 4e-6 of `omega^2`) are left out.
+struct BeadChain {
+    a: nalgebra::DMatrix<f64>,
+    beads: usize,
+    /// Attachment arms (AVUM pivot aft, debris forward), m.
+    arms_m: (f64, f64),
+}
+
+impl BeadChain {
+    fn new(
+        thrust_n: f64,
+        (m1, l1, j1): (f64, f64, f64),
+        (m2, l2, j2): (f64, f64, f64),
+        beads: usize,
+        bead_mass_kg: f64,
+        length_m: f64,
+        segment_stiffness_n_per_m: f64,
+    ) -> Self {
+        let n = beads;
+        let dim = n + 4;
+        let a0 = thrust_n / (m1 + m2 + n as f64 * bead_mass_kg);
+        // Lateral stiffness of each segment, T_k / a_k, N/m.
+        let tension = |k: usize| (m2 + (n - k) as f64 * bead_mass_kg) * a0;
+        let s: Vec<f64> = (0..=n)
+            .map(|k| {
+                let t = tension(k);
+                t / (length_m / (n + 1) as f64 + t / segment_stiffness_n_per_m)
+            })
+            .collect();
+        // Stiffness K (force = -K q) row by row; the lateral offset of node j in q:
+        // node 0 = y1 - l1 psi, node j = u_j, node N+1 = y2 + l2 alpha.
+        let node = |j: usize| -> Vec<(usize, f64)> {
+            if j == 0 {
+                vec![(0, 1.0), (1, -l1)]
+            } else if j == n + 1 {
+                vec![(n + 2, 1.0), (n + 3, l2)]
+            } else {
+                vec![(j + 1, 1.0)]
+            }
+        };
+        // f_k, the lateral pull of segment k on its AVUM-side node: s_k (node_{k+1} - node_k).
+        let pull = |k: usize| -> Vec<(usize, f64)> {
+            let mut f: Vec<(usize, f64)> = node(k + 1)
+                .into_iter()
+                .map(|(i, c)| (i, s[k] * c))
+                .collect();
+            f.extend(node(k).into_iter().map(|(i, c)| (i, -s[k] * c)));
+            f
+        };
+        let mut force = nalgebra::DMatrix::<f64>::zeros(dim, dim);
+        let mut add = |row: usize, terms: &[(usize, f64)], scale: f64| {
+            for &(i, c) in terms {
+                force[(row, i)] += scale * c;
+            }
+        };
+        // AVUM: m1 y1'' = F psi + f_0; J1 psi'' = -l1 f_0 - l1 T_0 psi.
+        add(0, &[(1, thrust_n)], 1.0);
+        add(0, &pull(0), 1.0);
+        add(1, &pull(0), -l1);
+        add(1, &[(1, -l1 * tension(0))], 1.0);
+        // Bead i: m_b u_i'' = f_i - f_(i-1).
+        for i in 1..=n {
+            add(i + 1, &pull(i), 1.0);
+            add(i + 1, &pull(i - 1), -1.0);
+        }
+        // Debris: m2 y2'' = -f_N; J2 alpha'' = -l2 f_N - l2 T_N alpha.
+        add(n + 2, &pull(n), -1.0);
+        add(n + 3, &pull(n), -l2);
+        add(n + 3, &[(n + 3, -l2 * tension(n))], 1.0);
+        let mut inertia = vec![bead_mass_kg; dim];
+        inertia[0] = m1;
+        inertia[1] = j1;
+        inertia[n + 2] = m2;
+        inertia[n + 3] = j2;
+        let mut a = -force;
+        for (r, m) in inertia.iter().enumerate() {
+            for c in 0..dim {
+                a[(r, c)] /= m;
+            }
+        }
+        Self {
+            a,
+            beads: n,
+            arms_m: (l1, l2),
+        }
+    }
+
+    /// Oscillation frequencies `sqrt(eig(A))`, rad/s, ascending (the rigid-body zeros left out).
+    fn frequencies(&self) -> Vec<f64> {
+        let mut w: Vec<f64> = self
+            .a
+            .complex_eigenvalues()
+            .iter()
+            .filter(|l| l.re > 1e-6)
+            .map(|l| l.re.sqrt())
+            .collect();
+        w.sort_by(f64::total_cmp);
+        w
+    }
+
+    /// The middle bead's offset from the line between the attachments, sampled every
+    /// `MINOR_CYCLE_S` for `duration_s` from the beads in the first string shape of amplitude
+    /// `amp_m` (RK4 at 5 ms, the plant's step).
+    fn middle_bead_response(&self, amp_m: f64, duration_s: f64) -> (Vec<f64>, Vec<f64>) {
+        let n = self.beads;
+        let dim = n + 4;
+        let mut q = nalgebra::DVector::<f64>::zeros(dim);
+        for i in 0..n {
+            q[i + 2] = amp_m * (PI * (i + 1) as f64 / (n + 1) as f64).sin();
+        }
+        let mut v = nalgebra::DVector::<f64>::zeros(dim);
+        let h = 0.005;
+        let (mut t, mut x) = (Vec::new(), Vec::new());
+        let steps_per_cycle = (MINOR_CYCLE_S / h).round() as usize;
+        let cycles = (duration_s / MINOR_CYCLE_S).round() as usize;
+        for k in 1..=cycles {
+            for _ in 0..steps_per_cycle {
+                let acc = |q: &nalgebra::DVector<f64>| -(&self.a * q);
+                let (k1q, k1v) = (v.clone(), acc(&q));
+                let (k2q, k2v) = (&v + &k1v * (h / 2.0), acc(&(&q + &k1q * (h / 2.0))));
+                let (k3q, k3v) = (&v + &k2v * (h / 2.0), acc(&(&q + &k2q * (h / 2.0))));
+                let (k4q, k4v) = (&v + &k3v * h, acc(&(&q + &k3q * h)));
+                q += (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * (h / 6.0);
+                v += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (h / 6.0);
+            }
+            // Offset from the chord between the two attachments (as `lateral_offset_m`).
+            let mid = n / 2;
+            let (l1, l2) = self.arms_m;
+            let (u_avum, u_debris) = (q[0] - l1 * q[1], q[n + 2] + l2 * q[n + 3]);
+            let along = (mid + 1) as f64 / (n + 1) as f64;
+            t.push(k as f64 * MINOR_CYCLE_S);
+            x.push(q[mid + 2] - (u_avum + (u_debris - u_avum) * along));
+        }
+        (t, x)
+    }
+}
+
 /// (f) The first lateral mode of the lumped-mass tether is the taut string's,
-/// `omega = (pi / L) sqrt(T / rho)`.
+/// `omega = (pi / L) sqrt(T / rho)`, and, to the error budget, that of an independent
+/// linear model of the same beads between the two end bodies ([`BeadChain`]).
 #[test]
 fn lumped_tether_first_lateral_mode_is_the_taut_string() {
     let mut params = nominal().plant_params();
@@ -469,33 +622,92 @@ fn lumped_tether_first_lateral_mode_is_the_taut_string() {
     let lateral = r.cross(&v).normalize().cross(&v.normalize());
     // 0.5 m in the first mode shape: lengthens the line by (pi A)^2 / 4L = 0.6 mm (0.1 % of
     // the stretch), a negligible change of tension.
+    let amp_m = 0.5;
     let n = w.beads();
     for i in 0..n {
         let s = (PI * (i + 1) as f64 / (n + 1) as f64).sin();
         let at = state::BEADS + 6 * i;
-        let p = state::vec3(&w.y, at) + 0.5 * s * lateral;
+        let p = state::vec3(&w.y, at) + amp_m * s * lateral;
         state::set_vec3(&mut w.y, at, &p);
     }
+    let duration_s = 30.0;
     let (mut t, mut x, mut tension) = (Vec::new(), Vec::new(), Vec::new());
-    fly(&mut w, 30.0, &engine_on(), |w| {
+    let (mut m1, mut l1, mut j1) = (0.0, 0.0, 0.0);
+    fly(&mut w, duration_s, &engine_on(), |w| {
         t.push(w.t_s);
         x.push(lateral_offset_m(w, n / 2, &lateral));
         tension.push(w.derived().tension_n);
+        // The AVUM's mass, arm and inertia about the orbit normal (body z) as they burn.
+        m1 += w.y[state::MASS];
+        l1 += w.pivot_arm_m(&w.y);
+        j1 += w.avum_inertia(&w.y)[(2, 2)];
     });
+    let samples = t.len() as f64;
+    let (m1, l1, j1) = (m1 / samples, l1 / samples, j1 / samples);
     let measured = zero_crossing_frequency(&t, &x).expect("oscillation");
     let p = &w.params.tether;
     let tension_n = tension.iter().sum::<f64>() / tension.len() as f64;
     let stretched_m = p.length_m + tension_n / p.stiffness_n_per_m;
     let rho_stretched = p.line_density_kg_per_m * p.length_m / stretched_m;
-    let expected = PI / stretched_m * (tension_n / rho_stretched).sqrt();
-    let rel = (measured - expected) / expected;
+    let string = PI / stretched_m * (tension_n / rho_stretched).sqrt();
+    let rel_string = (measured - string) / string;
+
+    let chain = |bead_mass_kg: f64| {
+        BeadChain::new(
+            w.params.thrust_n,
+            (m1, l1, j1),
+            (
+                w.params.debris_mass_kg,
+                w.params.debris_attach_arm_m,
+                w.params.debris_inertia_kg_m2[2],
+            ),
+            n,
+            bead_mass_kg,
+            p.length_m,
+            p.stiffness_n_per_m * (n + 1) as f64,
+        )
+    };
+    let model = chain(p.bead_mass_kg());
+    let (tm, xm) = model.middle_bead_response(amp_m, duration_s);
+    let independent = zero_crossing_frequency(&tm, &xm).expect("model oscillation");
+    let rel = (measured - independent) / independent;
+    // The same model with beads 10 % heavy: the error the tolerance must catch.
+    let (th, xh) = chain(1.1 * p.bead_mass_kg()).middle_bead_response(amp_m, duration_s);
+    let heavy = zero_crossing_frequency(&th, &xh).expect("model oscillation");
+    let rel_heavy = (heavy - independent) / independent;
     println!(
-        "taut string, 20 beads: {measured:.4} rad/s, (pi/L) sqrt(T/rho) = {expected:.4} rad/s \
-         at T = {tension_n:.0} N, {rel:+.2e}"
+        "taut string, 20 beads: {measured:.5} rad/s; (pi/L) sqrt(T/rho) = {string:.5} rad/s at \
+         T = {tension_n:.0} N, {rel_string:+.2e}; bead chain between the end bodies \
+         {independent:.5} rad/s, {rel:+.2e} (its lowest modes {:.4?} rad/s); 10 % heavier \
+         beads {heavy:.5} rad/s, {rel_heavy:+.2e}",
+        model.frequencies().get(..4).unwrap_or_default()
     );
-    // Issue 3: 5 %. The discretization alone lowers the first mode by 1 - sin(x)/x with
-    // x = pi / 2(N+1): 0.09 % for 20 beads; the ends are not fixed but 2 t and 8 t bodies.
-    assert!(rel.abs() < 0.05, "{measured} vs {expected}");
+    // Against the independent chain: the plant and the model share the beads, tensions and
+    // lengths, so what is left is the plant's nonlinearity (0.5 m on 50 m segments, 1e-4 of
+    // the tension), the orbit (3 n^2 over omega^2, 4e-6), the propellant burnt in 30 s
+    // (averaged here; 0.2 % of the stack mass over the run) and the zero-crossing estimator,
+    // the same on both sides. Measured 2.3e-4. 0.25 % is ten times that; beads 10 % off in
+    // mass move the frequency by 4.0 % (sqrt(1.1) - 1 = 4.9 % less the end bodies' share of
+    // the mode), 16 times the tolerance, and the check below proves that error fails.
+    const TOL: f64 = 2.5e-3;
+    assert!(
+        rel.abs() < TOL,
+        "{measured} vs the bead chain {independent}"
+    );
+    assert!(
+        rel_heavy.abs() > 2.0 * TOL,
+        "a 10 % bead mass error must fail: {rel_heavy}"
+    );
+    // Against the ideal taut string (fixed ends, continuous line) the physics the formula
+    // leaves out: the discretization lowers the first mode by 1 - sin(x)/x with
+    // x = pi / 2(N+1) (0.09 % for 20 beads); the ends are 2 t and 8 t bodies on pendulum
+    // modes (0.6 and 1.0 rad/s) on either side of this one, which lowers the chain's string
+    // eigenfrequency by 0.5 % (0.8336 vs 0.8378 rad/s), and those modes in the middle bead's
+    // motion move its zero crossings by 0.2 % more. Measured -0.73 %; 1.5 % is twice that.
+    assert!(
+        rel_string.abs() < 0.015,
+        "{measured} vs the string {string}"
+    );
 }
 
 /// (h) A boost to depletion: the sensed delta-v is the rocket equation's, and the engine stops.
