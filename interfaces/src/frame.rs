@@ -161,9 +161,7 @@ pub fn encode<T: Frame>(
     if out.len() < HEADER_LEN + TRAILER_LEN {
         return Err(EncodeError::BufferTooSmall);
     }
-    let (head, rest) = out
-        .split_first_chunk_mut::<HEADER_LEN>()
-        .ok_or(EncodeError::BufferTooSmall)?;
+    let (head, rest) = out.split_at_mut(HEADER_LEN);
     let payload_room = rest.len() - TRAILER_LEN;
     let body = rest
         .get_mut(..payload_room)
@@ -172,12 +170,19 @@ pub fn encode<T: Frame>(
         .map_err(|_| EncodeError::BufferTooSmall)?
         .len();
     let payload_len_u16 = u16::try_from(payload_len).map_err(|_| EncodeError::BufferTooSmall)?;
-    head[0..2].copy_from_slice(&MAGIC.to_le_bytes());
-    head[2] = T::VERSION;
-    head[3] = T::KIND as u8;
-    head[4..8].copy_from_slice(&sequence.to_le_bytes());
-    head[8..16].copy_from_slice(&sim_time_ns.to_le_bytes());
-    head[16..18].copy_from_slice(&payload_len_u16.to_le_bytes());
+    // `head` is HEADER_LEN long (the split above, after the length check), and every index
+    // below is a constant under HEADER_LEN: none can fail. Written on the slice rather than
+    // on a `[u8; HEADER_LEN]` (which the lint accepts) because that costs 450 B of the
+    // firmware's flash (measured with firmware/compare.sh).
+    #[allow(clippy::indexing_slicing)]
+    {
+        head[0..2].copy_from_slice(&MAGIC.to_le_bytes());
+        head[2] = T::VERSION;
+        head[3] = T::KIND as u8;
+        head[4..8].copy_from_slice(&sequence.to_le_bytes());
+        head[8..16].copy_from_slice(&sim_time_ns.to_le_bytes());
+        head[16..18].copy_from_slice(&payload_len_u16.to_le_bytes());
+    }
     let crc_at = HEADER_LEN + payload_len;
     let crc = crc32(out.get(..crc_at).ok_or(EncodeError::BufferTooSmall)?);
     out.get_mut(crc_at..crc_at + TRAILER_LEN)
