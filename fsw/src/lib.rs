@@ -16,7 +16,7 @@
 //! - [`guidance`]: the guidance-cycle outputs, the IIP cut-off prediction;
 //! - [`iip`], [`geodesy`]: the instantaneous impact point on WGS-84 (§5.4);
 //! - [`flight_manager`]: the mode machine;
-//! - [`control`]: TVC law (§4.4) and RACS laws with PWM (§4.5);
+//! - [`control`]: TVC law (§4.4), RACS laws with PWM (§4.5), and which flies when ([`control::law`]);
 //! - [`ports`]: the traits through which the core reaches its hardware;
 //! - [`uplink`]: how a frame from the bench is decoded and gated before the core sees it;
 //! - [`replay`]: a recorded uplink run through the core (host replay and firmware alike).
