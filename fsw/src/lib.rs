@@ -12,7 +12,7 @@
 //! - [`inputs`]: frame acceptance, hold and loss of the sensor inputs;
 //! - [`params`]: the flight program's own consistency checks of the parameter table;
 //! - [`navigation`]: IRS propagation with [`gravity`], GNSS Kalman filter, debris track, drift;
-//! - [`reference`]: the boost reference frame (the OLG pitch law, §4.3) and the planar state;
+//! - [`reference`](mod@reference): the boost reference frame (the OLG pitch law, §4.3) and the planar state;
 //! - [`guidance`]: the guidance-cycle outputs, the IIP cut-off prediction;
 //! - [`iip`], [`geodesy`]: the instantaneous impact point on WGS-84 (§5.4);
 //! - [`flight_manager`]: the mode machine;
