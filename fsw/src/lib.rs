@@ -12,17 +12,28 @@
 //! - [`inputs`]: frame acceptance, hold and loss of the sensor inputs;
 //! - [`params`]: the flight program's own consistency checks of the parameter table;
 //! - [`navigation`]: IRS propagation with [`gravity`], GNSS Kalman filter, debris track, drift;
-//! - [`reference`]: the boost reference frame (the OLG pitch law, §4.3) and the planar state;
+//! - [`reference`](mod@reference): the boost reference frame (the OLG pitch law, §4.3) and the planar state;
 //! - [`guidance`]: the guidance-cycle outputs, the IIP cut-off prediction;
 //! - [`iip`], [`geodesy`]: the instantaneous impact point on WGS-84 (§5.4);
 //! - [`flight_manager`]: the mode machine;
-//! - [`control`]: TVC law (§4.4) and RACS laws with PWM (§4.5);
+//! - [`control`]: TVC law (§4.4), RACS laws with PWM (§4.5), and which flies when ([`control::law`]);
 //! - [`ports`]: the traits through which the core reaches its hardware;
 //! - [`uplink`]: how a frame from the bench is decoded and gated before the core sees it;
 //! - [`replay`]: a recorded uplink run through the core (host replay and firmware alike).
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
+// The flight core never panics (DESIGN §3, STYLE 9): no unwrap, expect, panic or unchecked
+// indexing outside the tests.
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::indexing_slicing
+    )
+)]
 
 pub mod control;
 pub mod executive;

@@ -170,12 +170,19 @@ pub fn encode<T: Frame>(
         .map_err(|_| EncodeError::BufferTooSmall)?
         .len();
     let payload_len_u16 = u16::try_from(payload_len).map_err(|_| EncodeError::BufferTooSmall)?;
-    head[0..2].copy_from_slice(&MAGIC.to_le_bytes());
-    head[2] = T::VERSION;
-    head[3] = T::KIND as u8;
-    head[4..8].copy_from_slice(&sequence.to_le_bytes());
-    head[8..16].copy_from_slice(&sim_time_ns.to_le_bytes());
-    head[16..18].copy_from_slice(&payload_len_u16.to_le_bytes());
+    // `head` is HEADER_LEN long (the split above, after the length check), and every index
+    // below is a constant under HEADER_LEN: none can fail. Written on the slice rather than
+    // on a `[u8; HEADER_LEN]` (which the lint accepts) because that costs 450 B of the
+    // firmware's flash (measured with firmware/compare.sh).
+    #[allow(clippy::indexing_slicing)]
+    {
+        head[0..2].copy_from_slice(&MAGIC.to_le_bytes());
+        head[2] = T::VERSION;
+        head[3] = T::KIND as u8;
+        head[4..8].copy_from_slice(&sequence.to_le_bytes());
+        head[8..16].copy_from_slice(&sim_time_ns.to_le_bytes());
+        head[16..18].copy_from_slice(&payload_len_u16.to_le_bytes());
+    }
     let crc_at = HEADER_LEN + payload_len;
     let crc = crc32(out.get(..crc_at).ok_or(EncodeError::BufferTooSmall)?);
     out.get_mut(crc_at..crc_at + TRAILER_LEN)
@@ -189,7 +196,9 @@ pub fn peek_header(bytes: &[u8]) -> Result<(Header, u8, &[u8]), DecodeError> {
     if bytes.len() < HEADER_LEN + TRAILER_LEN {
         return Err(DecodeError::TooShort);
     }
-    let (head, rest) = bytes.split_at(HEADER_LEN);
+    let (head, rest) = bytes
+        .split_first_chunk::<HEADER_LEN>()
+        .ok_or(DecodeError::TooShort)?;
     if u16::from_le_bytes([head[0], head[1]]) != MAGIC {
         return Err(DecodeError::BadMagic);
     }
@@ -198,8 +207,12 @@ pub fn peek_header(bytes: &[u8]) -> Result<(Header, u8, &[u8]), DecodeError> {
         return Err(DecodeError::BadLength);
     }
     let (payload, trailer) = rest.split_at(payload_len);
-    let stored_crc = u32::from_le_bytes([trailer[0], trailer[1], trailer[2], trailer[3]]);
-    if crc32(&bytes[..HEADER_LEN + payload_len]) != stored_crc {
+    let trailer: &[u8; TRAILER_LEN] = trailer.try_into().map_err(|_| DecodeError::BadLength)?;
+    let framed = bytes
+        .get(..HEADER_LEN + payload_len)
+        .ok_or(DecodeError::BadLength)?;
+    let stored_crc = u32::from_le_bytes(*trailer);
+    if crc32(framed) != stored_crc {
         return Err(DecodeError::BadCrc);
     }
     let kind = FrameKind::from_byte(head[3]).ok_or(DecodeError::WrongKind { found: head[3] })?;
