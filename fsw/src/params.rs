@@ -4,12 +4,12 @@
 
 use interfaces::{ParamError, ParamField};
 
-/// The refusal of a table uploaded after stand-off: no ignition time is acceptable then.
+/// The refusal of a table uploaded after stand-off.
 pub const IN_FLIGHT_REFUSAL: ParamError = ParamError {
-    field: ParamField::IgnitionTime,
-    value: f64::NAN,
-    min: f64::INFINITY,
-    max: f64::INFINITY,
+    field: ParamField::UploadInFlight,
+    value: 1.0,
+    min: 0.0,
+    max: 0.0,
 };
 
 #[cfg(test)]

@@ -144,6 +144,12 @@ pub struct ParamError {
 impl core::fmt::Display for ParamError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         let spec = self.field.spec();
+        if self.field == ParamField::UploadInFlight {
+            return write!(
+                f,
+                "a table is accepted only unarmed or in stand-off, not in flight"
+            );
+        }
         match spec.source {
             Source::Key(key) => write!(f, "{key}")?,
             Source::Derived(from) => write!(f, "{} (from {from})", spec.key)?,

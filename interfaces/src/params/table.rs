@@ -356,6 +356,9 @@ declare_table! {
     /// [`IipCorrectionTable::crossrange_rad`]: a few hundred km sideways at most.
     IipTableCrossrange => "iip_table.crossrange_rad" { IIP_FILE,
         K::Reals(super::IIP_TABLE_LEN), "rad", [-0.1, 0.1] }
+    /// Not a field: a table uploaded after stand-off, refused whatever it holds.
+    UploadInFlight => "upload_in_flight" { Source::Derived("the flight mode at upload"), K::Flag,
+        "", [0.0, 0.0] }
     /// [`IipCorrectionTable::flight_time_s`]: at most a day.
     IipTableFlightTime => "iip_table.flight_time_s" { IIP_FILE, K::Reals(super::IIP_TABLE_LEN),
         "s", [0.0, 86_400.0] }
