@@ -18,7 +18,7 @@ pub const MAX_BASE_DEPTH: usize = 8;
 pub struct Origin {
     /// File that sets the key (the last of the `base` chain to set it).
     pub path: PathBuf,
-    /// Line of the key in that file.
+    /// Line of the key in that file (0 when not known: a key written in an inline table).
     pub line: usize,
 }
 
@@ -41,7 +41,8 @@ impl Origins {
         match self.get(key) {
             Some(o) => ScenarioError {
                 path: o.path.clone(),
-                line: Some(o.line),
+                // 0: set where the line scanner does not look (an inline table).
+                line: (o.line > 0).then_some(o.line),
                 message,
             },
             None => ScenarioError {
