@@ -4,12 +4,29 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use plant::bench::{RunOptions, run};
+use plant::bench::diff::{DEFAULT_IGNORED, DiffOptions, diff_runs};
+use plant::bench::{RunOptions, exit_code, run};
+use plant::{say, tell};
+
+/// Exit codes, for `plant --help` (the values are [`exit_code`]'s; a test checks them).
+const EXIT_CODES_HELP: &str = "\
+Exit codes of `plant run`:
+  0    the run ended: cut_off_and_tether_cut, safe, stopped_early or max_duration
+  2    bad command line, scenario, run id or output directory (nothing was started)
+  3    peer fault: the flight program died or stopped answering, or the link failed
+  4    the flight program refused the parameter table
+  5    an output could not be written (output directory, telemetry, summary, recording)
+  6    physics: the simulation diverged (the message names the state)
+  130  interrupted by SIGINT (143: SIGTERM; 128 + the signal, as shells report it);
+       summary.json says `interrupted` and the telemetry holds every completed cycle
+`plant plot`: 0 drawn, 2 not a run's telemetry (header, truncated or garbage rows), 5 unreadable.
+`plant diff`: 0 equal within the tolerance, 1 different, 2 bad input.";
 
 #[derive(Parser)]
 #[command(
     name = "plant",
-    about = "SIL bench of the tethered-debris de-orbit: simulator, test bench, ground analysis"
+    about = "SIL bench of the tethered-debris de-orbit: simulator, test bench, ground analysis",
+    after_help = EXIT_CODES_HELP
 )]
 struct Cli {
     #[command(subcommand)]
@@ -19,17 +36,28 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Fly a scenario with the flight program as a second process.
+    ///
+    /// SIGINT (Ctrl-C) or SIGTERM stops the run at the next minor cycle: the flight program is
+    /// shut down, the telemetry flushed, summary.json written with outcome `interrupted`, the
+    /// run's iceoryx2 resources removed; exit 130 (SIGINT) or 143 (SIGTERM). A second signal
+    /// exits at once.
+    #[command(after_help = EXIT_CODES_HELP)]
     Run {
         /// Scenario file (TOML).
         scenario: PathBuf,
-        /// Output directory (default runs/<timestamp>-<pid>).
+        /// Output directory (default runs/<timestamp>-<pid>). Refused when it already holds a
+        /// run (summary.json or telemetry.csv) unless --force, or when another run holds it.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Overwrite the run already in --out.
+        #[arg(long)]
+        force: bool,
         /// Pace both processes on the wall clock instead of lockstep.
         #[arg(long)]
         realtime: bool,
-        /// Stop after this much simulated time, s.
-        #[arg(long)]
+        /// Stop after this much simulated time, s (finite, at least one minor cycle; at most the
+        /// scenario's run.max_duration_s, which caps it).
+        #[arg(long, value_name = "S", value_parser = parse_duration_s, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Random seed (sensor noise); default from the scenario.
         #[arg(long)]
@@ -37,7 +65,7 @@ enum Command {
         /// Wait for an fsw started by hand (`fsw --run-id ID`).
         #[arg(long)]
         attach: bool,
-        /// Run id used in the iceoryx2 service names.
+        /// Run id used in the iceoryx2 service names (1-32 characters of A-Z a-z 0-9 _ -).
         #[arg(long)]
         run_id: Option<String>,
         /// Path of the fsw binary (default: next to plant).
@@ -74,9 +102,34 @@ enum Command {
         write_gains: bool,
     },
     /// Draw a run's time histories like the paper's Fig. 3 into RUN_DIR/fig3.png.
+    ///
+    /// Refuses (exit 2, nothing drawn) a telemetry.csv whose header is not a run's or whose rows
+    /// are truncated or not numbers, naming the file, line and column; exit 5 when unreadable.
     Plot {
         /// Output directory of a `plant run`.
         run_dir: PathBuf,
+    },
+    /// Compare two runs: summary.json field by field, telemetry.csv row by row (the first
+    /// diverging row, the largest difference per column). Exit 0 equal within the tolerance,
+    /// 1 different, 2 bad input (missing files, headers that differ).
+    #[command(after_help = diff_help())]
+    Diff {
+        /// Output directory of the reference run.
+        run_a: PathBuf,
+        /// Output directory of the run to check.
+        run_b: PathBuf,
+        /// Absolute tolerance, in each value's own unit (default 0: exact).
+        #[arg(long, value_name = "X", default_value_t = 0.0, value_parser = parse_tolerance, allow_negative_numbers = true)]
+        tol: f64,
+        /// Relative tolerance, a fraction of the larger magnitude (default 0: exact).
+        #[arg(long, value_name = "Y", default_value_t = 0.0, value_parser = parse_tolerance, allow_negative_numbers = true)]
+        rel_tol: f64,
+        /// Also ignore this summary field (and its sub-fields); repeatable.
+        #[arg(long, value_name = "FIELD")]
+        ignore: Vec<String>,
+        /// Compare the summary fields ignored by default too.
+        #[arg(long)]
+        compare_all: bool,
     },
     /// Design the IIP ignition (§5.4): the IIP latitude of the planned boost, as an impulse at
     /// the nominal ignition, computed with the bench's re-entry propagation.
@@ -96,6 +149,32 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+}
+
+fn diff_help() -> String {
+    format!(
+        "Summary fields ignored by default (they differ between two runs of the same scenario and seed): {}.\n\
+         A value is equal when |A - B| <= --tol or |A - B| <= --rel-tol * max(|A|, |B|); NaN equals NaN.",
+        DEFAULT_IGNORED.join(", ")
+    )
+}
+
+/// `--duration`: a finite number of seconds > 0 (the run checks it against the minor cycle).
+fn parse_duration_s(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!(
+            "{s}: allowed a finite number of seconds > 0 (at least one minor cycle)"
+        )),
+    }
+}
+
+/// `--tol`, `--rel-tol`: a finite number >= 0.
+fn parse_tolerance(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("{s}: allowed a finite number >= 0")),
+    }
 }
 
 fn parse_guidance(s: &str) -> Result<plant::scenario::GuidanceName, String> {
@@ -172,6 +251,7 @@ fn main() -> ExitCode {
         Command::Run {
             scenario,
             out,
+            force,
             realtime,
             duration,
             seed,
@@ -184,11 +264,15 @@ fn main() -> ExitCode {
             guidance,
             ignition,
         } => {
+            if let Err(e) = plant::bench::interrupt::install() {
+                tell!("plant: warning: {e}: SIGINT and SIGTERM will not stop the run cleanly");
+            }
             let opts = RunOptions {
                 guidance,
                 ignition,
                 scenario,
                 out_dir: out,
+                force,
                 realtime,
                 duration_s: duration,
                 seed,
@@ -202,7 +286,7 @@ fn main() -> ExitCode {
             match run(&opts) {
                 Ok(result) => {
                     let s = &result.summary;
-                    println!(
+                    say!(
                         "plant: {} ({}, {} ignition, {}) in {}",
                         s.outcome,
                         s.guidance,
@@ -210,7 +294,7 @@ fn main() -> ExitCode {
                         s.pacing,
                         result.out_dir.display()
                     );
-                    println!(
+                    say!(
                         "  sim {:.1} s in {:.2} s wall ({:.0}x), {} cycles, ignition at {}, cut-off at {}, tether cut at {}",
                         s.sim_time_s,
                         s.wall_time_s,
@@ -220,26 +304,28 @@ fn main() -> ExitCode {
                         opt_s(s.cutoff_time_s),
                         opt_s(s.tether_cut_time_s)
                     );
-                    println!(
+                    say!(
                         "  delta-v {:.2} m/s, propellant {:.1} kg, max tension {:.0} N, slack {:.2} s",
                         s.delta_v_mps,
                         s.propellant_used_kg,
                         s.max_tether_tension_n,
                         s.tether_slack_time_s
                     );
-                    println!(
+                    say!(
                         "  max tether angle {:.2} deg, max attitude error {:.2} deg, frames rejected {}",
-                        s.max_tether_angle_deg, s.max_attitude_error_deg, s.frames_rejected
+                        s.max_tether_angle_deg,
+                        s.max_attitude_error_deg,
+                        s.frames_rejected
                     );
                     let t = &s.timing;
-                    println!(
+                    say!(
                         "  fsw cycle compute p50 {:.1} us, p99 {:.1} us, max {:.1} us",
                         t.fsw_cycle_compute_us.p50,
                         t.fsw_cycle_compute_us.p99,
                         t.fsw_cycle_compute_us.max
                     );
                     if let (Some(l), Some(a)) = (&t.wake_lateness_us, &t.frame_age_us) {
-                        println!(
+                        say!(
                             "  wake-up lateness p50 {:.1} / p99 {:.1} / p99.9 {:.1} / max {:.1} us; frame age p99 {:.1} us; overruns {}",
                             l.p50,
                             l.p99,
@@ -252,7 +338,7 @@ fn main() -> ExitCode {
                     if let Some(i) = &s.impact {
                         for (name, imp) in [("avum", &i.avum), ("debris", &i.debris)] {
                             if let Some(m) = imp {
-                                println!(
+                                say!(
                                     "  {name} impact {:.2} deg, {:.2} deg at {:.0} s, {:.0} m/s, fpa(120 km) {:.2} deg, in window: {}",
                                     m.lat_deg,
                                     m.lon_deg,
@@ -265,26 +351,56 @@ fn main() -> ExitCode {
                         }
                     }
                     if let Some(e) = s.gnc.iip_error_at_cutoff_km {
-                        println!("  IIP at cut-off to the AVUM impact: {e:.2} km");
+                        say!("  IIP at cut-off to the AVUM impact: {e:.2} km");
                     }
                     ExitCode::SUCCESS
                 }
                 Err(e) => {
-                    eprintln!("{}", e.message);
-                    ExitCode::from(u8::try_from(e.code).unwrap_or(1))
+                    tell!("plant: {}", e.message());
+                    ExitCode::from(e.code())
                 }
             }
         }
         Command::Plot { run_dir } => match plant::plot::plot_run(&run_dir) {
             Ok(path) => {
-                println!("plant: wrote {}", path.display());
+                say!("plant: wrote {}", path.display());
                 ExitCode::SUCCESS
             }
             Err(e) => {
-                eprintln!("plant plot: {e}");
-                ExitCode::from(2)
+                tell!("plant plot: {e}");
+                ExitCode::from(e.code())
             }
         },
+        Command::Diff {
+            run_a,
+            run_b,
+            tol,
+            rel_tol,
+            ignore,
+            compare_all,
+        } => {
+            let mut opts = DiffOptions {
+                abs_tol: tol,
+                rel_tol,
+                ..DiffOptions::default()
+            };
+            if compare_all {
+                opts.ignored.clear();
+            }
+            opts.ignored.extend(ignore);
+            match diff_runs(&run_a, &run_b, &opts) {
+                Ok(report) => {
+                    for l in &report.lines {
+                        say!("{l}");
+                    }
+                    ExitCode::from(if report.equal { 0 } else { 1 })
+                }
+                Err(e) => {
+                    tell!("plant diff: {e}");
+                    ExitCode::from(exit_code::USAGE)
+                }
+            }
+        }
         Command::IgnitionTarget { scenario, write } => match ignition_target(&scenario, write) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {

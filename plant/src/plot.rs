@@ -7,18 +7,45 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
+use crate::bench::telemetry_csv::{CsvError, TelemetryReader};
 use crate::fonts::{FONT, register_font};
 
 /// Size of the figure, pixels.
 const FIGURE_PX: (u32, u32) = (1600, 1500);
 
 /// A plot that could not be drawn.
-#[derive(Debug)]
-pub struct PlotError(pub String);
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum PlotError {
+    /// The run's files are not a run's (header, truncated or garbage rows): exit 2.
+    BadInput(String),
+    /// A file cannot be read, or the figure cannot be written: exit 5.
+    Io(String),
+}
+
+impl PlotError {
+    /// The process exit code (2 bad input, 5 I/O).
+    pub fn code(&self) -> u8 {
+        match self {
+            Self::BadInput(_) => 2,
+            Self::Io(_) => 5,
+        }
+    }
+}
 
 impl std::fmt::Display for PlotError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+        match self {
+            Self::BadInput(m) | Self::Io(m) => f.write_str(m),
+        }
+    }
+}
+
+impl From<CsvError> for PlotError {
+    fn from(e: CsvError) -> Self {
+        match e {
+            CsvError::Unreadable(m) => Self::Io(m),
+            CsvError::Malformed(m) => Self::BadInput(m),
+        }
     }
 }
 
@@ -29,34 +56,28 @@ pub struct Csv {
 }
 
 impl Csv {
-    /// Reads `path`; non-numeric cells (the mode name) read as NaN.
+    /// Reads `path`, refusing anything but a run's complete telemetry (header, every row with
+    /// every column numeric, at least one row); the mode column reads as NaN.
     pub fn read(path: &Path) -> Result<Self, PlotError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| PlotError(format!("{}: {e}", path.display())))?;
-        let mut lines = text.lines();
-        let header: Vec<String> = lines
-            .next()
-            .ok_or_else(|| PlotError(format!("{}: empty", path.display())))?
-            .split(',')
-            .map(str::to_string)
-            .collect();
-        let rows = lines
-            .map(|l| {
-                l.split(',')
-                    .map(|c| c.parse().unwrap_or(f64::NAN))
-                    .collect()
-            })
-            .collect();
-        Ok(Self { header, rows })
+        let (header, rows) = TelemetryReader::open(path, true)?.read_all()?;
+        if rows.is_empty() {
+            return Err(PlotError::BadInput(format!(
+                "{}: no rows after the header: nothing to plot",
+                path.display()
+            )));
+        }
+        Ok(Self {
+            header,
+            rows: rows.into_iter().map(|r| r.values).collect(),
+        })
     }
 
     /// One column.
     pub fn col(&self, name: &str) -> Result<Vec<f64>, PlotError> {
-        let i = self
-            .header
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| PlotError(format!("telemetry.csv has no column {name}")))?;
+        let i =
+            self.header.iter().position(|h| h == name).ok_or_else(|| {
+                PlotError::BadInput(format!("telemetry.csv has no column {name}"))
+            })?;
         Ok(self
             .rows
             .iter()
@@ -160,8 +181,14 @@ fn zip_t(t: &[f64], y: impl Iterator<Item = f64>, keep: &[bool]) -> Vec<(f64, f6
 
 /// Draws `RUN_DIR/fig3.png`; returns its path.
 pub fn plot_run(run_dir: &Path) -> Result<PathBuf, PlotError> {
-    register_font();
+    if !run_dir.is_dir() {
+        return Err(PlotError::BadInput(format!(
+            "{}: not a directory (expected the output directory of a `plant run`)",
+            run_dir.display()
+        )));
+    }
     let csv = Csv::read(&run_dir.join("telemetry.csv"))?;
+    register_font();
     let t = csv.col("t_s")?;
     let deg = |v: Vec<f64>| v.into_iter().map(f64::to_degrees).collect::<Vec<_>>();
     let mode_boost: Vec<bool> = {
@@ -312,13 +339,14 @@ pub fn plot_run(run_dir: &Path) -> Result<PathBuf, PlotError> {
     let out = run_dir.join("fig3.png");
     {
         let root = BitMapBackend::new(&out, FIGURE_PX).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| PlotError(e.to_string()))?;
+        root.fill(&WHITE)
+            .map_err(|e| PlotError::Io(format!("{}: {e}", out.display())))?;
         for (area, p) in root.split_evenly((3, 2)).iter().zip(&panels) {
             draw_panel(area, p, t_range)
-                .map_err(|e| PlotError(format!("{}: {e}", out.display())))?;
+                .map_err(|e| PlotError::Io(format!("{}: {e}", out.display())))?;
         }
         root.present()
-            .map_err(|e| PlotError(format!("{}: {e}", out.display())))?;
+            .map_err(|e| PlotError::Io(format!("{}: {e}", out.display())))?;
     }
     Ok(out)
 }

@@ -36,12 +36,19 @@ pub fn locate_fsw(explicit: Option<&Path>) -> Result<PathBuf, String> {
 
 impl FswProcess {
     /// Starts `exe` for run `run_id` with extra arguments.
+    ///
+    /// The child gets a process group of its own, so a Ctrl-C in the terminal (SIGINT to the
+    /// foreground group) reaches the bench only: the bench then stops at a cycle boundary and
+    /// tells the fsw to shut down, instead of both dying at once mid-cycle. Should the bench
+    /// itself die, the fsw still ends on its peer timeout.
     pub fn spawn(exe: &Path, run_id: &str, extra: &[String]) -> Result<Self, String> {
+        use std::os::unix::process::CommandExt;
         let child = Command::new(exe)
             .arg("--run-id")
             .arg(run_id)
             .args(extra)
             .stdin(Stdio::null())
+            .process_group(0)
             .spawn()
             .map_err(|e| format!("cannot start {}: {e}", exe.display()))?;
         Ok(Self::Child(child))
@@ -92,6 +99,18 @@ impl FswProcess {
             "did not exit within {:.1} s and was killed",
             timeout.as_secs_f64()
         ))
+    }
+}
+
+impl Drop for FswProcess {
+    /// A child still running when the bench gives up (an early error) is not left behind.
+    fn drop(&mut self) {
+        if let Self::Child(c) = self
+            && matches!(c.try_wait(), Ok(None))
+        {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
     }
 }
 

@@ -24,13 +24,20 @@ pub enum Incoming {
     Ack(ParamAck),
 }
 
-/// A fault of the link or of the peer, with the message the user sees.
-#[derive(Debug)]
-pub struct LinkFault(pub String);
+/// Why a wait on the link ended without its frame.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum LinkFault {
+    /// A fault of the link or of the peer, with the message the user sees.
+    Peer(String),
+    /// A SIGINT or SIGTERM arrived while waiting ([`super::interrupt`]).
+    Interrupted(i32),
+    /// The recording (`--record`) could not be written.
+    Output(String),
+}
 
 impl From<IpcError> for LinkFault {
     fn from(e: IpcError) -> Self {
-        Self(e.to_string())
+        Self::Peer(e.to_string())
     }
 }
 
@@ -47,6 +54,8 @@ pub struct BenchLink {
     pub rejected: u32,
     /// Busy-poll instead of blocking waits.
     pub spin: bool,
+    /// Waits end on a SIGINT or SIGTERM (off for the shutdown exchange).
+    pub interruptible: bool,
     recorder: Option<std::io::BufWriter<std::fs::File>>,
 }
 
@@ -78,6 +87,7 @@ impl BenchLink {
             gate: SequenceGate::default(),
             rejected: 0,
             spin,
+            interruptible: true,
             recorder: None,
         })
     }
@@ -86,7 +96,7 @@ impl BenchLink {
     /// (the firmware replays it).
     pub fn record_to(&mut self, path: &std::path::Path) -> Result<(), LinkFault> {
         let file = std::fs::File::create(path).map_err(|e| {
-            LinkFault(format!(
+            LinkFault::Output(format!(
                 "cannot create the recording {}: {e}",
                 path.display()
             ))
@@ -102,14 +112,14 @@ impl BenchLink {
             use std::io::Write;
             let bytes = self.link.last_sent();
             let len = interfaces::record::prefix(bytes.len()).ok_or_else(|| {
-                LinkFault(format!(
+                LinkFault::Output(format!(
                     "a frame of {} bytes cannot be recorded",
                     bytes.len()
                 ))
             })?;
             rec.write_all(&len)
                 .and_then(|()| rec.write_all(bytes))
-                .map_err(|e| LinkFault(format!("writing the recording: {e}")))?;
+                .map_err(|e| LinkFault::Output(format!("writing the recording: {e}")))?;
         }
         Ok(())
     }
@@ -119,7 +129,7 @@ impl BenchLink {
         if let Some(rec) = &mut self.recorder {
             use std::io::Write;
             rec.flush()
-                .map_err(|e| LinkFault(format!("writing the recording: {e}")))?;
+                .map_err(|e| LinkFault::Output(format!("writing the recording: {e}")))?;
         }
         Ok(())
     }
@@ -155,11 +165,16 @@ impl BenchLink {
                     return Ok(v);
                 }
             }
+            if self.interruptible
+                && let Some(signal) = super::interrupt::pending()
+            {
+                return Err(LinkFault::Interrupted(signal));
+            }
             let now = Instant::now();
             if now.duration_since(last_liveness) >= LIVENESS_POLL {
                 last_liveness = now;
                 if let Err(how) = fsw.check_alive() {
-                    return Err(LinkFault(format!(
+                    return Err(LinkFault::Peer(format!(
                         "fsw{} {how} {}",
                         pid_text(fsw),
                         after(cycle)
@@ -167,7 +182,7 @@ impl BenchLink {
                 }
             }
             if now.duration_since(start) >= timeout {
-                return Err(LinkFault(format!(
+                return Err(LinkFault::Peer(format!(
                     "fsw{} stopped answering: no {what} within {:.1} s {}",
                     pid_text(fsw),
                     timeout.as_secs_f64(),
@@ -177,7 +192,13 @@ impl BenchLink {
             if self.spin {
                 std::hint::spin_loop();
             } else {
-                self.link.wait(LIVENESS_POLL)?;
+                // A signal interrupts the wait (EINTR): that is a wake-up, and the loop above
+                // ends on the signal when interruptible.
+                if let Err(e) = self.link.wait(LIVENESS_POLL)
+                    && super::interrupt::pending().is_none()
+                {
+                    return Err(e.into());
+                }
             }
         }
     }

@@ -1,9 +1,14 @@
 //! The test bench: boots the flight program, steps it against the plant, logs and judges.
 
+pub mod console;
+pub mod diff;
 pub mod fsw_process;
+pub mod interrupt;
 pub mod judge;
 pub mod link;
+pub mod out_dir;
 pub mod run;
+pub mod telemetry_csv;
 pub mod telemetry_log;
 
-pub use run::{BenchError, RunOptions, RunResult, run};
+pub use run::{BenchError, RunError, RunOptions, RunResult, exit_code, run};

@@ -16,8 +16,10 @@ use interfaces::{
 use serde::Serialize;
 
 use super::fsw_process::{FswProcess, locate_fsw};
+use super::interrupt;
 use super::judge::{Judge, Timing};
 use super::link::{BenchLink, Incoming, LinkFault, PEER_TIMEOUT};
+use super::out_dir::OutDir;
 use super::telemetry_log::{TelemetryLog, tether_angle_rad};
 use crate::dynamics::state::{AVUM, DEBRIS};
 use crate::dynamics::{HeldCommands, World};
@@ -35,6 +37,8 @@ pub struct RunOptions {
     pub scenario: PathBuf,
     /// Output directory (default `runs/<timestamp>`).
     pub out_dir: Option<PathBuf>,
+    /// Overwrite an output directory that already holds a run.
+    pub force: bool,
     /// Real-time pacing instead of lockstep.
     pub realtime: bool,
     /// Stop after this much simulated time, s.
@@ -85,26 +89,132 @@ pub struct GncFigures {
     pub iip_error_at_cutoff_km: Option<f64>,
 }
 
-/// A run that could not complete, with the exit code to return.
-#[derive(Debug)]
-pub struct BenchError {
-    /// Message for the user.
-    pub message: String,
-    /// Process exit code: 2 bad input, 3 peer fault, 4 refused table, 5 I/O.
-    pub code: i32,
+/// Exit codes of `plant run`, one per [`RunError`] variant (`plant --help` and the README list
+/// them).
+pub mod exit_code {
+    /// Bad command line, scenario, run id or output directory; nothing was started.
+    pub const USAGE: u8 = 2;
+    /// The flight program died, went silent, or the link failed.
+    pub const PEER_FAULT: u8 = 3;
+    /// The flight program refused the parameter table.
+    pub const TABLE_REFUSED: u8 = 4;
+    /// An output (telemetry, summary, recording, output directory) could not be written.
+    pub const OUTPUT_IO: u8 = 5;
+    /// The simulation diverged (a state became non-finite).
+    pub const PHYSICS: u8 = 6;
+    /// Stopped by a signal: 128 + its number (130 SIGINT, 143 SIGTERM).
+    pub const SIGNAL_BASE: u8 = 128;
 }
 
-fn fail(code: i32) -> impl Fn(String) -> BenchError {
-    move |message| BenchError { message, code }
+/// Why a run did not complete; each variant has its own exit code ([`exit_code`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunError {
+    /// Bad command line, scenario, run id or output directory (2).
+    Usage(String),
+    /// The flight program died, stopped answering, or the link failed (3).
+    PeerFault(String),
+    /// The flight program refused the parameter table (4).
+    TableRefused(String),
+    /// An output could not be written (5).
+    OutputIo(String),
+    /// The simulation diverged: the message names the state and the time (6).
+    Physics(String),
+    /// SIGINT or SIGTERM (128 + signal).
+    Interrupted {
+        /// Signal number.
+        signal: i32,
+        /// What was stopped where.
+        message: String,
+    },
+}
+
+/// The former name of [`RunError`].
+pub type BenchError = RunError;
+
+impl RunError {
+    /// The process exit code.
+    pub fn code(&self) -> u8 {
+        match self {
+            Self::Usage(_) => exit_code::USAGE,
+            Self::PeerFault(_) => exit_code::PEER_FAULT,
+            Self::TableRefused(_) => exit_code::TABLE_REFUSED,
+            Self::OutputIo(_) => exit_code::OUTPUT_IO,
+            Self::Physics(_) => exit_code::PHYSICS,
+            Self::Interrupted { signal, .. } => u8::try_from(*signal)
+                .ok()
+                .and_then(|s| exit_code::SIGNAL_BASE.checked_add(s))
+                .unwrap_or(exit_code::SIGNAL_BASE),
+        }
+    }
+
+    /// The message for the user.
+    pub fn message(&self) -> &str {
+        match self {
+            Self::Usage(m)
+            | Self::PeerFault(m)
+            | Self::TableRefused(m)
+            | Self::OutputIo(m)
+            | Self::Physics(m)
+            | Self::Interrupted { message: m, .. } => m,
+        }
+    }
+
+    /// `summary.json`'s outcome for a run that ended on this error.
+    fn outcome(&self) -> &'static str {
+        match self {
+            Self::Interrupted { .. } => "interrupted",
+            Self::Physics(_) => "diverged",
+            Self::OutputIo(_) => "output_error",
+            Self::Usage(_) | Self::PeerFault(_) | Self::TableRefused(_) => "fault",
+        }
+    }
+
+    fn with_message(&self, message: String) -> Self {
+        match self {
+            Self::Usage(_) => Self::Usage(message),
+            Self::PeerFault(_) => Self::PeerFault(message),
+            Self::TableRefused(_) => Self::TableRefused(message),
+            Self::OutputIo(_) => Self::OutputIo(message),
+            Self::Physics(_) => Self::Physics(message),
+            Self::Interrupted { signal, .. } => Self::Interrupted {
+                signal: *signal,
+                message,
+            },
+        }
+    }
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.message())
+    }
+}
+
+impl std::error::Error for RunError {}
+
+impl From<LinkFault> for RunError {
+    fn from(f: LinkFault) -> Self {
+        match f {
+            LinkFault::Peer(m) => Self::PeerFault(m),
+            LinkFault::Interrupted(signal) => Self::Interrupted {
+                signal,
+                message: format!("interrupted by {}", interrupt::name(signal)),
+            },
+            LinkFault::Output(m) => Self::OutputIo(m),
+        }
+    }
 }
 
 /// `summary.json`.
 #[derive(Debug, Serialize)]
 pub struct Summary {
-    /// `cut_off_and_tether_cut`, `safe`, `stopped_early`, `max_duration`, or `fault`.
+    /// `cut_off_and_tether_cut`, `safe`, `stopped_early`, `max_duration`, `fault`,
+    /// `diverged`, `output_error` or `interrupted`.
     pub outcome: String,
-    /// Fault message when `outcome` is `fault`.
+    /// What went wrong when `outcome` is `fault`, `diverged` or `output_error`.
     pub fault: Option<String>,
+    /// The signal that stopped the run (`SIGINT`, `SIGTERM`) when `outcome` is `interrupted`.
+    pub interrupted_by: Option<String>,
     /// Scenario file.
     pub scenario: String,
     /// `baseline` or `paper`.
@@ -243,8 +353,9 @@ impl Bench {
         }
     }
 
-    /// Applies `frame` after the transport delay and integrates one minor cycle.
-    fn integrate_cycle(&mut self, cycle: u32, frame: ActuatorFrame) {
+    /// Applies `frame` after the transport delay and integrates one minor cycle; a state that
+    /// turns non-finite is a physics error naming it (exit 6), not a link fault.
+    fn integrate_cycle(&mut self, cycle: u32, frame: ActuatorFrame) -> Result<(), RunError> {
         self.pending.push_back(frame);
         while self.pending.len() > self.delay_cycles {
             if let Some(f) = self.pending.pop_front() {
@@ -262,6 +373,16 @@ impl Bench {
             .advance(self.minor_cycle_s, &held, &a.racs_on_time_s);
         // Sim time from the cycle count, so no rounding accumulates over a run.
         self.world.t_s = f64::from(cycle + 1) * self.minor_cycle_s;
+        match self.world.y.iter().position(|v| !v.is_finite()) {
+            None => Ok(()),
+            Some(i) => Err(RunError::Physics(format!(
+                "the simulation diverged in cycle {cycle} (t = {:.2} s to {:.2} s): state {} became {}",
+                f64::from(cycle) * self.minor_cycle_s,
+                self.world.t_s,
+                state_name(i),
+                self.world.y.get(i).copied().unwrap_or(f64::NAN)
+            ))),
+        }
     }
 
     fn log_cycle(
@@ -269,7 +390,7 @@ impl Bench {
         sensor: &SensorFrame,
         tm: &FswTelemetry,
         cmd: &ActuatorFrame,
-    ) -> Result<(), BenchError> {
+    ) -> Result<(), RunError> {
         let tension = self.world.derived().tension_n;
         let angle = tether_angle_rad(&self.world);
         self.judge.cycle(&self.world, tm, tension, angle);
@@ -279,7 +400,7 @@ impl Bench {
         self.judge.add_sensed_dv(dv, tm.mode);
         self.log
             .row(&self.world, tm, cmd, tension, alpha)
-            .map_err(|e| fail(5)(format!("writing telemetry.csv: {e}")))
+            .map_err(|e| RunError::OutputIo(format!("writing telemetry.csv: {e}")))
     }
 
     #[allow(clippy::result_large_err)]
@@ -288,7 +409,7 @@ impl Bench {
         table: &ParamTable,
         scenario_path: &Path,
         boot_timeout: Duration,
-    ) -> Result<(), LinkFault> {
+    ) -> Result<(), RunError> {
         let booted = self.link.await_frame(
             &mut self.fsw,
             boot_timeout,
@@ -314,7 +435,7 @@ impl Bench {
             },
         )?;
         if let Some(refusal) = ack.refusal {
-            return Err(LinkFault(format!(
+            return Err(RunError::TableRefused(format!(
                 "the flight program refused the parameter table of {}: {refusal}",
                 scenario_path.display()
             )));
@@ -324,9 +445,10 @@ impl Bench {
 
     /// Lockstep: one sensor frame out, that cycle's actuator and telemetry frames back, integrate.
     #[allow(clippy::result_large_err)]
-    fn run_lockstep(&mut self, cycles: u32, coast_cycles: u32) -> Result<EndReason, LinkFault> {
+    fn run_lockstep(&mut self, cycles: u32, coast_cycles: u32) -> Result<EndReason, RunError> {
         let mut end_countdown: Option<u32> = None;
         for k in 0..cycles {
+            check_interrupt()?;
             let echo = self.echo();
             let sensor = self.sensors.sample(k, &mut self.world, echo);
             self.link.send(&sensor, sim_ns(self.world.t_s))?;
@@ -358,10 +480,9 @@ impl Bench {
                     },
                 )?,
             };
-            self.log_cycle(&sensor, &tm, &cmd)
-                .map_err(|e| LinkFault(e.message))?;
+            self.log_cycle(&sensor, &tm, &cmd)?;
             self.last_telemetry = tm;
-            self.integrate_cycle(k, cmd);
+            self.integrate_cycle(k, cmd)?;
             if let Some(reason) = self.check_end(&tm, coast_cycles, &mut end_countdown) {
                 return Ok(reason);
             }
@@ -393,7 +514,7 @@ impl Bench {
     }
 
     /// Real time: the bench publishes on its own absolute deadlines; the fsw wakes on its own.
-    fn run_realtime(&mut self, cycles: u32, coast_cycles: u32) -> Result<EndReason, LinkFault> {
+    fn run_realtime(&mut self, cycles: u32, coast_cycles: u32) -> Result<EndReason, RunError> {
         let period_ns = sim_ns(self.minor_cycle_s);
         let epoch = monotonic_ns() + 200_000_000;
         let fsw_offset_ns = period_ns / 10;
@@ -411,6 +532,7 @@ impl Bench {
         let mut latest_tm = FswTelemetry::default();
         for k in 0..cycles {
             sleep_until_ns(epoch + u64::from(k) * period_ns, 300_000);
+            check_interrupt()?;
             let echo = self.echo();
             let sensor = self.sensors.sample(k, &mut self.world, echo);
             self.link.send(&sensor, sim_ns(self.world.t_s))?;
@@ -430,27 +552,78 @@ impl Bench {
                 self.stale_frames_rt += 1;
             }
             if let Err(how) = self.fsw.check_alive() {
-                return Err(LinkFault(format!(
+                return Err(RunError::PeerFault(format!(
                     "fsw{} {how} after cycle {k}",
                     pid_suffix(&self.fsw)
                 )));
             }
             if last_heard.elapsed() > PEER_TIMEOUT {
-                return Err(LinkFault(format!(
+                return Err(RunError::PeerFault(format!(
                     "fsw{} stopped answering: nothing received for {:.1} s after cycle {k}",
                     pid_suffix(&self.fsw),
                     PEER_TIMEOUT.as_secs_f64()
                 )));
             }
             let tm = latest_tm;
-            self.log_cycle(&sensor, &tm, &latest_cmd)
-                .map_err(|e| LinkFault(e.message))?;
-            self.integrate_cycle(k, latest_cmd);
+            self.log_cycle(&sensor, &tm, &latest_cmd)?;
+            self.integrate_cycle(k, latest_cmd)?;
             if let Some(reason) = self.check_end(&tm, coast_cycles, &mut end_countdown) {
                 return Ok(reason);
             }
         }
         Ok(EndReason::Duration)
+    }
+}
+
+/// Stops the loop at a cycle boundary when a signal came: every cycle before is complete.
+fn check_interrupt() -> Result<(), RunError> {
+    match interrupt::pending() {
+        None => Ok(()),
+        Some(signal) => Err(RunError::Interrupted {
+            signal,
+            message: format!("interrupted by {}", interrupt::name(signal)),
+        }),
+    }
+}
+
+/// Name of entry `i` of the plant state vector (`crate::dynamics::state` layout).
+fn state_name(i: usize) -> String {
+    use crate::dynamics::state::{BEADS, ENGINE, MASS, SENSED_DV, TVC_POS, TVC_RATE};
+    const BODY: [&str; 13] = [
+        "pos_eci_x_m",
+        "pos_eci_y_m",
+        "pos_eci_z_m",
+        "vel_eci_x_mps",
+        "vel_eci_y_mps",
+        "vel_eci_z_mps",
+        "q_w",
+        "q_x",
+        "q_y",
+        "q_z",
+        "rate_body_x_rad_s",
+        "rate_body_y_rad_s",
+        "rate_body_z_rad_s",
+    ];
+    let (avum, debris) = (AVUM.0, DEBRIS.0);
+    match i {
+        _ if (avum..avum + 13).contains(&i) => format!("avum_{}", BODY[i - avum]),
+        _ if (debris..debris + 13).contains(&i) => format!("debris_{}", BODY[i - debris]),
+        MASS => "avum_mass_kg".into(),
+        _ if i == TVC_POS || i == TVC_POS + 1 => format!("tvc_pos_{}_rad", ["y", "z"][i - TVC_POS]),
+        _ if i == TVC_RATE || i == TVC_RATE + 1 => {
+            format!("tvc_rate_{}_rad_s", ["y", "z"][i - TVC_RATE])
+        }
+        ENGINE => "engine_thrust_fraction".into(),
+        _ if (SENSED_DV..SENSED_DV + 3).contains(&i) => {
+            format!("sensed_dv_eci_{}_mps", ["x", "y", "z"][i - SENSED_DV])
+        }
+        _ if i >= BEADS => {
+            let (bead, k) = ((i - BEADS) / 6, (i - BEADS) % 6);
+            let what = if k < 3 { "pos_eci" } else { "vel_eci" };
+            let unit = if k < 3 { "m" } else { "mps" };
+            format!("tether_bead{bead}_{what}_{}_{unit}", ["x", "y", "z"][k % 3])
+        }
+        _ => format!("y[{i}]"),
     }
 }
 
@@ -466,49 +639,98 @@ enum EndReason {
     Duration,
 }
 
+/// Checks the options that need no scenario: nothing is created before they pass.
+fn check_options(opts: &RunOptions) -> Result<(), RunError> {
+    if let Some(id) = &opts.run_id
+        && !interfaces::ipc::valid_run_id(id)
+    {
+        return Err(RunError::Usage(format!(
+            "--run-id {id:?}: allowed 1 to 32 characters of A-Z a-z 0-9 _ -"
+        )));
+    }
+    if let Some(d) = opts.duration_s
+        && !(d.is_finite() && d > 0.0)
+    {
+        return Err(RunError::Usage(format!(
+            "--duration {d}: allowed a finite number of seconds > 0"
+        )));
+    }
+    if opts.spin && opts.pin && !opts.realtime {
+        return Err(RunError::Usage(
+            "--spin with --pin would make both processes spin on one CPU: choose one".into(),
+        ));
+    }
+    if opts.attach && opts.fsw_exe.is_some() {
+        return Err(RunError::Usage(
+            "--fsw has no use with --attach (the flight program is started by hand)".into(),
+        ));
+    }
+    Ok(())
+}
+
 /// Runs a scenario; writes `telemetry.csv` and `summary.json` into the output directory.
+///
+/// Polls [`interrupt::pending`] (install the handlers with [`interrupt::install`]): a SIGINT or
+/// SIGTERM ends the run at the next minor-cycle boundary with [`RunError::Interrupted`], after
+/// the orderly shutdown of the fsw and with the summary written.
 #[allow(clippy::result_large_err)]
-pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
-    let mut scenario = Scenario::load(&opts.scenario).map_err(|e| fail(2)(e.to_string()))?;
+pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
+    check_options(opts)?;
+    let mut scenario =
+        Scenario::load(&opts.scenario).map_err(|e| RunError::Usage(e.to_string()))?;
     if opts.guidance.is_some() || opts.ignition.is_some() {
         scenario = scenario
             .with_overrides(opts.guidance, opts.ignition, &opts.scenario)
-            .map_err(|e| fail(2)(e.to_string()))?;
+            .map_err(|e| RunError::Usage(e.to_string()))?;
+    }
+    if let Some(d) = opts.duration_s
+        && d < scenario.fsw.minor_cycle_s
+    {
+        return Err(RunError::Usage(format!(
+            "--duration {d}: shorter than one minor cycle of {}; allowed [{}, {}] s",
+            opts.scenario.display(),
+            scenario.fsw.minor_cycle_s,
+            scenario.run.max_duration_s
+        )));
     }
     let table = scenario.param_table();
     let gain_mismatch = crate::design::gain_mismatch(&scenario);
     if let Some(m) = &gain_mismatch {
-        eprintln!("plant: warning: {m}");
+        crate::tell!("plant: warning: {m}");
     }
-    let out_dir = opts.out_dir.clone().unwrap_or_else(default_out_dir);
-    std::fs::create_dir_all(&out_dir)
-        .map_err(|e| fail(5)(format!("cannot create {}: {e}", out_dir.display())))?;
     let run_id = opts.run_id.clone().unwrap_or_else(default_run_id);
+    let out = OutDir::claim(
+        &opts.out_dir.clone().unwrap_or_else(default_out_dir),
+        opts.force,
+        &run_id,
+    )?;
+    let out_dir = out.path().to_path_buf();
+    let log = TelemetryLog::create(&out_dir.join("telemetry.csv")).map_err(|e| {
+        RunError::OutputIo(format!(
+            "cannot create telemetry.csv in {}: {e}",
+            out_dir.display()
+        ))
+    })?;
     let seed = opts.seed.unwrap_or(scenario.run.seed);
     if opts.realtime {
         for w in enter_realtime(50) {
-            eprintln!("plant: {w}");
+            crate::tell!("plant: {w}");
         }
     }
     if opts.pin {
-        pin_to_cpu(0).map_err(fail(2))?;
+        pin_to_cpu(0).map_err(RunError::Usage)?;
     }
-    if opts.spin && opts.pin && !opts.realtime {
-        return Err(fail(2)(
-            "--spin with --pin would make both processes spin on one CPU: choose one".into(),
-        ));
-    }
-    let mut link = BenchLink::open(&run_id, opts.spin).map_err(|e| fail(3)(e.0))?;
+    let mut link = BenchLink::open(&run_id, opts.spin).map_err(RunError::from)?;
     if let Some(path) = &opts.record {
-        link.record_to(path).map_err(|e| fail(5)(e.0))?;
+        link.record_to(path).map_err(RunError::from)?;
     }
     let fsw = if opts.attach {
-        eprintln!(
+        crate::tell!(
             "plant: waiting for a flight program: start `fsw --run-id {run_id}` in another terminal"
         );
         FswProcess::Attached { pid: None }
     } else {
-        let exe = locate_fsw(opts.fsw_exe.as_deref()).map_err(fail(2))?;
+        let exe = locate_fsw(opts.fsw_exe.as_deref()).map_err(RunError::Usage)?;
         let mut extra = Vec::new();
         if opts.spin {
             extra.push("--spin".to_string());
@@ -517,15 +739,9 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
             extra.push("--cpu".to_string());
             extra.push(if opts.realtime { "1" } else { "0" }.to_string());
         }
-        FswProcess::spawn(&exe, &run_id, &extra).map_err(fail(2))?
+        FswProcess::spawn(&exe, &run_id, &extra).map_err(RunError::Usage)?
     };
     let minor_cycle_s = scenario.fsw.minor_cycle_s;
-    let log = TelemetryLog::create(&out_dir.join("telemetry.csv")).map_err(|e| {
-        fail(5)(format!(
-            "cannot create telemetry.csv in {}: {e}",
-            out_dir.display()
-        ))
-    })?;
     let mut bench = Bench {
         world: initial_world(&scenario),
         sensors: Sensors::new(
@@ -568,12 +784,20 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
                 bench.run_lockstep(cycles, coast_cycles)
             }
         });
-    let refused = matches!(&flown, Err(f) if f.0.contains("refused the parameter table"));
-    // Orderly shutdown whatever happened; a dead fsw simply does not answer.
+    // Orderly shutdown whatever happened; a dead fsw simply does not answer. A signal does not
+    // cut this exchange short (a second one ends the process at once, see `interrupt`).
+    bench.link.interruptible = false;
     let _ = bench
         .link
         .send(&ControlMessage::Shutdown, sim_ns(bench.world.t_s));
-    if flown.is_ok() {
+    let fsw_answers = match &flown {
+        Ok(_) => true,
+        Err(e) => matches!(
+            e,
+            RunError::Interrupted { .. } | RunError::Physics(_) | RunError::OutputIo(_)
+        ),
+    };
+    if fsw_answers {
         let _ = bench.link.await_frame(
             &mut bench.fsw,
             Duration::from_secs(1),
@@ -586,19 +810,36 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
         );
     }
     let fsw_exit = bench.fsw.finish(Duration::from_secs(2));
-    bench
+    // Every completed cycle to disk, whatever ended the run.
+    let mut flown = flown;
+    let written = bench
         .log
         .flush()
-        .map_err(|e| fail(5)(format!("writing telemetry.csv: {e}")))?;
-    bench.link.finish_recording().map_err(|e| fail(5)(e.0))?;
+        .map_err(|e| {
+            RunError::OutputIo(format!(
+                "writing telemetry.csv in {}: {e}",
+                out_dir.display()
+            ))
+        })
+        .and_then(|()| bench.link.finish_recording().map_err(RunError::from));
+    if let (Err(e), Ok(_)) = (&written, &flown) {
+        flown = Err(e.clone());
+    }
     let wall_time_s = started.elapsed().as_secs_f64();
 
-    let (outcome, fault) = match &flown {
-        Ok(EndReason::Complete) => ("cut_off_and_tether_cut".to_string(), None),
-        Ok(EndReason::Safe) => ("safe".to_string(), None),
-        Ok(EndReason::Duration) if opts.duration_s.is_some() => ("stopped_early".to_string(), None),
-        Ok(EndReason::Duration) => ("max_duration".to_string(), None),
-        Err(f) => ("fault".to_string(), Some(f.0.clone())),
+    let (outcome, fault, interrupted_by) = match &flown {
+        Ok(EndReason::Complete) => ("cut_off_and_tether_cut".to_string(), None, None),
+        Ok(EndReason::Safe) => ("safe".to_string(), None, None),
+        Ok(EndReason::Duration) if opts.duration_s.is_some() => {
+            ("stopped_early".to_string(), None, None)
+        }
+        Ok(EndReason::Duration) => ("max_duration".to_string(), None, None),
+        Err(RunError::Interrupted { signal, .. }) => (
+            "interrupted".to_string(),
+            None,
+            Some(interrupt::name(*signal)),
+        ),
+        Err(e) => (e.outcome().to_string(), Some(e.message().to_string()), None),
     };
     // Re-entry of both bodies, as point masses, once the tether is cut (DESIGN §5).
     let window_deg = [scenario.fsw.iip_lat_min_deg, scenario.fsw.iip_lat_max_deg];
@@ -659,7 +900,8 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
     let propellant_used_kg = judge.propellant_used_kg(&bench.world);
     let summary = Summary {
         outcome,
-        fault: fault.clone(),
+        fault,
+        interrupted_by,
         scenario: opts.scenario.display().to_string(),
         guidance: format!("{:?}", scenario.fsw.guidance).to_lowercase(),
         ignition: format!("{:?}", scenario.fsw.ignition).to_lowercase(),
@@ -700,25 +942,34 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, BenchError> {
         reentry_error,
         gnc,
     };
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| fail(5)(e.to_string()))?;
-    std::fs::write(out_dir.join("summary.json"), json + "\n")
-        .map_err(|e| fail(5)(format!("cannot write summary.json: {e}")))?;
-    if let Some(f) = fault {
-        let mut message = if refused {
-            format!("plant: {f}")
-        } else {
-            format!(
-                "plant: {f}; telemetry up to that cycle is in {}",
+    let json = serde_json::to_string_pretty(&summary)
+        .map_err(|e| RunError::OutputIo(format!("summary.json: {e}")))?;
+    std::fs::write(out_dir.join("summary.json"), json + "\n").map_err(|e| {
+        RunError::OutputIo(format!(
+            "cannot write summary.json in {}: {e}",
+            out_dir.display()
+        ))
+    })?;
+    if let Err(e) = flown {
+        let mut message = match &e {
+            RunError::TableRefused(m) | RunError::Usage(m) => m.clone(),
+            RunError::Interrupted { signal, .. } => format!(
+                "interrupted by {} after {} cycles (t = {:.2} s): fsw stopped, telemetry of every completed cycle and summary.json are in {}",
+                interrupt::name(*signal),
+                summary.cycles,
+                summary.sim_time_s,
                 out_dir.display()
-            )
+            ),
+            other => format!(
+                "{}; telemetry up to that cycle is in {}",
+                other.message(),
+                out_dir.display()
+            ),
         };
-        if let Some(exit) = fsw_exit.filter(|_| !refused) {
+        if let (RunError::PeerFault(_), Some(exit)) = (&e, &fsw_exit) {
             message.push_str(&format!(" (fsw {exit})"));
         }
-        return Err(BenchError {
-            message,
-            code: if refused { 4 } else { 3 },
-        });
+        return Err(e.with_message(message));
     }
     Ok(RunResult { summary, out_dir })
 }

@@ -39,8 +39,52 @@ pub fn cycle_and_send(
     Ok(())
 }
 
+/// Why serving ended before the bench's shutdown.
+#[derive(Debug)]
+pub enum ServeError {
+    /// The bench died or went silent, or the link failed (exit 3).
+    Fault(String),
+    /// SIGINT or SIGTERM to this process (exit 128 + signal).
+    Interrupted {
+        /// Signal number.
+        signal: i32,
+        /// Last cycle run.
+        cycle: u32,
+    },
+}
+
+impl From<String> for ServeError {
+    fn from(e: String) -> Self {
+        Self::Fault(e)
+    }
+}
+
+/// `Err` when a signal came (started by hand; a bench's child has its own process group and is
+/// stopped by the bench's shutdown instead).
+pub fn check_signal(program: &FlightProgram) -> Result<(), ServeError> {
+    match crate::signals::pending() {
+        None => Ok(()),
+        Some(signal) => Err(ServeError::Interrupted {
+            signal,
+            cycle: program.cycle(),
+        }),
+    }
+}
+
+/// Waits for a wake-up of the bench; a signal interrupting the wait (EINTR) ends serving as
+/// [`ServeError::Interrupted`], not as a link fault.
+pub fn wait(link: &Link, program: &FlightProgram, timeout: Duration) -> Result<(), ServeError> {
+    match link.wait(timeout) {
+        Ok(_) => Ok(()),
+        Err(e) => {
+            check_signal(program)?;
+            Err(ServeError::Fault(e.to_string()))
+        }
+    }
+}
+
 /// Serves the bench until shutdown.
-pub fn serve(mut link: Link, cli: &Cli, run_id: &str) -> Result<(), String> {
+pub fn serve(mut link: Link, cli: &Cli, run_id: &str) -> Result<(), ServeError> {
     let mut program = FlightProgram::new();
     let mut gate = SequenceGate::default();
     let mut last_heard: Option<Instant> = None;
@@ -49,6 +93,7 @@ pub fn serve(mut link: Link, cli: &Cli, run_id: &str) -> Result<(), String> {
     let pid = std::process::id();
     let mut minor_cycle_ns = 0u64;
     loop {
+        check_signal(&program)?;
         if last_heard.is_none() && last_boot.is_none_or(|t| t.elapsed() >= BOOT_REPEAT) {
             link.send(&ControlMessage::Booted { pid }, 0)
                 .map_err(|e| e.to_string())?;
@@ -110,25 +155,24 @@ pub fn serve(mut link: Link, cli: &Cli, run_id: &str) -> Result<(), String> {
         }
         match last_heard {
             Some(t) if t.elapsed() > PEER_TIMEOUT => {
-                return Err(format!(
+                return Err(ServeError::Fault(format!(
                     "bench (plant) stopped answering: no frame for {:.1} s after cycle {}",
                     PEER_TIMEOUT.as_secs_f64(),
                     program.cycle()
-                ));
+                )));
             }
             None if started.elapsed().as_secs_f64() > cli.wait_bench_s => {
-                return Err(format!(
-                    "no bench answered within {:.0} s on run {}",
+                return Err(ServeError::Fault(format!(
+                    "no bench answered within {} s on run {}",
                     cli.wait_bench_s, run_id
-                ));
+                )));
             }
             _ => {}
         }
         if cli.spin {
             std::hint::spin_loop();
         } else {
-            link.wait(Duration::from_millis(50))
-                .map_err(|e| e.to_string())?;
+            wait(&link, &program, Duration::from_millis(50))?;
         }
     }
 }

@@ -5,6 +5,7 @@
 mod lockstep;
 mod realtime;
 mod replay;
+mod signals;
 
 use std::process::ExitCode;
 
@@ -28,8 +29,8 @@ pub struct Cli {
     /// Pin this process to a CPU.
     #[arg(long)]
     cpu: Option<usize>,
-    /// Seconds to wait for the first frame of the bench.
-    #[arg(long, default_value_t = 60.0)]
+    /// Seconds to wait for the first frame of the bench (finite, > 0).
+    #[arg(long, default_value_t = 60.0, value_parser = parse_wait_s, allow_negative_numbers = true)]
     wait_bench_s: f64,
     /// Replay a recording of the bench's frames (`plant run --record FILE`) through the core,
     /// without the bench, and write the frames the core answers into --replay-out.
@@ -43,9 +44,17 @@ pub struct Cli {
     /// Output of --replay: every frame the core emits, as `[u16 LE length][frame]` records.
     #[arg(long, value_name = "FILE", requires = "replay")]
     replay_out: Option<std::path::PathBuf>,
-    /// Stop --replay after this many minor cycles (default: the whole recording).
-    #[arg(long, value_name = "N", requires = "replay")]
+    /// Stop --replay after this many minor cycles (default: the whole recording; at least 1).
+    #[arg(long, value_name = "N", requires = "replay", value_parser = clap::value_parser!(u32).range(1..))]
     replay_max_cycles: Option<u32>,
+}
+
+/// `--wait-bench-s`: a finite number of seconds > 0.
+fn parse_wait_s(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("{s}: allowed a finite number of seconds > 0")),
+    }
 }
 
 fn main() -> ExitCode {
@@ -53,38 +62,56 @@ fn main() -> ExitCode {
     if let (Some(input), Some(output)) = (&cli.replay, &cli.replay_out) {
         return match replay::run(input, output, cli.replay_max_cycles.unwrap_or(u32::MAX)) {
             Ok(summary) => {
-                println!("{summary}");
+                signals::say(format_args!("{summary}"));
                 ExitCode::SUCCESS
             }
             Err(e) => {
-                eprintln!("fsw: replay: {e}");
-                ExitCode::from(4)
+                signals::tell(format_args!("fsw: replay: {e}"));
+                ExitCode::from(e.code())
             }
         };
     }
     let Some(run_id) = cli.run_id.as_deref() else {
         // clap requires --run-id unless --replay (which requires --replay-out) is given.
-        eprintln!("fsw: --run-id is required");
+        signals::tell(format_args!("fsw: --run-id is required"));
         return ExitCode::from(2);
     };
+    if !interfaces::ipc::valid_run_id(run_id) {
+        signals::tell(format_args!(
+            "fsw: --run-id {run_id:?}: allowed 1 to 32 characters of A-Z a-z 0-9 _ -"
+        ));
+        return ExitCode::from(2);
+    }
+    if let Err(e) = signals::install() {
+        signals::tell(format_args!("fsw: warning: {e}"));
+    }
     if let Some(cpu) = cli.cpu
         && let Err(e) = pin_to_cpu(cpu)
     {
-        eprintln!("fsw: warning: {e}");
+        signals::tell(format_args!("fsw: warning: {e}"));
     }
     let link = match Link::open(run_id, Side::Fsw) {
         Ok(l) if cli.spin => l.without_wakeups(),
         Ok(l) => l,
         Err(e) => {
-            eprintln!("fsw: cannot open the link of run {run_id}: {e}");
+            signals::tell(format_args!(
+                "fsw: cannot open the link of run {run_id}: {e}"
+            ));
             return ExitCode::from(2);
         }
     };
     match lockstep::serve(link, &cli, run_id) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("fsw: {e}");
+        Err(lockstep::ServeError::Fault(e)) => {
+            signals::tell(format_args!("fsw: {e}"));
             ExitCode::from(3)
+        }
+        Err(lockstep::ServeError::Interrupted { signal, cycle }) => {
+            signals::tell(format_args!(
+                "fsw: interrupted by {} after cycle {cycle}",
+                signals::name(signal)
+            ));
+            ExitCode::from(u8::try_from(128 + signal).unwrap_or(128))
         }
     }
 }

@@ -8,7 +8,7 @@ use interfaces::host::{enter_realtime, monotonic_ns, sleep_until_ns};
 use interfaces::ipc::Link;
 use interfaces::{ControlMessage, SensorFrame};
 
-use crate::lockstep::{PEER_TIMEOUT, Received, classify, cycle_and_send};
+use crate::lockstep::{PEER_TIMEOUT, Received, ServeError, check_signal, classify, cycle_and_send};
 
 /// Final busy-wait before each deadline, ns. DESIGN §9 found 0.5 ms enough for a µs-range p99; on an
 /// idle 2-core guest the halted vCPU wakes later (p99 72 µs measured with 0.5 ms): 1.5 ms covers it.
@@ -32,9 +32,9 @@ pub fn run(
     mut link: Link,
     mut gate: SequenceGate,
     schedule: Schedule,
-) -> Result<(), String> {
+) -> Result<(), ServeError> {
     for w in enter_realtime(60) {
-        eprintln!("fsw: {w}");
+        crate::signals::tell(format_args!("fsw: {w}"));
     }
     let period_ns = schedule.period_ns;
     let mut overruns = 0u32;
@@ -42,6 +42,7 @@ pub fn run(
     for k in 0..schedule.cycles {
         let deadline = schedule.epoch_ns + u64::from(k) * period_ns + schedule.offset_ns;
         let lateness_ns = sleep_until_ns(deadline, SPIN_NS);
+        check_signal(&program)?;
         let mut newest: Option<(SensorFrame, u64)> = None;
         let mut rejected = false;
         while let Some(received) = link
@@ -77,11 +78,11 @@ pub fn run(
             None => (SensorInput::Missing, 0, 0),
         };
         if now.saturating_sub(last_frame_ns) > PEER_TIMEOUT.as_nanos() as u64 {
-            return Err(format!(
+            return Err(ServeError::Fault(format!(
                 "bench (plant) stopped answering: no sensor frame for {:.1} s after cycle {}",
                 PEER_TIMEOUT.as_secs_f64(),
                 program.cycle()
-            ));
+            )));
         }
         let next_deadline = deadline + period_ns;
         cycle_and_send(&mut program, &mut link, input, sim_ns, |tm| {
@@ -110,8 +111,7 @@ pub fn run(
                 return Ok(());
             }
         }
-        link.wait(std::time::Duration::from_millis(20))
-            .map_err(|e| e.to_string())?;
+        crate::lockstep::wait(&link, &program, std::time::Duration::from_millis(20))?;
     }
     Ok(())
 }

@@ -7,7 +7,73 @@ use std::io::Write;
 use std::path::Path;
 
 use fsw::replay::{Fed, Replay, ReplayError, ReplayStats};
-use interfaces::record::records;
+use interfaces::record::{LEN_BYTES, records};
+use interfaces::{FlightMode, ParamAck};
+
+/// Why a replay failed, with its exit code.
+#[derive(Debug)]
+pub enum Failure {
+    /// Bad paths: the output would overwrite the input (2).
+    Usage(String),
+    /// The recording cannot be read or is not a recording; the output cannot be written (4).
+    Io(String),
+    /// The recording's parameter table is missing, corrupt or refused: the core never armed (4).
+    NeverArmed(String),
+}
+
+impl Failure {
+    /// The process exit code.
+    pub fn code(&self) -> u8 {
+        match self {
+            Self::Usage(_) => 2,
+            Self::Io(_) | Self::NeverArmed(_) => 4,
+        }
+    }
+}
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Usage(m) | Self::Io(m) | Self::NeverArmed(m) => f.write_str(m),
+        }
+    }
+}
+
+/// The file `path` is or would be: itself when it exists (symbolic links resolved), else its
+/// canonical directory joined with its name.
+fn resolved(path: &Path) -> Option<std::path::PathBuf> {
+    if let Ok(p) = path.canonicalize() {
+        return Some(p);
+    }
+    let name = path.file_name()?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.canonicalize().ok()?,
+        _ => std::env::current_dir().ok()?.canonicalize().ok()?,
+    };
+    Some(dir.join(name))
+}
+
+/// Refuses an output that is the input: the same path once resolved, or the same file (a hard
+/// link).
+fn check_paths(input: &Path, output: &Path) -> Result<(), Failure> {
+    use std::os::unix::fs::MetadataExt;
+    let same = match (resolved(input), resolved(output)) {
+        (Some(a), Some(b)) => a == b,
+        _ => false,
+    };
+    let same_inode = match (std::fs::metadata(input), std::fs::metadata(output)) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
+    };
+    if same || same_inode {
+        return Err(Failure::Usage(format!(
+            "--replay-out {} is the recording itself ({}): writing it would destroy the input; choose another file",
+            output.display(),
+            input.display()
+        )));
+    }
+    Ok(())
+}
 
 /// What a finished replay did.
 pub struct Summary {
@@ -37,40 +103,106 @@ impl fmt::Display for Summary {
     }
 }
 
-/// Replays `input` into `output`, at most `max_cycles` minor cycles.
-pub fn run(input: &Path, output: &Path, max_cycles: u32) -> Result<Summary, String> {
-    let bytes = std::fs::read(input)
-        .map_err(|e| format!("cannot read the recording {}: {e}", input.display()))?;
+/// What the parameter tables of the recording did so far (for the never-armed message).
+#[derive(Default)]
+struct Arming {
+    offered: u32,
+    last_refusal: Option<String>,
+    ignored_before_first_cycle: u32,
+}
+
+impl Arming {
+    fn why_not(&self, input: &Path, record: usize) -> String {
+        let cause = match (&self.last_refusal, self.offered) {
+            (Some(r), _) => format!("its parameter table was refused: {r}"),
+            (None, 0) if self.ignored_before_first_cycle > 0 => format!(
+                "no parameter table decoded ({} frame(s) before the first sensor frame were unreadable: a corrupt table?)",
+                self.ignored_before_first_cycle
+            ),
+            (None, 0) => "it holds no parameter table before its first sensor frame".to_string(),
+            (None, _) => "its parameter table did not arm the flight program".to_string(),
+        };
+        format!(
+            "{}: the flight program never armed: {cause}; stopped at record {record}, the first sensor frame",
+            input.display()
+        )
+    }
+}
+
+/// Replays `input` into `output`, at most `max_cycles` minor cycles. Fails, removing the
+/// output, when the first sensor frame finds the flight program unarmed (no, a corrupt or a
+/// refused parameter table).
+pub fn run(input: &Path, output: &Path, max_cycles: u32) -> Result<Summary, Failure> {
+    check_paths(input, output)?;
+    let bytes = std::fs::read(input).map_err(|e| {
+        Failure::Io(format!(
+            "cannot read the recording {}: {e}",
+            input.display()
+        ))
+    })?;
     let file = std::fs::File::create(output)
-        .map_err(|e| format!("cannot create {}: {e}", output.display()))?;
+        .map_err(|e| Failure::Io(format!("cannot create {}: {e}", output.display())))?;
     let mut out = std::io::BufWriter::new(file);
     let mut replay = Box::new(Replay::new());
-    let mut sink = |record: &[u8]| out.write_all(record);
-    let mut shutdown = false;
-    for record in records(&bytes) {
-        if replay.stats().cycles >= max_cycles {
-            break;
+    // The verdict of the last parameter acknowledgement emitted, for the never-armed message.
+    let last_ack: std::cell::RefCell<Option<Option<String>>> = std::cell::RefCell::new(None);
+    let mut sink = |record: &[u8]| {
+        let frame = record.get(LEN_BYTES..).unwrap_or(&[]);
+        if let Ok((h, _, _)) = interfaces::frame::peek_header(frame)
+            && h.kind == interfaces::FrameKind::ParamAck
+            && let Ok((_, ack)) = interfaces::frame::decode::<ParamAck>(frame)
+        {
+            *last_ack.borrow_mut() = Some(ack.refusal.map(|r| r.to_string()));
         }
-        let frame = record.map_err(|e| format!("{}: {e}", input.display()))?;
-        match replay.feed(frame, &mut (), &mut sink) {
-            Ok(Fed::Shutdown) => {
-                shutdown = true;
+        out.write_all(record)
+    };
+    let mut shutdown = false;
+    let mut arming = Arming::default();
+    let mut armed = false;
+    let result = (|| {
+        for (i, record) in records(&bytes).enumerate() {
+            if replay.stats().cycles >= max_cycles {
                 break;
             }
-            Ok(_) => {}
-            Err(ReplayError::Encode(e)) => {
-                return Err(format!(
-                    "cycle {}: the core's output does not encode: {e:?}",
-                    replay.program().cycle()
-                ));
-            }
-            Err(ReplayError::Sink(e)) => {
-                return Err(format!("writing {}: {e}", output.display()));
+            let frame = record.map_err(|e| Failure::Io(format!("{}: {e}", input.display())))?;
+            let armed_before = armed;
+            let fed = replay.feed(frame, &mut (), &mut sink);
+            armed = replay.program().mode() != FlightMode::Unarmed;
+            match fed {
+                Ok(Fed::Shutdown) => {
+                    shutdown = true;
+                    break;
+                }
+                Ok(Fed::Params) => {
+                    arming.offered += 1;
+                    arming.last_refusal = last_ack.borrow_mut().take().flatten();
+                }
+                Ok(Fed::Cycle) if !armed_before => {
+                    return Err(Failure::NeverArmed(arming.why_not(input, i)));
+                }
+                Ok(Fed::Ignored) if !armed_before => arming.ignored_before_first_cycle += 1,
+                Ok(_) => {}
+                Err(ReplayError::Encode(e)) => {
+                    return Err(Failure::Io(format!(
+                        "cycle {}: the core's output does not encode: {e:?}",
+                        replay.program().cycle()
+                    )));
+                }
+                Err(ReplayError::Sink(e)) => {
+                    return Err(Failure::Io(format!("writing {}: {e}", output.display())));
+                }
             }
         }
+        Ok(())
+    })();
+    if let Err(e) = result {
+        drop(sink);
+        drop(out);
+        let _ = std::fs::remove_file(output);
+        return Err(e);
     }
     out.flush()
-        .map_err(|e| format!("writing {}: {e}", output.display()))?;
+        .map_err(|e| Failure::Io(format!("writing {}: {e}", output.display())))?;
     Ok(Summary {
         stats: replay.stats(),
         shutdown,
