@@ -198,7 +198,7 @@ fn diff_summaries(
         };
         if !same {
             let delta = match (va.and_then(Value::as_f64), vb.and_then(Value::as_f64)) {
-                (Some(x), Some(y)) => format!(" (|A - B| = {})", (x - y).abs()),
+                (Some(x), Some(y)) => format!(" (|A - B| = {})", num((x - y).abs())),
                 _ => String::new(),
             };
             differ.push(format!("  {key}: A {} | B {}{delta}", show(va), show(vb)));
@@ -262,11 +262,28 @@ fn header_mismatch(ha: &[String], hb: &[String]) -> String {
     }
 }
 
+/// A number in its shortest exact form, in exponent form when very small or large.
+fn num(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || !a.is_finite() || (1e-3..1e7).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// A time, to the microsecond (minor cycles are multiples of it).
+fn time(t: f64) -> String {
+    let s = format!("{t:.6}");
+    let s = s.trim_end_matches('0');
+    s.strip_suffix('.').unwrap_or(s).to_string()
+}
+
 fn fmt_value(row: &Row, col: usize, mode_col: Option<usize>) -> String {
     if Some(col) == mode_col {
         row.mode.clone()
     } else {
-        row.values.get(col).map_or_else(String::new, f64::to_string)
+        row.values.get(col).map_or_else(String::new, |v| num(*v))
     }
 }
 
@@ -398,7 +415,9 @@ fn diff_telemetry(
         } else {
             lines.push(format!(
                 "  {name}: {} at t_s = {} ({} rows beyond the tolerance)",
-                s.max_abs, s.at_t_s, s.rows_beyond
+                num(s.max_abs),
+                time(s.at_t_s),
+                s.rows_beyond
             ));
         }
     }
@@ -411,7 +430,7 @@ fn where_of(row: &Row, t_col: Option<usize>, cycle_col: Option<usize>) -> String
         parts.push(format!("cycle {c}"));
     }
     if let Some(t) = t_col.and_then(|i| row.values.get(i)) {
-        parts.push(format!("t_s = {t}"));
+        parts.push(format!("t_s = {}", time(*t)));
     }
     if parts.is_empty() {
         String::new()

@@ -53,6 +53,24 @@ pub struct TelemetryReader {
     header: Vec<String>,
     mode_col: Option<usize>,
     record: csv::StringRecord,
+    /// The file does not end with a newline: its last row was cut (every row `plant run`
+    /// writes ends with one).
+    unterminated: bool,
+    last_line: u64,
+}
+
+/// Whether the file's last byte is not a newline (a file cut in the middle of a row).
+fn unterminated(file: &mut File) -> std::io::Result<bool> {
+    use std::io::{Read, Seek, SeekFrom};
+    let len = file.metadata()?.len();
+    if len == 0 {
+        return Ok(false);
+    }
+    file.seek(SeekFrom::Start(len - 1))?;
+    let mut last = [0u8; 1];
+    file.read_exact(&mut last)?;
+    file.rewind()?;
+    Ok(last[0] != b'\n')
 }
 
 /// Whether `header` is the header `plant run` writes today.
@@ -86,8 +104,10 @@ impl TelemetryReader {
     /// Opens `path` and reads its header; with `run_header`, refuses any header but the one
     /// `plant run` writes.
     pub fn open(path: &Path, run_header: bool) -> Result<Self, CsvError> {
-        let file = File::open(path)
-            .map_err(|e| CsvError::Unreadable(format!("{}: {e}", path.display())))?;
+        let unreadable =
+            |e: std::io::Error| CsvError::Unreadable(format!("{}: {e}", path.display()));
+        let mut file = File::open(path).map_err(unreadable)?;
+        let cut = unterminated(&mut file).map_err(unreadable)?;
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(true)
             .flexible(true)
@@ -117,6 +137,8 @@ impl TelemetryReader {
             header,
             mode_col,
             record: csv::StringRecord::new(),
+            unterminated: cut,
+            last_line: 1,
         })
     }
 
@@ -137,9 +159,17 @@ impl TelemetryReader {
             .read_record(&mut self.record)
             .map_err(|e| csv_error(&self.path, &e))?;
         if !more {
+            if self.unterminated && self.last_line > 1 {
+                return Err(CsvError::Malformed(format!(
+                    "{}: line {}: the last row has no line end: the file was cut in the middle of a row",
+                    self.path.display(),
+                    self.last_line
+                )));
+            }
             return Ok(None);
         }
         let line = self.record.position().map_or(0, csv::Position::line);
+        self.last_line = line;
         let at = || format!("{}: line {line}", self.path.display());
         if self.record.len() != self.header.len() {
             return Err(CsvError::Malformed(format!(

@@ -112,18 +112,27 @@ struct Arming {
 }
 
 impl Arming {
-    fn why_not(&self, input: &Path, record: usize) -> String {
+    fn why_not(&self, input: &Path, record: usize, rejected: bool, at_end: bool) -> String {
         let cause = match (&self.last_refusal, self.offered) {
             (Some(r), _) => format!("its parameter table was refused: {r}"),
+            (None, 0) if rejected => format!(
+                "record {record} does not decode (bad CRC, length or kind) and no parameter table came before it: a corrupt table?"
+            ),
             (None, 0) if self.ignored_before_first_cycle > 0 => format!(
                 "no parameter table decoded ({} frame(s) before the first sensor frame were unreadable: a corrupt table?)",
                 self.ignored_before_first_cycle
             ),
+            (None, 0) if at_end => "it holds no parameter table".to_string(),
             (None, 0) => "it holds no parameter table before its first sensor frame".to_string(),
             (None, _) => "its parameter table did not arm the flight program".to_string(),
         };
+        let stop = if at_end {
+            format!("nothing flown in its {record} records")
+        } else {
+            format!("stopped at record {record}")
+        };
         format!(
-            "{}: the flight program never armed: {cause}; stopped at record {record}, the first sensor frame",
+            "{}: the flight program never armed: {cause}; {stop}",
             input.display()
         )
     }
@@ -166,6 +175,7 @@ pub fn run(input: &Path, output: &Path, max_cycles: u32) -> Result<Summary, Fail
             }
             let frame = record.map_err(|e| Failure::Io(format!("{}: {e}", input.display())))?;
             let armed_before = armed;
+            let rejected_before = replay.stats().rejected;
             let fed = replay.feed(frame, &mut (), &mut sink);
             armed = replay.program().mode() != FlightMode::Unarmed;
             match fed {
@@ -178,7 +188,13 @@ pub fn run(input: &Path, output: &Path, max_cycles: u32) -> Result<Summary, Fail
                     arming.last_refusal = last_ack.borrow_mut().take().flatten();
                 }
                 Ok(Fed::Cycle) if !armed_before => {
-                    return Err(Failure::NeverArmed(arming.why_not(input, i)));
+                    let rejected = replay.stats().rejected > rejected_before;
+                    return Err(Failure::NeverArmed(arming.why_not(
+                        input,
+                        i + 1,
+                        rejected,
+                        false,
+                    )));
                 }
                 Ok(Fed::Ignored) if !armed_before => arming.ignored_before_first_cycle += 1,
                 Ok(_) => {}
@@ -193,7 +209,15 @@ pub fn run(input: &Path, output: &Path, max_cycles: u32) -> Result<Summary, Fail
                 }
             }
         }
-        Ok(())
+        if armed {
+            Ok(())
+        } else {
+            // A table refused (or none) and then the end or a shutdown: nothing was flown.
+            let records = replay.stats().frames_in as usize;
+            Err(Failure::NeverArmed(
+                arming.why_not(input, records, false, true),
+            ))
+        }
     })();
     if let Err(e) = result {
         drop(sink);
