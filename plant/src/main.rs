@@ -57,7 +57,7 @@ enum Command {
         realtime: bool,
         /// Stop after this much simulated time, s (finite, at least one minor cycle; at most the
         /// scenario's run.max_duration_s, which caps it).
-        #[arg(long, value_name = "S", value_parser = parse_duration_s, allow_negative_numbers = true)]
+        #[arg(long, value_name = "S", value_parser = parse_duration_s, allow_hyphen_values = true)]
         duration: Option<f64>,
         /// Random seed (sensor noise); default from the scenario.
         #[arg(long)]
@@ -119,10 +119,10 @@ enum Command {
         /// Output directory of the run to check.
         run_b: PathBuf,
         /// Absolute tolerance, in each value's own unit (default 0: exact).
-        #[arg(long, value_name = "X", default_value_t = 0.0, value_parser = parse_tolerance, allow_negative_numbers = true)]
+        #[arg(long, value_name = "X", default_value_t = 0.0, value_parser = parse_tolerance, allow_hyphen_values = true)]
         tol: f64,
         /// Relative tolerance, a fraction of the larger magnitude (default 0: exact).
-        #[arg(long, value_name = "Y", default_value_t = 0.0, value_parser = parse_tolerance, allow_negative_numbers = true)]
+        #[arg(long, value_name = "Y", default_value_t = 0.0, value_parser = parse_tolerance, allow_hyphen_values = true)]
         rel_tol: f64,
         /// Also ignore this summary field (and its sub-fields); repeatable.
         #[arg(long, value_name = "FIELD")]

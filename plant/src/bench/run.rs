@@ -973,3 +973,80 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     }
     Ok(RunResult { summary, out_dir })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_error_has_its_own_exit_code() {
+        let m = String::new;
+        let codes = [
+            RunError::Usage(m()).code(),
+            RunError::PeerFault(m()).code(),
+            RunError::TableRefused(m()).code(),
+            RunError::OutputIo(m()).code(),
+            RunError::Physics(m()).code(),
+            RunError::Interrupted {
+                signal: interrupt::SIGINT,
+                message: m(),
+            }
+            .code(),
+            RunError::Interrupted {
+                signal: interrupt::SIGTERM,
+                message: m(),
+            }
+            .code(),
+        ];
+        assert_eq!(codes, [2, 3, 4, 5, 6, 130, 143]);
+        assert_eq!(RunError::Physics(m()).outcome(), "diverged");
+        assert_eq!(
+            RunError::Interrupted {
+                signal: 2,
+                message: m()
+            }
+            .outcome(),
+            "interrupted"
+        );
+    }
+
+    #[test]
+    fn state_entries_are_named_with_their_units() {
+        assert_eq!(state_name(AVUM.0), "avum_pos_eci_x_m");
+        assert_eq!(state_name(DEBRIS.0 + 12), "debris_rate_body_z_rad_s");
+        assert_eq!(state_name(crate::dynamics::state::MASS), "avum_mass_kg");
+        assert_eq!(
+            state_name(crate::dynamics::state::TVC_POS + 1),
+            "tvc_pos_z_rad"
+        );
+        assert_eq!(
+            state_name(crate::dynamics::state::BEADS + 6 + 4),
+            "tether_bead1_vel_eci_y_mps"
+        );
+    }
+
+    #[test]
+    fn bad_options_are_refused_before_anything_is_created() {
+        let bad = |o: RunOptions| check_options(&o).err().map(|e| (e.code(), e.to_string()));
+        let base = RunOptions::default;
+        for d in [-5.0, 0.0, f64::NAN, f64::INFINITY] {
+            let (code, msg) = bad(RunOptions {
+                duration_s: Some(d),
+                ..base()
+            })
+            .expect("refused");
+            assert_eq!(code, 2);
+            assert!(
+                msg.contains("--duration") && msg.contains("allowed"),
+                "{msg}"
+            );
+        }
+        let (code, msg) = bad(RunOptions {
+            run_id: Some("a b".into()),
+            ..base()
+        })
+        .expect("refused");
+        assert_eq!(code, 2);
+        assert!(msg.contains("--run-id"), "{msg}");
+    }
+}

@@ -30,7 +30,7 @@ pub struct Cli {
     #[arg(long)]
     cpu: Option<usize>,
     /// Seconds to wait for the first frame of the bench (finite, > 0).
-    #[arg(long, default_value_t = 60.0, value_parser = parse_wait_s, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 60.0, value_parser = parse_wait_s, allow_hyphen_values = true)]
     wait_bench_s: f64,
     /// Replay a recording of the bench's frames (`plant run --record FILE`) through the core,
     /// without the bench, and write the frames the core answers into --replay-out.
