@@ -170,7 +170,7 @@ fn iox2_ids_of_run(id: &str, pids: &[u32]) -> BTreeSet<String> {
 /// The iceoryx2 files that still carry any of `ids` or name run `id`.
 fn iox2_leftovers(id: &str, ids: &BTreeSet<String>) -> Vec<String> {
     let mut left = Vec::new();
-    let mut scan = |dir: &Path, depth: u32, left: &mut Vec<String>| {
+    let scan = |dir: &Path, depth: u32, left: &mut Vec<String>| {
         fn walk(dir: &Path, depth: u32, f: &mut dyn FnMut(&Path)) {
             for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
                 let p = e.path();

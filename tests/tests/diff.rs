@@ -89,7 +89,7 @@ fn baseline_against_paper_names_the_first_diverging_row_and_column() {
         .and_then(|r| r.split(':').next())
         .and_then(|t| t.parse().ok())
         .unwrap_or_else(|| panic!("time of the first diverging row: {first}"));
-    assert!(t >= 10.0 && t < 60.0, "diverges in the boost: {t}");
+    assert!((10.0..60.0).contains(&t), "diverges in the boost: {t}");
     // Largest difference per column.
     assert!(out.contains("  tvc_cmd_y_rad: "), "{out}");
 

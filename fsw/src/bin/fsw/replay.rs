@@ -220,7 +220,6 @@ pub fn run(input: &Path, output: &Path, max_cycles: u32) -> Result<Summary, Fail
         }
     })();
     if let Err(e) = result {
-        drop(sink);
         drop(out);
         let _ = std::fs::remove_file(output);
         return Err(e);
