@@ -19,8 +19,12 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// `plant run ARGS --out OUT --run-id ID` as the leader of a process group of its own, as a
+/// shell starts a foreground job (a terminal's Ctrl-C goes to that whole group).
 fn spawn_plant(args: &[&str], out: &Path, id: &str) -> Child {
+    use std::os::unix::process::CommandExt;
     Command::new(bin("plant"))
+        .process_group(0)
         .arg("run")
         .args(args)
         .arg("--out")
@@ -33,14 +37,16 @@ fn spawn_plant(args: &[&str], out: &Path, id: &str) -> Child {
         .expect("plant starts")
 }
 
-fn signal(pid: u32, sig: &str) {
+/// `kill -SIG TARGET` (a pid, or `-PGID` for a whole process group).
+fn signal(target: impl std::fmt::Display, sig: &str) {
     let ok = Command::new("kill")
         .arg(format!("-{sig}"))
-        .arg(pid.to_string())
+        .arg("--")
+        .arg(target.to_string())
         .status()
         .expect("kill runs")
         .success();
-    assert!(ok, "kill -{sig} {pid}");
+    assert!(ok, "kill -{sig} {target}");
 }
 
 fn wait_with_deadline(child: &mut Child, deadline: Duration) -> std::process::ExitStatus {
@@ -234,7 +240,9 @@ fn sigint_mid_boost_stops_both_processes_cleanly() {
         "the live run's iceoryx2 resources are found: {ids:?}"
     );
 
-    signal(plant.id(), "INT");
+    // As Ctrl-C in a terminal: SIGINT to the whole foreground group. The fsw has a group of its
+    // own, so only the bench gets it, and stops the fsw in order.
+    signal(format!("-{}", plant.id()), "INT");
     let sent = Instant::now();
     let status = wait_with_deadline(&mut plant, Duration::from_secs(5));
     let took = sent.elapsed();
@@ -606,12 +614,12 @@ fn a_closed_stdout_pipe_ends_quietly() {
 }
 
 /// A recording of a short run (parameter table, sensor frames, shutdown), as records.
-fn recording(dir: &Path) -> (PathBuf, Vec<Vec<u8>>) {
+fn recording(dir: &Path, name: &str) -> (PathBuf, Vec<Vec<u8>>) {
     let rec = dir.join("run.rec");
     let o = plant_run(
         &nominal(),
         &dir.join("recorded"),
-        &run_id("replay-rec"),
+        &run_id(name),
         &["--duration", "1", "--record", rec.to_str().expect("path")],
     );
     assert!(o.status.success(), "recording: {}", stderr(&o));
@@ -642,7 +650,7 @@ fn replay(input: &Path, output: &Path) -> Output {
 #[test]
 fn replay_refuses_to_overwrite_its_input() {
     let dir = scratch("replay-self");
-    let (rec, _) = recording(&dir);
+    let (rec, _) = recording(&dir, "replay-self-rec");
     let before = std::fs::read(&rec).expect("recording");
     let sub = dir.join("sub");
     std::fs::create_dir_all(&sub).expect("dir");
@@ -669,7 +677,7 @@ fn replay_refuses_to_overwrite_its_input() {
 #[test]
 fn replay_without_an_armed_table_fails() {
     let dir = scratch("replay-unarmed");
-    let (_, records) = recording(&dir);
+    let (_, records) = recording(&dir, "replay-unarmed-rec");
     assert!(records.len() > 3, "table, sensor frames, shutdown");
     let write = |name: &str, rs: &[Vec<u8>]| {
         let p = dir.join(name);

@@ -698,6 +698,15 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     if let Some(m) = &gain_mismatch {
         crate::tell!("plant: warning: {m}");
     }
+    // Usage errors that need no output directory come before it is created.
+    let fsw_exe = if opts.attach {
+        None
+    } else {
+        Some(locate_fsw(opts.fsw_exe.as_deref()).map_err(RunError::Usage)?)
+    };
+    if opts.pin {
+        pin_to_cpu(0).map_err(RunError::Usage)?;
+    }
     let run_id = opts.run_id.clone().unwrap_or_else(default_run_id);
     let out = OutDir::claim(
         &opts.out_dir.clone().unwrap_or_else(default_out_dir),
@@ -717,20 +726,11 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
             crate::tell!("plant: {w}");
         }
     }
-    if opts.pin {
-        pin_to_cpu(0).map_err(RunError::Usage)?;
-    }
     let mut link = BenchLink::open(&run_id, opts.spin).map_err(RunError::from)?;
     if let Some(path) = &opts.record {
         link.record_to(path).map_err(RunError::from)?;
     }
-    let fsw = if opts.attach {
-        crate::tell!(
-            "plant: waiting for a flight program: start `fsw --run-id {run_id}` in another terminal"
-        );
-        FswProcess::Attached { pid: None }
-    } else {
-        let exe = locate_fsw(opts.fsw_exe.as_deref()).map_err(RunError::Usage)?;
+    let fsw = if let Some(exe) = fsw_exe {
         let mut extra = Vec::new();
         if opts.spin {
             extra.push("--spin".to_string());
@@ -740,6 +740,11 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
             extra.push(if opts.realtime { "1" } else { "0" }.to_string());
         }
         FswProcess::spawn(&exe, &run_id, &extra).map_err(RunError::Usage)?
+    } else {
+        crate::tell!(
+            "plant: waiting for a flight program: start `fsw --run-id {run_id}` in another terminal"
+        );
+        FswProcess::Attached { pid: None }
     };
     let minor_cycle_s = scenario.fsw.minor_cycle_s;
     let mut bench = Bench {
@@ -790,13 +795,15 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     let _ = bench
         .link
         .send(&ControlMessage::Shutdown, sim_ns(bench.world.t_s));
-    let fsw_answers = match &flown {
-        Ok(_) => true,
-        Err(e) => matches!(
-            e,
-            RunError::Interrupted { .. } | RunError::Physics(_) | RunError::OutputIo(_)
-        ),
-    };
+    let nobody = matches!(bench.fsw, FswProcess::Attached { pid: None });
+    let fsw_answers = !nobody
+        && match &flown {
+            Ok(_) => true,
+            Err(e) => matches!(
+                e,
+                RunError::Interrupted { .. } | RunError::Physics(_) | RunError::OutputIo(_)
+            ),
+        };
     if fsw_answers {
         let _ = bench.link.await_frame(
             &mut bench.fsw,
