@@ -118,10 +118,10 @@ enum Command {
         run_a: PathBuf,
         /// Output directory of the run to check.
         run_b: PathBuf,
-        /// Absolute tolerance, in each value's own unit (default 0: exact).
+        /// Absolute tolerance, in each value's own unit (0: exact).
         #[arg(long, value_name = "X", default_value_t = 0.0, value_parser = parse_tolerance, allow_hyphen_values = true)]
         tol: f64,
-        /// Relative tolerance, a fraction of the larger magnitude (default 0: exact).
+        /// Relative tolerance, a fraction of the larger magnitude (0: exact).
         #[arg(long, value_name = "Y", default_value_t = 0.0, value_parser = parse_tolerance, allow_hyphen_values = true)]
         rel_tol: f64,
         /// Also ignore this summary field (and its sub-fields); repeatable.
