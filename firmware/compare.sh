@@ -60,7 +60,7 @@ recording="${RECORDING:-}"
 if [[ -z "$recording" ]]; then
     recording="$work/nominal.rec"
     echo "compare: recording a nominal run into $recording"
-    "$target_dir/release/plant" run "$root/config/nominal.toml" --out "$work/run" \
+    "$target_dir/release/plant" run "$root/config/nominal.toml" --out "$work/run" --force \
         --record "$recording" >"$work/plant.log" 2>&1 ||
         { cat "$work/plant.log" >&2; fail "plant run failed"; }
 fi

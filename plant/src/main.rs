@@ -215,35 +215,35 @@ fn analyze(
         let weights = plant::design::lqr_weights(&scenario);
         let report = plant::analysis::analyze(&params, &weights, scenario.baseline_gain_vector())
             .map_err(|e| format!("{}: {e}", path.display()))?;
-        print!("{}", plant::analysis::format_report(&report));
+        say!("{}", plant::analysis::format_report(&report).trim_end());
         let flight = plant::design::flight_gain(&report.lqr_gain);
-        println!("flight gain (alpha entries zeroed, not measured): {flight:?}");
+        say!("flight gain (alpha entries zeroed, not measured): {flight:?}");
         if let Some(file) = json {
             let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
             std::fs::write(&file, text + "\n").map_err(|e| format!("{}: {e}", file.display()))?;
-            println!("report written to {}", file.display());
+            say!("report written to {}", file.display());
         }
         if let Some(dir) = plot {
             std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
             for p in plant::analysis::write_plots(&report, &dir).map_err(|e| e.to_string())? {
-                println!("plot written to {}", p.display());
+                say!("plot written to {}", p.display());
             }
         }
         if write_gains {
             let written = plant::design::write_gain_into_scenario(path, &flight)?;
-            println!(
+            say!(
                 "fsw.tvc_gain_paper of {} now holds the designed gain",
                 written.display()
             );
         } else if let Some(m) = plant::design::gain_mismatch(&scenario) {
-            println!("note: {m}");
+            say!("note: {m}");
         }
         Ok(())
     })();
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("plant analyze: {e}");
+            tell!("plant analyze: {e}");
             ExitCode::from(2)
         }
     }
@@ -259,13 +259,11 @@ fn check(path: &std::path::Path) -> ExitCode {
         });
     match result {
         Ok(text) => {
-            use std::io::Write;
-            // A closed stdout (`| head`) ends quietly.
-            let _ = std::io::stdout().write_all(text.as_bytes());
+            say!("{}", text.trim_end());
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("plant check: {e}");
+            tell!("plant check: {e}");
             ExitCode::from(2)
         }
     }
@@ -395,7 +393,7 @@ fn main() -> ExitCode {
             }
         }
         Command::Keys => {
-            print!("{}", plant::scenario::keys_reference());
+            say!("{}", plant::scenario::keys_reference().trim_end());
             ExitCode::SUCCESS
         }
         Command::Plot { run_dir } => match plant::plot::plot_run(&run_dir) {
@@ -441,17 +439,17 @@ fn main() -> ExitCode {
         Command::IgnitionTarget { scenario, write } => match ignition_target(&scenario, write) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
-                eprintln!("plant ignition-target: {e}");
+                tell!("plant ignition-target: {e}");
                 ExitCode::from(2)
             }
         },
         Command::IipTable { scenario, out } => match iip_table(&scenario, out) {
             Ok(path) => {
-                println!("plant: wrote {}", path.display());
+                say!("plant: wrote {}", path.display());
                 ExitCode::SUCCESS
             }
             Err(e) => {
-                eprintln!("plant iip-table: {e}");
+                tell!("plant iip-table: {e}");
                 ExitCode::from(2)
             }
         },
@@ -462,7 +460,7 @@ fn ignition_target(scenario: &std::path::Path, write: bool) -> Result<(), String
     let s = plant::scenario::Scenario::load(scenario).map_err(|e| e.to_string())?;
     let t =
         plant::ignition::ignition_target(&s).map_err(|e| format!("{}: {e}", scenario.display()))?;
-    println!(
+    say!(
         "ignition_iip_lat_deg = {:.6}   # flight IIP of {} m/s as an impulse at t = {} s: {:.3} deg, {:.3} deg (re-entry propagation: {:.3} deg, {:.3} deg)",
         t.iip_lat_deg,
         s.fsw.cutoff_delta_v_mps,
@@ -474,7 +472,7 @@ fn ignition_target(scenario: &std::path::Path, write: bool) -> Result<(), String
     );
     if write {
         let written = plant::ignition::write_target_into_scenario(scenario, t.iip_lat_deg)?;
-        println!(
+        say!(
             "plant: wrote fsw.ignition_iip_lat_deg into {}",
             written.display()
         );
