@@ -8,9 +8,9 @@
 
 use std::path::Path;
 
-use plant::dynamics::HeldCommands;
-use plant::initial::initial_world;
 use plant::scenario::{Scenario, TetherModelName};
+use plant::sim::dynamics::HeldCommands;
+use plant::sim::initial::initial_world;
 
 fn thread_cpu_s() -> f64 {
     let mut ts = libc::timespec {

@@ -1,17 +1,15 @@
-//! The bench process: plant dynamics, sensors and actuators, the two-process run with the flight
-//! program, and the ground analysis (DESIGN §1, §5, §7).
+//! The bench process (DESIGN §1), in three parts that never mix:
+//! - [`sim`]: the simulator: dynamics of AVUM, debris and tether, Earth and atmosphere,
+//!   re-entry propagation, sensors, initial state (DESIGN §5);
+//! - [`bench`]: the test bench: boots the flight program, steps it over the link, logs and
+//!   judges the run (DESIGN §2, §3, §5); it meets the flight program only through frames;
+//! - [`ground`]: the ground tools: linear analysis and LQR design, ignition target, IIP table,
+//!   `plant check`, plots (DESIGN §7); the only part that may call the flight program's own
+//!   pure functions, since what it designs must match what flies.
+//!
+//! [`scenario`] is what all three read: the scenario files and their validation (DESIGN §10).
 
-pub mod analysis;
 pub mod bench;
-pub mod check;
-pub mod design;
-pub mod dynamics;
-pub mod earth;
-pub mod fonts;
-pub mod ignition;
-pub mod initial;
-pub mod plot;
-pub mod reentry;
-pub mod rng;
+pub mod ground;
 pub mod scenario;
-pub mod sensors;
+pub mod sim;

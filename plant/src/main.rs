@@ -211,12 +211,16 @@ fn analyze(
 ) -> ExitCode {
     let result = (|| -> Result<(), String> {
         let scenario = plant::scenario::Scenario::load(path).map_err(|e| e.to_string())?;
-        let params = plant::design::planar_params(&scenario);
-        let weights = plant::design::lqr_weights(&scenario);
-        let report = plant::analysis::analyze(&params, &weights, scenario.baseline_gain_vector())
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-        say!("{}", plant::analysis::format_report(&report).trim_end());
-        let flight = plant::design::flight_gain(&report.lqr_gain);
+        let params = plant::ground::design::planar_params(&scenario);
+        let weights = plant::ground::design::lqr_weights(&scenario);
+        let report =
+            plant::ground::analysis::analyze(&params, &weights, scenario.baseline_gain_vector())
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+        say!(
+            "{}",
+            plant::ground::analysis::format_report(&report).trim_end()
+        );
+        let flight = plant::ground::design::flight_gain(&report.lqr_gain);
         say!("flight gain (alpha entries zeroed, not measured): {flight:?}");
         if let Some(file) = json {
             let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
@@ -225,17 +229,19 @@ fn analyze(
         }
         if let Some(dir) = plot {
             std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-            for p in plant::analysis::write_plots(&report, &dir).map_err(|e| e.to_string())? {
+            for p in
+                plant::ground::analysis::write_plots(&report, &dir).map_err(|e| e.to_string())?
+            {
                 say!("plot written to {}", p.display());
             }
         }
         if write_gains {
-            let written = plant::design::write_gain_into_scenario(path, &flight)?;
+            let written = plant::ground::design::write_gain_into_scenario(path, &flight)?;
             say!(
                 "fsw.tvc_gain_paper of {} now holds the designed gain",
                 written.display()
             );
-        } else if let Some(m) = plant::design::gain_mismatch(&scenario) {
+        } else if let Some(m) = plant::ground::design::gain_mismatch(&scenario) {
             say!("note: {m}");
         }
         Ok(())
@@ -254,7 +260,7 @@ fn check(path: &std::path::Path) -> ExitCode {
     let result = plant::scenario::Scenario::load(path)
         .map_err(|e| e.to_string())
         .and_then(|s| {
-            plant::check::report(&s, &path.display().to_string())
+            plant::ground::check::report(&s, &path.display().to_string())
                 .map_err(|e| format!("{}: {e}", path.display()))
         });
     match result {
@@ -396,7 +402,7 @@ fn main() -> ExitCode {
             say!("{}", plant::scenario::keys_reference().trim_end());
             ExitCode::SUCCESS
         }
-        Command::Plot { run_dir } => match plant::plot::plot_run(&run_dir) {
+        Command::Plot { run_dir } => match plant::ground::plot::plot_run(&run_dir) {
             Ok(path) => {
                 say!("plant: wrote {}", path.display());
                 ExitCode::SUCCESS
@@ -458,8 +464,8 @@ fn main() -> ExitCode {
 
 fn ignition_target(scenario: &std::path::Path, write: bool) -> Result<(), String> {
     let s = plant::scenario::Scenario::load(scenario).map_err(|e| e.to_string())?;
-    let t =
-        plant::ignition::ignition_target(&s).map_err(|e| format!("{}: {e}", scenario.display()))?;
+    let t = plant::ground::ignition::ignition_target(&s)
+        .map_err(|e| format!("{}: {e}", scenario.display()))?;
     say!(
         "ignition_iip_lat_deg = {:.6}   # flight IIP of {} m/s as an impulse at t = {} s: {:.3} deg, {:.3} deg (re-entry propagation: {:.3} deg, {:.3} deg)",
         t.iip_lat_deg,
@@ -471,7 +477,7 @@ fn ignition_target(scenario: &std::path::Path, write: bool) -> Result<(), String
         t.propagated_lon_deg
     );
     if write {
-        let written = plant::ignition::write_target_into_scenario(scenario, t.iip_lat_deg)?;
+        let written = plant::ground::ignition::write_target_into_scenario(scenario, t.iip_lat_deg)?;
         say!(
             "plant: wrote fsw.ignition_iip_lat_deg into {}",
             written.display()
@@ -502,18 +508,18 @@ fn iip_table(scenario: &std::path::Path, out: Option<PathBuf>) -> Result<PathBuf
     } else {
         (0.7 * a, 1.4 * a)
     };
-    let geo = plant::reentry::TableGeometry {
-        apoapsis_radius_m: plant::dynamics::gravity::RE_M + s.orbit.altitude_m,
+    let geo = plant::ground::iip_table::TableGeometry {
+        apoapsis_radius_m: plant::sim::dynamics::gravity::RE_M + s.orbit.altitude_m,
         inclination_rad: s.orbit.inclination_deg.to_radians(),
         target_lat_rad: (0.5 * (s.fsw.iip_lat_min_deg + s.fsw.iip_lat_max_deg)).to_radians(),
         pass: s.reentry.iip_pass,
         step_s: s.reentry.step_s,
     };
-    let t = plant::reentry::compute_table(&geo, [lo, (lo * hi).sqrt(), hi])
+    let t = plant::ground::iip_table::compute_table(&geo, [lo, (lo * hi).sqrt(), hi])
         .map_err(|e| e.to_string())?;
     std::fs::write(
         &path,
-        plant::reentry::table_file_text(&t, &scenario.display().to_string()),
+        plant::scenario::iip_table_file::table_file_text(&t, &scenario.display().to_string()),
     )
     .map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(path)

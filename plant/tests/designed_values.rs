@@ -32,11 +32,11 @@ fn every_config_scenario_carries_its_designed_gain_and_ignition_latitude() {
     let mut stale = Vec::new();
     for path in &files {
         let s = Scenario::load(path).unwrap_or_else(|e| panic!("{e}"));
-        if let Some(m) = plant::design::gain_mismatch(&s) {
+        if let Some(m) = plant::ground::design::gain_mismatch(&s) {
             stale.push(format!("{}: {m}", path.display()));
         }
         if let Some(written) = s.fsw.ignition_iip_lat_deg {
-            let t = plant::ignition::ignition_target(&s)
+            let t = plant::ground::ignition::ignition_target(&s)
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             // Written with 6 decimals; a stale value (after an orbit or delta-v change) fails.
             if (t.iip_lat_deg - written).abs() >= 1e-5 {

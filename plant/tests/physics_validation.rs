@@ -5,12 +5,12 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use nalgebra::{UnitQuaternion, Vector3};
-use plant::dynamics::gravity::{GravityModel, MU_M3_S2, RE_M};
-use plant::dynamics::state::{self, AVUM, DEBRIS};
-use plant::dynamics::world::G0_MPS2;
-use plant::dynamics::{BodyInit, HeldCommands, PlantParams, World};
-use plant::initial::{circular_orbit, initial_world, retrograde_attitude};
 use plant::scenario::Scenario;
+use plant::sim::dynamics::gravity::{GravityModel, MU_M3_S2, RE_M};
+use plant::sim::dynamics::state::{self, AVUM, DEBRIS};
+use plant::sim::dynamics::world::G0_MPS2;
+use plant::sim::dynamics::{BodyInit, HeldCommands, PlantParams, World};
+use plant::sim::initial::{circular_orbit, initial_world, retrograde_attitude};
 
 const MINOR_CYCLE_S: f64 = 0.02;
 
@@ -200,7 +200,7 @@ fn j2_nodal_regression_matches_the_secular_rate() {
     let n_samples = (revs * samples_per_rev) as f64;
     let (a, inc) = (a_sum / n_samples, i_sum / n_samples);
     let n = (MU_M3_S2 / a.powi(3)).sqrt();
-    let expected = -1.5 * n * plant::dynamics::gravity::J2 * (RE_M / a).powi(2) * inc.cos();
+    let expected = -1.5 * n * plant::sim::dynamics::gravity::J2 * (RE_M / a).powi(2) * inc.cos();
     let rel = (measured - expected).abs() / expected.abs();
     println!(
         "J2 nodal rate: measured {measured:.6e}, analytic {expected:.6e} rad/s, error {rel:.2e}"
@@ -944,7 +944,10 @@ fn a_diverging_integration_is_a_physics_error_naming_the_state() {
     let mut s = nominal();
     s.tether.length_m = 10.0;
     s.tether.axial_stiffness_n = 1e9;
-    assert!(plant::check::stability(&s).is_err(), "check refuses it");
+    assert!(
+        plant::ground::check::stability(&s).is_err(),
+        "check refuses it"
+    );
     let mut w = initial_world(&s);
     let mut failed = None;
     for _ in 0..(100.0 / MINOR_CYCLE_S) as usize {

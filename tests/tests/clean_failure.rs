@@ -706,7 +706,7 @@ fn replay_without_an_armed_table_fails() {
     for (input, expected) in [
         (missing, "holds no parameter table"),
         (corrupt, "does not decode"),
-        (refused, "was refused: minor_cycle_s"),
+        (refused, "was refused: fsw.minor_cycle_s = -1: out of range"),
     ] {
         let out = dir.join("out.rec");
         let o = replay(&input, &out);

@@ -10,7 +10,7 @@
 //! here ([`GnssKalman::accel_bias_body_mps2`]) and the mechanization reads it.
 //!
 //! Why a bias state: a navigation-grade accelerometer keeps a bias of some 5e-4 m/s^2
-//! (50 micro-g) per axis for a whole run (the bench's realistic IRS, `plant/src/sensors.rs`).
+//! (50 micro-g) per axis for a whole run (the bench's realistic IRS, `plant/src/sim/sensors.rs`).
 //! Without a state for it, it had to be absorbed by inflating the increment noise fivefold
 //! (2e-4 m/s per 20 ms against the instrument's 3.8e-5), which made the filter forget the IRS
 //! within some 35 s and lag the bias by `b * 35 s` in velocity; in a GNSS outage the error

@@ -6,8 +6,8 @@ use interfaces::{FlightMode, FswTelemetry};
 use nalgebra::Vector3;
 use serde::Serialize;
 
-use crate::dynamics::World;
-use crate::dynamics::state::{self, AVUM};
+use crate::sim::dynamics::World;
+use crate::sim::dynamics::state::{self, AVUM};
 
 /// Percentiles in microseconds, as written to `summary.json`.
 #[derive(Debug, Clone, Copy, Serialize, Default)]
@@ -120,7 +120,7 @@ impl BoostReference {
         let e1 = self.thrust_axis(world.t_s);
         let e3 = self.normal;
         let e2 = e3.cross(&e1);
-        let a = -(crate::dynamics::state::DEBRIS.q_eci_from_body(&world.y) * Vector3::x());
+        let a = -(crate::sim::dynamics::state::DEBRIS.q_eci_from_body(&world.y) * Vector3::x());
         [e2, e3].map(|e| a.dot(&e).atan2(-a.dot(&e1)))
     }
 

@@ -21,14 +21,14 @@ use super::judge::{Judge, Timing};
 use super::link::{BenchLink, Incoming, LinkFault, PEER_TIMEOUT};
 use super::out_dir::OutDir;
 use super::telemetry_log::{TelemetryLog, tether_angle_rad};
-use crate::dynamics::state::{AVUM, DEBRIS};
-use crate::dynamics::{HeldCommands, World};
-use crate::initial::initial_world;
-use crate::reentry::{
+use crate::scenario::{GuidanceName, IgnitionName, Scenario};
+use crate::sim::dynamics::state::{AVUM, DEBRIS};
+use crate::sim::dynamics::{HeldCommands, World};
+use crate::sim::initial::initial_world;
+use crate::sim::reentry::{
     Impact, PointMass, ReentryConfig, impact_report, propagate, surface_distance_m,
 };
-use crate::scenario::{GuidanceName, IgnitionName, Scenario};
-use crate::sensors::{EquipmentEcho, Sensors};
+use crate::sim::sensors::{EquipmentEcho, Sensors};
 
 /// Options of `plant run`.
 #[derive(Debug, Clone, Default)]
@@ -354,7 +354,7 @@ impl Bench {
     }
 
     /// Applies `frame` after the transport delay and integrates one minor cycle; a state that is
-    /// no longer physical ([`crate::dynamics::World::check_state`]) is a physics error naming it
+    /// no longer physical ([`crate::sim::dynamics::World::check_state`]) is a physics error naming it
     /// (exit 6), not a link fault.
     fn integrate_cycle(&mut self, cycle: u32, frame: ActuatorFrame) -> Result<(), RunError> {
         self.pending.push_back(frame);
@@ -646,7 +646,7 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         )));
     }
     let table = scenario.param_table();
-    let gain_mismatch = crate::design::gain_mismatch(&scenario);
+    let gain_mismatch = crate::ground::design::gain_mismatch(&scenario);
     if let Some(m) = &gain_mismatch {
         crate::tell!("plant: warning: {m}");
     }
@@ -809,7 +809,7 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         && scenario.reentry.propagate)
         .then(|| {
             let y = &bench.world.y;
-            let mut one = |b: crate::dynamics::state::BodyBlock, bc: f64| {
+            let mut one = |b: crate::sim::dynamics::state::BodyBlock, bc: f64| {
                 let cfg = ReentryConfig {
                     ballistic_coeff_kg_m2: bc,
                     step_s: scenario.reentry.step_s,

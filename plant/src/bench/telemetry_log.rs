@@ -7,8 +7,8 @@ use std::path::Path;
 
 use interfaces::{ActuatorFrame, FswTelemetry};
 
-use crate::dynamics::World;
-use crate::dynamics::state::{self, AVUM, DEBRIS};
+use crate::sim::dynamics::World;
+use crate::sim::dynamics::state::{self, AVUM, DEBRIS};
 
 /// Column names, in row order.
 pub const COLUMNS: &[&str] = &[

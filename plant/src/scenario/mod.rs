@@ -11,6 +11,7 @@ pub use interfaces::{GuidanceMode, IgnitionMode, IipPass};
 use interfaces::{IipCorrectionTable, ParamTable, TVC_GAIN_LEN};
 use serde::Deserialize;
 
+pub mod iip_table_file;
 mod keys;
 mod load;
 mod rules;
@@ -18,10 +19,10 @@ mod rules;
 pub use keys::reference as keys_reference;
 pub use load::{Origin, Origins};
 
-use crate::dynamics::PlantParams;
-use crate::dynamics::gravity::GravityModel;
-use crate::dynamics::tether::TetherModel;
-use crate::sensors::{GnssErrors, IrsErrors, SensorModel};
+use crate::sim::dynamics::PlantParams;
+use crate::sim::dynamics::gravity::GravityModel;
+use crate::sim::dynamics::tether::TetherModel;
+use crate::sim::sensors::{GnssErrors, IrsErrors, SensorModel};
 
 /// A scenario as written in its TOML file (SI units unless the key says `_deg`).
 #[derive(Debug, Clone, Deserialize)]
@@ -444,7 +445,7 @@ impl Scenario {
                 })?;
         s.origins = merged.origins;
         if let Some(table_path) = s.iip_table_path() {
-            let t = crate::reentry::IipTableFile::load(&table_path).map_err(|m| {
+            let t = iip_table_file::IipTableFile::load(&table_path).map_err(|m| {
                 s.origins.error(
                     "reentry.iip_table_file",
                     format!("reentry.iip_table_file: {m}"),
@@ -489,7 +490,8 @@ impl Scenario {
     pub fn validate(&self) -> Result<(), ScenarioError> {
         rules::check(self)?;
         // The integration step against the fastest mode (`plant check` prints the modes).
-        crate::check::stability(self).map_err(|e| self.origins.error(e.key, e.to_string()))?;
+        crate::ground::check::stability(self)
+            .map_err(|e| self.origins.error(e.key, e.to_string()))?;
         self.param_table().check().map_err(|e| {
             let spec = e.field.spec();
             let key = match spec.source {

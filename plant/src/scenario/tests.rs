@@ -7,7 +7,7 @@ use interfaces::params::{ParamKind, Source};
 use interfaces::{ParamField, ParamTable};
 
 use super::*;
-use crate::sensors::SensorModel;
+use crate::sim::sensors::SensorModel;
 
 const NOMINAL: &str = include_str!("../../../config/nominal.toml");
 

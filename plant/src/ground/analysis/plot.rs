@@ -22,7 +22,7 @@ use super::report::{AnalysisReport, fmt_sig};
 const PLOT_SIZE_PX: (u32, u32) = (1100, 800);
 /// Gain axis limits (dB): the curve is clipped to this band.
 const GAIN_AXIS_DB: (f64, f64) = (-60.0, 80.0);
-use crate::fonts::{FONT, register_font};
+use crate::ground::fonts::{FONT, register_font};
 /// Frequencies (rad/s) marked along the curve.
 const FREQ_MARKS_RAD_S: [f64; 6] = [1e-3, 1e-2, 0.1, 0.3, 3.0, 10.0];
 

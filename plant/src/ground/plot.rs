@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use crate::bench::telemetry_csv::{CsvError, TelemetryReader};
-use crate::fonts::{FONT, register_font};
+use crate::ground::fonts::{FONT, register_font};
 
 /// Size of the figure, pixels.
 const FIGURE_PX: (u32, u32) = (1600, 1500);

@@ -29,13 +29,13 @@
 //!   refused only when that step falls under [`MIN_STEP_S`] (`tether.beads`, largest).
 //!
 //! The engine's build-up and tail-off lags are advanced in closed form
-//! ([`crate::dynamics::world::EngineLag`]): exact for any time constant, so not limited.
+//! ([`crate::sim::dynamics::world::EngineLag`]): exact for any time constant, so not limited.
 
 use std::fmt;
 
-use crate::dynamics::tether::TetherModel;
-use crate::dynamics::world::G0_MPS2;
 use crate::scenario::{GuidanceName, IgnitionName, Scenario, TetherModelName};
+use crate::sim::dynamics::tether::TetherModel;
+use crate::sim::dynamics::world::G0_MPS2;
 
 /// Largest `h |lambda|` allowed for a mode integrated by RK4 (accuracy; see the module header).
 pub const ACCURACY_LIMIT: f64 = 0.5;
@@ -195,7 +195,7 @@ pub fn bead_chain_modes(t: &TetherModel) -> Option<(f64, f64)> {
 }
 
 /// The step the plant integrates `s` at, s: `run.integrator_max_step_s`, or less when a lumped
-/// tether needs it (what [`crate::dynamics::World::step_s`] does).
+/// tether needs it (what [`crate::sim::dynamics::World::step_s`] does).
 fn plant_step_s(s: &Scenario) -> f64 {
     s.run
         .integrator_max_step_s

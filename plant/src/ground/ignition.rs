@@ -18,10 +18,10 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use crate::dynamics::gravity::{GravityModel, RE_M};
-use crate::initial::circular_orbit;
-use crate::reentry::{self, PointMass, ReentryConfig, ReentryError};
 use crate::scenario::Scenario;
+use crate::sim::dynamics::gravity::{GravityModel, RE_M};
+use crate::sim::initial::circular_orbit;
+use crate::sim::reentry::{self, PointMass, ReentryConfig, ReentryError};
 
 /// Coast integration step, s (RK4; the coast lasts tens of seconds, error far below a metre).
 const COAST_STEP_S: f64 = 1.0;
@@ -166,7 +166,7 @@ mod tests {
         assert!((end.t_s - 100.5).abs() < 1e-12);
         // Angle swept: the mean motion sqrt(mu / r^3) to J2's share (1e-3 relative).
         let angle = r.angle(&end.pos_eci_m);
-        let n = (crate::dynamics::gravity::MU_M3_S2 / r0.powi(3)).sqrt();
+        let n = (crate::sim::dynamics::gravity::MU_M3_S2 / r0.powi(3)).sqrt();
         assert!((angle / (n * 100.5) - 1.0).abs() < 3e-3, "{angle}");
         assert!((end.pos_eci_m.norm() / r0 - 1.0).abs() < 1e-3);
     }

@@ -3,9 +3,9 @@
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
-use crate::dynamics::gravity::{MU_M3_S2, RE_M};
-use crate::dynamics::{BodyInit, World};
 use crate::scenario::Scenario;
+use crate::sim::dynamics::gravity::{MU_M3_S2, RE_M};
+use crate::sim::dynamics::{BodyInit, World};
 
 /// Position and velocity on a circular orbit of radius `radius_m`, ECI.
 pub fn circular_orbit(

@@ -758,7 +758,7 @@ impl World {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::initial::initial_world;
+    use crate::sim::initial::initial_world;
 
     fn world() -> World {
         initial_world(&crate::scenario::load_nominal())

@@ -18,9 +18,9 @@ use std::collections::VecDeque;
 use interfaces::{EquipmentStatus, GnssFix, IrsSample, SensorFrame};
 use nalgebra::{UnitQuaternion, Vector3};
 
-use crate::dynamics::World;
-use crate::dynamics::state::{self, AVUM, BodyBlock, DEBRIS};
-use crate::rng::Rng;
+use crate::sim::dynamics::World;
+use crate::sim::dynamics::state::{self, AVUM, BodyBlock, DEBRIS};
+use crate::sim::rng::Rng;
 
 /// Error model of one GNSS receiver (AVUM's or the probe's).
 #[derive(Debug, Clone, PartialEq)]
@@ -319,8 +319,8 @@ impl Sensors {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::initial::initial_world;
     use crate::scenario::Scenario;
+    use crate::sim::initial::initial_world;
 
     fn realistic() -> (Scenario, SensorModel) {
         let s = crate::scenario::load_config("nominal-sensors.toml");

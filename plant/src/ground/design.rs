@@ -5,7 +5,7 @@ use std::path::Path;
 
 use interfaces::TVC_GAIN_LEN;
 
-use crate::analysis::{self, AnalysisError, LqrWeights, PlanarModelParams};
+use crate::ground::analysis::{self, AnalysisError, LqrWeights, PlanarModelParams};
 use crate::scenario::Scenario;
 
 /// Relative difference above which flown and designed gains are said not to match.
@@ -86,8 +86,8 @@ pub fn write_gain_into_scenario(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::linear_model::state_space;
-    use crate::analysis::poles::closed_loop_poles;
+    use crate::ground::analysis::linear_model::state_space;
+    use crate::ground::analysis::poles::closed_loop_poles;
 
     use crate::scenario::load_nominal as nominal;
 

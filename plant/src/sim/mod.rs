@@ -1,0 +1,9 @@
+//! The simulator (DESIGN §5): what the flight program flies against. It never calls flight
+//! code (a test in [`crate::ground`] checks the sources).
+
+pub mod dynamics;
+pub mod earth;
+pub mod initial;
+pub mod reentry;
+pub mod rng;
+pub mod sensors;
