@@ -883,7 +883,7 @@ fn lag_boost(tau_s: f64, burn_s: f64) -> (f64, f64, f64) {
     (dv_mps, used_kg, worst_thrust_n)
 }
 
-/// The engine's first-order lag is advanced in closed form (issue 10): a 2 ms build-up at a 10 ms
+/// The engine's first-order lag is advanced in closed form (DESIGN §5): a 2 ms build-up at a 10 ms
 /// step applies the thrust the log shows, and the delta-v of a 130 s boost is the rocket
 /// equation's on the impulse `F (t - tau (1 - e^(-t/tau)))`, for a 0.3 s and a 2 ms lag alike.
 #[test]

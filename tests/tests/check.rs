@@ -1,4 +1,4 @@
-//! `plant check` (issue 10, part 3): it validates a scenario without running it and prints what
+//! `plant check` (DESIGN §10, §2): it validates a scenario without running it and prints what
 //! a GNC engineer wants before a run; the quantities it prints are checked here against values
 //! computed independently from the nominal's numbers. Stiff or too-long-step combinations are
 //! refused by `check` and by `run` alike (exit 2, the key named with its largest stable value),

@@ -1,4 +1,4 @@
-//! A bench that fails cleanly (issue 10, part 5): signals stop both processes at a cycle
+//! A bench that fails cleanly (DESIGN §3, §12: nothing lost on a fault): signals stop both processes at a cycle
 //! boundary with a summary and every completed cycle on disk and nothing of the run left behind;
 //! output directories are not shared or overwritten; every CLI number and path is checked
 //! before anything is created; `plant plot` refuses what is not a run's telemetry; a closed

@@ -1,4 +1,4 @@
-//! `plant diff RUN_A RUN_B` (issue 10, part 4): two lockstep runs of the same scenario and seed
+//! `plant diff RUN_A RUN_B` (regression checks against a stored run): two lockstep runs of the same scenario and seed
 //! are equal (exit 0); baseline against the paper's guidance differs (exit 1) from a named row
 //! and column; input that cannot be compared exits 2 with the reason.
 

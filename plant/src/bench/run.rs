@@ -72,7 +72,7 @@ pub struct Impacts {
     pub debris: Option<Impact>,
 }
 
-/// The GNC figures the two guidance modes are compared on (issue 5).
+/// The GNC figures the two guidance modes are compared on (DESIGN §6, paper §5).
 #[derive(Debug, Clone, Serialize)]
 pub struct GncFigures {
     /// Largest |drift| per channel [in-plane, out-of-plane] during the boost, m.

@@ -1,4 +1,4 @@
-//! `plant check` (issue 10, part 3): what a GNC engineer wants to know of a scenario before
+//! `plant check` (DESIGN §10, §2): what a GNC engineer wants to know of a scenario before
 //! flying it, and the integration-step rule that `plant check` and `plant run` both apply.
 //!
 //! The rule ([`stability`]): every mode the plant integrates with its explicit RK4 must have

@@ -141,7 +141,7 @@ pub fn racs_delivered_on_time_s(on_s: f64, min_s: f64, dt_s: f64) -> f64 {
     on.min(dt_s)
 }
 
-/// The engine's first-order lag over one integration step, in closed form (issue 10).
+/// The engine's first-order lag over one integration step, in closed form (DESIGN §5: engine build-up and tail-off).
 ///
 /// The chamber's thrust fraction `f` relaxes toward 1 while the valve is open (time constant
 /// `engine_rise_time_s`) and toward 0 once it closes (`engine_tail_off_s`). Over a step `h`
