@@ -13,3 +13,15 @@ pub mod bench;
 pub mod ground;
 pub mod scenario;
 pub mod sim;
+
+/// `println!` that stops quietly on a closed stdout ([`interfaces::host::console`]).
+#[macro_export]
+macro_rules! say {
+    ($($arg:tt)*) => { interfaces::host::console::out_line(format_args!($($arg)*)) };
+}
+
+/// `eprintln!` that stops quietly on a closed stderr ([`interfaces::host::console`]).
+#[macro_export]
+macro_rules! tell {
+    ($($arg:tt)*) => { interfaces::host::console::err_line(format_args!($($arg)*)) };
+}

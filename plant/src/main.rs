@@ -301,7 +301,7 @@ fn main() -> ExitCode {
             guidance,
             ignition,
         } => {
-            if let Err(e) = plant::bench::interrupt::install() {
+            if let Err(e) = interfaces::host::signals::install() {
                 tell!("plant: warning: {e}: SIGINT and SIGTERM will not stop the run cleanly");
             }
             let opts = RunOptions {

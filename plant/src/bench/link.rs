@@ -166,7 +166,7 @@ impl BenchLink {
                 }
             }
             if self.interruptible
-                && let Some(signal) = super::interrupt::pending()
+                && let Some(signal) = interfaces::host::signals::pending()
             {
                 return Err(LinkFault::Interrupted(signal));
             }
@@ -195,7 +195,7 @@ impl BenchLink {
                 // A signal interrupts the wait (EINTR): that is a wake-up, and the loop above
                 // ends on the signal when interruptible.
                 if let Err(e) = self.link.wait(LIVENESS_POLL)
-                    && super::interrupt::pending().is_none()
+                    && interfaces::host::signals::pending().is_none()
                 {
                     return Err(e.into());
                 }

@@ -1,9 +1,7 @@
 //! The test bench: boots the flight program, steps it against the plant, logs and judges.
 
-pub mod console;
 pub mod diff;
 pub mod fsw_process;
-pub mod interrupt;
 pub mod judge;
 pub mod link;
 pub mod out_dir;

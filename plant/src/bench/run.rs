@@ -16,7 +16,6 @@ use interfaces::{
 use serde::Serialize;
 
 use super::fsw_process::{FswProcess, locate_fsw};
-use super::interrupt;
 use super::judge::{Judge, Timing};
 use super::link::{BenchLink, Incoming, LinkFault, PEER_TIMEOUT};
 use super::out_dir::OutDir;
@@ -29,6 +28,7 @@ use crate::sim::reentry::{
     Impact, PointMass, ReentryConfig, impact_report, propagate, surface_distance_m,
 };
 use crate::sim::sensors::{EquipmentEcho, Sensors};
+use interfaces::host::signals as interrupt;
 
 /// Options of `plant run`.
 #[derive(Debug, Clone, Default)]

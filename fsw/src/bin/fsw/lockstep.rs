@@ -62,7 +62,7 @@ impl From<String> for ServeError {
 /// `Err` when a signal came (started by hand; a bench's child has its own process group and is
 /// stopped by the bench's shutdown instead).
 pub fn check_signal(program: &FlightProgram) -> Result<(), ServeError> {
-    match crate::signals::pending() {
+    match interfaces::host::signals::pending() {
         None => Ok(()),
         Some(signal) => Err(ServeError::Interrupted {
             signal,

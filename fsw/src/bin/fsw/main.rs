@@ -5,7 +5,6 @@
 mod lockstep;
 mod realtime;
 mod replay;
-mod signals;
 
 use std::process::ExitCode;
 
@@ -62,39 +61,39 @@ fn main() -> ExitCode {
     if let (Some(input), Some(output)) = (&cli.replay, &cli.replay_out) {
         return match replay::run(input, output, cli.replay_max_cycles.unwrap_or(u32::MAX)) {
             Ok(summary) => {
-                signals::say(format_args!("{summary}"));
+                interfaces::host::console::out_line(format_args!("{summary}"));
                 ExitCode::SUCCESS
             }
             Err(e) => {
-                signals::tell(format_args!("fsw: replay: {e}"));
+                interfaces::host::console::err_line(format_args!("fsw: replay: {e}"));
                 ExitCode::from(e.code())
             }
         };
     }
     let Some(run_id) = cli.run_id.as_deref() else {
         // clap requires --run-id unless --replay (which requires --replay-out) is given.
-        signals::tell(format_args!("fsw: --run-id is required"));
+        interfaces::host::console::err_line(format_args!("fsw: --run-id is required"));
         return ExitCode::from(2);
     };
     if !interfaces::ipc::valid_run_id(run_id) {
-        signals::tell(format_args!(
+        interfaces::host::console::err_line(format_args!(
             "fsw: --run-id {run_id:?}: allowed 1 to 32 characters of A-Z a-z 0-9 _ -"
         ));
         return ExitCode::from(2);
     }
-    if let Err(e) = signals::install() {
-        signals::tell(format_args!("fsw: warning: {e}"));
+    if let Err(e) = interfaces::host::signals::install() {
+        interfaces::host::console::err_line(format_args!("fsw: warning: {e}"));
     }
     if let Some(cpu) = cli.cpu
         && let Err(e) = pin_to_cpu(cpu)
     {
-        signals::tell(format_args!("fsw: warning: {e}"));
+        interfaces::host::console::err_line(format_args!("fsw: warning: {e}"));
     }
     let link = match Link::open(run_id, Side::Fsw) {
         Ok(l) if cli.spin => l.without_wakeups(),
         Ok(l) => l,
         Err(e) => {
-            signals::tell(format_args!(
+            interfaces::host::console::err_line(format_args!(
                 "fsw: cannot open the link of run {run_id}: {e}"
             ));
             return ExitCode::from(2);
@@ -103,13 +102,13 @@ fn main() -> ExitCode {
     match lockstep::serve(link, &cli, run_id) {
         Ok(()) => ExitCode::SUCCESS,
         Err(lockstep::ServeError::Fault(e)) => {
-            signals::tell(format_args!("fsw: {e}"));
+            interfaces::host::console::err_line(format_args!("fsw: {e}"));
             ExitCode::from(3)
         }
         Err(lockstep::ServeError::Interrupted { signal, cycle }) => {
-            signals::tell(format_args!(
+            interfaces::host::console::err_line(format_args!(
                 "fsw: interrupted by {} after cycle {cycle}",
-                signals::name(signal)
+                interfaces::host::signals::name(signal)
             ));
             ExitCode::from(u8::try_from(128 + signal).unwrap_or(128))
         }

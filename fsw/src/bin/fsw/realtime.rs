@@ -34,7 +34,7 @@ pub fn run(
     schedule: Schedule,
 ) -> Result<(), ServeError> {
     for w in enter_realtime(60) {
-        crate::signals::tell(format_args!("fsw: {w}"));
+        interfaces::host::console::err_line(format_args!("fsw: {w}"));
     }
     let period_ns = schedule.period_ns;
     let mut overruns = 0u32;

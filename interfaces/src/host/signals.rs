@@ -1,4 +1,6 @@
-//! SIGINT and SIGTERM to `plant run`: the handlers only record the signal (signal-hook, no
+//! SIGINT and SIGTERM to the host processes (`plant run`, and an `fsw` started by hand for
+//! `plant run --attach`; an fsw the bench starts has a process group of its own, so a
+//! terminal's Ctrl-C reaches only the bench, which shuts it down at a cycle boundary). `plant run`: the handlers only record the signal (signal-hook, no
 //! unsafe code here); the run loops poll [`pending`] at every minor-cycle boundary and stop in
 //! order: the fsw is told to shut down, the telemetry is flushed to the last completed cycle,
 //! `summary.json` says `interrupted`, the run's iceoryx2 resources go, and the process exits

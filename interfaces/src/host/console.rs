@@ -1,6 +1,6 @@
 //! Lines for the user on stdout and stderr that never panic.
 //!
-//! `println!` panics when stdout is a closed pipe (`plant run ... | head -1`): Rust ignores
+//! `println!` panics when stdout is a closed pipe (`plant run ... | head -1`, `fsw ... | head`): Rust ignores
 //! SIGPIPE, so the write fails with `BrokenPipe`. These helpers treat a broken pipe as the
 //! reader having seen enough: further lines on that stream are dropped and the program goes on.
 //! Resetting SIGPIPE to its default instead would kill the bench in the middle of a run (for
@@ -28,24 +28,12 @@ fn line(closed: &AtomicBool, out: &mut dyn Write, args: fmt::Arguments<'_>) {
     }
 }
 
-/// One line on stdout (use through [`say!`](crate::say)).
+/// One line on stdout (plant's `say!`).
 pub fn out_line(args: fmt::Arguments<'_>) {
     line(&STDOUT_CLOSED, &mut std::io::stdout().lock(), args);
 }
 
-/// One line on stderr (use through [`tell!`](crate::tell)).
+/// One line on stderr (plant's `tell!`).
 pub fn err_line(args: fmt::Arguments<'_>) {
     line(&STDERR_CLOSED, &mut std::io::stderr().lock(), args);
-}
-
-/// `println!` that stops quietly on a closed stdout.
-#[macro_export]
-macro_rules! say {
-    ($($arg:tt)*) => { $crate::bench::console::out_line(format_args!($($arg)*)) };
-}
-
-/// `eprintln!` that stops quietly on a closed stderr.
-#[macro_export]
-macro_rules! tell {
-    ($($arg:tt)*) => { $crate::bench::console::err_line(format_args!($($arg)*)) };
 }
