@@ -3,6 +3,7 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod campaign;
 pub mod check;
 pub mod design;
 pub mod dynamics;

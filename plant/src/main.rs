@@ -150,6 +150,11 @@ enum Command {
     /// Every scenario key: unit, allowed range, default, whether the flight program uses it
     /// (declared once in interfaces/src/params), as a Markdown table.
     Keys,
+    /// Monte Carlo campaigns: dispersed runs of a scenario, arm by arm (DESIGN §11).
+    Campaign {
+        #[command(subcommand)]
+        command: plant::campaign::cli::CampaignCommand,
+    },
     /// Compute the IIP atmospheric range correction table (§5.4) with the bench's re-entry
     /// propagation and write it where the scenario's `reentry.iip_table_file` points.
     IipTable {
@@ -392,6 +397,7 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Command::Campaign { command } => plant::campaign::cli::main(command),
         Command::Keys => {
             say!("{}", plant::scenario::keys_reference().trim_end());
             ExitCode::SUCCESS

@@ -15,10 +15,13 @@ fn config_scenarios() -> Vec<PathBuf> {
         .expect("config/")
         .map(|e| e.expect("entry").path())
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        // IIP correction tables are data files of a scenario, not scenarios.
+        // IIP correction tables are data files of a scenario, and campaign files (a
+        // `[campaign]` table) name one: neither is a scenario.
         .filter(|p| {
             let text = std::fs::read_to_string(p).expect("readable");
-            !text.lines().any(|l| l.starts_with("fpa_rad"))
+            !text
+                .lines()
+                .any(|l| l.starts_with("fpa_rad") || l.trim() == "[campaign]")
         })
         .collect();
     files.sort();

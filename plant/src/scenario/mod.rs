@@ -16,7 +16,7 @@ mod load;
 mod rules;
 
 pub use keys::reference as keys_reference;
-pub use load::{Origin, Origins};
+pub use load::{Merged, Origin, Origins, check_value, merged, range_message};
 
 use crate::dynamics::PlantParams;
 use crate::dynamics::gravity::GravityModel;

@@ -1,0 +1,179 @@
+//! `plant campaign ...`: the command line of campaigns (DESIGN §11).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Subcommand;
+
+use super::Campaign;
+use super::run::{CampaignRunOptions, run_campaign};
+use crate::bench::exit_code;
+use crate::{say, tell};
+
+/// `plant campaign` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum CampaignCommand {
+    /// Validate a campaign file (its scenario, arms and dispersions) without running it.
+    /// Exit 0 when valid, 2 when not (with the file, line and key).
+    Check {
+        /// Campaign file (TOML).
+        file: PathBuf,
+    },
+    /// Write the dispersed scenario of one run of one arm, which `plant run` flies as the
+    /// campaign does (same draws, same sensor seed).
+    Scenario {
+        /// Campaign file (TOML).
+        file: PathBuf,
+        /// Run index, 0-based.
+        #[arg(long)]
+        run: u64,
+        /// Arm name.
+        #[arg(long)]
+        arm: String,
+        /// Write here (default: standard output).
+        #[arg(long, value_name = "PATH")]
+        out: Option<PathBuf>,
+    },
+    /// Fly every run of every arm as a two-process SIL run (lockstep) and write runs.csv.
+    ///
+    /// A run that fails is a row with its outcome. SIGINT or SIGTERM stops the runs in flight
+    /// cleanly and writes runs.csv with the rows flown (exit 130 or 143).
+    Run {
+        /// Campaign file (TOML).
+        file: PathBuf,
+        /// Runs flown at once (each is two processes).
+        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..=64))]
+        jobs: u16,
+        /// Output directory (default runs/campaign-<file stem>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Keep telemetry.csv of the runs that ended well (default: failed runs only).
+        #[arg(long)]
+        keep_telemetry: bool,
+        /// Overwrite a campaign already in --out.
+        #[arg(long)]
+        force: bool,
+        /// Path of the fsw binary (default: next to plant).
+        #[arg(long)]
+        fsw: Option<PathBuf>,
+    },
+}
+
+fn load(file: &std::path::Path) -> Result<Campaign, ExitCode> {
+    Campaign::load(file).map_err(|e| {
+        tell!("plant campaign: {e}");
+        ExitCode::from(exit_code::USAGE)
+    })
+}
+
+/// Runs a `plant campaign` subcommand.
+pub fn main(command: CampaignCommand) -> ExitCode {
+    match command {
+        CampaignCommand::Check { file } => match load(&file) {
+            Ok(c) => {
+                say!(
+                    "{}: {} runs x {} arms ({}), seed {}, {} dispersed keys, scenario {}",
+                    file.display(),
+                    c.runs,
+                    c.arms.len(),
+                    c.arms
+                        .iter()
+                        .map(|a| a.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    c.seed,
+                    c.dispersions.len(),
+                    c.scenario.display()
+                );
+                ExitCode::SUCCESS
+            }
+            Err(code) => code,
+        },
+        CampaignCommand::Scenario {
+            file,
+            run,
+            arm,
+            out,
+        } => {
+            let c = match load(&file) {
+                Ok(c) => c,
+                Err(code) => return code,
+            };
+            let text = match c.scenario_text(run, &arm) {
+                Ok(t) => t,
+                Err(e) => {
+                    tell!("plant campaign: {e}");
+                    return ExitCode::from(exit_code::USAGE);
+                }
+            };
+            match out {
+                None => {
+                    say!("{}", text.trim_end());
+                    ExitCode::SUCCESS
+                }
+                Some(path) => match std::fs::write(&path, &text) {
+                    Ok(()) => ExitCode::SUCCESS,
+                    Err(e) => {
+                        tell!("plant campaign: {}: cannot write: {e}", path.display());
+                        ExitCode::from(exit_code::OUTPUT_IO)
+                    }
+                },
+            }
+        }
+        CampaignCommand::Run {
+            file,
+            jobs,
+            out,
+            keep_telemetry,
+            force,
+            fsw,
+        } => {
+            let c = match load(&file) {
+                Ok(c) => c,
+                Err(code) => return code,
+            };
+            if let Err(e) = crate::bench::interrupt::install() {
+                tell!("plant: warning: {e}: SIGINT and SIGTERM will not stop the campaign cleanly");
+            }
+            let stem = file
+                .file_stem()
+                .map_or("campaign".into(), |s| s.to_string_lossy().into_owned());
+            let opts = CampaignRunOptions {
+                out_dir: out
+                    .unwrap_or_else(|| PathBuf::from("runs").join(format!("campaign-{stem}"))),
+                jobs: usize::from(jobs),
+                keep_telemetry,
+                force,
+                fsw_exe: fsw,
+                progress: true,
+            };
+            match run_campaign(&c, &opts) {
+                Ok(r) => {
+                    let failed = r.rows.iter().filter(|row| !row.ok).count();
+                    say!(
+                        "plant campaign: {} runs flown ({} failed{}) in {:.1} s ({:.1} runs/min, --jobs {}): {}",
+                        r.rows.len(),
+                        failed,
+                        if r.not_flown > 0 {
+                            format!(", {} not flown", r.not_flown)
+                        } else {
+                            String::new()
+                        },
+                        r.wall_time_s,
+                        r.rows.len() as f64 * 60.0 / r.wall_time_s.max(1e-9),
+                        jobs,
+                        opts.out_dir.join("runs.csv").display()
+                    );
+                    match r.interrupted_by {
+                        Some(sig) => ExitCode::from(u8::try_from(128 + sig).unwrap_or(130)),
+                        None => ExitCode::SUCCESS,
+                    }
+                }
+                Err(e) => {
+                    tell!("plant campaign: {e}");
+                    ExitCode::from(exit_code::USAGE)
+                }
+            }
+        }
+    }
+}

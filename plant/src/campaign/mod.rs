@@ -1,0 +1,112 @@
+//! Monte Carlo campaigns (DESIGN §11, issue 11): a campaign file ([`file`]), its draws with
+//! common random numbers ([`draw`]) and the dispersed scenario of one (run, arm), written as a
+//! small overlay on the campaign's scenario that `plant run` flies as it is.
+
+pub mod cli;
+pub mod draw;
+pub mod file;
+pub mod run;
+
+#[cfg(test)]
+mod tests;
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+pub use draw::{Drawn, draw, run_seed};
+pub use file::{Arm, Campaign, CampaignError, Dispersion, Distribution};
+
+/// A value as TOML text that reads back as the same value (reals by `{:?}`: the shortest
+/// text that round-trips).
+fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Float(x) => format!("{x:?}"),
+        toml::Value::Array(a) => format!(
+            "[{}]",
+            a.iter().map(value_text).collect::<Vec<_>>().join(", ")
+        ),
+        other => other.to_string(),
+    }
+}
+
+impl Campaign {
+    /// The scenario of `arm` with these `draws` (of [`Campaign::dispersions`], in order) and
+    /// this sensor seed, as overlay text on the campaign's scenario.
+    pub fn overlay_text(&self, arm: &Arm, draws: &[Drawn], seed: Option<u64>) -> String {
+        let mut entries: Vec<(String, String)> = Vec::new();
+        if let Some(s) = seed {
+            entries.push(("run.seed".into(), s.to_string()));
+        }
+        for (k, v) in &arm.set {
+            entries.push((k.clone(), value_text(v)));
+        }
+        for (d, x) in self.dispersions.iter().zip(draws) {
+            entries.push((d.key.clone(), value_text(&x.to_toml())));
+        }
+        let mut sections: BTreeMap<&str, BTreeMap<&str, &str>> = BTreeMap::new();
+        for (k, text) in &entries {
+            let (section, name) = k.split_once('.').unwrap_or(("", k));
+            sections.entry(section).or_default().insert(name, text);
+        }
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "# Arm {:?} of campaign {} (plant campaign scenario).",
+            arm.name,
+            self.path.display()
+        );
+        let _ = writeln!(
+            out,
+            "base = {}",
+            toml::Value::String(self.scenario.display().to_string())
+        );
+        for (section, keys) in sections {
+            let _ = writeln!(out, "\n[{section}]");
+            for (name, text) in keys {
+                let _ = writeln!(out, "{name} = {text}");
+            }
+        }
+        out
+    }
+
+    /// The dispersed scenario of run `run` (0-based) of the arm named `arm`, as overlay text.
+    pub fn scenario_text(&self, run: u64, arm: &str) -> Result<String, CampaignError> {
+        let at = |message: String| CampaignError {
+            path: self.path.clone(),
+            line: None,
+            message,
+        };
+        if run >= self.runs {
+            return Err(at(format!(
+                "run {run}: the campaign has {} runs (0 to {})",
+                self.runs,
+                self.runs - 1
+            )));
+        }
+        let arm = self.arm(arm).ok_or_else(|| {
+            at(format!(
+                "no arm {arm:?} (arms: {})",
+                self.arms
+                    .iter()
+                    .map(|a| a.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+        })?;
+        let draws = self.draws(run).map_err(at)?;
+        let mut text = self.overlay_text(arm, &draws, Some(run_seed(self.seed, run)));
+        text.insert_str(0, &format!("# Run {run} of {}.\n", self.runs));
+        Ok(text)
+    }
+
+    /// Writes the dispersed scenario of (`run`, `arm`) to `path` and checks that it loads.
+    pub fn write_scenario(&self, run: u64, arm: &str, path: &Path) -> Result<(), CampaignError> {
+        let text = self.scenario_text(run, arm)?;
+        std::fs::write(path, &text).map_err(|e| CampaignError {
+            path: path.to_path_buf(),
+            line: None,
+            message: format!("cannot write: {e}"),
+        })
+    }
+}

@@ -1,0 +1,301 @@
+//! `plant campaign run`: every (run, arm) of a campaign as a real two-process SIL run, through
+//! the code path of `plant run` ([`crate::bench::run`]), a pool of worker threads, one row per
+//! (run, arm) in `runs.csv` sorted by (run, arm) so two campaigns give identical files.
+//!
+//! Layout of the output directory: `scenarios/rNNNN-ARM.toml` (the dispersed scenario, as
+//! `plant campaign scenario` writes it), `runs/rNNNN-ARM/` (the run's `summary.json`, its
+//! `telemetry.csv` when the run failed or `--keep-telemetry`, `error.txt` when it failed),
+//! `runs.csv`.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use serde_json::Value as Json;
+
+use super::{Campaign, CampaignError, Drawn, run_seed};
+use crate::bench::{RunError, RunOptions};
+
+/// What `plant campaign run` does.
+#[derive(Debug, Clone)]
+pub struct CampaignRunOptions {
+    /// Output directory.
+    pub out_dir: PathBuf,
+    /// Runs flown at once.
+    pub jobs: usize,
+    /// Keep the telemetry of the runs that ended well too.
+    pub keep_telemetry: bool,
+    /// Overwrite a campaign already in `out_dir`.
+    pub force: bool,
+    /// Path of the fsw binary (default: next to plant).
+    pub fsw_exe: Option<PathBuf>,
+    /// Draw a progress bar on a terminal.
+    pub progress: bool,
+}
+
+/// One (run, arm) flown.
+#[derive(Debug, Clone)]
+pub struct Row {
+    /// Run index, 0-based.
+    pub run: u64,
+    /// Arm name.
+    pub arm: String,
+    /// Sensor seed of the run.
+    pub seed: u64,
+    /// Values of the dispersed keys.
+    pub draws: Vec<Drawn>,
+    /// `summary.json` `outcome`, or for a run that produced none what stopped it.
+    pub outcome: String,
+    /// Whether `plant run` would have exited 0.
+    pub ok: bool,
+    /// The run's summary, if it wrote one.
+    pub summary: Option<Json>,
+}
+
+/// What a campaign produced.
+#[derive(Debug)]
+pub struct CampaignResult {
+    /// Rows, sorted by (run, arm index).
+    pub rows: Vec<Row>,
+    /// Rows not flown (interrupted), if any.
+    pub not_flown: usize,
+    /// Wall time, s.
+    pub wall_time_s: f64,
+    /// The signal that stopped the campaign, if one did.
+    pub interrupted_by: Option<i32>,
+}
+
+/// Name of the scenario file and run directory of (run, arm).
+pub fn run_name(run: u64, arm: &str) -> String {
+    format!("r{run:04}-{arm}")
+}
+
+fn outcome_of_error(e: &RunError) -> &'static str {
+    match e {
+        RunError::Usage(_) => "refused",
+        RunError::PeerFault(_) => "fault",
+        RunError::TableRefused(_) => "table_refused",
+        RunError::OutputIo(_) => "output_error",
+        RunError::Physics(_) => "diverged",
+        RunError::Interrupted { .. } => "interrupted",
+    }
+}
+
+fn io_error(path: &Path, what: &str, e: std::io::Error) -> CampaignError {
+    CampaignError {
+        path: path.to_path_buf(),
+        line: None,
+        message: format!("cannot {what}: {e}"),
+    }
+}
+
+/// Flies every (run, arm) of `campaign` and writes `runs.csv`.
+pub fn run_campaign(
+    campaign: &Campaign,
+    opts: &CampaignRunOptions,
+) -> Result<CampaignResult, CampaignError> {
+    let csv_path = opts.out_dir.join("runs.csv");
+    if csv_path.exists() && !opts.force {
+        return Err(CampaignError {
+            path: opts.out_dir.clone(),
+            line: None,
+            message: "already holds a campaign (runs.csv): another --out, or --force".into(),
+        });
+    }
+    // Every draw before any run: a refused draw stops the campaign before it starts.
+    let mut jobs = Vec::new();
+    for run in 0..campaign.runs {
+        let draws = campaign.draws(run).map_err(|m| CampaignError {
+            path: campaign.path.clone(),
+            line: None,
+            message: m,
+        })?;
+        for (a, arm) in campaign.arms.iter().enumerate() {
+            jobs.push((run, a, arm, draws.clone()));
+        }
+    }
+    let scen_dir = opts.out_dir.join("scenarios");
+    let runs_dir = opts.out_dir.join("runs");
+    for d in [&scen_dir, &runs_dir] {
+        std::fs::create_dir_all(d).map_err(|e| io_error(d, "create", e))?;
+    }
+    for (run, _, arm, _) in &jobs {
+        let path = scen_dir.join(format!("{}.toml", run_name(*run, &arm.name)));
+        campaign.write_scenario(*run, &arm.name, &path)?;
+    }
+
+    let start = Instant::now();
+    let next = AtomicUsize::new(0);
+    let failures = AtomicUsize::new(0);
+    let rows: Mutex<Vec<Option<Row>>> = Mutex::new(vec![None; jobs.len()]);
+    let bar = if opts.progress {
+        let bar = indicatif::ProgressBar::new(jobs.len() as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} runs, {msg}, {per_sec}, ETA {eta}",
+        ) {
+            bar.set_style(style);
+        }
+        bar.set_message("0 failed");
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let pid = std::process::id();
+    std::thread::scope(|s| {
+        for _ in 0..opts.jobs.max(1) {
+            s.spawn(|| {
+                loop {
+                    if crate::bench::interrupt::pending().is_some() {
+                        return;
+                    }
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    let Some((run, a, arm, draws)) = jobs.get(i) else {
+                        return;
+                    };
+                    let name = run_name(*run, &arm.name);
+                    let dir = runs_dir.join(&name);
+                    let run_opts = RunOptions {
+                        scenario: scen_dir.join(format!("{name}.toml")),
+                        out_dir: Some(dir.clone()),
+                        force: true,
+                        realtime: false,
+                        duration_s: None,
+                        seed: None,
+                        attach: false,
+                        run_id: Some(format!("c{pid}-{run}-{a}")),
+                        fsw_exe: opts.fsw_exe.clone(),
+                        spin: false,
+                        pin: false,
+                        record: None,
+                        guidance: None,
+                        ignition: None,
+                    };
+                    let result = crate::bench::run(&run_opts);
+                    let summary = std::fs::read_to_string(dir.join("summary.json"))
+                        .ok()
+                        .and_then(|t| serde_json::from_str::<Json>(&t).ok());
+                    let (ok, outcome) = match &result {
+                        Ok(r) => (true, r.summary.outcome.clone()),
+                        Err(e) => {
+                            failures.fetch_add(1, Ordering::SeqCst);
+                            let _ = std::fs::create_dir_all(&dir);
+                            let _ = std::fs::write(dir.join("error.txt"), format!("{e}\n"));
+                            let outcome = summary
+                                .as_ref()
+                                .and_then(|s| s.get("outcome"))
+                                .and_then(Json::as_str)
+                                .map_or_else(|| outcome_of_error(e).to_string(), str::to_string);
+                            (false, outcome)
+                        }
+                    };
+                    if ok && !opts.keep_telemetry {
+                        let _ = std::fs::remove_file(dir.join("telemetry.csv"));
+                    }
+                    let row = Row {
+                        run: *run,
+                        arm: arm.name.clone(),
+                        seed: run_seed(campaign.seed, *run),
+                        draws: draws.clone(),
+                        outcome,
+                        ok,
+                        summary,
+                    };
+                    if let Ok(mut rows) = rows.lock() {
+                        rows[i] = Some(row);
+                    }
+                    bar.set_message(format!("{} failed", failures.load(Ordering::SeqCst)));
+                    bar.inc(1);
+                }
+            });
+        }
+    });
+    bar.finish_and_clear();
+    let rows = rows.into_inner().unwrap_or_else(|p| p.into_inner());
+    let not_flown = rows.iter().filter(|r| r.is_none()).count();
+    let rows: Vec<Row> = rows.into_iter().flatten().collect();
+    write_csv(campaign, &rows, &csv_path)?;
+    Ok(CampaignResult {
+        rows,
+        not_flown,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        interrupted_by: crate::bench::interrupt::pending(),
+    })
+}
+
+/// The fixed columns of `runs.csv` after `run, arm, seed` and the dispersed keys.
+pub const RESULT_COLUMNS: [&str; 14] = [
+    "outcome",
+    "avum_in_window",
+    "debris_in_window",
+    "avum_impact_lat_deg",
+    "avum_impact_lon_deg",
+    "debris_impact_lat_deg",
+    "debris_impact_lon_deg",
+    "iip_error_km",
+    "cutoff_time_s",
+    "delta_v_mps",
+    "propellant_used_kg",
+    "max_tether_tension_n",
+    "max_attitude_error_deg",
+    "ok",
+];
+
+/// The cell of a summary value at `path` (empty when absent or null).
+fn cell(summary: Option<&Json>, path: &[&str]) -> String {
+    let mut v = summary;
+    for p in path {
+        v = v.and_then(|x| x.get(p));
+    }
+    match v {
+        None | Some(Json::Null) => String::new(),
+        Some(Json::Number(n)) => n.as_f64().map(|x| format!("{x:?}")).unwrap_or_default(),
+        Some(Json::Bool(b)) => b.to_string(),
+        Some(Json::String(s)) => s.clone(),
+        Some(other) => other.to_string(),
+    }
+}
+
+/// The result cells of a row, in the order of [`RESULT_COLUMNS`].
+pub fn result_cells(row: &Row) -> Vec<String> {
+    let s = row.summary.as_ref();
+    vec![
+        row.outcome.clone(),
+        cell(s, &["impact", "avum", "in_window"]),
+        cell(s, &["impact", "debris", "in_window"]),
+        cell(s, &["impact", "avum", "lat_deg"]),
+        cell(s, &["impact", "avum", "lon_deg"]),
+        cell(s, &["impact", "debris", "lat_deg"]),
+        cell(s, &["impact", "debris", "lon_deg"]),
+        cell(s, &["gnc", "iip_error_at_cutoff_km"]),
+        cell(s, &["cutoff_time_s"]),
+        cell(s, &["delta_v_mps"]),
+        cell(s, &["propellant_used_kg"]),
+        cell(s, &["max_tether_tension_n"]),
+        cell(s, &["max_attitude_error_deg"]),
+        row.ok.to_string(),
+    ]
+}
+
+fn write_csv(campaign: &Campaign, rows: &[Row], path: &Path) -> Result<(), CampaignError> {
+    let err = |e: csv::Error| CampaignError {
+        path: path.to_path_buf(),
+        line: None,
+        message: format!("cannot write: {e}"),
+    };
+    let mut w = csv::Writer::from_path(path).map_err(err)?;
+    let mut header: Vec<String> = vec!["run".into(), "arm".into(), "seed".into()];
+    header.extend(campaign.dispersions.iter().map(|d| d.key.clone()));
+    header.extend(RESULT_COLUMNS.iter().map(|c| c.to_string()));
+    w.write_record(&header).map_err(err)?;
+    for row in rows {
+        let mut rec = vec![row.run.to_string(), row.arm.clone(), row.seed.to_string()];
+        rec.extend(row.draws.iter().map(|d| match d {
+            Drawn::Real(x) => format!("{x:?}"),
+            Drawn::Count(n) => n.to_string(),
+        }));
+        rec.extend(result_cells(row));
+        w.write_record(&rec).map_err(err)?;
+    }
+    w.flush().map_err(|e| io_error(path, "write", e))
+}

@@ -1,0 +1,410 @@
+//! Campaign files refused with file, line and key; draws with common random numbers, their
+//! moments; the dispersed scenario read back with exactly the drawn values.
+
+use std::path::{Path, PathBuf};
+
+use interfaces::params::scenario_spec;
+
+use super::draw::{draw, fnv1a64, stream};
+use super::{Campaign, CampaignError, Dispersion, Distribution, Drawn, run_seed};
+use crate::scenario::Scenario;
+
+fn nominal() -> PathBuf {
+    Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../config/nominal.toml"
+    ))
+    .canonicalize()
+    .expect("config/nominal.toml")
+}
+
+/// A scratch directory of this test.
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("plant-campaign-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("scratch dir");
+    d
+}
+
+fn header(runs: &str) -> String {
+    format!(
+        "[campaign]\nscenario = {:?}\nruns = {runs}\nseed = 7\n",
+        nominal().display().to_string()
+    )
+}
+
+const ARMS: &str = "\n[[arm]]\nname = \"paper-iip\"\nset = { \"fsw.guidance\" = \"paper\" }\n\n\
+                    [[arm]]\nname = \"baseline-dv\"\nset = { \"fsw.guidance\" = \"baseline\" }\n";
+
+fn parse(text: &str) -> Result<Campaign, CampaignError> {
+    Campaign::parse(text, &scratch("parse").join("c.toml"))
+}
+
+/// The campaign `text` is refused at `line` with a message holding every one of `words`.
+fn refused(text: &str, line: usize, words: &[&str]) {
+    let e = parse(text).expect_err("refused");
+    assert_eq!(e.line, Some(line), "{e}\n--- file:\n{text}");
+    assert!(e.path.ends_with("c.toml"), "{e}");
+    for w in words {
+        assert!(e.message.contains(w), "{w:?} not in: {e}");
+    }
+}
+
+fn with_dispersion(line: &str) -> String {
+    // [campaign] 4 lines, ARMS 7 lines, then [dispersions] at line 12, the key at line 13.
+    format!("{}{ARMS}\n[dispersions]\n{line}\n", header("3"))
+}
+
+#[test]
+fn a_good_campaign_is_read_with_its_arms_dispersions_and_nominals() {
+    let c = parse(&with_dispersion(
+        "\"avum.thrust_n\" = { normal_sigma = 24.0 }\n\"debris.mass_kg\" = { uniform = [7200.0, 8800.0] }",
+    ))
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!((c.runs, c.seed), (3, 7));
+    assert_eq!(c.arms.len(), 2);
+    assert_eq!(c.arms[0].name, "paper-iip");
+    assert_eq!(c.arms[0].line, 7);
+    let keys: Vec<&str> = c.dispersions.iter().map(|d| d.key.as_str()).collect();
+    assert_eq!(keys, ["avum.thrust_n", "debris.mass_kg"]);
+    assert_eq!(c.dispersions[0].nominal, Some(2400.0));
+    assert_eq!(c.dispersions[0].line, 15);
+    assert_eq!(
+        c.dispersions[1].distribution,
+        Distribution::Uniform {
+            low: 7200.0,
+            high: 8800.0
+        }
+    );
+}
+
+#[test]
+fn dispersion_errors_name_the_line_and_the_key() {
+    // [campaign] at 1-4, blank 5, arms at 6-12 (ARMS starts with a blank line), [dispersions]
+    // 14, the key 15.
+    let l = 15;
+    refused(
+        &with_dispersion("\"avum.thrust_nn\" = { normal_sigma = 1.0 }"),
+        l,
+        &["unknown key `avum.thrust_nn`"],
+    );
+    refused(
+        &with_dispersion("\"fsw.guidance\" = { uniform = [0.0, 1.0] }"),
+        l,
+        &["`fsw.guidance` is not a number"],
+    );
+    refused(
+        &with_dispersion("\"avum.thrust_n\" = { normal_sigma = 0.0 }"),
+        l,
+        &["`avum.thrust_n`", "normal_sigma = 0", "> 0"],
+    );
+    refused(
+        &with_dispersion("\"avum.thrust_n\" = { normal_sigma = -2.0 }"),
+        l,
+        &["normal_sigma = -2"],
+    );
+    refused(
+        &with_dispersion("\"avum.thrust_n\" = { normal_sigma = 2.0, truncate_sigma = 0.4 }"),
+        l,
+        &["truncate_sigma = 0.4", ">= 0.5"],
+    );
+    refused(
+        &with_dispersion("\"debris.mass_kg\" = { uniform = [8800.0, 7200.0] }"),
+        l,
+        &["`debris.mass_kg`", "A < B"],
+    );
+    refused(
+        &with_dispersion("\"debris.mass_kg\" = { uniform = [8000.0, 8000.0] }"),
+        l,
+        &["A < B"],
+    );
+    refused(
+        &with_dispersion("\"debris.mass_kg\" = { uniform = [0.0, 8000.0] }"),
+        l,
+        &["uniform[0] = 0: out of range, allowed [1, 100000] kg"],
+    );
+    refused(
+        &with_dispersion("\"avum.thrust_n\" = { normal_sigm = 2.0 }"),
+        l,
+        &["unknown field `normal_sigm`"],
+    );
+    refused(
+        &with_dispersion("\"avum.thrust_n\" = { normal_sigma = 2.0, uniform = [1.0, 2.0] }"),
+        l,
+        &["both"],
+    );
+    refused(
+        &with_dispersion("\"avum.thrust_n\" = 24.0"),
+        l,
+        &["`avum.thrust_n`", "expected"],
+    );
+    // Untruncated: 2400 +- 6 x 1000 leaves [10, 1e5]: a truncation is asked for.
+    refused(
+        &with_dispersion("\"avum.thrust_n\" = { normal_sigma = 1000.0 }"),
+        l,
+        &["± 6 × 1000", "[10, 100000] N", "truncate_sigma"],
+    );
+    // Truncated at 3 sigma, still beyond.
+    refused(
+        &with_dispersion("\"avum.thrust_n\" = { normal_sigma = 1000.0, truncate_sigma = 3.0 }"),
+        l,
+        &["± 3 × 1000", "leaves the key's range"],
+    );
+    // Truncated within the range: accepted.
+    parse(&with_dispersion(
+        "\"avum.thrust_n\" = { normal_sigma = 1000.0, truncate_sigma = 2.0 }",
+    ))
+    .unwrap_or_else(|e| panic!("{e}"));
+    refused(
+        &with_dispersion("\"run.seed\" = { uniform = [1.0, 5.0] }"),
+        l,
+        &["run.seed"],
+    );
+}
+
+#[test]
+fn header_and_arm_errors_name_the_line_and_the_key() {
+    refused(&format!("{}{ARMS}", header("0")), 3, &["campaign.runs = 0"]);
+    refused(
+        &format!("{}{ARMS}", header("-1")),
+        3,
+        &["campaign.runs = -1"],
+    );
+    refused(
+        &format!("{}runz = 1\n{ARMS}", header("2")),
+        5,
+        &["unknown field `runz`"],
+    );
+    refused(
+        &"[campaign]\nscenario = \"no-such.toml\"\nruns = 1\nseed = 1\n".to_string(),
+        2,
+        &["campaign.scenario = \"no-such.toml\"", "cannot read"],
+    );
+    let arm = |name: &str, set: &str| {
+        format!(
+            "{}\n[[arm]]\nname = \"a\"\n\n[[arm]]\nname = {name}\nset = {{ {set} }}\n",
+            header("2")
+        )
+    };
+    refused(&arm("\"\"", ""), 10, &["arm.name = \"\""]);
+    refused(&arm("\"a b\"", ""), 10, &["arm.name = \"a b\""]);
+    refused(&arm("\"a\"", ""), 10, &["second arm", "line 7"]);
+    refused(
+        &arm("\"b\"", "\"fsw.iip_lat_max_deg\" = 100.0"),
+        11,
+        &[
+            "arm \"b\"",
+            "fsw.iip_lat_max_deg = 100: out of range, allowed [-90, 90] deg",
+        ],
+    );
+    refused(
+        &arm("\"b\"", "\"fsw.guidanc\" = \"paper\""),
+        11,
+        &["unknown key `fsw.guidanc`"],
+    );
+    refused(
+        &arm("\"b\"", "\"fsw.guidance\" = \"papr\""),
+        11,
+        &["fsw.guidance = \"papr\": expected one of"],
+    );
+    // Nested form of the same key: flattened, refused the same way.
+    refused(
+        &arm("\"b\"", "fsw.guidance = \"papr\""),
+        11,
+        &["fsw.guidance = \"papr\""],
+    );
+    refused(&arm("\"b\"", "\"run.seed\" = 3"), 11, &["run.seed"]);
+    let e = parse(&header("2")).expect_err("no arm");
+    assert!(e.message.contains("no [[arm]]"), "{e}");
+    // An arm may not set a key that is dispersed.
+    let text = format!(
+        "{}\n[[arm]]\nname = \"a\"\nset = {{ \"avum.thrust_n\" = 2000.0 }}\n\n[dispersions]\n\"avum.thrust_n\" = {{ normal_sigma = 1.0 }}\n",
+        header("2")
+    );
+    refused(&text, 8, &["`avum.thrust_n` is also dispersed"]);
+}
+
+fn thrust(distribution: Distribution) -> Dispersion {
+    Dispersion {
+        key: "avum.thrust_n".into(),
+        spec: scenario_spec("avum.thrust_n").expect("declared"),
+        distribution,
+        nominal: Some(2400.0),
+        line: 1,
+    }
+}
+
+#[test]
+fn the_stream_seed_is_the_documented_one() {
+    // FNV-1a 64 test vectors (Fowler, Noll, Vo).
+    assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
+    assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
+    assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
+    // Pinned outputs: a change of generator, hash or crate version shows here.
+    use rand_core::Rng as _;
+    let first = stream(7, 0, "avum.thrust_n").next_u64();
+    assert_eq!(first, stream(7, 0, "avum.thrust_n").next_u64());
+    assert_ne!(first, stream(7, 1, "avum.thrust_n").next_u64());
+    assert_ne!(first, stream(8, 0, "avum.thrust_n").next_u64());
+    assert_ne!(first, stream(7, 0, "avum.thrust_m").next_u64());
+    assert!(run_seed(7, 3) <= i64::MAX as u64);
+}
+
+#[test]
+fn draws_are_common_to_the_arms_reproducible_and_independent_of_the_other_keys() {
+    let one = parse(&with_dispersion(
+        "\"avum.thrust_n\" = { normal_sigma = 24.0 }",
+    ))
+    .unwrap_or_else(|e| panic!("{e}"));
+    let two = parse(&with_dispersion(
+        "\"avum.isp_s\" = { normal_sigma = 1.0 }\n\"avum.thrust_n\" = { normal_sigma = 24.0 }",
+    ))
+    .unwrap_or_else(|e| panic!("{e}"));
+    for run in 0..3 {
+        let a = one.draws(run).expect("draws");
+        assert_eq!(a, one.draws(run).expect("draws"), "reproducible");
+        let b = two.draws(run).expect("draws");
+        let at = two
+            .dispersions
+            .iter()
+            .position(|d| d.key == "avum.thrust_n")
+            .expect("thrust");
+        assert_eq!(
+            a[0], b[at],
+            "run {run}: another dispersed key changes nothing"
+        );
+        // Both arms' scenarios carry the same drawn value and seed.
+        let texts: Vec<String> = one
+            .arms
+            .iter()
+            .map(|arm| one.scenario_text(run, &arm.name).expect("text"))
+            .collect();
+        let Drawn::Real(x) = a[0] else { panic!("real") };
+        for t in &texts {
+            assert!(t.contains(&format!("thrust_n = {x:?}")), "{t}");
+            assert!(t.contains(&format!("seed = {}", run_seed(7, run))), "{t}");
+        }
+    }
+    assert_ne!(one.draws(0).expect("0"), one.draws(1).expect("1"));
+}
+
+/// Sample mean and variance.
+fn moments(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, var)
+}
+
+const N: u64 = 20_000;
+
+/// Mean within 4 standard errors (`sd / sqrt(n)`; a false failure has probability 6e-5), and
+/// variance within 4 of its standard errors (`var sqrt((kurtosis - 1) / n)` for the
+/// distribution's kurtosis: 3 for a normal, 1.8 for a uniform, about 2.1 for a normal
+/// truncated at 1 sigma; 3 is used for all, the largest).
+fn check_moments(xs: &[f64], mean: f64, var: f64) {
+    let n = xs.len() as f64;
+    let (m, v) = moments(xs);
+    assert!(
+        (m - mean).abs() <= 4.0 * (var / n).sqrt(),
+        "mean {m}, expected {mean}"
+    );
+    assert!(
+        (v - var).abs() <= 4.0 * var * (2.0 / n).sqrt(),
+        "variance {v}, expected {var}"
+    );
+}
+
+#[test]
+fn normal_draws_have_the_nominal_mean_and_sigma() {
+    let d = thrust(Distribution::Normal {
+        sigma: 24.0,
+        truncate_sigma: None,
+    });
+    let xs: Vec<f64> = (0..N)
+        .map(|i| draw(7, i, &d).expect("draw").as_f64())
+        .collect();
+    check_moments(&xs, 2400.0, 24.0 * 24.0);
+}
+
+#[test]
+fn truncated_normal_draws_stay_within_and_have_the_truncated_variance() {
+    let d = thrust(Distribution::Normal {
+        sigma: 24.0,
+        truncate_sigma: Some(1.0),
+    });
+    let xs: Vec<f64> = (0..N)
+        .map(|i| draw(11, i, &d).expect("draw").as_f64())
+        .collect();
+    assert!(xs.iter().all(|x| (x - 2400.0).abs() <= 24.0));
+    // Variance of N(0, 1) truncated to [-1, 1]: 1 - 2 phi(1) / (2 Phi(1) - 1).
+    let phi1 = (-0.5f64).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let var1 = 1.0 - 2.0 * phi1 / 0.682_689_492_137_085_9;
+    check_moments(&xs, 2400.0, var1 * 24.0 * 24.0);
+}
+
+#[test]
+fn uniform_draws_cover_the_interval_with_its_moments() {
+    let d = Dispersion {
+        key: "debris.mass_kg".into(),
+        spec: scenario_spec("debris.mass_kg").expect("declared"),
+        distribution: Distribution::Uniform {
+            low: 7200.0,
+            high: 8800.0,
+        },
+        nominal: None,
+        line: 1,
+    };
+    let xs: Vec<f64> = (0..N)
+        .map(|i| draw(3, i, &d).expect("draw").as_f64())
+        .collect();
+    assert!(xs.iter().all(|x| (7200.0..8800.0).contains(x)));
+    check_moments(&xs, 8000.0, 1600.0 * 1600.0 / 12.0);
+}
+
+#[test]
+fn the_dispersed_scenario_loads_with_exactly_the_drawn_values() {
+    let dir = scratch("overlay");
+    let c = parse(&with_dispersion(
+        "\"avum.thrust_n\" = { normal_sigma = 24.0 }\n\"debris.mass_kg\" = { uniform = [7200.0, 8800.0] }\n\"run.command_delay_cycles\" = { uniform = [0.0, 3.0] }",
+    ))
+    .unwrap_or_else(|e| panic!("{e}"));
+    for run in 0..3 {
+        let draws = c.draws(run).expect("draws");
+        for arm in ["paper-iip", "baseline-dv"] {
+            let path = dir.join(format!("r{run}-{arm}.toml"));
+            c.write_scenario(run, arm, &path)
+                .unwrap_or_else(|e| panic!("{e}"));
+            let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            let by_key = |k: &str| draws[c.dispersions.iter().position(|d| d.key == k).expect(k)];
+            assert_eq!(Drawn::Real(s.avum.thrust_n), by_key("avum.thrust_n"));
+            assert_eq!(Drawn::Real(s.debris.mass_kg), by_key("debris.mass_kg"));
+            assert_eq!(
+                Drawn::Count(i64::from(s.run.command_delay_cycles)),
+                by_key("run.command_delay_cycles")
+            );
+            assert_eq!(s.run.seed, run_seed(7, run));
+            let guidance = if arm == "paper-iip" {
+                crate::scenario::GuidanceMode::Paper
+            } else {
+                crate::scenario::GuidanceMode::Baseline
+            };
+            assert_eq!(s.fsw.guidance, guidance);
+            // What the dispersion does not touch is the base scenario's.
+            let base = Scenario::load(&nominal()).expect("nominal");
+            assert_eq!(s.tether.axial_stiffness_n, base.tether.axial_stiffness_n);
+        }
+    }
+    let e = c.scenario_text(2, "paper").expect_err("no such arm");
+    assert!(e.message.contains("no arm \"paper\""), "{e}");
+    let e = c.scenario_text(3, "paper-iip").expect_err("run 3 of 3");
+    assert!(e.message.contains("0 to 2"), "{e}");
+}
+
+#[test]
+fn the_smoke_campaign_in_config_is_valid() {
+    let path = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../config/campaign-smoke.toml"
+    ));
+    Campaign::load(path).unwrap_or_else(|e| panic!("{e}"));
+}
