@@ -175,7 +175,7 @@ fn header_and_arm_errors_name_the_line_and_the_key() {
         &["unknown field `runz`"],
     );
     refused(
-        &"[campaign]\nscenario = \"no-such.toml\"\nruns = 1\nseed = 1\n".to_string(),
+        "[campaign]\nscenario = \"no-such.toml\"\nruns = 1\nseed = 1\n",
         2,
         &["campaign.scenario = \"no-such.toml\"", "cannot read"],
     );

@@ -1,0 +1,175 @@
+//! `plant campaign` (issue 11, DESIGN §11): a 2-run, 2-arm campaign of 60 s runs gives the same
+//! runs.csv at --jobs 1 and 2; a run re-flown from `plant campaign scenario` with `plant run`
+//! gives the campaign's summary; a bad campaign file is refused before any run with its line
+//! and key; a run whose flight program dies is a row with its outcome, not an abort.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use system_tests::{bin, plant_run, run_id, scratch, workspace_root};
+
+fn campaign_file(dir: &Path, dispersions: &str) -> PathBuf {
+    let text = format!(
+        "[campaign]\nscenario = {:?}\nruns = 2\nseed = 11\n\n\
+         [[arm]]\nname = \"paper-iip\"\nset = {{ \"fsw.guidance\" = \"paper\", \"run.max_duration_s\" = 60.0 }}\n\n\
+         [[arm]]\nname = \"baseline-dv\"\nset = {{ \"fsw.guidance\" = \"baseline\", \"run.max_duration_s\" = 60.0 }}\n\n\
+         [dispersions]\n{dispersions}\n",
+        workspace_root()
+            .join("config/nominal.toml")
+            .display()
+            .to_string()
+    );
+    let path = dir.join("campaign.toml");
+    std::fs::write(&path, text).expect("campaign written");
+    path
+}
+
+const DISPERSIONS: &str = "\"avum.thrust_n\" = { normal_sigma = 24.0, truncate_sigma = 3.0 }\n\
+                           \"debris.mass_kg\" = { uniform = [7600.0, 8400.0] }\n\
+                           \"avum.isp_s\" = { normal_sigma = 1.0, truncate_sigma = 3.0 }";
+
+fn plant(args: &[&std::ffi::OsStr]) -> Output {
+    Command::new(bin("plant"))
+        .args(args)
+        .output()
+        .expect("plant starts")
+}
+
+fn campaign_run(file: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args: Vec<&std::ffi::OsStr> = vec![
+        "campaign".as_ref(),
+        "run".as_ref(),
+        file.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ];
+    args.extend(extra.iter().map(|a| std::ffi::OsStr::new(*a)));
+    plant(&args)
+}
+
+fn ok(o: &Output, what: &str) {
+    assert!(
+        o.status.success(),
+        "{what}: {:?}\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn a_campaign_is_reproducible_and_each_run_re_flies_alone() {
+    let dir = scratch("campaign");
+    let file = campaign_file(&dir, DISPERSIONS);
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    let o = campaign_run(&file, &a, &["--jobs", "2", "--keep-telemetry"]);
+    ok(&o, "campaign a");
+    ok(&campaign_run(&file, &b, &["--jobs", "1"]), "campaign b");
+    let csv_a = std::fs::read_to_string(a.join("runs.csv")).expect("runs.csv");
+    let csv_b = std::fs::read_to_string(b.join("runs.csv")).expect("runs.csv");
+    assert_eq!(csv_a, csv_b, "runs.csv at --jobs 2 and --jobs 1");
+    let lines: Vec<&str> = csv_a.lines().collect();
+    assert_eq!(
+        lines[0],
+        "run,arm,seed,avum.isp_s,avum.thrust_n,debris.mass_kg,outcome,avum_in_window,\
+         debris_in_window,avum_impact_lat_deg,avum_impact_lon_deg,debris_impact_lat_deg,\
+         debris_impact_lon_deg,iip_error_km,cutoff_time_s,delta_v_mps,propellant_used_kg,\
+         max_tether_tension_n,max_attitude_error_deg,ok"
+    );
+    assert_eq!(lines.len(), 5, "{csv_a}");
+    let rows: Vec<Vec<&str>> = lines[1..].iter().map(|l| l.split(',').collect()).collect();
+    // Sorted by (run, arm in file order); every arm of a run draws the same values and seed.
+    let keys: Vec<(&str, &str)> = rows.iter().map(|r| (r[0], r[1])).collect();
+    assert_eq!(
+        keys,
+        [
+            ("0", "paper-iip"),
+            ("0", "baseline-dv"),
+            ("1", "paper-iip"),
+            ("1", "baseline-dv")
+        ]
+    );
+    for pair in rows.chunks(2) {
+        assert_eq!(pair[0][2..6], pair[1][2..6], "common random numbers");
+        assert_eq!(pair[0][6], "max_duration");
+    }
+    assert_ne!(rows[0][2..6], rows[2][2..6], "runs differ");
+    // The telemetry is gone unless asked for.
+    assert!(a.join("runs/r0001-baseline-dv/telemetry.csv").exists());
+    assert!(!b.join("runs/r0001-baseline-dv/telemetry.csv").exists());
+    assert!(b.join("runs/r0001-baseline-dv/summary.json").exists());
+
+    // `campaign scenario` writes the scenario the campaign flew; `plant run` re-flies it.
+    let scen = dir.join("r1-baseline.toml");
+    ok(
+        &plant(&[
+            "campaign".as_ref(),
+            "scenario".as_ref(),
+            file.as_os_str(),
+            "--run".as_ref(),
+            "1".as_ref(),
+            "--arm".as_ref(),
+            "baseline-dv".as_ref(),
+            "--out".as_ref(),
+            scen.as_os_str(),
+        ]),
+        "campaign scenario",
+    );
+    assert_eq!(
+        std::fs::read_to_string(&scen).expect("written"),
+        std::fs::read_to_string(a.join("scenarios/r0001-baseline-dv.toml")).expect("flown"),
+    );
+    let refly = dir.join("refly");
+    ok(
+        &plant_run(&scen, &refly, &run_id("refly"), &[]),
+        "plant run",
+    );
+    let d = plant(&[
+        "diff".as_ref(),
+        a.join("runs/r0001-baseline-dv").as_os_str(),
+        refly.as_os_str(),
+        "--ignore".as_ref(),
+        "scenario".as_ref(),
+    ]);
+    assert_eq!(
+        d.status.code(),
+        Some(0),
+        "re-flown run differs:\n{}{}",
+        String::from_utf8_lossy(&d.stdout),
+        String::from_utf8_lossy(&d.stderr)
+    );
+    // An existing campaign is not overwritten without --force.
+    let o = campaign_run(&file, &b, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+}
+
+#[test]
+fn a_bad_campaign_is_refused_before_any_run_with_its_line_and_key() {
+    let dir = scratch("campaign-bad");
+    let file = campaign_file(&dir, "\"avum.thrust_nn\" = { normal_sigma = 24.0 }");
+    let out = dir.join("out");
+    let o = campaign_run(&file, &out, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("campaign.toml:15: dispersions: unknown key `avum.thrust_nn`"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing created");
+}
+
+#[test]
+fn a_run_whose_flight_program_dies_is_a_row_not_an_abort() {
+    let dir = scratch("campaign-fault");
+    let file = campaign_file(&dir, DISPERSIONS);
+    let out = dir.join("out");
+    let o = campaign_run(&file, &out, &["--fsw", "/bin/false", "--jobs", "1"]);
+    ok(&o, "campaign with a dying fsw");
+    let csv = std::fs::read_to_string(out.join("runs.csv")).expect("runs.csv");
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 4, "{csv}");
+    for r in rows {
+        assert!(r.contains(",fault,") && r.ends_with(",false"), "{r}");
+    }
+    assert!(out.join("runs/r0000-paper-iip/error.txt").exists());
+}
