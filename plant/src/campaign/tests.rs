@@ -239,7 +239,7 @@ fn the_stream_seed_is_the_documented_one() {
     assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
     assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
     assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
-    // Pinned outputs: a change of generator, hash or crate version shows here.
+    // Streams differ by seed, run and key.
     use rand_core::Rng as _;
     let first = stream(7, 0, "avum.thrust_n").next_u64();
     assert_eq!(first, stream(7, 0, "avum.thrust_n").next_u64());
@@ -247,6 +247,25 @@ fn the_stream_seed_is_the_documented_one() {
     assert_ne!(first, stream(8, 0, "avum.thrust_n").next_u64());
     assert_ne!(first, stream(7, 0, "avum.thrust_m").next_u64());
     assert!(run_seed(7, 3) <= i64::MAX as u64);
+    // Pinned values (config/campaign-smoke.toml's run 0): a change of generator, hash,
+    // distribution algorithm or crate version shows here, and on another machine.
+    assert_eq!(run_seed(7, 0), 7_224_601_571_287_103_506);
+    let d = thrust(Distribution::Normal {
+        sigma: 24.0,
+        truncate_sigma: Some(3.0),
+    });
+    assert_eq!(draw(7, 0, &d), Ok(Drawn::Real(2387.277980074379)));
+    let m = Dispersion {
+        key: "debris.mass_kg".into(),
+        spec: scenario_spec("debris.mass_kg").expect("declared"),
+        distribution: Distribution::Uniform {
+            low: 7600.0,
+            high: 8400.0,
+        },
+        nominal: None,
+        line: 1,
+    };
+    assert_eq!(draw(7, 0, &m), Ok(Drawn::Real(7648.793998236751)));
 }
 
 #[test]
