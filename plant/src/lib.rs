@@ -7,9 +7,11 @@
 //!   `plant check`, plots (DESIGN §7); the only part that may call the flight program's own
 //!   pure functions, since what it designs must match what flies.
 //!
-//! [`scenario`] is what all three read: the scenario files and their validation (DESIGN §10).
+//! [`scenario`] is what all three read: the scenario files and their validation (DESIGN §10);
+//! [`campaign`] flies many dispersed scenarios through the bench (DESIGN §11).
 
 pub mod bench;
+pub mod campaign;
 pub mod ground;
 pub mod scenario;
 pub mod sim;

@@ -17,7 +17,7 @@ mod load;
 mod rules;
 
 pub use keys::reference as keys_reference;
-pub use load::{Origin, Origins};
+pub use load::{Merged, Origin, Origins, check_value, merged, range_message};
 
 use crate::sim::dynamics::PlantParams;
 use crate::sim::dynamics::gravity::GravityModel;
