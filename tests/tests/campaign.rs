@@ -1,4 +1,4 @@
-//! `plant campaign` (issue 11, DESIGN §11): a 2-run, 2-arm campaign of 60 s runs gives the same
+//! `plant campaign` (DESIGN §11): a 2-run, 2-arm campaign of 60 s runs gives the same
 //! runs.csv at --jobs 1 and 2; a run re-flown from `plant campaign scenario` with `plant run`
 //! gives the campaign's summary; a bad campaign file is refused before any run with its line
 //! and key; a run whose flight program dies is a row with its outcome, not an abort.

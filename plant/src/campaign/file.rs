@@ -1,4 +1,4 @@
-//! Reading a campaign file (DESIGN §11, issue 11): `[campaign] scenario, runs, seed`, the
+//! Reading a campaign file (DESIGN §11): `[campaign] scenario, runs, seed`, the
 //! `[[arm]]`s (a name and a `set` of scenario keys) and the `[dispersions]` (a scenario key and
 //! its distribution), every key checked against its declaration in `interfaces::params` before
 //! any run, errors naming the file, the line and the key.

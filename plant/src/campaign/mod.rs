@@ -1,4 +1,4 @@
-//! Monte Carlo campaigns (DESIGN §11, issue 11): a campaign file ([`file`]), its draws with
+//! Monte Carlo campaigns (DESIGN §11): a campaign file ([`file`]), its draws with
 //! common random numbers ([`draw`]) and the dispersed scenario of one (run, arm), written as a
 //! small overlay on the campaign's scenario that `plant run` flies as it is.
 
