@@ -9,15 +9,19 @@ use std::process::{Command, Output};
 use system_tests::{bin, plant_run, run_id, scratch, workspace_root};
 
 fn campaign_file(dir: &Path, dispersions: &str) -> PathBuf {
+    campaign_file_of(dir, 2, dispersions)
+}
+
+fn campaign_file_of(dir: &Path, runs: u64, dispersions: &str) -> PathBuf {
     let text = format!(
-        "[campaign]\nscenario = {:?}\nruns = 2\nseed = 11\n\n\
+        "[campaign]\nscenario = {:?}\nruns = {runs}\nseed = 11\n\n\
          [[arm]]\nname = \"paper-iip\"\nset = {{ \"fsw.guidance\" = \"paper\", \"run.max_duration_s\" = 60.0 }}\n\n\
          [[arm]]\nname = \"baseline-dv\"\nset = {{ \"fsw.guidance\" = \"baseline\", \"run.max_duration_s\" = 60.0 }}\n\n\
          [dispersions]\n{dispersions}\n",
         workspace_root()
             .join("config/nominal.toml")
             .display()
-            .to_string()
+            .to_string(),
     );
     let path = dir.join("campaign.toml");
     std::fs::write(&path, text).expect("campaign written");
@@ -172,4 +176,87 @@ fn a_run_whose_flight_program_dies_is_a_row_not_an_abort() {
         assert!(r.contains(",fault,") && r.ends_with(",false"), "{r}");
     }
     assert!(out.join("runs/r0000-paper-iip/error.txt").exists());
+}
+
+fn merge(dir: &Path) -> Output {
+    plant(&["campaign".as_ref(), "merge".as_ref(), dir.as_os_str()])
+}
+
+#[test]
+fn two_shards_merged_equal_the_unsharded_campaign_byte_for_byte() {
+    let dir = scratch("campaign-shards");
+    let file = campaign_file_of(&dir, 3, DISPERSIONS);
+    let (whole, sharded) = (dir.join("whole"), dir.join("sharded"));
+    ok(&campaign_run(&file, &whole, &["--jobs", "2"]), "unsharded");
+    let json = std::fs::read_to_string(whole.join("campaign.json")).expect("campaign.json");
+    assert!(
+        json.contains("\"format\": \"plant-campaign-stats-1\""),
+        "{json}"
+    );
+    assert!(json.contains("\"paired\": {"), "{json}");
+
+    // A bad shard is refused before any run.
+    let o = campaign_run(&file, &sharded, &["--shard", "3/2"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("K/N"));
+    assert!(!sharded.exists());
+
+    ok(
+        &campaign_run(&file, &sharded, &["--jobs", "2", "--shard", "1/2"]),
+        "shard 1/2",
+    );
+    // Shard 1 of 2 flew runs 0 and 2, every arm.
+    let rows: Vec<String> = std::fs::read_to_string(sharded.join("shard-1-of-2/runs.csv"))
+        .expect("shard runs.csv")
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').take(2).collect::<Vec<_>>().join(","))
+        .collect();
+    assert_eq!(
+        rows,
+        [
+            "0,paper-iip",
+            "0,baseline-dv",
+            "2,paper-iip",
+            "2,baseline-dv"
+        ]
+    );
+    let o = merge(&sharded);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("shard 2 of 2 missing (found 1)"), "{e}");
+
+    ok(
+        &campaign_run(&file, &sharded, &["--jobs", "2", "--shard", "2/2"]),
+        "shard 2/2",
+    );
+    ok(&merge(&sharded), "merge");
+    for f in ["runs.csv", "campaign.json"] {
+        let cmp = Command::new("cmp")
+            .arg(whole.join(f))
+            .arg(sharded.join(f))
+            .output()
+            .expect("cmp starts");
+        assert!(
+            cmp.status.success(),
+            "{f} differs: {}",
+            String::from_utf8_lossy(&cmp.stdout)
+        );
+    }
+
+    // A manifest out of place (or a shard of another split) is refused, naming it.
+    let stray = sharded.join("shard-1-of-3");
+    std::fs::create_dir_all(&stray).expect("dir");
+    std::fs::copy(
+        sharded.join("shard-1-of-2/shard.json"),
+        stray.join("shard.json"),
+    )
+    .expect("copied");
+    let o = merge(&sharded);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("shard-1-of-3/shard.json: is the manifest of shard 1/2"),
+        "{e}"
+    );
 }

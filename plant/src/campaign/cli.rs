@@ -56,6 +56,17 @@ pub enum CampaignCommand {
         /// Path of the fsw binary (default: next to plant).
         #[arg(long)]
         fsw: Option<PathBuf>,
+        /// Fly only shard K of N (K 1-based, as Slurm's --array=1-N): the runs i with
+        /// i % N == K-1, all arms, into OUT/shard-K-of-N/ with a shard.json manifest;
+        /// `plant campaign merge OUT` joins the shards.
+        #[arg(long, value_name = "K/N", value_parser = super::shard::parse_shard)]
+        shard: Option<(u64, u64)>,
+    },
+    /// Merge the shards DIR/shard-K-of-N/ of one campaign (all N of them, each complete)
+    /// into DIR/runs.csv and DIR/campaign.json, identical to the unsharded campaign's.
+    Merge {
+        /// Directory the shards were written to (their --out).
+        dir: PathBuf,
     },
 }
 
@@ -127,6 +138,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
             keep_telemetry,
             force,
             fsw,
+            shard,
         } => {
             let c = match load(&file) {
                 Ok(c) => c,
@@ -146,6 +158,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                 force,
                 fsw_exe: fsw,
                 progress: true,
+                shard,
             };
             match run_campaign(&c, &opts) {
                 Ok(r) => {
@@ -162,7 +175,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                         r.wall_time_s,
                         r.rows.len() as f64 * 60.0 / r.wall_time_s.max(1e-9),
                         jobs,
-                        opts.out_dir.join("runs.csv").display()
+                        r.dir.join("runs.csv").display()
                     );
                     match r.interrupted_by {
                         Some(sig) => ExitCode::from(u8::try_from(128 + sig).unwrap_or(130)),
@@ -175,5 +188,21 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                 }
             }
         }
+        CampaignCommand::Merge { dir } => match super::shard::merge(&dir) {
+            Ok(m) => {
+                say!(
+                    "plant campaign: {} shards merged, {} rows: {}, {}",
+                    m.shards,
+                    m.rows,
+                    m.csv.display(),
+                    m.json.display()
+                );
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                tell!("plant campaign merge: {e}");
+                ExitCode::from(exit_code::USAGE)
+            }
+        },
     }
 }

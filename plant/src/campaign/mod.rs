@@ -6,6 +6,8 @@ pub mod cli;
 pub mod draw;
 pub mod file;
 pub mod run;
+pub mod shard;
+pub mod stats;
 
 #[cfg(test)]
 mod tests;

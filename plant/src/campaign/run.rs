@@ -32,6 +32,9 @@ pub struct CampaignRunOptions {
     pub fsw_exe: Option<PathBuf>,
     /// Draw a progress bar on a terminal.
     pub progress: bool,
+    /// Fly only shard (K, N) (1-based K): the runs i with i % N == K - 1, into
+    /// `out_dir/shard-K-of-N/` with a `shard.json` manifest ([`super::shard`]).
+    pub shard: Option<(u64, u64)>,
 }
 
 /// One (run, arm) flown.
@@ -56,6 +59,8 @@ pub struct Row {
 /// What a campaign produced.
 #[derive(Debug)]
 pub struct CampaignResult {
+    /// Directory written (`out_dir`, or its shard directory).
+    pub dir: PathBuf,
     /// Rows, sorted by (run, arm index).
     pub rows: Vec<Row>,
     /// Rows not flown (interrupted), if any.
@@ -95,10 +100,26 @@ pub fn run_campaign(
     campaign: &Campaign,
     opts: &CampaignRunOptions,
 ) -> Result<CampaignResult, CampaignError> {
-    let csv_path = opts.out_dir.join("runs.csv");
+    let out_dir = match opts.shard {
+        Some((k, n)) => {
+            super::shard::check_shard(k, n).map_err(|m| CampaignError {
+                path: campaign.path.clone(),
+                line: None,
+                message: m,
+            })?;
+            opts.out_dir.join(super::shard::shard_dir_name(k, n))
+        }
+        None => opts.out_dir.clone(),
+    };
+    let csv_path = out_dir.join("runs.csv");
+    // Hashed before any run: a campaign file that cannot be read again stops it here.
+    let hash = match opts.shard {
+        Some(_) => Some(super::shard::campaign_hash(campaign)?),
+        None => None,
+    };
     if csv_path.exists() && !opts.force {
         return Err(CampaignError {
-            path: opts.out_dir.clone(),
+            path: out_dir.clone(),
             line: None,
             message: "already holds a campaign (runs.csv): another --out, or --force".into(),
         });
@@ -106,6 +127,11 @@ pub fn run_campaign(
     // Every draw before any run: a refused draw stops the campaign before it starts.
     let mut jobs = Vec::new();
     for run in 0..campaign.runs {
+        if let Some((k, n)) = opts.shard
+            && run % n != k - 1
+        {
+            continue;
+        }
         let draws = campaign.draws(run).map_err(|m| CampaignError {
             path: campaign.path.clone(),
             line: None,
@@ -115,8 +141,8 @@ pub fn run_campaign(
             jobs.push((run, a, arm, draws.clone()));
         }
     }
-    let scen_dir = opts.out_dir.join("scenarios");
-    let runs_dir = opts.out_dir.join("runs");
+    let scen_dir = out_dir.join("scenarios");
+    let runs_dir = out_dir.join("runs");
     for d in [&scen_dir, &runs_dir] {
         std::fs::create_dir_all(d).map_err(|e| io_error(d, "create", e))?;
     }
@@ -215,11 +241,29 @@ pub fn run_campaign(
     let not_flown = rows.iter().filter(|r| r.is_none()).count();
     let rows: Vec<Row> = rows.into_iter().flatten().collect();
     write_csv(campaign, &rows, &csv_path)?;
+    let interrupted_by = interfaces::host::signals::pending();
+    let complete = not_flown == 0 && interrupted_by.is_none();
+    match (opts.shard, hash) {
+        (Some((k, n)), Some(hash)) => {
+            let manifest = super::shard::ShardManifest::new(campaign, hash, k, n, &rows, complete);
+            manifest.write(&out_dir.join(super::shard::MANIFEST))?;
+        }
+        _ => {
+            let json = out_dir.join("campaign.json");
+            if complete {
+                super::stats::write_campaign_json(&csv_path, &json)?;
+            } else {
+                // Statistics of a partial campaign would pass for the campaign's.
+                let _ = std::fs::remove_file(&json);
+            }
+        }
+    }
     Ok(CampaignResult {
+        dir: out_dir,
         rows,
         not_flown,
         wall_time_s: start.elapsed().as_secs_f64(),
-        interrupted_by: interfaces::host::signals::pending(),
+        interrupted_by,
     })
 }
 

@@ -427,3 +427,14 @@ fn the_smoke_campaign_in_config_is_valid() {
     ));
     Campaign::load(path).unwrap_or_else(|e| panic!("{e}"));
 }
+
+#[test]
+fn shards_are_one_based_and_split_the_runs_by_index() {
+    use super::shard::parse_shard;
+    assert_eq!(parse_shard("1/4"), Ok((1, 4)));
+    assert_eq!(parse_shard("4/4"), Ok((4, 4)));
+    for bad in ["0/4", "5/4", "1/0", "1", "a/b", "1/4/2", "-1/4"] {
+        let e = parse_shard(bad).expect_err(bad);
+        assert!(e.contains("K/N"), "{e}");
+    }
+}

@@ -1,0 +1,366 @@
+//! Shards of a campaign and their merge (`plant campaign run --shard K/N`, `plant campaign
+//! merge DIR`).
+//!
+//! Shard K of N (K 1-based, as Slurm's `--array=1-N` numbers its tasks) flies the runs i
+//! (0-based) with `i % N == K - 1`, every arm of each, into `DIR/shard-K-of-N/` (its
+//! `runs.csv`, `scenarios/`, `runs/`) with a manifest `shard.json`: the campaign's hash
+//! ([`campaign_hash`]), runs, seed, arms, K, N, the rows written and whether the shard
+//! finished. `merge DIR` reads every `DIR/shard-*-of-*/`, checks they are the shards 1..N of
+//! one campaign, each complete, and writes `DIR/runs.csv` (the rows sorted by (run, arm order),
+//! the unsharded campaign's order) and `DIR/campaign.json` from it: both identical byte for
+//! byte to the unsharded campaign's.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::draw::fnv1a64;
+use super::run::Row;
+use super::{Campaign, CampaignError};
+
+/// File name of a shard's manifest.
+pub const MANIFEST: &str = "shard.json";
+
+/// Format tag of the manifest.
+pub const MANIFEST_FORMAT: &str = "plant-campaign-shard-1";
+
+/// Directory of shard K of N inside the campaign directory.
+pub fn shard_dir_name(k: u64, n: u64) -> String {
+    format!("shard-{k}-of-{n}")
+}
+
+/// Checks a shard (K 1-based, 1 <= K <= N).
+pub fn check_shard(k: u64, n: u64) -> Result<(), String> {
+    if n == 0 || k == 0 || k > n {
+        return Err(format!(
+            "shard {k}/{n}: K is 1-based and at most N (1/{n} to {n}/{n}), N >= 1"
+        ));
+    }
+    Ok(())
+}
+
+/// Parses `K/N` (1-based K), as `--shard` takes it.
+pub fn parse_shard(text: &str) -> Result<(u64, u64), String> {
+    let bad = || format!("{text:?}: expected K/N with 1 <= K <= N, e.g. 1/4");
+    let (k, n) = text.split_once('/').ok_or_else(bad)?;
+    let k = k.trim().parse::<u64>().map_err(|_| bad())?;
+    let n = n.trim().parse::<u64>().map_err(|_| bad())?;
+    check_shard(k, n).map_err(|_| bad())?;
+    Ok((k, n))
+}
+
+/// FNV-1a-64 (hex) of the campaign file's bytes, a zero byte and its scenario file's bytes:
+/// shards of one campaign carry the same hash. (A scenario's own `base` chain is not hashed:
+/// the shards of one job read the same tree.)
+pub fn campaign_hash(campaign: &Campaign) -> Result<String, CampaignError> {
+    let read = |p: &Path| {
+        std::fs::read(p).map_err(|e| CampaignError {
+            path: p.to_path_buf(),
+            line: None,
+            message: format!("cannot read: {e}"),
+        })
+    };
+    let mut bytes = read(&campaign.path)?;
+    bytes.push(0);
+    bytes.extend(read(&campaign.scenario)?);
+    Ok(format!("{:016x}", fnv1a64(&bytes)))
+}
+
+/// `shard.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShardManifest {
+    /// [`MANIFEST_FORMAT`].
+    pub format: String,
+    /// The campaign file, as given.
+    pub campaign: String,
+    /// [`campaign_hash`].
+    pub campaign_hash: String,
+    /// Runs of the whole campaign.
+    pub runs: u64,
+    /// Master seed.
+    pub seed: u64,
+    /// Arm names, in file order.
+    pub arms: Vec<String>,
+    /// This shard, 1-based.
+    pub shard: u64,
+    /// Shards in all.
+    pub shards: u64,
+    /// Rows written to this shard's runs.csv.
+    pub rows: u64,
+    /// Every run of the shard was flown (not interrupted).
+    pub complete: bool,
+}
+
+impl ShardManifest {
+    /// The manifest of shard (k, n) of `campaign` with these rows.
+    pub fn new(
+        campaign: &Campaign,
+        campaign_hash: String,
+        k: u64,
+        n: u64,
+        rows: &[Row],
+        complete: bool,
+    ) -> Self {
+        Self {
+            format: MANIFEST_FORMAT.into(),
+            campaign: campaign.path.display().to_string(),
+            campaign_hash,
+            runs: campaign.runs,
+            seed: campaign.seed,
+            arms: campaign.arms.iter().map(|a| a.name.clone()).collect(),
+            shard: k,
+            shards: n,
+            rows: rows.len() as u64,
+            complete,
+        }
+    }
+
+    /// Writes the manifest to `path`.
+    pub fn write(&self, path: &Path) -> Result<(), CampaignError> {
+        let mut text = serde_json::to_string_pretty(self).map_err(|e| CampaignError {
+            path: path.to_path_buf(),
+            line: None,
+            message: format!("cannot serialize: {e}"),
+        })?;
+        text.push('\n');
+        std::fs::write(path, text).map_err(|e| CampaignError {
+            path: path.to_path_buf(),
+            line: None,
+            message: format!("cannot write: {e}"),
+        })
+    }
+
+    /// Runs of shard `shard` of `shards` over `runs`.
+    pub fn expected_runs(&self) -> u64 {
+        (0..self.runs)
+            .filter(|i| i % self.shards == self.shard - 1)
+            .count() as u64
+    }
+}
+
+/// What a merge produced.
+#[derive(Debug)]
+pub struct Merged {
+    /// Shards merged.
+    pub shards: u64,
+    /// Rows written.
+    pub rows: u64,
+    /// `DIR/runs.csv`.
+    pub csv: PathBuf,
+    /// `DIR/campaign.json`.
+    pub json: PathBuf,
+}
+
+fn err(path: &Path, message: String) -> CampaignError {
+    CampaignError {
+        path: path.to_path_buf(),
+        line: None,
+        message,
+    }
+}
+
+/// Merges the shards in `dir` into `dir/runs.csv` and `dir/campaign.json`.
+pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
+    let entries = std::fs::read_dir(dir).map_err(|e| err(dir, format!("cannot read: {e}")))?;
+    let mut found: Vec<(String, PathBuf)> = Vec::new();
+    for e in entries {
+        let e = e.map_err(|e| err(dir, format!("cannot read: {e}")))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with("shard-") && e.path().is_dir() {
+            found.push((name, e.path()));
+        }
+    }
+    found.sort();
+    if found.is_empty() {
+        return Err(err(
+            dir,
+            "no shard directories (shard-K-of-N/, written by `plant campaign run --shard K/N \
+             --out DIR`)"
+                .into(),
+        ));
+    }
+    let mut manifests: Vec<(PathBuf, ShardManifest)> = Vec::new();
+    for (name, path) in &found {
+        let mpath = path.join(MANIFEST);
+        let text = std::fs::read_to_string(&mpath)
+            .map_err(|e| err(&mpath, format!("cannot read the shard manifest: {e}")))?;
+        let m: ShardManifest = serde_json::from_str(&text)
+            .map_err(|e| err(&mpath, format!("not a shard manifest: {e}")))?;
+        if m.format != MANIFEST_FORMAT {
+            return Err(err(
+                &mpath,
+                format!("format {:?}, expected {MANIFEST_FORMAT:?}", m.format),
+            ));
+        }
+        check_shard(m.shard, m.shards).map_err(|e| err(&mpath, e))?;
+        if *name != shard_dir_name(m.shard, m.shards) {
+            return Err(err(
+                &mpath,
+                format!(
+                    "is the manifest of shard {}/{} but lies in {name}/",
+                    m.shard, m.shards
+                ),
+            ));
+        }
+        if !m.complete {
+            return Err(err(
+                &mpath,
+                format!(
+                    "shard {}/{} did not finish ({} of {} rows): fly it again",
+                    m.shard,
+                    m.shards,
+                    m.rows,
+                    m.expected_runs() * m.arms.len() as u64
+                ),
+            ));
+        }
+        manifests.push((mpath, m));
+    }
+    let (first_path, first) = &manifests[0];
+    for (path, m) in &manifests[1..] {
+        let describe = |m: &ShardManifest| {
+            [
+                (
+                    m.campaign_hash.clone(),
+                    format!("campaign hash {} (file {})", m.campaign_hash, m.campaign),
+                ),
+                (m.shards.to_string(), format!("{} shards", m.shards)),
+                (
+                    format!("{} {}", m.runs, m.seed),
+                    format!("runs {}, seed {}", m.runs, m.seed),
+                ),
+                (format!("{:?}", m.arms), format!("arms {:?}", m.arms)),
+            ]
+        };
+        let (this, there) = (describe(m), describe(first));
+        if let Some(i) = (0..this.len()).find(|&i| this[i].0 != there[i].0) {
+            return Err(err(
+                path,
+                format!(
+                    "not a shard of the campaign of {}: {} here, {} there",
+                    first_path.display(),
+                    this[i].1,
+                    there[i].1
+                ),
+            ));
+        }
+    }
+    let n = first.shards;
+    let mut by_k: BTreeMap<u64, &PathBuf> = BTreeMap::new();
+    for (path, m) in &manifests {
+        if let Some(other) = by_k.insert(m.shard, path) {
+            return Err(err(
+                path,
+                format!("shard {}/{n} twice (also {})", m.shard, other.display()),
+            ));
+        }
+    }
+    let missing: Vec<String> = (1..=n)
+        .filter(|k| !by_k.contains_key(k))
+        .map(|k| k.to_string())
+        .collect();
+    if !missing.is_empty() {
+        return Err(err(
+            dir,
+            format!(
+                "shard{} {} of {n} missing (found {})",
+                if missing.len() > 1 { "s" } else { "" },
+                missing.join(", "),
+                by_k.keys()
+                    .map(|k| k.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
+
+    // The rows: headers equal, each row in its shard, each (run, arm) once, all there.
+    let arm_index: BTreeMap<&str, usize> = first
+        .arms
+        .iter()
+        .enumerate()
+        .map(|(i, a)| (a.as_str(), i))
+        .collect();
+    let mut header: Option<(PathBuf, csv::StringRecord)> = None;
+    let mut rows: BTreeMap<(u64, usize), csv::StringRecord> = BTreeMap::new();
+    for (mpath, m) in &manifests {
+        let csv_path = mpath.with_file_name("runs.csv");
+        let mut r = csv::Reader::from_path(&csv_path)
+            .map_err(|e| err(&csv_path, format!("cannot read: {e}")))?;
+        let h = r
+            .headers()
+            .map_err(|e| err(&csv_path, format!("cannot read the header: {e}")))?
+            .clone();
+        match &header {
+            None => header = Some((csv_path.clone(), h)),
+            Some((p, h0)) if *h0 != h => {
+                return Err(err(
+                    &csv_path,
+                    format!("header differs from {}'s", p.display()),
+                ));
+            }
+            Some(_) => {}
+        }
+        let mut count = 0u64;
+        for (i, rec) in r.records().enumerate() {
+            let line = i + 2;
+            let at = |message: String| CampaignError {
+                path: csv_path.clone(),
+                line: Some(line),
+                message,
+            };
+            let rec = rec.map_err(|e| at(format!("{e}")))?;
+            let run = rec
+                .get(0)
+                .and_then(|s| s.parse::<u64>().ok())
+                .ok_or_else(|| at(format!("`run` = {:?}: not a run index", rec.get(0))))?;
+            let arm = rec.get(1).unwrap_or("").to_string();
+            let a = *arm_index
+                .get(arm.as_str())
+                .ok_or_else(|| at(format!("arm {arm:?} is not an arm of the campaign")))?;
+            if run >= m.runs || run % n != m.shard - 1 {
+                return Err(at(format!(
+                    "run {run} does not belong to shard {}/{n} of {} runs",
+                    m.shard, m.runs
+                )));
+            }
+            if rows.insert((run, a), rec).is_some() {
+                return Err(at(format!("run {run} arm {arm:?} twice")));
+            }
+            count += 1;
+        }
+        let expected = m.expected_runs() * m.arms.len() as u64;
+        if count != expected || count != m.rows {
+            return Err(err(
+                &csv_path,
+                format!(
+                    "{count} rows, shard {}/{n} has {expected} (manifest: {})",
+                    m.shard, m.rows
+                ),
+            ));
+        }
+    }
+    let Some((_, header)) = header else {
+        return Err(err(dir, "no shard runs.csv".into()));
+    };
+    let csv_out = dir.join("runs.csv");
+    let werr = |e: csv::Error| err(&csv_out, format!("cannot write: {e}"));
+    let mut w = csv::Writer::from_path(&csv_out).map_err(werr)?;
+    w.write_record(&header).map_err(werr)?;
+    for rec in rows.values() {
+        w.write_record(rec).map_err(werr)?;
+    }
+    w.flush()
+        .map_err(|e| err(&csv_out, format!("cannot write: {e}")))?;
+    drop(w);
+    let json = dir.join("campaign.json");
+    super::stats::write_campaign_json(&csv_out, &json)?;
+    Ok(Merged {
+        shards: n,
+        rows: rows.len() as u64,
+        csv: csv_out,
+        json,
+    })
+}

@@ -1,0 +1,829 @@
+//! `campaign.json`: the statistics of a campaign, computed from the rows of `runs.csv` alone
+//! ([`statistics`] is a pure function of the rows), so the unsharded campaign and the merge of
+//! its shards write the same file byte for byte.
+//!
+//! Definitions (every one is documented in the file's own field names too):
+//! - **In-window rate** of a body: rows whose `*_in_window` cell is `true`, over every row of
+//!   the arm (a run that ended without an impact point, or failed, counts as not in the
+//!   window). `both`: both cells `true`. Interval: the 95 % Wilson score interval.
+//! - **Footprint** of a body: the rows with both impact coordinates. Mean point: the
+//!   normalized mean of the impacts' unit vectors (no longitude wrap to care about). The
+//!   impacts are projected orthographically onto the tangent plane at the mean point (east,
+//!   north km, Earth radius [`EARTH_RADIUS_KM`]); their sample covariance (n - 1) gives the
+//!   ellipse, semi-axes `k sqrt(eigenvalue)` for k = 1 and 3.
+//!   The along-track axis is the **principal axis of the points' covariance** (the
+//!   eigenvector of the larger eigenvalue), not the ground track of the window: the statistics
+//!   are a function of `runs.csv` alone, which carries no orbit, and for an impact cloud of a
+//!   ballistic entry the largest spread is along the track (the cut-off delta-v and the
+//!   entry's ballistic coefficients move the impact along it; cross-track errors are an order
+//!   smaller), so the principal axis is the ground-track direction. Its azimuth
+//!   (`along_track_azimuth_deg`, from north towards east, in [0, 180)) is written so that a
+//!   reader can check it against the window's ground track. For a round cloud the axis is
+//!   ill-defined but then along and cross are equal anyway.
+//! - **Percentiles** (IIP error): nearest rank, the smallest value with at least p % of the
+//!   values at or below it: sorted ascending, `x[ceil(p n / 100) - 1]`.
+//! - **Paired comparison** of the two first arms, over the runs both flew (common random
+//!   numbers): the difference of their both-in-window rates (first minus second) with the
+//!   95 % interval of Newcombe's method 10 (Newcombe 1998, Statist. Med. 17:2635, "square and
+//!   add" of the two Wilson intervals with the phi correlation of the pairs, phi corrected as
+//!   in the paper: `max(AD - BC - n/2, 0)` when AD > BC). It keeps within [-1, 1], is not
+//!   degenerate at 0 or n discordant pairs, and covers better than a Wald interval for the
+//!   small counts of a few hundred runs.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::CampaignError;
+
+/// Mean Earth radius (IUGG), km, of the tangent-plane projection.
+pub const EARTH_RADIUS_KM: f64 = 6371.0088;
+
+/// The 0.975 quantile of the standard normal (95 % two-sided).
+pub const Z95: f64 = 1.959_963_984_540_054;
+
+/// What the statistics read of one row of `runs.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StatRow {
+    /// Run index, 0-based.
+    pub run: u64,
+    /// Arm name.
+    pub arm: String,
+    /// `outcome`.
+    pub outcome: String,
+    /// `avum_in_window` is `true`.
+    pub avum_in_window: bool,
+    /// `debris_in_window` is `true`.
+    pub debris_in_window: bool,
+    /// AVUM impact (lat, lon), deg.
+    pub avum_impact_deg: Option<(f64, f64)>,
+    /// Debris impact (lat, lon), deg.
+    pub debris_impact_deg: Option<(f64, f64)>,
+    /// `iip_error_km`.
+    pub iip_error_km: Option<f64>,
+    /// `delta_v_mps`.
+    pub delta_v_mps: Option<f64>,
+    /// `propellant_used_kg`.
+    pub propellant_used_kg: Option<f64>,
+}
+
+/// A count over a number of rows, with its rate and 95 % Wilson interval.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Rate {
+    /// Rows counted.
+    pub count: u64,
+    /// Rows in all.
+    pub of: u64,
+    /// count / of (null when of = 0).
+    pub rate: Option<f64>,
+    /// 95 % Wilson score interval [low, high] (null when of = 0).
+    pub wilson95: Option<[f64; 2]>,
+}
+
+/// In-window rates of an arm.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct InWindow {
+    /// AVUM in the window.
+    pub avum: Rate,
+    /// Debris in the window.
+    pub debris: Rate,
+    /// Both in the window.
+    pub both: Rate,
+}
+
+/// The impact footprint of one body in one arm.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Footprint {
+    /// Impacts.
+    pub impacts: u64,
+    /// Mean impact latitude, deg.
+    pub mean_lat_deg: f64,
+    /// Mean impact longitude, deg, in (-180, 180].
+    pub mean_lon_deg: f64,
+    /// Azimuth of the along-track (principal) axis, deg from north towards east, [0, 180).
+    /// Null with fewer than 2 impacts.
+    pub along_track_azimuth_deg: Option<f64>,
+    /// 1-sigma semi-axis along track, km (null with fewer than 2 impacts).
+    pub along_1sigma_km: Option<f64>,
+    /// 1-sigma semi-axis across track, km.
+    pub cross_1sigma_km: Option<f64>,
+    /// 3-sigma semi-axis along track, km.
+    pub along_3sigma_km: Option<f64>,
+    /// 3-sigma semi-axis across track, km.
+    pub cross_3sigma_km: Option<f64>,
+}
+
+/// Footprints of both bodies (null for a body without impacts).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Footprints {
+    /// AVUM.
+    pub avum: Option<Footprint>,
+    /// Debris.
+    pub debris: Option<Footprint>,
+}
+
+/// Nearest-rank percentiles.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Percentiles {
+    /// Values.
+    pub n: u64,
+    /// Median (nearest rank).
+    pub p50: f64,
+    /// 95th percentile (nearest rank).
+    pub p95: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+/// Mean, smallest and largest.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Spread {
+    /// Values.
+    pub n: u64,
+    /// Mean.
+    pub mean: f64,
+    /// Smallest.
+    pub min: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+/// Statistics of one arm.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ArmStats {
+    /// Arm name.
+    pub name: String,
+    /// Rows (runs) of the arm.
+    pub runs: u64,
+    /// Rows per outcome.
+    pub outcomes: BTreeMap<String, u64>,
+    /// In-window rates.
+    pub in_window: InWindow,
+    /// Impact footprints.
+    pub footprint: Footprints,
+    /// IIP error at cut-off, km (null without values).
+    pub iip_error_km: Option<Percentiles>,
+    /// Delta-v at cut-off, m/s.
+    pub delta_v_mps: Option<Spread>,
+    /// Propellant used, kg.
+    pub propellant_used_kg: Option<Spread>,
+}
+
+/// The 3-sigma along-track footprint lengths of one arm.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FootprintLengths {
+    /// Arm name.
+    pub arm: String,
+    /// AVUM 3-sigma along-track semi-axis, km.
+    pub avum_along_3sigma_km: Option<f64>,
+    /// Debris 3-sigma along-track semi-axis, km.
+    pub debris_along_3sigma_km: Option<f64>,
+}
+
+/// The paired comparison of the two first arms.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Paired {
+    /// First arm.
+    pub first: String,
+    /// Second arm.
+    pub second: String,
+    /// Runs both arms flew.
+    pub runs: u64,
+    /// Runs with both bodies in the window in both arms.
+    pub both_in_window_in_both: u64,
+    /// ... in the first arm only.
+    pub first_only: u64,
+    /// ... in the second arm only.
+    pub second_only: u64,
+    /// ... in neither.
+    pub neither: u64,
+    /// Both-in-window rate of the first arm minus the second's, over these runs.
+    pub both_in_window_rate_difference: Option<f64>,
+    /// Its 95 % interval (Newcombe method 10).
+    pub newcombe10_95: Option<[f64; 2]>,
+    /// 3-sigma along-track footprint lengths, first arm then second, over all their rows.
+    pub footprint_lengths: [FootprintLengths; 2],
+}
+
+/// `campaign.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CampaignStats {
+    /// Format tag.
+    pub format: String,
+    /// Rows of runs.csv.
+    pub rows: u64,
+    /// Per arm, in the order the arms first appear in the rows (the file's order).
+    pub arms: Vec<ArmStats>,
+    /// Paired comparison of the two first arms (null with one arm).
+    pub paired: Option<Paired>,
+}
+
+/// Format tag of `campaign.json`.
+pub const FORMAT: &str = "plant-campaign-stats-1";
+
+/// The 95 % Wilson score interval of `k` successes in `n`.
+pub fn wilson95(k: u64, n: u64) -> Option<[f64; 2]> {
+    if n == 0 || k > n {
+        return None;
+    }
+    let (k, n) = (k as f64, n as f64);
+    let z2 = Z95 * Z95;
+    let p = k / n;
+    let d = 1.0 + z2 / n;
+    let centre = (p + z2 / (2.0 * n)) / d;
+    let half = Z95 / d * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    Some([(centre - half).max(0.0), (centre + half).min(1.0)])
+}
+
+fn rate(count: u64, of: u64) -> Rate {
+    Rate {
+        count,
+        of,
+        rate: (of > 0).then(|| count as f64 / of as f64),
+        wilson95: wilson95(count, of),
+    }
+}
+
+/// Newcombe's method 10: 95 % interval of p1 - p2 for paired proportions from the 2x2 table of
+/// pairs (a: both, b: first only, c: second only, d: neither).
+pub fn newcombe10_95(a: u64, b: u64, c: u64, d: u64) -> Option<[f64; 2]> {
+    let n = a + b + c + d;
+    let [l1, u1] = wilson95(a + b, n)?;
+    let [l2, u2] = wilson95(a + c, n)?;
+    let nf = n as f64;
+    let (af, bf, cf, df) = (a as f64, b as f64, c as f64, d as f64);
+    let p1 = (af + bf) / nf;
+    let p2 = (af + cf) / nf;
+    let diff = p1 - p2;
+    let denom = (af + bf) * (cf + df) * (af + cf) * (bf + df);
+    let ad_bc = af * df - bf * cf;
+    let corrected = if ad_bc > nf / 2.0 {
+        ad_bc - nf / 2.0
+    } else if ad_bc < 0.0 {
+        ad_bc
+    } else {
+        0.0
+    };
+    let phi = if denom > 0.0 {
+        corrected / denom.sqrt()
+    } else {
+        0.0
+    };
+    let lo = ((p1 - l1).powi(2) - 2.0 * phi * (p1 - l1) * (u2 - p2) + (u2 - p2).powi(2))
+        .max(0.0)
+        .sqrt();
+    let hi = ((p2 - l2).powi(2) - 2.0 * phi * (p2 - l2) * (u1 - p1) + (u1 - p1).powi(2))
+        .max(0.0)
+        .sqrt();
+    Some([(diff - lo).max(-1.0), (diff + hi).min(1.0)])
+}
+
+/// Nearest-rank percentile `p` (0 < p <= 100) of ascending `sorted` (non-empty).
+pub fn nearest_rank(sorted: &[f64], p: f64) -> f64 {
+    let n = sorted.len();
+    let rank = ((p / 100.0) * n as f64).ceil() as usize;
+    sorted[rank.clamp(1, n) - 1]
+}
+
+fn percentiles(values: &[f64]) -> Option<Percentiles> {
+    if values.is_empty() {
+        return None;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    Some(Percentiles {
+        n: v.len() as u64,
+        p50: nearest_rank(&v, 50.0),
+        p95: nearest_rank(&v, 95.0),
+        max: v[v.len() - 1],
+    })
+}
+
+fn spread(values: &[f64]) -> Option<Spread> {
+    if values.is_empty() {
+        return None;
+    }
+    Some(Spread {
+        n: values.len() as u64,
+        mean: values.iter().sum::<f64>() / values.len() as f64,
+        min: values.iter().copied().fold(f64::INFINITY, f64::min),
+        max: values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    })
+}
+
+fn unit(lat_deg: f64, lon_deg: f64) -> [f64; 3] {
+    let (la, lo) = (lat_deg.to_radians(), lon_deg.to_radians());
+    [la.cos() * lo.cos(), la.cos() * lo.sin(), la.sin()]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// The footprint of these impacts (lat, lon deg); None without impacts.
+pub fn footprint(impacts: &[(f64, f64)]) -> Option<Footprint> {
+    if impacts.is_empty() {
+        return None;
+    }
+    let units: Vec<[f64; 3]> = impacts.iter().map(|&(la, lo)| unit(la, lo)).collect();
+    let mut m = [0.0; 3];
+    for u in &units {
+        for i in 0..3 {
+            m[i] += u[i];
+        }
+    }
+    let norm = dot(m, m).sqrt();
+    let m = if norm > 0.0 {
+        [m[0] / norm, m[1] / norm, m[2] / norm]
+    } else {
+        units[0]
+    };
+    let lat0 = m[2].clamp(-1.0, 1.0).asin();
+    let lon0 = m[1].atan2(m[0]);
+    let mut lon0_deg = lon0.to_degrees();
+    if lon0_deg <= -180.0 {
+        lon0_deg += 360.0;
+    }
+    let mut fp = Footprint {
+        impacts: impacts.len() as u64,
+        mean_lat_deg: lat0.to_degrees(),
+        mean_lon_deg: lon0_deg,
+        along_track_azimuth_deg: None,
+        along_1sigma_km: None,
+        cross_1sigma_km: None,
+        along_3sigma_km: None,
+        cross_3sigma_km: None,
+    };
+    if impacts.len() < 2 {
+        return Some(fp);
+    }
+    let east = [-lon0.sin(), lon0.cos(), 0.0];
+    let north = [
+        -lat0.sin() * lon0.cos(),
+        -lat0.sin() * lon0.sin(),
+        lat0.cos(),
+    ];
+    let pts: Vec<(f64, f64)> = units
+        .iter()
+        .map(|u| {
+            (
+                EARTH_RADIUS_KM * dot(*u, east),
+                EARTH_RADIUS_KM * dot(*u, north),
+            )
+        })
+        .collect();
+    let n = pts.len() as f64;
+    let me = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let mn = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let (mut cee, mut cnn, mut cen) = (0.0, 0.0, 0.0);
+    for (e, nn) in &pts {
+        cee += (e - me) * (e - me);
+        cnn += (nn - mn) * (nn - mn);
+        cen += (e - me) * (nn - mn);
+    }
+    let (cee, cnn, cen) = (cee / (n - 1.0), cnn / (n - 1.0), cen / (n - 1.0));
+    let mid = 0.5 * (cee + cnn);
+    let r = (0.25 * (cee - cnn).powi(2) + cen * cen).sqrt();
+    let (l_major, l_minor) = (mid + r, (mid - r).max(0.0));
+    // Angle of the major axis from east towards north; azimuth is from north towards east.
+    let theta = 0.5 * (2.0 * cen).atan2(cee - cnn);
+    let az = (90.0 - theta.to_degrees()).rem_euclid(180.0);
+    let (sa, sc) = (l_major.sqrt(), l_minor.sqrt());
+    fp.along_track_azimuth_deg = Some(az);
+    fp.along_1sigma_km = Some(sa);
+    fp.cross_1sigma_km = Some(sc);
+    fp.along_3sigma_km = Some(3.0 * sa);
+    fp.cross_3sigma_km = Some(3.0 * sc);
+    Some(fp)
+}
+
+fn arm_stats(name: &str, rows: &[&StatRow]) -> ArmStats {
+    let n = rows.len() as u64;
+    let mut outcomes = BTreeMap::new();
+    for r in rows {
+        *outcomes.entry(r.outcome.clone()).or_insert(0) += 1;
+    }
+    let count = |f: &dyn Fn(&StatRow) -> bool| rows.iter().filter(|r| f(r)).count() as u64;
+    let avum: Vec<(f64, f64)> = rows.iter().filter_map(|r| r.avum_impact_deg).collect();
+    let debris: Vec<(f64, f64)> = rows.iter().filter_map(|r| r.debris_impact_deg).collect();
+    let values = |f: &dyn Fn(&StatRow) -> Option<f64>| -> Vec<f64> {
+        rows.iter().filter_map(|r| f(r)).collect()
+    };
+    ArmStats {
+        name: name.to_string(),
+        runs: n,
+        outcomes,
+        in_window: InWindow {
+            avum: rate(count(&|r| r.avum_in_window), n),
+            debris: rate(count(&|r| r.debris_in_window), n),
+            both: rate(count(&|r| r.avum_in_window && r.debris_in_window), n),
+        },
+        footprint: Footprints {
+            avum: footprint(&avum),
+            debris: footprint(&debris),
+        },
+        iip_error_km: percentiles(&values(&|r| r.iip_error_km)),
+        delta_v_mps: spread(&values(&|r| r.delta_v_mps)),
+        propellant_used_kg: spread(&values(&|r| r.propellant_used_kg)),
+    }
+}
+
+fn lengths(a: &ArmStats) -> FootprintLengths {
+    FootprintLengths {
+        arm: a.name.clone(),
+        avum_along_3sigma_km: a.footprint.avum.as_ref().and_then(|f| f.along_3sigma_km),
+        debris_along_3sigma_km: a.footprint.debris.as_ref().and_then(|f| f.along_3sigma_km),
+    }
+}
+
+/// The statistics of these rows (a pure function of them: the same rows give the same value).
+pub fn statistics(rows: &[StatRow]) -> CampaignStats {
+    let mut names: Vec<&str> = Vec::new();
+    for r in rows {
+        if !names.contains(&r.arm.as_str()) {
+            names.push(&r.arm);
+        }
+    }
+    let arms: Vec<ArmStats> = names
+        .iter()
+        .map(|name| {
+            let of: Vec<&StatRow> = rows.iter().filter(|r| r.arm == *name).collect();
+            arm_stats(name, &of)
+        })
+        .collect();
+    let paired = (arms.len() >= 2).then(|| {
+        let both = |arm: &str| -> BTreeMap<u64, bool> {
+            rows.iter()
+                .filter(|r| r.arm == arm)
+                .map(|r| (r.run, r.avum_in_window && r.debris_in_window))
+                .collect()
+        };
+        let (first, second) = (both(names[0]), both(names[1]));
+        let (mut a, mut b, mut c, mut d) = (0, 0, 0, 0);
+        for (run, x) in &first {
+            match (x, second.get(run)) {
+                (true, Some(true)) => a += 1,
+                (true, Some(false)) => b += 1,
+                (false, Some(true)) => c += 1,
+                (false, Some(false)) => d += 1,
+                (_, None) => {}
+            }
+        }
+        let n = a + b + c + d;
+        Paired {
+            first: names[0].to_string(),
+            second: names[1].to_string(),
+            runs: n,
+            both_in_window_in_both: a,
+            first_only: b,
+            second_only: c,
+            neither: d,
+            both_in_window_rate_difference: (n > 0).then(|| (b as f64 - c as f64) / n as f64),
+            newcombe10_95: newcombe10_95(a, b, c, d),
+            footprint_lengths: [lengths(&arms[0]), lengths(&arms[1])],
+        }
+    });
+    CampaignStats {
+        format: FORMAT.to_string(),
+        rows: rows.len() as u64,
+        arms,
+        paired,
+    }
+}
+
+/// `campaign.json` text of these statistics (pretty, fields in declaration order, ends with a
+/// newline).
+pub fn json_text(stats: &CampaignStats) -> String {
+    let mut t = serde_json::to_string_pretty(stats)
+        .unwrap_or_else(|e| format!("{{\"error\": {:?}}}", e.to_string()));
+    t.push('\n');
+    t
+}
+
+/// Parses the rows of a `runs.csv` text (read from `path`, named in errors).
+pub fn parse_rows(text: &str, path: &Path) -> Result<Vec<StatRow>, CampaignError> {
+    let err = |line: Option<usize>, message: String| CampaignError {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut r = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(text.as_bytes());
+    let header = r
+        .headers()
+        .map_err(|e| err(Some(1), format!("cannot read the header: {e}")))?
+        .clone();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| err(Some(1), format!("no column `{name}`")))
+    };
+    let c_run = col("run")?;
+    let c_arm = col("arm")?;
+    let c_outcome = col("outcome")?;
+    let c_aw = col("avum_in_window")?;
+    let c_dw = col("debris_in_window")?;
+    let c_alat = col("avum_impact_lat_deg")?;
+    let c_alon = col("avum_impact_lon_deg")?;
+    let c_dlat = col("debris_impact_lat_deg")?;
+    let c_dlon = col("debris_impact_lon_deg")?;
+    let c_iip = col("iip_error_km")?;
+    let c_dv = col("delta_v_mps")?;
+    let c_prop = col("propellant_used_kg")?;
+    let mut rows = Vec::new();
+    for (i, rec) in r.records().enumerate() {
+        let line = i + 2;
+        let rec = rec.map_err(|e| err(Some(line), format!("{e}")))?;
+        let get = |c: usize| rec.get(c).unwrap_or("");
+        let real = |c: usize, name: &str| -> Result<Option<f64>, CampaignError> {
+            let s = get(c);
+            if s.is_empty() {
+                return Ok(None);
+            }
+            s.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .map(Some)
+                .ok_or_else(|| err(Some(line), format!("`{name}` = {s:?}: not a finite number")))
+        };
+        let flag = |c: usize, name: &str| -> Result<bool, CampaignError> {
+            match get(c) {
+                "true" => Ok(true),
+                "false" | "" => Ok(false),
+                s => Err(err(
+                    Some(line),
+                    format!("`{name}` = {s:?}: expected true, false or empty"),
+                )),
+            }
+        };
+        let point =
+            |la: usize, lo: usize, what: &str| -> Result<Option<(f64, f64)>, CampaignError> {
+                match (
+                    real(la, &format!("{what}_impact_lat_deg"))?,
+                    real(lo, &format!("{what}_impact_lon_deg"))?,
+                ) {
+                    (Some(a), Some(b)) => Ok(Some((a, b))),
+                    (None, None) => Ok(None),
+                    _ => Err(err(
+                        Some(line),
+                        format!(
+                            "{what} impact: latitude and longitude must both be given or both empty"
+                        ),
+                    )),
+                }
+            };
+        let run = get(c_run).parse::<u64>().map_err(|_| {
+            err(
+                Some(line),
+                format!("`run` = {:?}: not a run index", get(c_run)),
+            )
+        })?;
+        let arm = get(c_arm);
+        if arm.is_empty() {
+            return Err(err(Some(line), "`arm` is empty".into()));
+        }
+        rows.push(StatRow {
+            run,
+            arm: arm.to_string(),
+            outcome: get(c_outcome).to_string(),
+            avum_in_window: flag(c_aw, "avum_in_window")?,
+            debris_in_window: flag(c_dw, "debris_in_window")?,
+            avum_impact_deg: point(c_alat, c_alon, "avum")?,
+            debris_impact_deg: point(c_dlat, c_dlon, "debris")?,
+            iip_error_km: real(c_iip, "iip_error_km")?,
+            delta_v_mps: real(c_dv, "delta_v_mps")?,
+            propellant_used_kg: real(c_prop, "propellant_used_kg")?,
+        });
+    }
+    Ok(rows)
+}
+
+/// Reads `csv_path` and writes the statistics of its rows to `json_path`.
+pub fn write_campaign_json(
+    csv_path: &Path,
+    json_path: &Path,
+) -> Result<CampaignStats, CampaignError> {
+    let text = std::fs::read_to_string(csv_path).map_err(|e| CampaignError {
+        path: csv_path.to_path_buf(),
+        line: None,
+        message: format!("cannot read: {e}"),
+    })?;
+    let stats = statistics(&parse_rows(&text, csv_path)?);
+    std::fs::write(json_path, json_text(&stats)).map_err(|e| CampaignError {
+        path: json_path.to_path_buf(),
+        line: None,
+        message: format!("cannot write: {e}"),
+    })?;
+    Ok(stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64, tol: f64) {
+        assert!((a - b).abs() <= tol, "{a} vs {b} (tol {tol})");
+    }
+
+    /// The point at (east, north) km on the tangent plane at (lat0, lon0): inverse of the
+    /// orthographic projection.
+    fn at(lat0: f64, lon0: f64, e_km: f64, n_km: f64) -> (f64, f64) {
+        let (la, lo) = (lat0.to_radians(), lon0.to_radians());
+        let u = unit(lat0, lon0);
+        let east = [-lo.sin(), lo.cos(), 0.0];
+        let north = [-la.sin() * lo.cos(), -la.sin() * lo.sin(), la.cos()];
+        let (x, y) = (e_km / EARTH_RADIUS_KM, n_km / EARTH_RADIUS_KM);
+        let z = (1.0 - x * x - y * y).sqrt();
+        let p: Vec<f64> = (0..3)
+            .map(|i| z * u[i] + x * east[i] + y * north[i])
+            .collect();
+        (p[2].asin().to_degrees(), p[1].atan2(p[0]).to_degrees())
+    }
+
+    fn row(run: u64, arm: &str, avum: bool, debris: bool) -> StatRow {
+        StatRow {
+            run,
+            arm: arm.into(),
+            outcome: "disposed".into(),
+            avum_in_window: avum,
+            debris_in_window: debris,
+            avum_impact_deg: None,
+            debris_impact_deg: None,
+            iip_error_km: None,
+            delta_v_mps: None,
+            propellant_used_kg: None,
+        }
+    }
+
+    #[test]
+    fn campaign_wilson_interval_matches_the_hand_computed_ones() {
+        let [lo, hi] = wilson95(8, 10).expect("interval");
+        close(lo, 0.490, 5e-4);
+        close(hi, 0.943, 5e-4);
+        // 0 of 10: [0, 0.278]; 10 of 10: [0.722, 1].
+        let [lo, hi] = wilson95(0, 10).expect("interval");
+        close(lo, 0.0, 1e-12);
+        close(hi, 0.2775, 5e-4);
+        let [lo, hi] = wilson95(10, 10).expect("interval");
+        close(lo, 0.7225, 5e-4);
+        close(hi, 1.0, 1e-12);
+        assert_eq!(wilson95(0, 0), None);
+        assert_eq!(wilson95(3, 2), None);
+    }
+
+    #[test]
+    fn campaign_newcombe_interval_matches_the_paper_example() {
+        // Newcombe (1998), paired example (36, 12, 2, 0), method 10: 0.0569 to 0.3404.
+        let [lo, hi] = newcombe10_95(36, 12, 2, 0).expect("interval");
+        close(lo, 0.0569, 5e-5);
+        close(hi, 0.3404, 5e-5);
+        // No discordant pair: the interval contains 0 and stays in [-1, 1].
+        let [lo, hi] = newcombe10_95(5, 0, 0, 5).expect("interval");
+        assert!(lo < 0.0 && hi > 0.0 && lo >= -1.0 && hi <= 1.0);
+        assert_eq!(newcombe10_95(0, 0, 0, 0), None);
+    }
+
+    #[test]
+    fn campaign_percentiles_are_nearest_rank() {
+        let v: Vec<f64> = (1..=20).map(f64::from).collect();
+        assert_eq!(nearest_rank(&v, 50.0), 10.0);
+        assert_eq!(nearest_rank(&v, 95.0), 19.0);
+        assert_eq!(nearest_rank(&v, 100.0), 20.0);
+        assert_eq!(nearest_rank(&[7.0], 50.0), 7.0);
+        let p = percentiles(&[3.0, 1.0, 2.0]).expect("values");
+        assert_eq!((p.p50, p.p95, p.max), (2.0, 3.0, 3.0));
+    }
+
+    #[test]
+    fn campaign_ellipse_of_points_on_known_axes_gives_those_axes() {
+        // Four points at +-x along an axis of azimuth 30 deg and +-y across it, about
+        // (-45, 170): sample variances 2 x^2 / 3 and 2 y^2 / 3.
+        let (lat0, lon0, az) = (-45.0_f64, 170.0_f64, 30.0_f64);
+        let (sigma_along, sigma_cross) = (40.0, 8.0);
+        let k = (1.5_f64).sqrt();
+        let (x, y) = (k * sigma_along, k * sigma_cross);
+        let (sa, ca) = az.to_radians().sin_cos();
+        // Along-track unit (east, north) = (sin az, cos az); across = (cos az, -sin az).
+        let pts = [
+            at(lat0, lon0, x * sa, x * ca),
+            at(lat0, lon0, -x * sa, -x * ca),
+            at(lat0, lon0, y * ca, -y * sa),
+            at(lat0, lon0, -y * ca, y * sa),
+        ];
+        let f = footprint(&pts).expect("footprint");
+        close(f.mean_lat_deg, lat0, 1e-9);
+        close(f.mean_lon_deg, lon0, 1e-9);
+        close(f.along_track_azimuth_deg.expect("axis"), az, 1e-6);
+        close(f.along_1sigma_km.expect("1s"), sigma_along, 1e-6);
+        close(f.cross_1sigma_km.expect("1s"), sigma_cross, 1e-6);
+        close(f.along_3sigma_km.expect("3s"), 3.0 * sigma_along, 1e-6);
+        close(f.cross_3sigma_km.expect("3s"), 3.0 * sigma_cross, 1e-6);
+        // Across the antimeridian: the same cloud about lon 180 has the same ellipse.
+        let pts: Vec<(f64, f64)> = [(x, 0.0), (-x, 0.0), (0.0, y), (0.0, -y)]
+            .iter()
+            .map(|&(e, n)| at(10.0, 180.0, e, n))
+            .collect();
+        let f = footprint(&pts).expect("footprint");
+        close(f.mean_lon_deg, 180.0, 1e-9);
+        close(f.along_track_azimuth_deg.expect("axis"), 90.0, 1e-6);
+        close(f.along_1sigma_km.expect("1s"), sigma_along, 1e-6);
+        // One impact: a mean and no ellipse.
+        let f = footprint(&[(1.0, 2.0)]).expect("footprint");
+        assert_eq!(f.along_1sigma_km, None);
+        assert!(footprint(&[]).is_none());
+    }
+
+    #[test]
+    fn campaign_statistics_count_rates_and_pair_the_runs() {
+        let mut rows = Vec::new();
+        for run in 0..10 {
+            let mut a = row(run, "paper", run < 8, true);
+            a.delta_v_mps = Some(100.0 + run as f64);
+            a.iip_error_km = Some(run as f64);
+            let mut b = row(run, "base", run < 5, run != 0);
+            b.outcome = if run == 9 {
+                "fault".into()
+            } else {
+                "disposed".into()
+            };
+            rows.push(a);
+            rows.push(b);
+        }
+        let s = statistics(&rows);
+        assert_eq!(s.rows, 20);
+        assert_eq!(s.arms.len(), 2);
+        let (p, b) = (&s.arms[0], &s.arms[1]);
+        assert_eq!((p.name.as_str(), b.name.as_str()), ("paper", "base"));
+        assert_eq!(p.runs, 10);
+        assert_eq!(p.in_window.both.count, 8);
+        close(p.in_window.both.wilson95.expect("ci")[0], 0.490, 5e-4);
+        assert_eq!(b.in_window.avum.count, 5);
+        assert_eq!(b.in_window.debris.count, 9);
+        assert_eq!(b.in_window.both.count, 4);
+        assert_eq!(b.outcomes.get("fault"), Some(&1));
+        assert_eq!(b.outcomes.get("disposed"), Some(&9));
+        let dv = p.delta_v_mps.as_ref().expect("dv");
+        assert_eq!((dv.n, dv.mean, dv.min, dv.max), (10, 104.5, 100.0, 109.0));
+        let iip = p.iip_error_km.as_ref().expect("iip");
+        assert_eq!((iip.p50, iip.p95, iip.max), (4.0, 9.0, 9.0));
+        assert!(b.delta_v_mps.is_none() && p.footprint.avum.is_none());
+        let pr = s.paired.as_ref().expect("paired");
+        assert_eq!(
+            (
+                pr.runs,
+                pr.both_in_window_in_both,
+                pr.first_only,
+                pr.second_only,
+                pr.neither
+            ),
+            (10, 4, 4, 0, 2)
+        );
+        close(pr.both_in_window_rate_difference.expect("diff"), 0.4, 1e-12);
+        // A run only one arm flew is not paired.
+        let mut some = rows.clone();
+        some.pop();
+        assert_eq!(statistics(&some).paired.expect("paired").runs, 9);
+        // Same rows, same bytes; the fields in their declared order.
+        let t = json_text(&s);
+        assert_eq!(t, json_text(&statistics(&rows)));
+        let i = |k: &str| t.find(k).expect(k);
+        assert!(i("\"format\"") < i("\"rows\"") && i("\"rows\"") < i("\"arms\""));
+        assert!(
+            i("\"in_window\"") < i("\"footprint\"") && i("\"footprint\"") < i("\"iip_error_km\"")
+        );
+    }
+
+    #[test]
+    fn campaign_rows_are_read_from_runs_csv_and_bad_cells_are_named() {
+        let path = Path::new("x/runs.csv");
+        let text = "run,arm,seed,avum.thrust_n,outcome,avum_in_window,debris_in_window,\
+                    avum_impact_lat_deg,avum_impact_lon_deg,debris_impact_lat_deg,\
+                    debris_impact_lon_deg,iip_error_km,cutoff_time_s,delta_v_mps,\
+                    propellant_used_kg,max_tether_tension_n,max_attitude_error_deg,ok\n\
+                    0,paper,5,2400.0,disposed,true,false,-40.0,170.0,-41.0,171.0,1.5,10.0,120.0,300.0,10.0,1.0,true\n\
+                    0,base,5,2400.0,fault,,,,,,,,,,,,,false\n";
+        let rows = parse_rows(text, path).expect("rows");
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0].avum_impact_deg, Some((-40.0, 170.0)));
+        assert!(rows[0].avum_in_window && !rows[0].debris_in_window);
+        assert_eq!(rows[1].iip_error_km, None);
+        assert_eq!(rows[1].outcome, "fault");
+        let bad = text.replace("-41.0,", "x,");
+        let e = parse_rows(&bad, path).expect_err("refused").to_string();
+        assert!(
+            e.contains("x/runs.csv:2:") && e.contains("debris_impact_lat_deg"),
+            "{e}"
+        );
+        let bad = text
+            .replace(",ok\n", "\n")
+            .replace("avum_in_window", "avum_in");
+        let e = parse_rows(&bad, path).expect_err("refused").to_string();
+        assert!(
+            e.contains("x/runs.csv:1: no column `avum_in_window`"),
+            "{e}"
+        );
+    }
+}
