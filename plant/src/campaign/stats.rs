@@ -11,15 +11,23 @@
 //!   impacts are projected orthographically onto the tangent plane at the mean point (east,
 //!   north km, Earth radius [`EARTH_RADIUS_KM`]); their sample covariance (n - 1) gives the
 //!   ellipse, semi-axes `k sqrt(eigenvalue)` for k = 1 and 3.
-//!   The along-track axis is the **principal axis of the points' covariance** (the
-//!   eigenvector of the larger eigenvalue), not the ground track of the window: the statistics
-//!   are a function of `runs.csv` alone, which carries no orbit, and for an impact cloud of a
-//!   ballistic entry the largest spread is along the track (the cut-off delta-v and the
-//!   entry's ballistic coefficients move the impact along it; cross-track errors are an order
-//!   smaller), so the principal axis is the ground-track direction. Its azimuth
-//!   (`along_track_azimuth_deg`, from north towards east, in [0, 180)) is written so that a
-//!   reader can check it against the window's ground track. For a round cloud the axis is
-//!   ill-defined but then along and cross are equal anyway.
+//!   ellipse: its principal semi-axes `k sqrt(eigenvalue)` for k = 1 and 3 (`major_*`,
+//!   `minor_*`, `major_axis_azimuth_deg`), and the along- and cross-track semi-extents
+//!   `k sqrt(u' C u)` of that ellipse, u the along-track unit vector and its normal.
+//!   **Along track** is the direction of the ground track, taken from the rows alone: the great
+//!   circle through the mean AVUM impact and the mean debris impact of every row with both
+//!   (all arms pooled: one orbit). Both bodies leave the same stack at the same cut-off and
+//!   land on its ground track, the debris short of or beyond the AVUM by their different
+//!   ballistic coefficients (about 160 km in the nominal case), so that line is the track; at
+//!   each footprint's mean point the along-track direction is that great circle's
+//!   (`along_track_from` = `"avum_debris_track"`). The principal axis of the points'
+//!   covariance is not used for it: with the paper's IIP cut-off the footprint is a few km
+//!   and its largest spread need not lie along the track (in the smoke campaign the debris
+//!   cloud's major axis is 130 deg off the track), which would compare a cross-track length of
+//!   one arm with an along-track length of the other. Only when no row has both impacts (or
+//!   the two means are within 1 km) does the principal axis stand in for the track
+//!   (`along_track_from` = `"principal_axis"`). Azimuths are from north towards east, in
+//!   [0, 180).
 //! - **Percentiles** (IIP error): nearest rank, the smallest value with at least p % of the
 //!   values at or below it: sorted ascending, `x[ceil(p n / 100) - 1]`.
 //! - **Paired comparison** of the two first arms, over the runs both flew (common random
@@ -101,17 +109,25 @@ pub struct Footprint {
     pub mean_lat_deg: f64,
     /// Mean impact longitude, deg, in (-180, 180].
     pub mean_lon_deg: f64,
-    /// Azimuth of the along-track (principal) axis, deg from north towards east, [0, 180).
-    /// Null with fewer than 2 impacts.
+    /// Where the along-track direction comes from: `avum_debris_track` or `principal_axis`.
+    pub along_track_from: String,
+    /// Azimuth of the along-track direction at the mean point, deg from north towards east,
+    /// [0, 180). Null with fewer than 2 impacts.
     pub along_track_azimuth_deg: Option<f64>,
-    /// 1-sigma semi-axis along track, km (null with fewer than 2 impacts).
+    /// Along-track semi-extent of the 1-sigma ellipse, km (null with fewer than 2 impacts).
     pub along_1sigma_km: Option<f64>,
-    /// 1-sigma semi-axis across track, km.
+    /// Cross-track semi-extent of the 1-sigma ellipse, km.
     pub cross_1sigma_km: Option<f64>,
-    /// 3-sigma semi-axis along track, km.
+    /// Along-track semi-extent of the 3-sigma ellipse, km.
     pub along_3sigma_km: Option<f64>,
-    /// 3-sigma semi-axis across track, km.
+    /// Cross-track semi-extent of the 3-sigma ellipse, km.
     pub cross_3sigma_km: Option<f64>,
+    /// Azimuth of the ellipse's major axis, deg from north towards east, [0, 180).
+    pub major_axis_azimuth_deg: Option<f64>,
+    /// 1-sigma semi-major axis, km.
+    pub major_1sigma_km: Option<f64>,
+    /// 1-sigma semi-minor axis, km.
+    pub minor_1sigma_km: Option<f64>,
 }
 
 /// Footprints of both bodies (null for a body without impacts).
@@ -321,8 +337,50 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// The footprint of these impacts (lat, lon deg); None without impacts.
-pub fn footprint(impacts: &[(f64, f64)]) -> Option<Footprint> {
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn normalized(a: [f64; 3]) -> Option<[f64; 3]> {
+    let n = dot(a, a).sqrt();
+    (n > 0.0 && n.is_finite()).then(|| [a[0] / n, a[1] / n, a[2] / n])
+}
+
+fn mean_unit(points: &[(f64, f64)]) -> Option<[f64; 3]> {
+    let mut m = [0.0; 3];
+    for &(la, lo) in points {
+        let u = unit(la, lo);
+        for i in 0..3 {
+            m[i] += u[i];
+        }
+    }
+    normalized(m)
+}
+
+/// The pole of the ground track: the unit normal of the great circle from the mean AVUM impact
+/// to the mean debris impact of the rows with both (None when there is none, or the two means
+/// are within 1 km).
+pub fn track_pole(rows: &[StatRow]) -> Option<[f64; 3]> {
+    type Points = Vec<(f64, f64)>;
+    let (avum, debris): (Points, Points) = rows
+        .iter()
+        .filter_map(|r| Some((r.avum_impact_deg?, r.debris_impact_deg?)))
+        .unzip();
+    let (a, d) = (mean_unit(&avum)?, mean_unit(&debris)?);
+    let p = cross(a, d);
+    if dot(p, p).sqrt() * EARTH_RADIUS_KM < 1.0 {
+        return None;
+    }
+    normalized(p)
+}
+
+/// The footprint of these impacts (lat, lon deg), along track the great circle of `pole`
+/// (principal axis when None); None without impacts.
+pub fn footprint(impacts: &[(f64, f64)], pole: Option<[f64; 3]>) -> Option<Footprint> {
     if impacts.is_empty() {
         return None;
     }
@@ -349,13 +407,23 @@ pub fn footprint(impacts: &[(f64, f64)]) -> Option<Footprint> {
         impacts: impacts.len() as u64,
         mean_lat_deg: lat0.to_degrees(),
         mean_lon_deg: lon0_deg,
+        along_track_from: String::new(),
         along_track_azimuth_deg: None,
         along_1sigma_km: None,
         cross_1sigma_km: None,
         along_3sigma_km: None,
         cross_3sigma_km: None,
+        major_axis_azimuth_deg: None,
+        major_1sigma_km: None,
+        minor_1sigma_km: None,
     };
     if impacts.len() < 2 {
+        fp.along_track_from = if pole.is_some() {
+            "avum_debris_track"
+        } else {
+            "principal_axis"
+        }
+        .into();
         return Some(fp);
     }
     let east = [-lon0.sin(), lon0.cos(), 0.0];
@@ -388,17 +456,36 @@ pub fn footprint(impacts: &[(f64, f64)]) -> Option<Footprint> {
     let (l_major, l_minor) = (mid + r, (mid - r).max(0.0));
     // Angle of the major axis from east towards north; azimuth is from north towards east.
     let theta = 0.5 * (2.0 * cen).atan2(cee - cnn);
-    let az = (90.0 - theta.to_degrees()).rem_euclid(180.0);
-    let (sa, sc) = (l_major.sqrt(), l_minor.sqrt());
-    fp.along_track_azimuth_deg = Some(az);
+    let major_az = (90.0 - theta.to_degrees()).rem_euclid(180.0);
+    // Along-track unit vector (east, north) at the mean point.
+    let track = pole.and_then(|p| {
+        let t = normalized(cross(p, m))?;
+        let (e, n) = (dot(t, east), dot(t, north));
+        let l = (e * e + n * n).sqrt();
+        (l > 1e-9).then(|| (e / l, n / l))
+    });
+    fp.along_track_from = if track.is_some() {
+        "avum_debris_track"
+    } else {
+        "principal_axis"
+    }
+    .into();
+    let (ue, un) = track.unwrap_or((theta.cos(), theta.sin()));
+    let (ve, vn) = (un, -ue);
+    let var = |a: f64, b: f64| (a * a * cee + 2.0 * a * b * cen + b * b * cnn).max(0.0);
+    let (sa, sc) = (var(ue, un).sqrt(), var(ve, vn).sqrt());
+    fp.along_track_azimuth_deg = Some(ue.atan2(un).to_degrees().rem_euclid(180.0));
     fp.along_1sigma_km = Some(sa);
     fp.cross_1sigma_km = Some(sc);
     fp.along_3sigma_km = Some(3.0 * sa);
     fp.cross_3sigma_km = Some(3.0 * sc);
+    fp.major_axis_azimuth_deg = Some(major_az);
+    fp.major_1sigma_km = Some(l_major.sqrt());
+    fp.minor_1sigma_km = Some(l_minor.sqrt());
     Some(fp)
 }
 
-fn arm_stats(name: &str, rows: &[&StatRow]) -> ArmStats {
+fn arm_stats(name: &str, rows: &[&StatRow], pole: Option<[f64; 3]>) -> ArmStats {
     let n = rows.len() as u64;
     let mut outcomes = BTreeMap::new();
     for r in rows {
@@ -420,8 +507,8 @@ fn arm_stats(name: &str, rows: &[&StatRow]) -> ArmStats {
             both: rate(count(&|r| r.avum_in_window && r.debris_in_window), n),
         },
         footprint: Footprints {
-            avum: footprint(&avum),
-            debris: footprint(&debris),
+            avum: footprint(&avum, pole),
+            debris: footprint(&debris, pole),
         },
         iip_error_km: percentiles(&values(&|r| r.iip_error_km)),
         delta_v_mps: spread(&values(&|r| r.delta_v_mps)),
@@ -445,11 +532,12 @@ pub fn statistics(rows: &[StatRow]) -> CampaignStats {
             names.push(&r.arm);
         }
     }
+    let pole = track_pole(rows);
     let arms: Vec<ArmStats> = names
         .iter()
         .map(|name| {
             let of: Vec<&StatRow> = rows.iter().filter(|r| r.arm == *name).collect();
-            arm_stats(name, &of)
+            arm_stats(name, &of, pole)
         })
         .collect();
     let paired = (arms.len() >= 2).then(|| {
@@ -713,7 +801,7 @@ mod tests {
             at(lat0, lon0, y * ca, -y * sa),
             at(lat0, lon0, -y * ca, y * sa),
         ];
-        let f = footprint(&pts).expect("footprint");
+        let f = footprint(&pts, None).expect("footprint");
         close(f.mean_lat_deg, lat0, 1e-9);
         close(f.mean_lon_deg, lon0, 1e-9);
         close(f.along_track_azimuth_deg.expect("axis"), az, 1e-6);
@@ -721,19 +809,61 @@ mod tests {
         close(f.cross_1sigma_km.expect("1s"), sigma_cross, 1e-6);
         close(f.along_3sigma_km.expect("3s"), 3.0 * sigma_along, 1e-6);
         close(f.cross_3sigma_km.expect("3s"), 3.0 * sigma_cross, 1e-6);
+        assert_eq!(f.along_track_from, "principal_axis");
+        close(f.major_axis_azimuth_deg.expect("axis"), az, 1e-6);
+        close(f.major_1sigma_km.expect("1s"), sigma_along, 1e-6);
+        close(f.minor_1sigma_km.expect("1s"), sigma_cross, 1e-6);
+        // Along a ground track: the track of azimuth 30 deg gives the same lengths; the
+        // track at 120 deg (across this cloud) swaps them, the ellipse staying put.
+        let track = |az_deg: f64| {
+            let (s, c) = az_deg.to_radians().sin_cos();
+            let (la, lo) = (lat0.to_radians(), lon0.to_radians());
+            let east = [-lo.sin(), lo.cos(), 0.0];
+            let north = [-la.sin() * lo.cos(), -la.sin() * lo.sin(), la.cos()];
+            let dir = [0, 1, 2].map(|i| s * east[i] + c * north[i]);
+            cross(unit(lat0, lon0), dir)
+        };
+        let f = footprint(&pts, Some(track(30.0))).expect("footprint");
+        assert_eq!(f.along_track_from, "avum_debris_track");
+        close(f.along_track_azimuth_deg.expect("axis"), 30.0, 1e-6);
+        close(f.along_1sigma_km.expect("1s"), sigma_along, 1e-6);
+        close(f.cross_3sigma_km.expect("3s"), 3.0 * sigma_cross, 1e-6);
+        let f = footprint(&pts, Some(track(120.0))).expect("footprint");
+        close(f.along_track_azimuth_deg.expect("axis"), 120.0, 1e-6);
+        close(f.along_1sigma_km.expect("1s"), sigma_cross, 1e-6);
+        close(f.cross_1sigma_km.expect("1s"), sigma_along, 1e-6);
+        close(f.major_axis_azimuth_deg.expect("axis"), 30.0, 1e-6);
+        // The track pole of the rows: AVUM impacts about the equator at lon 0, debris at lon 1:
+        // an east-west track.
+        let mut rows = vec![row(0, "a", true, true), row(1, "a", true, true)];
+        rows[0].avum_impact_deg = Some((-0.5, 0.0));
+        rows[0].debris_impact_deg = Some((0.0, 1.0));
+        rows[1].avum_impact_deg = Some((0.5, 0.0));
+        rows[1].debris_impact_deg = Some((0.0, 1.0));
+        let s = statistics(&rows);
+        let f = s.arms[0].footprint.avum.as_ref().expect("footprint");
+        assert_eq!(f.along_track_from, "avum_debris_track");
+        close(f.along_track_azimuth_deg.expect("axis"), 90.0, 1e-6);
+        // The two AVUM impacts are 1 deg apart north-south: all of it across the track.
+        close(f.along_1sigma_km.expect("1s"), 0.0, 1e-6);
+        close(
+            f.cross_1sigma_km.expect("1s"),
+            EARTH_RADIUS_KM * 0.5_f64.to_radians().sin() * 2.0_f64.sqrt(),
+            1e-3,
+        );
         // Across the antimeridian: the same cloud about lon 180 has the same ellipse.
         let pts: Vec<(f64, f64)> = [(x, 0.0), (-x, 0.0), (0.0, y), (0.0, -y)]
             .iter()
             .map(|&(e, n)| at(10.0, 180.0, e, n))
             .collect();
-        let f = footprint(&pts).expect("footprint");
+        let f = footprint(&pts, None).expect("footprint");
         close(f.mean_lon_deg, 180.0, 1e-9);
         close(f.along_track_azimuth_deg.expect("axis"), 90.0, 1e-6);
         close(f.along_1sigma_km.expect("1s"), sigma_along, 1e-6);
         // One impact: a mean and no ellipse.
-        let f = footprint(&[(1.0, 2.0)]).expect("footprint");
+        let f = footprint(&[(1.0, 2.0)], None).expect("footprint");
         assert_eq!(f.along_1sigma_km, None);
-        assert!(footprint(&[]).is_none());
+        assert!(footprint(&[], None).is_none());
     }
 
     #[test]
