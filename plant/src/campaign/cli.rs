@@ -62,6 +62,22 @@ pub enum CampaignCommand {
         #[arg(long, value_name = "K/N", value_parser = super::shard::parse_shard)]
         shard: Option<(u64, u64)>,
     },
+    /// Write the Slurm scripts of a campaign split into N shards: DIR/slurm/campaign.sbatch
+    /// (a job array, one shard per task), DIR/slurm/merge.sbatch and DIR/slurm/submit.sh
+    /// (submits the array, then the merge with --dependency=afterok on it).
+    Slurm {
+        /// Campaign file (TOML).
+        file: PathBuf,
+        /// Shards (array tasks).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+        shards: u64,
+        /// Directory of the results (shards, then the merged runs.csv and campaign.json).
+        #[arg(long)]
+        out: PathBuf,
+        /// Runs flown at once in each task (its --cpus-per-task).
+        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..=64))]
+        jobs: u16,
+    },
     /// Merge the shards DIR/shard-K-of-N/ of one campaign (all N of them, each complete)
     /// into DIR/runs.csv and DIR/campaign.json, identical to the unsharded campaign's.
     Merge {
@@ -188,6 +204,12 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                 }
             }
         }
+        CampaignCommand::Slurm {
+            file,
+            shards,
+            out,
+            jobs,
+        } => slurm(&file, shards, &out, jobs),
         CampaignCommand::Merge { dir } => match super::shard::merge(&dir) {
             Ok(m) => {
                 say!(
@@ -204,5 +226,85 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                 ExitCode::from(exit_code::USAGE)
             }
         },
+    }
+}
+
+fn slurm(file: &std::path::Path, shards: u64, out: &std::path::Path, jobs: u16) -> ExitCode {
+    let c = match load(file) {
+        Ok(c) => c,
+        Err(code) => return code,
+    };
+    if shards > c.runs {
+        tell!(
+            "plant campaign slurm: {}: --shards {shards} is more than the {} runs: at most {}",
+            file.display(),
+            c.runs,
+            c.runs
+        );
+        return ExitCode::from(exit_code::USAGE);
+    }
+    let absolute = |p: &std::path::Path| -> Result<PathBuf, String> {
+        std::path::absolute(p).map_err(|e| format!("{}: {e}", p.display()))
+    };
+    let paths = (|| -> Result<(PathBuf, PathBuf, PathBuf), String> {
+        let plant = std::env::current_exe().map_err(|e| format!("the plant binary: {e}"))?;
+        Ok((plant, absolute(file)?, absolute(out)?))
+    })();
+    let (plant, file_abs, dir) = match paths {
+        Ok(p) => p,
+        Err(e) => {
+            tell!("plant campaign slurm: {e}");
+            return ExitCode::from(exit_code::USAGE);
+        }
+    };
+    if dir.display().to_string().contains(char::is_whitespace) {
+        tell!(
+            "plant campaign slurm: --out {}: a path with white space cannot be an #SBATCH --output",
+            dir.display()
+        );
+        return ExitCode::from(exit_code::USAGE);
+    }
+    let stem = file
+        .file_stem()
+        .map_or("campaign".into(), |s| s.to_string_lossy().into_owned());
+    let name: String = stem
+        .chars()
+        .map(|ch| {
+            if ch.is_ascii_alphanumeric() || ch == '-' || ch == '_' {
+                ch
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let scripts = super::slurm::slurm_scripts(&plant, &file_abs, &dir, shards, jobs, &name);
+    let logs = dir.join("slurm");
+    let write = || -> std::io::Result<()> {
+        std::fs::create_dir_all(&logs)?;
+        std::fs::write(logs.join("campaign.sbatch"), &scripts.array)?;
+        std::fs::write(logs.join("merge.sbatch"), &scripts.merge)?;
+        let submit = logs.join("submit.sh");
+        std::fs::write(&submit, &scripts.submit)?;
+        use std::os::unix::fs::PermissionsExt as _;
+        std::fs::set_permissions(&submit, std::fs::Permissions::from_mode(0o755))
+    };
+    match write() {
+        Ok(()) => {
+            say!(
+                "plant campaign slurm: {} shards of {} runs x {} arms: submit with {}",
+                shards,
+                c.runs,
+                c.arms.len(),
+                logs.join("submit.sh").display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            tell!(
+                "plant campaign slurm: {}: cannot write: {e}",
+                logs.display()
+            );
+            ExitCode::from(exit_code::OUTPUT_IO)
+        }
     }
 }

@@ -7,6 +7,7 @@ pub mod draw;
 pub mod file;
 pub mod run;
 pub mod shard;
+pub mod slurm;
 pub mod stats;
 
 #[cfg(test)]

@@ -438,3 +438,107 @@ fn shards_are_one_based_and_split_the_runs_by_index() {
         assert!(e.contains("K/N"), "{e}");
     }
 }
+
+#[test]
+fn the_slurm_scripts_run_an_array_of_shards_then_the_merge_after_it() {
+    use super::slurm::{shell_quote, slurm_scripts};
+    let s = slurm_scripts(
+        Path::new("/opt/bench/plant"),
+        Path::new("/data/it's/c.toml"),
+        Path::new("/data/out dir"),
+        4,
+        2,
+        "c",
+    );
+    let lines: Vec<&str> = s.array.lines().collect();
+    assert_eq!(lines[0], "#!/bin/bash");
+    for l in [
+        "#SBATCH --job-name=c",
+        "#SBATCH --array=1-4",
+        "#SBATCH --cpus-per-task=2",
+        "#SBATCH --output=/data/out dir/slurm/shard-%a.out",
+        "exec '/opt/bench/plant' campaign run '/data/it'\\''s/c.toml' --shard \
+         \"${SLURM_ARRAY_TASK_ID}/4\" --out '/data/out dir' --jobs 2 --force",
+    ] {
+        assert!(lines.contains(&l), "{l:?} not in\n{}", s.array);
+    }
+    assert!(
+        s.merge
+            .lines()
+            .any(|l| l == "exec '/opt/bench/plant' campaign merge '/data/out dir'"),
+        "{}",
+        s.merge
+    );
+    assert!(s.merge.contains("#SBATCH --job-name=c-merge\n"));
+    assert!(!s.merge.contains("--array"));
+    let submit: Vec<&str> = s.submit.lines().collect();
+    for l in [
+        "answer=$(sbatch --parsable '/data/out dir/slurm/campaign.sbatch')",
+        "array_id=${answer%%;*}",
+        "answer=$(sbatch --parsable --dependency=afterok:\"$array_id\" \
+         '/data/out dir/slurm/merge.sbatch')",
+    ] {
+        assert!(submit.contains(&l), "{l:?} not in\n{}", s.submit);
+    }
+    assert_eq!(shell_quote("a'b"), "'a'\\''b'");
+    // Each script parses as shell; the wrapper takes the id from `id;cluster` and refuses
+    // an answer without one (a fake sbatch on PATH).
+    let dir = scratch("slurm-scripts");
+    for (name, text) in [("a.sh", &s.array), ("m.sh", &s.merge), ("s.sh", &s.submit)] {
+        let p = dir.join(name);
+        std::fs::write(&p, text).expect("written");
+        let o = std::process::Command::new("sh")
+            .arg("-n")
+            .arg(&p)
+            .output()
+            .expect("sh");
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).expect("bin");
+    let fake = bin.join("sbatch");
+    std::fs::write(
+        &fake,
+        format!(
+            "#!/bin/sh\necho \"$@\" >> {}\necho \"$SBATCH_ANSWER\"\n",
+            dir.join("calls").display()
+        ),
+    )
+    .expect("fake");
+    use std::os::unix::fs::PermissionsExt as _;
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+    let logs_dir = dir.join("out");
+    let s = slurm_scripts(Path::new("/p"), Path::new("/c.toml"), &logs_dir, 2, 1, "c");
+    std::fs::write(dir.join("submit.sh"), &s.submit).expect("written");
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let run = |answer: &str| {
+        std::process::Command::new("sh")
+            .arg(dir.join("submit.sh"))
+            .env("PATH", &path)
+            .env("SBATCH_ANSWER", answer)
+            .output()
+            .expect("sh")
+    };
+    let o = run("4242;cluster");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let calls = std::fs::read_to_string(dir.join("calls")).expect("calls");
+    assert!(
+        calls.contains(&format!(
+            "--parsable --dependency=afterok:4242 {}/slurm/merge.sbatch",
+            logs_dir.display()
+        )),
+        "{calls}"
+    );
+    assert!(logs_dir.join("slurm").is_dir());
+    let o = run("sbatch: error: Batch job submission failed");
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("sbatch gave no job id"));
+}
