@@ -259,4 +259,37 @@ fn two_shards_merged_equal_the_unsharded_campaign_byte_for_byte() {
         e.contains("shard-1-of-3/shard.json: is the manifest of shard 1/2"),
         "{e}"
     );
+    std::fs::remove_dir_all(&stray).expect("removed");
+    // A shard of another campaign, or one that did not finish, is refused.
+    let m2 = sharded.join("shard-2-of-2/shard.json");
+    let good = std::fs::read_to_string(&m2).expect("manifest");
+    let hash = good
+        .lines()
+        .find(|l| l.contains("\"campaign_hash\""))
+        .expect("hash line")
+        .to_string();
+    std::fs::write(
+        &m2,
+        good.replace(&hash, "  \"campaign_hash\": \"0123456789abcdef\","),
+    )
+    .expect("edited");
+    let o = merge(&sharded);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("shard-2-of-2/shard.json: not a shard of the campaign of")
+            && e.contains("campaign hash 0123456789abcdef"),
+        "{e}"
+    );
+    std::fs::write(
+        &m2,
+        good.replace("\"complete\": true", "\"complete\": false"),
+    )
+    .expect("edited");
+    let o = merge(&sharded);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("shard 2/2 did not finish"), "{e}");
+    std::fs::write(&m2, good).expect("restored");
+    ok(&merge(&sharded), "merge again");
 }
