@@ -764,7 +764,8 @@ mod tests {
 
     #[test]
     fn campaign_newcombe_interval_matches_the_paper_example() {
-        // Newcombe (1998), paired example (36, 12, 2, 0), method 10: 0.0569 to 0.3404.
+        // Newcombe (1998)'s paired table (36, 12, 2, 0), method 10: 0.0569 to 0.3404 (from an
+        // independent script of the published formulas).
         let [lo, hi] = newcombe10_95(36, 12, 2, 0).expect("interval");
         close(lo, 0.0569, 5e-5);
         close(hi, 0.3404, 5e-5);
