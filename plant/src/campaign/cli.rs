@@ -34,7 +34,8 @@ pub enum CampaignCommand {
         #[arg(long, value_name = "PATH")]
         out: Option<PathBuf>,
     },
-    /// Fly every run of every arm as a two-process SIL run (lockstep) and write runs.csv.
+    /// Fly every run of every arm as a two-process SIL run (lockstep) and write runs.csv
+    /// and campaign.json (the statistics per arm and the paired comparison of the two first).
     ///
     /// A run that fails is a row with its outcome. SIGINT or SIGTERM stops the runs in flight
     /// cleanly and writes runs.csv with the rows flown (exit 130 or 143).

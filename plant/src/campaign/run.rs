@@ -5,7 +5,9 @@
 //! Layout of the output directory: `scenarios/rNNNN-ARM.toml` (the dispersed scenario, as
 //! `plant campaign scenario` writes it), `runs/rNNNN-ARM/` (the run's `summary.json`, its
 //! `telemetry.csv` when the run failed or `--keep-telemetry`, `error.txt` when it failed),
-//! `runs.csv`.
+//! `runs.csv`, and `campaign.json` ([`super::stats`]) once every run was flown. A shard
+//! (`--shard K/N`) writes the same layout under `shard-K-of-N/`, with `shard.json` instead of
+//! `campaign.json` ([`super::shard`]).
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
