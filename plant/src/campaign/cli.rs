@@ -34,7 +34,8 @@ pub enum CampaignCommand {
         #[arg(long, value_name = "PATH")]
         out: Option<PathBuf>,
     },
-    /// Fly every run of every arm as a two-process SIL run (lockstep) and write runs.csv.
+    /// Fly every run of every arm as a two-process SIL run (lockstep) and write runs.csv
+    /// and campaign.json (the statistics per arm and the paired comparison of the two first).
     ///
     /// A run that fails is a row with its outcome. SIGINT or SIGTERM stops the runs in flight
     /// cleanly and writes runs.csv with the rows flown (exit 130 or 143).
@@ -56,6 +57,33 @@ pub enum CampaignCommand {
         /// Path of the fsw binary (default: next to plant).
         #[arg(long)]
         fsw: Option<PathBuf>,
+        /// Fly only shard K of N (K 1-based, as Slurm's --array=1-N): the runs i with
+        /// i % N == K-1, all arms, into OUT/shard-K-of-N/ with a shard.json manifest;
+        /// `plant campaign merge OUT` joins the shards.
+        #[arg(long, value_name = "K/N", value_parser = super::shard::parse_shard)]
+        shard: Option<(u64, u64)>,
+    },
+    /// Write the Slurm scripts of a campaign split into N shards: DIR/slurm/campaign.sbatch
+    /// (a job array, one shard per task), DIR/slurm/merge.sbatch and DIR/slurm/submit.sh
+    /// (submits the array, then the merge with --dependency=afterok on it).
+    Slurm {
+        /// Campaign file (TOML).
+        file: PathBuf,
+        /// Shards (array tasks).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+        shards: u64,
+        /// Directory of the results (shards, then the merged runs.csv and campaign.json).
+        #[arg(long)]
+        out: PathBuf,
+        /// Runs flown at once in each task (its --cpus-per-task).
+        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..=64))]
+        jobs: u16,
+    },
+    /// Merge the shards DIR/shard-K-of-N/ of one campaign (all N of them, each complete)
+    /// into DIR/runs.csv and DIR/campaign.json, identical to the unsharded campaign's.
+    Merge {
+        /// Directory the shards were written to (their --out).
+        dir: PathBuf,
     },
 }
 
@@ -127,6 +155,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
             keep_telemetry,
             force,
             fsw,
+            shard,
         } => {
             let c = match load(&file) {
                 Ok(c) => c,
@@ -146,6 +175,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                 force,
                 fsw_exe: fsw,
                 progress: true,
+                shard,
             };
             match run_campaign(&c, &opts) {
                 Ok(r) => {
@@ -162,7 +192,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                         r.wall_time_s,
                         r.rows.len() as f64 * 60.0 / r.wall_time_s.max(1e-9),
                         jobs,
-                        opts.out_dir.join("runs.csv").display()
+                        r.dir.join("runs.csv").display()
                     );
                     match r.interrupted_by {
                         Some(sig) => ExitCode::from(u8::try_from(128 + sig).unwrap_or(130)),
@@ -174,6 +204,108 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                     ExitCode::from(exit_code::USAGE)
                 }
             }
+        }
+        CampaignCommand::Slurm {
+            file,
+            shards,
+            out,
+            jobs,
+        } => slurm(&file, shards, &out, jobs),
+        CampaignCommand::Merge { dir } => match super::shard::merge(&dir) {
+            Ok(m) => {
+                say!(
+                    "plant campaign: {} shards merged, {} rows: {}, {}",
+                    m.shards,
+                    m.rows,
+                    m.csv.display(),
+                    m.json.display()
+                );
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                tell!("plant campaign merge: {e}");
+                ExitCode::from(exit_code::USAGE)
+            }
+        },
+    }
+}
+
+fn slurm(file: &std::path::Path, shards: u64, out: &std::path::Path, jobs: u16) -> ExitCode {
+    let c = match load(file) {
+        Ok(c) => c,
+        Err(code) => return code,
+    };
+    if shards > c.runs {
+        tell!(
+            "plant campaign slurm: {}: --shards {shards} is more than the {} runs: at most {}",
+            file.display(),
+            c.runs,
+            c.runs
+        );
+        return ExitCode::from(exit_code::USAGE);
+    }
+    let absolute = |p: &std::path::Path| -> Result<PathBuf, String> {
+        std::path::absolute(p).map_err(|e| format!("{}: {e}", p.display()))
+    };
+    let paths = (|| -> Result<(PathBuf, PathBuf, PathBuf), String> {
+        let plant = std::env::current_exe().map_err(|e| format!("the plant binary: {e}"))?;
+        Ok((plant, absolute(file)?, absolute(out)?))
+    })();
+    let (plant, file_abs, dir) = match paths {
+        Ok(p) => p,
+        Err(e) => {
+            tell!("plant campaign slurm: {e}");
+            return ExitCode::from(exit_code::USAGE);
+        }
+    };
+    if dir.display().to_string().contains(char::is_whitespace) {
+        tell!(
+            "plant campaign slurm: --out {}: a path with white space cannot be an #SBATCH --output",
+            dir.display()
+        );
+        return ExitCode::from(exit_code::USAGE);
+    }
+    let stem = file
+        .file_stem()
+        .map_or("campaign".into(), |s| s.to_string_lossy().into_owned());
+    let name: String = stem
+        .chars()
+        .map(|ch| {
+            if ch.is_ascii_alphanumeric() || ch == '-' || ch == '_' {
+                ch
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let scripts = super::slurm::slurm_scripts(&plant, &file_abs, &dir, shards, jobs, &name);
+    let logs = dir.join("slurm");
+    let write = || -> std::io::Result<()> {
+        std::fs::create_dir_all(&logs)?;
+        std::fs::write(logs.join("campaign.sbatch"), &scripts.array)?;
+        std::fs::write(logs.join("merge.sbatch"), &scripts.merge)?;
+        let submit = logs.join("submit.sh");
+        std::fs::write(&submit, &scripts.submit)?;
+        use std::os::unix::fs::PermissionsExt as _;
+        std::fs::set_permissions(&submit, std::fs::Permissions::from_mode(0o755))
+    };
+    match write() {
+        Ok(()) => {
+            say!(
+                "plant campaign slurm: {} shards of {} runs x {} arms: submit with {}",
+                shards,
+                c.runs,
+                c.arms.len(),
+                logs.join("submit.sh").display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            tell!(
+                "plant campaign slurm: {}: cannot write: {e}",
+                logs.display()
+            );
+            ExitCode::from(exit_code::OUTPUT_IO)
         }
     }
 }
