@@ -171,17 +171,11 @@ done
 t_up=$(secs "$t0")
 say "cluster up ($HOST, $(nproc) CPUs, ${MEM_MB} MB) in ${t_up} s"
 
-# 3. A small campaign: the smoke campaign's 2 arms and 4 runs over a scenario cut to 60 s of
-# flight (an overlay on config/nominal.toml, so the arms stay as in config/campaign-smoke.toml).
-cat >"$WORK/scenario.toml" <<EOF
-base = "$ROOT/config/nominal.toml"
-
-[run]
-max_duration_s = 60.0
-EOF
+# 3. A small campaign: the smoke campaign's 2 arms and 4 runs of the whole nominal de-orbit,
+# so that campaign.json's footprints and IIP errors are compared too.
 cat >"$WORK/campaign.toml" <<EOF
 [campaign]
-scenario = "scenario.toml"
+scenario = "$ROOT/config/nominal.toml"
 runs = 4
 seed = 7
 
