@@ -4,7 +4,6 @@
 //! any run, errors naming the file, the line and the key.
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::fmt;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
@@ -25,27 +24,9 @@ pub const UNTRUNCATED_SUPPORT_SIGMA: f64 = 6.0;
 /// Largest run count.
 pub const RUNS_MAX: u64 = 1_000_000;
 
-/// A refused campaign: the file, the line (when known) and why, naming the key.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CampaignError {
-    /// File at fault (the campaign file, or the scenario it names).
-    pub path: PathBuf,
-    /// Line of the offending key, 1-based.
-    pub line: Option<usize>,
-    /// What is wrong, naming the key as written.
-    pub message: String,
-}
-
-impl fmt::Display for CampaignError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self.line {
-            Some(l) => write!(f, "{}:{l}: {}", self.path.display(), self.message),
-            None => write!(f, "{}: {}", self.path.display(), self.message),
-        }
-    }
-}
-
-impl std::error::Error for CampaignError {}
+/// A refused campaign: the file, the line (when known) and why, naming the key; the same
+/// error as a scenario's.
+pub type CampaignError = crate::scenario::ScenarioError;
 
 /// A distribution of a dispersed key, in the key's unit.
 #[derive(Debug, Clone, Copy, PartialEq)]

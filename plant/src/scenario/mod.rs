@@ -351,7 +351,7 @@ pub struct AnalysisSection {
 }
 
 /// A scenario that could not be used: the file, the line where known, and the reason.
-#[derive(Debug)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ScenarioError {
     /// File at fault (the one of the `base` chain that sets the offending key).
     pub path: PathBuf,
