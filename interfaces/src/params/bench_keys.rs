@@ -152,6 +152,30 @@ pub const BENCH_KEYS: &[ParamSpec] = &[
         "Specific impulse.",
     ),
     key(
+        "avum.thrust_error_fraction",
+        R,
+        "",
+        [-0.2, 0.2],
+        D::Real(0.0),
+        "True thrust relative to `thrust_n`, the flight program's nominal: the engine delivers `thrust_n (1 + e)` (a dispersion the flight program does not know).",
+    ),
+    key(
+        "avum.thrust_misalignment_y_rad",
+        R,
+        "rad",
+        [-0.02, 0.02],
+        D::Real(0.0),
+        "Angle of the thrust line from the nozzle axis in the TVC y channel's sense (adds to the y deflection; moves with the nozzle; not seen by the TVC sensor).",
+    ),
+    key(
+        "avum.thrust_misalignment_z_rad",
+        R,
+        "rad",
+        [-0.02, 0.02],
+        D::Real(0.0),
+        "Angle of the thrust line from the nozzle axis in the TVC z channel's sense.",
+    ),
+    key(
         "avum.engine_rise_time_s",
         R,
         "s",
@@ -240,6 +264,22 @@ pub const BENCH_KEYS: &[ParamSpec] = &[
         REQ,
         "Actuator damping ratio.",
     ),
+    key(
+        "tvc.null_offset_y_rad",
+        R,
+        "rad",
+        [-0.02, 0.02],
+        D::Real(0.0),
+        "Null offset of the y actuator: the nozzle sits at this deflection when commanded 0, and the actuator's position sensor reads the deflection minus it; the mechanical stops stay at +-`limit_rad` (less than half the limit).",
+    ),
+    key(
+        "tvc.null_offset_z_rad",
+        R,
+        "rad",
+        [-0.02, 0.02],
+        D::Real(0.0),
+        "Null offset of the z actuator (as the y one).",
+    ),
     // [debris]
     key(
         "debris.attach_arm_m",
@@ -272,6 +312,14 @@ pub const BENCH_KEYS: &[ParamSpec] = &[
         [0.0, 10.0],
         REQ,
         "Residual tumble rate at t = 0.",
+    ),
+    key(
+        "debris.mass_error_fraction",
+        R,
+        "",
+        [-0.5, 0.5],
+        D::Real(0.0),
+        "True debris mass relative to `mass_kg`, the flight program's and the ground analysis' knowledge: the debris weighs `mass_kg (1 + e)`.",
     ),
     // [tether]
     key(
@@ -533,5 +581,21 @@ pub const BENCH_KEYS: &[ParamSpec] = &[
         NO_RANGE,
         D::Absent,
         "IIP correction table written by `plant iip-table`, relative to the file that sets it.",
+    ),
+    key(
+        "reentry.avum_ballistic_coeff_error_fraction",
+        R,
+        "",
+        [-0.5, 0.5],
+        D::Real(0.0),
+        "True AVUM ballistic coefficient relative to `avum_ballistic_coeff_kg_m2`, the one the IIP assumes: the re-entry flies `B (1 + e)`.",
+    ),
+    key(
+        "reentry.debris_ballistic_coeff_error_fraction",
+        R,
+        "",
+        [-0.5, 0.5],
+        D::Real(0.0),
+        "True debris ballistic coefficient relative to `debris_ballistic_coeff_kg_m2` (as the AVUM's).",
     ),
 ];

@@ -834,8 +834,8 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
                 }
             };
             Impacts {
-                avum: one(AVUM, scenario.reentry.avum_ballistic_coeff_kg_m2),
-                debris: one(DEBRIS, scenario.reentry.debris_ballistic_coeff_kg_m2),
+                avum: one(AVUM, scenario.true_ballistic_coeff_kg_m2(AVUM)),
+                debris: one(DEBRIS, scenario.true_ballistic_coeff_kg_m2(DEBRIS)),
             }
         });
     let judge = &mut bench.judge;

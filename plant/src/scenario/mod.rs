@@ -21,6 +21,7 @@ pub use load::{Merged, Origin, Origins, check_value, merged, range_message};
 
 use crate::sim::dynamics::PlantParams;
 use crate::sim::dynamics::gravity::GravityModel;
+use crate::sim::dynamics::state::{AVUM, BodyBlock};
 use crate::sim::dynamics::tether::TetherModel;
 use crate::sim::sensors::{GnssErrors, IrsErrors, SensorModel};
 
@@ -79,6 +80,11 @@ pub struct ReentrySection {
     pub iip_pass: IipPass,
     /// Entry interface above the ellipsoid, m (§5.4).
     pub entry_altitude_m: f64,
+    /// True AVUM ballistic coefficient over the declared one, minus 1 (the IIP assumes the
+    /// declared one).
+    pub avum_ballistic_coeff_error_fraction: f64,
+    /// True debris ballistic coefficient over the declared one, minus 1.
+    pub debris_ballistic_coeff_error_fraction: f64,
 }
 
 /// `[run]`
@@ -125,6 +131,12 @@ pub struct AvumSection {
     pub thrust_n: f64,
     /// Specific impulse, s.
     pub isp_s: f64,
+    /// True thrust over `thrust_n`, minus 1 (unknown to the flight program).
+    pub thrust_error_fraction: f64,
+    /// Thrust line from the nozzle axis [y, z] in the TVC channels' sense, rad.
+    pub thrust_misalignment_y_rad: f64,
+    /// See `thrust_misalignment_y_rad`.
+    pub thrust_misalignment_z_rad: f64,
     /// Thrust build-up time constant, s.
     pub engine_rise_time_s: f64,
     /// Thrust tail-off time constant, s.
@@ -155,6 +167,11 @@ pub struct TvcSection {
     pub natural_freq_rad_s: f64,
     /// Actuator damping ratio.
     pub damping: f64,
+    /// Nozzle deflection at a zero command, y channel, rad (the position sensor reads the
+    /// deflection minus it).
+    pub null_offset_y_rad: f64,
+    /// The same, z channel, rad.
+    pub null_offset_z_rad: f64,
 }
 
 /// `[racs]`
@@ -185,6 +202,8 @@ pub struct DebrisSection {
     pub inertia_pitch_kg_m2: f64,
     /// Residual tumble rate at t = 0, deg/s.
     pub tumble_rate_deg_s: f64,
+    /// True mass over `mass_kg` (the flight program's knowledge), minus 1.
+    pub mass_error_fraction: f64,
 }
 
 /// `[tether]`
@@ -558,13 +577,25 @@ impl Scenario {
         }
     }
 
+    /// Ballistic coefficient the re-entry of `body` flies (the declared one with its error;
+    /// the IIP assumes the declared one), kg/m^2.
+    pub fn true_ballistic_coeff_kg_m2(&self, body: BodyBlock) -> f64 {
+        let r = &self.reentry;
+        if body == AVUM {
+            r.avum_ballistic_coeff_kg_m2 * (1.0 + r.avum_ballistic_coeff_error_fraction)
+        } else {
+            r.debris_ballistic_coeff_kg_m2 * (1.0 + r.debris_ballistic_coeff_error_fraction)
+        }
+    }
+
     /// Physical parameters of the plant.
     pub fn plant_params(&self) -> PlantParams {
         let a = &self.avum;
         let d = &self.debris;
         let te = &self.tether;
         let k = te.axial_stiffness_n / te.length_m;
-        let reduced_mass = a.mass_kg * d.mass_kg / (a.mass_kg + d.mass_kg);
+        let debris_mass_kg = d.mass_kg * (1.0 + d.mass_error_fraction);
+        let reduced_mass = a.mass_kg * debris_mass_kg / (a.mass_kg + debris_mass_kg);
         PlantParams {
             gravity: GravityModel { j2: true },
             avum_mass_kg: a.mass_kg,
@@ -581,7 +612,8 @@ impl Scenario {
             ],
             pivot_arm_m: a.pivot_arm_m,
             pivot_arm_dry_m: a.pivot_arm_dry_m,
-            thrust_n: a.thrust_n,
+            thrust_n: a.thrust_n * (1.0 + a.thrust_error_fraction),
+            thrust_misalignment_rad: [a.thrust_misalignment_y_rad, a.thrust_misalignment_z_rad],
             isp_s: a.isp_s,
             engine_rise_time_s: a.engine_rise_time_s,
             engine_tail_off_s: a.engine_tail_off_s,
@@ -589,11 +621,12 @@ impl Scenario {
             tvc_rate_limit_rad_s: self.tvc.rate_limit_rad_s,
             tvc_natural_freq_rad_s: self.tvc.natural_freq_rad_s,
             tvc_damping: self.tvc.damping,
+            tvc_null_offset_rad: [self.tvc.null_offset_y_rad, self.tvc.null_offset_z_rad],
             racs_thrust_n: self.racs.thrust_n,
             racs_roll_arm_m: self.racs.roll_arm_m,
             racs_pitch_arm_m: self.racs.pitch_arm_m,
             racs_min_on_time_s: self.racs.min_on_time_s,
-            debris_mass_kg: d.mass_kg,
+            debris_mass_kg,
             debris_inertia_kg_m2: [
                 d.inertia_roll_kg_m2,
                 d.inertia_pitch_kg_m2,

@@ -77,6 +77,20 @@ pub fn check(s: &Scenario) -> Result<(), ScenarioError> {
         a.inertia_pitch_kg_m2,
         "not above the full value avum.inertia_pitch_kg_m2",
     )?;
+    let half_stroke = 0.5 * s.tvc.limit_rad;
+    for (key, offset) in [
+        ("tvc.null_offset_y_rad", s.tvc.null_offset_y_rad),
+        ("tvc.null_offset_z_rad", s.tvc.null_offset_z_rad),
+    ] {
+        within(
+            s,
+            key,
+            offset,
+            -half_stroke,
+            half_stroke,
+            "within half of tvc.limit_rad, so the nozzle keeps authority both ways",
+        )?;
+    }
     if s.tether.model == TetherModelName::Lumped {
         within(
             s,

@@ -452,3 +452,62 @@ fn accel_bias_keys_reach_the_table_and_default_when_left_out() {
         "{e}"
     );
 }
+
+#[test]
+fn truth_errors_reach_the_plant_and_never_the_flight_programs_knowledge() {
+    let nominal = load_nominal();
+    let text = NOMINAL
+        .replacen(
+            "isp_s = 315.0",
+            "isp_s = 315.0\nthrust_error_fraction = 0.02\nthrust_misalignment_y_rad = 0.003\n\
+             thrust_misalignment_z_rad = -0.002",
+            1,
+        )
+        .replacen(
+            "damping = 0.7",
+            "damping = 0.7\nnull_offset_y_rad = 0.004\nnull_offset_z_rad = -0.001",
+            1,
+        )
+        .replacen(
+            "tumble_rate_deg_s = 0.5",
+            "tumble_rate_deg_s = 0.5\nmass_error_fraction = -0.1",
+            1,
+        )
+        .replacen(
+            "[reentry]",
+            "[reentry]\navum_ballistic_coeff_error_fraction = 0.2\n\
+             debris_ballistic_coeff_error_fraction = -0.25",
+            1,
+        );
+    let dispersed = Scenario::parse(&text, &in_config("x.toml")).unwrap();
+    let (p, q) = (nominal.plant_params(), dispersed.plant_params());
+    assert_eq!(q.thrust_n, 2400.0 * 1.02);
+    assert_eq!(q.thrust_misalignment_rad, [0.003, -0.002]);
+    assert_eq!(q.tvc_null_offset_rad, [0.004, -0.001]);
+    assert_eq!(q.debris_mass_kg, 8000.0 * 0.9);
+    assert_eq!(p.thrust_misalignment_rad, [0.0; 2], "defaults: none");
+    assert_eq!(p.tvc_null_offset_rad, [0.0; 2]);
+    assert_eq!(dispersed.true_ballistic_coeff_kg_m2(AVUM), 125.0 * 1.2);
+    assert_eq!(
+        dispersed.true_ballistic_coeff_kg_m2(crate::sim::dynamics::state::DEBRIS),
+        300.0 * 0.75
+    );
+    // What the flight program is told is the nominal's table, field for field.
+    assert_eq!(nominal.param_table(), dispersed.param_table());
+    // An offset that eats more than half the stroke is refused, naming the key and the rule.
+    let e = parse_with("damping = 0.7", "damping = 0.7\nnull_offset_z_rad = 0.03").unwrap_err();
+    assert!(
+        e.message
+            .starts_with("tvc.null_offset_z_rad = 0.03: out of range"),
+        "{e}"
+    );
+    let narrow = NOMINAL
+        .replacen("limit_rad = 0.10", "limit_rad = 0.02", 1)
+        .replacen(
+            "damping = 0.7",
+            "damping = 0.7\nnull_offset_z_rad = 0.015",
+            1,
+        );
+    let e = Scenario::parse(&narrow, &in_config("x.toml")).unwrap_err();
+    assert!(e.message.contains("half of tvc.limit_rad"), "{e}");
+}

@@ -19,7 +19,7 @@ use interfaces::{EquipmentStatus, GnssFix, IrsSample, SensorFrame};
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::sim::dynamics::World;
-use crate::sim::dynamics::state::{self, AVUM, BodyBlock, DEBRIS};
+use crate::sim::dynamics::state::{AVUM, BodyBlock, DEBRIS};
 use crate::sim::rng::Rng;
 
 /// Error model of one GNSS receiver (AVUM's or the probe's).
@@ -309,7 +309,7 @@ impl Sensors {
             equipment: EquipmentStatus {
                 engine_on: echo.engine_on,
                 engine_thrust_fraction: world.thrust_fraction(y),
-                tvc_meas_rad: [y[state::TVC_POS], y[state::TVC_POS + 1]],
+                tvc_meas_rad: world.tvc_measured_rad(),
                 tether_cut: world.tether_cut,
             },
         }

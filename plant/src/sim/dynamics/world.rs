@@ -33,6 +33,9 @@ pub struct PlantParams {
     pub pivot_arm_dry_m: f64,
     /// Engine vacuum thrust, N.
     pub thrust_n: f64,
+    /// Thrust line from the nozzle axis [y, z], in the TVC channels' sense, rad: adds to the
+    /// deflection in the thrust direction (it moves with the nozzle).
+    pub thrust_misalignment_rad: [f64; 2],
     /// Engine specific impulse, s.
     pub isp_s: f64,
     /// Thrust build-up time constant, s.
@@ -47,6 +50,10 @@ pub struct PlantParams {
     pub tvc_natural_freq_rad_s: f64,
     /// TVC actuator damping ratio.
     pub tvc_damping: f64,
+    /// Nozzle deflection at a zero command [y, z], rad: the actuator drives the nozzle to the
+    /// command plus this, within the stops at `tvc_limit_rad`, and its sensor reads the
+    /// deflection minus this.
+    pub tvc_null_offset_rad: [f64; 2],
     /// Thrust of one RACS thruster, N.
     pub racs_thrust_n: f64,
     /// RACS roll arm y_a, m.
@@ -408,7 +415,8 @@ impl World {
         for ch in 0..2 {
             let pos = y[state::TVC_POS + ch];
             let rate = y[state::TVC_RATE + ch];
-            let target = cmd.tvc_cmd_rad[ch].clamp(-p.tvc_limit_rad, p.tvc_limit_rad);
+            let target = (cmd.tvc_cmd_rad[ch] + p.tvc_null_offset_rad[ch])
+                .clamp(-p.tvc_limit_rad, p.tvc_limit_rad);
             let wn = p.tvc_natural_freq_rad_s;
             let lim = p.tvc_rate_limit_rad_s;
             let accel = wn * wn * (target - pos) - 2.0 * p.tvc_damping * wn * rate;
@@ -420,7 +428,8 @@ impl World {
                 accel
             };
         }
-        let (dy, dz) = (y[state::TVC_POS], y[state::TVC_POS + 1]);
+        let [my, mz] = p.thrust_misalignment_rad;
+        let (dy, dz) = (y[state::TVC_POS] + my, y[state::TVC_POS + 1] + mz);
         let thrust_dir_body = Vector3::new(dy.cos() * dz.cos(), -dy.sin(), -dy.cos() * dz.sin());
         let thrust_body = thrust * thrust_dir_body;
         let pivot_body = Vector3::new(-l1, 0.0, 0.0);
@@ -547,6 +556,15 @@ impl World {
         }
         self.y = y;
         self.rk = rk;
+    }
+
+    /// What the TVC position sensors read [y, z]: the deflection from the actuators' null, rad.
+    pub fn tvc_measured_rad(&self) -> [f64; 2] {
+        let off = self.params.tvc_null_offset_rad;
+        [
+            self.y[state::TVC_POS] - off[0],
+            self.y[state::TVC_POS + 1] - off[1],
+        ]
     }
 
     /// Tension and thrust now.
@@ -841,5 +859,87 @@ mod tests {
         w.y[state::MASS] = p.avum_dry_mass_kg;
         assert_eq!(w.pivot_arm_m(&w.y), p.pivot_arm_dry_m);
         assert_eq!(w.avum_inertia(&w.y)[(1, 1)], p.avum_dry_inertia_kg_m2[1]);
+    }
+
+    /// The AVUM's body-x thrust force and torque about its centre of mass from a state with
+    /// the engine at full thrust and the body at rest: the change of the velocity derivative
+    /// (ECI, m/s^2, rotated to body) and of the rate derivative (body, rad/s^2) between the
+    /// world and the same state with the engine off.
+    fn thrust_effect(w: &World) -> (Vector3<f64>, Vector3<f64>) {
+        let mut y = w.y.clone();
+        AVUM.set(
+            &mut y,
+            &AVUM.pos_eci_m(&w.y),
+            &AVUM.vel_eci_mps(&w.y),
+            &AVUM.q_eci_from_body(&w.y),
+            &Vector3::zeros(),
+        );
+        let (mut on, mut off) = (vec![0.0; y.len()], vec![0.0; y.len()]);
+        let cmd = HeldCommands::default();
+        w.derivative_at(&y, &cmd, 1.0, &mut on);
+        w.derivative_at(&y, &cmd, 0.0, &mut off);
+        let q = AVUM.q_eci_from_body(&y);
+        let acc = q.inverse() * (AVUM.vel_eci_mps(&on) - AVUM.vel_eci_mps(&off));
+        (acc, AVUM.rate_body_rad_s(&on) - AVUM.rate_body_rad_s(&off))
+    }
+
+    #[test]
+    fn a_misaligned_thrust_line_gives_the_lateral_force_and_torque_of_its_angle() {
+        // Nozzle centred: the thrust T points along the misalignment alone, (cos m_y cos m_z,
+        // -sin m_y, -cos m_y sin m_z) in body axes, applied at the pivot l1 aft of the centre
+        // of mass: the acceleration is T dir / m, the torque r x F over the inertia.
+        let mut w = world();
+        let (my, mz) = (0.01, -0.004);
+        w.params.thrust_misalignment_rad = [my, mz];
+        let p = w.params;
+        let (acc, alpha) = thrust_effect(&w);
+        let (t, m, l1) = (p.thrust_n, w.y[state::MASS], p.pivot_arm_m);
+        let dir = Vector3::new(my.cos() * mz.cos(), -my.sin(), -my.cos() * mz.sin());
+        let j = p.avum_inertia_kg_m2;
+        // r x F with r = (-l1, 0, 0): (0, l1 F_z, -l1 F_y).
+        let torque = Vector3::new(0.0, l1 * t * dir.z, -l1 * t * dir.y);
+        for k in 0..3 {
+            // Rounding of the difference of two derivatives of about 10 m/s^2: 1e-12.
+            assert!((acc[k] - t * dir[k] / m).abs() < 1e-12, "{k}: {acc}");
+            assert!((alpha[k] - torque[k] / j[k]).abs() < 1e-12, "{k}: {alpha}");
+        }
+        // And it is not the TVC sensor's business: the nozzle reads centred.
+        assert_eq!(w.tvc_measured_rad(), [0.0, 0.0]);
+    }
+
+    #[test]
+    fn a_tvc_null_offset_moves_the_nozzle_not_its_reading_and_keeps_the_stops() {
+        let mut w = world();
+        let off = [0.01, -0.005];
+        w.params.tvc_null_offset_rad = off;
+        let p = w.params;
+        let cmd = HeldCommands {
+            tvc_cmd_rad: [0.0, -0.05],
+            ..HeldCommands::default()
+        };
+        for _ in 0..150 {
+            w.advance(0.02, &cmd, &[0.0; 6]);
+        }
+        // Settled (25 rad/s, damping 0.7: 3 s is 50 time constants): nozzle at command +
+        // offset, the sensor at the command.
+        let settled = [off[0], -0.05 + off[1]];
+        for ch in 0..2 {
+            assert!(
+                (w.y[state::TVC_POS + ch] - settled[ch]).abs() < 1e-9,
+                "{ch}"
+            );
+            assert!((w.tvc_measured_rad()[ch] - cmd.tvc_cmd_rad[ch]).abs() < 1e-9);
+        }
+        // Commanded hard over, the nozzle stops at the mechanical stop, not the stop + offset.
+        let hard = HeldCommands {
+            tvc_cmd_rad: [1.0, -1.0],
+            ..HeldCommands::default()
+        };
+        for _ in 0..150 {
+            w.advance(0.02, &hard, &[0.0; 6]);
+        }
+        assert_eq!(w.y[state::TVC_POS], p.tvc_limit_rad);
+        assert_eq!(w.y[state::TVC_POS + 1], -p.tvc_limit_rad);
+        assert_eq!(w.tvc_measured_rad()[0], p.tvc_limit_rad - off[0]);
     }
 }
