@@ -324,6 +324,7 @@ fn main() -> ExitCode {
                 spin,
                 pin,
                 record,
+                quiet: false,
             };
             match run(&opts) {
                 Ok(result) => {

@@ -293,3 +293,92 @@ fn two_shards_merged_equal_the_unsharded_campaign_byte_for_byte() {
     std::fs::write(&m2, good).expect("restored");
     ok(&merge(&sharded), "merge again");
 }
+
+fn cmp_equal(a: &Path, b: &Path) {
+    let cmp = Command::new("cmp")
+        .arg(a)
+        .arg(b)
+        .output()
+        .expect("cmp starts");
+    assert!(
+        cmp.status.success(),
+        "{} and {} differ: {}",
+        a.display(),
+        b.display(),
+        String::from_utf8_lossy(&cmp.stdout)
+    );
+}
+
+#[test]
+fn a_stopped_campaign_resumes_to_the_same_result_and_refuses_another_campaigns_directory() {
+    let dir = scratch("campaign-resume");
+    let file = campaign_file_of(&dir, 4, DISPERSIONS);
+    let (whole, part) = (dir.join("whole"), dir.join("part"));
+    ok(&campaign_run(&file, &whole, &["--jobs", "2"]), "whole");
+
+    // SIGINT once the first (run, arm) finished: the rows flown are kept, the others are not.
+    let child = Command::new(bin("plant"))
+        .args(["campaign", "run"])
+        .arg(&file)
+        .arg("--out")
+        .arg(&part)
+        .args(["--jobs", "1"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("plant starts");
+    let first = part.join("runs/r0000-paper-iip/row.json");
+    let t0 = std::time::Instant::now();
+    while !first.exists() && t0.elapsed() < std::time::Duration::from_secs(120) {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let sent = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(sent.success());
+    let o = child.wait_with_output().expect("plant ends");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    let rows = std::fs::read_to_string(part.join("runs.csv")).expect("partial runs.csv");
+    let flown = rows.lines().count() - 1;
+    assert!((1..8).contains(&flown), "{flown} rows of 8 flown:\n{rows}");
+    assert!(
+        !part.join("campaign.json").exists(),
+        "no statistics of a part"
+    );
+
+    // Without --resume or --force the directory is refused; with --resume the rest is flown.
+    let o = campaign_run(&file, &part, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--resume"));
+    let o = campaign_run(&file, &part, &["--resume", "--jobs", "2"]);
+    ok(&o, "resume");
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        said.contains(&format!("{} runs flown and {flown} resumed", 8 - flown)),
+        "{said}"
+    );
+    for f in ["runs.csv", "campaign.json"] {
+        cmp_equal(&whole.join(f), &part.join(f));
+    }
+    // Resuming a finished campaign flies nothing and gives the same files again.
+    let o = campaign_run(&file, &part, &["--resume"]);
+    ok(&o, "resume of a finished campaign");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("0 runs flown and 8 resumed"));
+    cmp_equal(&whole.join("runs.csv"), &part.join("runs.csv"));
+
+    // Another campaign (here another seed) does not resume into this directory.
+    let other =
+        std::fs::read_to_string(&file)
+            .expect("campaign")
+            .replacen("seed = 11", "seed = 12", 1);
+    std::fs::write(&file, other).expect("campaign");
+    let o = campaign_run(&file, &part, &["--resume"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("campaign-id.json: holds another campaign than this one"),
+        "{e}"
+    );
+}

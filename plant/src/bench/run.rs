@@ -61,6 +61,10 @@ pub struct RunOptions {
     pub guidance: Option<GuidanceName>,
     /// Fly this ignition instead of the scenario's `[fsw] ignition`.
     pub ignition: Option<IgnitionName>,
+    /// Print no warning about the scenario (a campaign's runs: a dispersed plant differs
+    /// from the design the flight program flies by construction); `summary.json` still says
+    /// `gains_match_analysis`.
+    pub quiet: bool,
 }
 
 /// Impact points of both bodies after the tether cut (DESIGN §5).
@@ -647,7 +651,7 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     }
     let table = scenario.param_table();
     let gain_mismatch = crate::ground::design::gain_mismatch(&scenario);
-    if let Some(m) = &gain_mismatch {
+    if let Some(m) = gain_mismatch.as_ref().filter(|_| !opts.quiet) {
         crate::tell!("plant: warning: {m}");
     }
     // Usage errors that need no output directory come before it is created.

@@ -51,9 +51,14 @@ pub enum CampaignCommand {
         /// Keep telemetry.csv of the runs that ended well (default: failed runs only).
         #[arg(long)]
         keep_telemetry: bool,
-        /// Overwrite a campaign already in --out.
-        #[arg(long)]
+        /// Overwrite a campaign already in --out (its runs go first).
+        #[arg(long, conflicts_with = "resume")]
         force: bool,
+        /// Go on with the campaign already in --out (stopped, or killed): fly only the runs
+        /// it did not finish. Refused if --out holds another campaign (or the campaign file,
+        /// its scenario chain or its table changed since); with nothing there, a fresh start.
+        #[arg(long)]
+        resume: bool,
         /// Path of the fsw binary (default: next to plant).
         #[arg(long)]
         fsw: Option<PathBuf>,
@@ -154,6 +159,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
             out,
             keep_telemetry,
             force,
+            resume,
             fsw,
             shard,
         } => {
@@ -173,6 +179,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                 jobs: usize::from(jobs),
                 keep_telemetry,
                 force,
+                resume,
                 fsw_exe: fsw,
                 progress: true,
                 shard,
@@ -180,17 +187,23 @@ pub fn main(command: CampaignCommand) -> ExitCode {
             match run_campaign(&c, &opts) {
                 Ok(r) => {
                     let failed = r.rows.iter().filter(|row| !row.ok).count();
+                    let flown = r.rows.len() - r.resumed;
                     say!(
-                        "plant campaign: {} runs flown ({} failed{}) in {:.1} s ({:.1} runs/min, --jobs {}): {}",
-                        r.rows.len(),
+                        "plant campaign: {} runs flown{} ({} failed{}) in {:.1} s ({:.1} runs/min, --jobs {}): {}",
+                        flown,
+                        if r.resumed > 0 {
+                            format!(" and {} resumed", r.resumed)
+                        } else {
+                            String::new()
+                        },
                         failed,
                         if r.not_flown > 0 {
-                            format!(", {} not flown", r.not_flown)
+                            format!(", {} not flown: --resume goes on", r.not_flown)
                         } else {
                             String::new()
                         },
                         r.wall_time_s,
-                        r.rows.len() as f64 * 60.0 / r.wall_time_s.max(1e-9),
+                        flown as f64 * 60.0 / r.wall_time_s.max(1e-9),
                         jobs,
                         r.dir.join("runs.csv").display()
                     );

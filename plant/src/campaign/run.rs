@@ -5,7 +5,10 @@
 //! Layout of the output directory: `scenarios/rNNNN-ARM.toml` (the dispersed scenario, as
 //! `plant campaign scenario` writes it), `runs/rNNNN-ARM/` (the run's `summary.json`, its
 //! `telemetry.csv` when the run failed or `--keep-telemetry`, `error.txt` when it failed),
-//! `runs.csv`, and `campaign.json` ([`super::stats`]) once every run was flown. A shard
+//! `runs.csv`, and `campaign.json` ([`super::stats`]) once every run was flown;
+//! `campaign-id.json` names the campaign the directory holds (its hash, runs, seed, arms,
+//! shard) and each finished run's `row.json` its outcome, so that `--resume` flies only the
+//! runs not finished and refuses a directory of another campaign. A shard
 //! (`--shard K/N`) writes the same layout under `shard-K-of-N/`, with `shard.json` instead of
 //! `campaign.json` ([`super::shard`]).
 
@@ -30,6 +33,9 @@ pub struct CampaignRunOptions {
     pub keep_telemetry: bool,
     /// Overwrite a campaign already in `out_dir`.
     pub force: bool,
+    /// Continue the campaign already in `out_dir`: fly only the (run, arm) without a
+    /// `row.json`.
+    pub resume: bool,
     /// Path of the fsw binary (default: next to plant).
     pub fsw_exe: Option<PathBuf>,
     /// Draw a progress bar on a terminal.
@@ -67,6 +73,8 @@ pub struct CampaignResult {
     pub rows: Vec<Row>,
     /// Rows not flown (interrupted), if any.
     pub not_flown: usize,
+    /// Rows taken from an earlier, stopped flight of the campaign (`--resume`).
+    pub resumed: usize,
     /// Wall time, s.
     pub wall_time_s: f64,
     /// The signal that stopped the campaign, if one did.
@@ -115,16 +123,28 @@ pub fn run_campaign(
     };
     let csv_path = out_dir.join("runs.csv");
     // Hashed before any run: a campaign file that cannot be read again stops it here.
-    let hash = match opts.shard {
-        Some(_) => Some(super::shard::campaign_hash(campaign)?),
-        None => None,
-    };
-    if csv_path.exists() && !opts.force {
+    let hash = super::shard::campaign_hash(campaign)?;
+    let id = CampaignId::new(campaign, &hash, opts.shard);
+    let id_path = out_dir.join(CAMPAIGN_ID);
+    let held = csv_path.exists() || id_path.exists();
+    if held && opts.resume {
+        id.check_against(&id_path)?;
+    } else if held && !opts.force {
         return Err(CampaignError {
             path: out_dir.clone(),
             line: None,
-            message: "already holds a campaign (runs.csv): another --out, or --force".into(),
+            message: "already holds a campaign (runs.csv): --resume to go on with it, --force \
+                      to fly it again, or another --out"
+                .into(),
         });
+    } else if held {
+        // --force: the runs of the campaign there go, so that no later --resume takes them.
+        for d in ["runs", "scenarios"] {
+            let d = out_dir.join(d);
+            if d.exists() {
+                std::fs::remove_dir_all(&d).map_err(|e| io_error(&d, "remove", e))?;
+            }
+        }
     }
     // Every draw before any run: a refused draw stops the campaign before it starts.
     let mut jobs = Vec::new();
@@ -148,23 +168,49 @@ pub fn run_campaign(
     for d in [&scen_dir, &runs_dir] {
         std::fs::create_dir_all(d).map_err(|e| io_error(d, "create", e))?;
     }
+    id.write(&id_path)?;
     for (run, _, arm, _) in &jobs {
         let path = scen_dir.join(format!("{}.toml", run_name(*run, &arm.name)));
         campaign.write_scenario(*run, &arm.name, &path)?;
     }
 
+    // The rows an earlier flight finished (--resume); the others are flown now.
+    let mut done: Vec<Option<Row>> = vec![None; jobs.len()];
+    if opts.resume {
+        for (slot, (run, _, arm, draws)) in done.iter_mut().zip(&jobs) {
+            *slot = finished_row(
+                campaign,
+                &runs_dir.join(run_name(*run, &arm.name)),
+                *run,
+                arm,
+                draws,
+            );
+        }
+    }
+    let resumed = done.iter().filter(|r| r.is_some()).count();
+    let to_fly: Vec<usize> = (0..jobs.len()).filter(|&i| done[i].is_none()).collect();
+    let failed_before = done.iter().flatten().filter(|r| !r.ok).count();
+
     let start = Instant::now();
     let next = AtomicUsize::new(0);
-    let failures = AtomicUsize::new(0);
-    let rows: Mutex<Vec<Option<Row>>> = Mutex::new(vec![None; jobs.len()]);
+    let failures = AtomicUsize::new(failed_before);
+    let rows: Mutex<Vec<Option<Row>>> = Mutex::new(done);
     let bar = if opts.progress {
-        let bar = indicatif::ProgressBar::new(jobs.len() as u64);
+        let bar = indicatif::ProgressBar::new(to_fly.len() as u64);
+        let per_min = |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+            let _ = write!(w, "{:.0} runs/min", s.per_sec() * 60.0);
+        };
         if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "{bar:30} {pos}/{len} runs, {msg}, {per_sec}, ETA {eta}",
+            "{bar:30} {pos}/{len} runs, {msg}, {per_min}, ETA {eta}",
         ) {
-            bar.set_style(style);
+            bar.set_style(style.with_key("per_min", per_min));
         }
-        bar.set_message("0 failed");
+        let resumed_text = if resumed > 0 {
+            format!(" ({resumed} done before)")
+        } else {
+            String::new()
+        };
+        bar.set_message(format!("{failed_before} failed{resumed_text}"));
         bar
     } else {
         indicatif::ProgressBar::hidden()
@@ -177,7 +223,9 @@ pub fn run_campaign(
                     if interfaces::host::signals::pending().is_some() {
                         return;
                     }
-                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(&i) = to_fly.get(next.fetch_add(1, Ordering::SeqCst)) else {
+                        return;
+                    };
                     let Some((run, a, arm, draws)) = jobs.get(i) else {
                         return;
                     };
@@ -198,6 +246,7 @@ pub fn run_campaign(
                         record: None,
                         guidance: None,
                         ignition: None,
+                        quiet: true,
                     };
                     let result = crate::bench::run(&run_opts);
                     let summary = std::fs::read_to_string(dir.join("summary.json"))
@@ -220,6 +269,16 @@ pub fn run_campaign(
                     if ok && !opts.keep_telemetry {
                         let _ = std::fs::remove_file(dir.join("telemetry.csv"));
                     }
+                    if matches!(result, Err(RunError::Interrupted { .. })) {
+                        // Not a result: --resume flies it again.
+                        return;
+                    }
+                    // The marker of a finished run, written whole or not at all.
+                    let marker = RowMarker {
+                        outcome: outcome.clone(),
+                        ok,
+                    };
+                    let _ = write_atomically(&dir.join(ROW_MARKER), &marker);
                     let row = Row {
                         run: *run,
                         arm: arm.name.clone(),
@@ -232,7 +291,15 @@ pub fn run_campaign(
                     if let Ok(mut rows) = rows.lock() {
                         rows[i] = Some(row);
                     }
-                    bar.set_message(format!("{} failed", failures.load(Ordering::SeqCst)));
+                    bar.set_message(format!(
+                        "{} failed{}",
+                        failures.load(Ordering::SeqCst),
+                        if resumed > 0 {
+                            format!(" ({resumed} done before)")
+                        } else {
+                            String::new()
+                        }
+                    ));
                     bar.inc(1);
                 }
             });
@@ -245,8 +312,8 @@ pub fn run_campaign(
     write_csv(campaign, &rows, &csv_path)?;
     let interrupted_by = interfaces::host::signals::pending();
     let complete = not_flown == 0 && interrupted_by.is_none();
-    match (opts.shard, hash) {
-        (Some((k, n)), Some(hash)) => {
+    match opts.shard {
+        Some((k, n)) => {
             let manifest = super::shard::ShardManifest::new(campaign, hash, k, n, &rows, complete);
             manifest.write(&out_dir.join(super::shard::MANIFEST))?;
         }
@@ -264,8 +331,124 @@ pub fn run_campaign(
         dir: out_dir,
         rows,
         not_flown,
+        resumed,
         wall_time_s: start.elapsed().as_secs_f64(),
         interrupted_by,
+    })
+}
+
+/// File of the output directory naming the campaign it holds.
+pub const CAMPAIGN_ID: &str = "campaign-id.json";
+/// File of a run's directory saying it finished and how.
+pub const ROW_MARKER: &str = "row.json";
+
+/// `campaign-id.json`: what `--resume` checks before it takes a directory's runs.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CampaignId {
+    /// [`super::shard::campaign_hash`].
+    campaign_hash: String,
+    runs: u64,
+    seed: u64,
+    arms: Vec<String>,
+    /// `[K, N]`, or none for the whole campaign.
+    shard: Option<[u64; 2]>,
+}
+
+impl CampaignId {
+    fn new(campaign: &Campaign, hash: &str, shard: Option<(u64, u64)>) -> Self {
+        Self {
+            campaign_hash: hash.to_string(),
+            runs: campaign.runs,
+            seed: campaign.seed,
+            arms: campaign.arms.iter().map(|a| a.name.clone()).collect(),
+            shard: shard.map(|(k, n)| [k, n]),
+        }
+    }
+
+    /// Refuses to resume into `path`'s directory unless it holds this campaign.
+    fn check_against(&self, path: &Path) -> Result<(), CampaignError> {
+        let refuse = |message: String| CampaignError {
+            path: path.to_path_buf(),
+            line: None,
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            refuse(format!(
+                "cannot read ({e}): not a campaign directory this bench can resume; --force \
+                 flies it again"
+            ))
+        })?;
+        let there: CampaignId = serde_json::from_str(&text)
+            .map_err(|e| refuse(format!("not a campaign id ({e}); --force flies it again")))?;
+        if there != *self {
+            return Err(refuse(format!(
+                "holds another campaign than this one (hash {} runs {} seed {} arms {:?} \
+                 shard {:?} there, hash {} runs {} seed {} arms {:?} shard {:?} here): the \
+                 campaign, its scenario chain or its table changed since; --force flies it \
+                 again, or another --out",
+                there.campaign_hash,
+                there.runs,
+                there.seed,
+                there.arms,
+                there.shard,
+                self.campaign_hash,
+                self.runs,
+                self.seed,
+                self.arms,
+                self.shard
+            )));
+        }
+        Ok(())
+    }
+
+    fn write(&self, path: &Path) -> Result<(), CampaignError> {
+        write_atomically(path, self).map_err(|e| io_error(path, "write", e))
+    }
+}
+
+/// `row.json`.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RowMarker {
+    outcome: String,
+    ok: bool,
+}
+
+/// Writes `value` as JSON to `path` through a temporary file renamed over it, so that a
+/// reader (a later `--resume`) sees the whole file or none.
+fn write_atomically<T: serde::Serialize>(path: &Path, value: &T) -> std::io::Result<()> {
+    let text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, text + "\n")?;
+    std::fs::rename(&tmp, path)
+}
+
+/// The row of (run, arm) as an earlier flight finished it, if it did: its `row.json`, and
+/// its `summary.json` when the run wrote one (a run that ended well always did).
+fn finished_row(
+    campaign: &Campaign,
+    dir: &Path,
+    run: u64,
+    arm: &super::Arm,
+    draws: &[Drawn],
+) -> Option<Row> {
+    let marker: RowMarker =
+        serde_json::from_str(&std::fs::read_to_string(dir.join(ROW_MARKER)).ok()?).ok()?;
+    let summary = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<Json>(&t).ok());
+    if marker.ok && summary.is_none() {
+        return None;
+    }
+    Some(Row {
+        run,
+        arm: arm.name.clone(),
+        seed: run_seed(campaign.seed, run),
+        draws: draws.to_vec(),
+        outcome: marker.outcome,
+        ok: marker.ok,
+        summary,
     })
 }
 

@@ -50,9 +50,10 @@ pub fn parse_shard(text: &str) -> Result<(u64, u64), String> {
     Ok((k, n))
 }
 
-/// FNV-1a-64 (hex) of the campaign file's bytes, a zero byte and its scenario file's bytes:
-/// shards of one campaign carry the same hash. (A scenario's own `base` chain is not hashed:
-/// the shards of one job read the same tree.)
+/// FNV-1a-64 (hex) of the bytes of every file the campaign reads: the campaign file, then its
+/// scenario's `base` chain from the top, then the scenario's IIP table file, each followed by
+/// a zero byte. Shards of one campaign carry the same hash; a shard flown against a changed
+/// base or table does not.
 pub fn campaign_hash(campaign: &Campaign) -> Result<String, CampaignError> {
     let read = |p: &Path| {
         std::fs::read(p).map_err(|e| CampaignError {
@@ -61,9 +62,15 @@ pub fn campaign_hash(campaign: &Campaign) -> Result<String, CampaignError> {
             message: format!("cannot read: {e}"),
         })
     };
-    let mut bytes = read(&campaign.path)?;
-    bytes.push(0);
-    bytes.extend(read(&campaign.scenario)?);
+    let scenario = crate::scenario::Scenario::load(&campaign.scenario)?;
+    let mut files = vec![campaign.path.clone()];
+    files.extend(scenario.origins.chain.iter().cloned());
+    files.extend(scenario.iip_table_path());
+    let mut bytes = Vec::new();
+    for f in &files {
+        bytes.extend(read(f)?);
+        bytes.push(0);
+    }
     Ok(format!("{:016x}", fnv1a64(&bytes)))
 }
 

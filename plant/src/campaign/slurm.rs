@@ -8,8 +8,9 @@
 //! `id;cluster`) and submits the merge with `--dependency=afterok:<id>`: it starts once every
 //! task ended well, and never if one failed. Paths are absolute (the plant binary that
 //! wrote the scripts, the campaign file, DIR), so the scripts run from any directory of a
-//! node that sees the same file system. A task re-flown (requeued) overwrites its own shard
-//! (`--force`): shards are separate directories.
+//! node that sees the same file system. A task re-flown (requeued after a node failure or a
+//! preemption) goes on with its own shard where it stopped (`--resume`: the runs it finished
+//! are kept); a shard directory of another campaign is refused, never overwritten.
 
 use std::path::Path;
 
@@ -50,7 +51,7 @@ pub fn slurm_scripts(
          #SBATCH --cpus-per-task={jobs}\n\
          #SBATCH --output={logs}/shard-%a.out\n\
          set -euo pipefail\n\
-         exec {plant} campaign run {qfile} --shard \"${{SLURM_ARRAY_TASK_ID}}/{shards}\" --out {qdir} --jobs {jobs} --force\n",
+         exec {plant} campaign run {qfile} --shard \"${{SLURM_ARRAY_TASK_ID}}/{shards}\" --out {qdir} --jobs {jobs} --resume\n",
         file = file.display(),
         logs = logs.display(),
         plant = q(plant),

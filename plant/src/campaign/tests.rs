@@ -458,7 +458,7 @@ fn the_slurm_scripts_run_an_array_of_shards_then_the_merge_after_it() {
         "#SBATCH --cpus-per-task=2",
         "#SBATCH --output=/data/out dir/slurm/shard-%a.out",
         "exec '/opt/bench/plant' campaign run '/data/it'\\''s/c.toml' --shard \
-         \"${SLURM_ARRAY_TASK_ID}/4\" --out '/data/out dir' --jobs 2 --force",
+         \"${SLURM_ARRAY_TASK_ID}/4\" --out '/data/out dir' --jobs 2 --resume",
     ] {
         assert!(lines.contains(&l), "{l:?} not in\n{}", s.array);
     }
@@ -541,4 +541,46 @@ fn the_slurm_scripts_run_an_array_of_shards_then_the_merge_after_it() {
     let o = run("sbatch: error: Batch job submission failed");
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("sbatch gave no job id"));
+}
+
+#[test]
+fn the_campaign_hash_covers_the_scenarios_base_chain_and_its_table() {
+    use super::shard::campaign_hash;
+    let dir = scratch("hash");
+    let config = nominal().parent().expect("config dir").to_path_buf();
+    let base = std::fs::read_to_string(config.join("nominal.toml")).expect("nominal");
+    // The nominal's table file resolves relative to it: copy both.
+    std::fs::copy(
+        config.join("nominal-iip.toml"),
+        dir.join("nominal-iip.toml"),
+    )
+    .expect("table");
+    std::fs::write(dir.join("nominal.toml"), &base).expect("base");
+    std::fs::write(
+        dir.join("top.toml"),
+        "base = \"nominal.toml\"\n[orbit]\nraan_deg = 72.0\n",
+    )
+    .expect("top");
+    let campaign_text = format!("[campaign]\nscenario = \"top.toml\"\nruns = 2\nseed = 7\n{ARMS}",);
+    std::fs::write(dir.join("c.toml"), &campaign_text).expect("campaign");
+    let load = || Campaign::load(&dir.join("c.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let h0 = campaign_hash(&load()).expect("hash");
+    assert_eq!(campaign_hash(&load()).expect("hash"), h0, "repeatable");
+    // A change two files down the chain (the base of the campaign's scenario) changes it.
+    std::fs::write(
+        dir.join("nominal.toml"),
+        base.replacen("seed = 1", "seed = 2", 1),
+    )
+    .expect("base");
+    let h1 = campaign_hash(&load()).expect("hash");
+    assert_ne!(h1, h0, "the base chain is hashed");
+    // So does the IIP table file the chain names.
+    let mut table = std::fs::read_to_string(dir.join("nominal-iip.toml")).expect("table");
+    table.push_str("\n# touched\n");
+    std::fs::write(dir.join("nominal-iip.toml"), table).expect("table");
+    assert_ne!(
+        campaign_hash(&load()).expect("hash"),
+        h1,
+        "the table is hashed"
+    );
 }

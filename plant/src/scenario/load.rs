@@ -28,6 +28,8 @@ pub struct Origins {
     by_key: HashMap<String, Origin>,
     /// The scenario file itself (the top of the `base` chain).
     pub top: PathBuf,
+    /// Every file of the `base` chain, the top first (canonical paths).
+    pub chain: Vec<PathBuf>,
 }
 
 impl Origins {
@@ -114,6 +116,7 @@ fn layer(
             chain_text(chain)
         )));
     }
+    origins.chain.push(canonical.clone());
     chain.push(canonical);
     let lines = key_lines(text);
     let mut merged = match own.get("base") {
