@@ -84,12 +84,31 @@ pub enum CampaignCommand {
         #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..=64))]
         jobs: u16,
     },
+    /// Draw the figures of a flown campaign from OUT/runs.csv: OUT/footprint.png (the
+    /// impacts of both bodies per arm over the window, the 3-sigma ellipses, each body
+    /// zoomed) and OUT/histograms.png (IIP error and cut-off delta-v per arm). `campaign run`
+    /// draws them itself once complete; after `campaign merge`, run this.
+    Plot {
+        /// Campaign file (TOML): its scenario gives the window.
+        file: PathBuf,
+        /// Directory of the campaign's runs.csv (default runs/campaign-<file stem>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Merge the shards DIR/shard-K-of-N/ of one campaign (all N of them, each complete)
     /// into DIR/runs.csv and DIR/campaign.json, identical to the unsharded campaign's.
     Merge {
         /// Directory the shards were written to (their --out).
         dir: PathBuf,
     },
+}
+
+/// `runs/campaign-<file stem>`.
+fn default_out(file: &std::path::Path) -> PathBuf {
+    let stem = file
+        .file_stem()
+        .map_or("campaign".into(), |s| s.to_string_lossy().into_owned());
+    PathBuf::from("runs").join(format!("campaign-{stem}"))
 }
 
 fn load(file: &std::path::Path) -> Result<Campaign, ExitCode> {
@@ -170,12 +189,8 @@ pub fn main(command: CampaignCommand) -> ExitCode {
             if let Err(e) = interfaces::host::signals::install() {
                 tell!("plant: warning: {e}: SIGINT and SIGTERM will not stop the campaign cleanly");
             }
-            let stem = file
-                .file_stem()
-                .map_or("campaign".into(), |s| s.to_string_lossy().into_owned());
             let opts = CampaignRunOptions {
-                out_dir: out
-                    .unwrap_or_else(|| PathBuf::from("runs").join(format!("campaign-{stem}"))),
+                out_dir: out.unwrap_or_else(|| default_out(&file)),
                 jobs: usize::from(jobs),
                 keep_telemetry,
                 force,
@@ -224,6 +239,25 @@ pub fn main(command: CampaignCommand) -> ExitCode {
             out,
             jobs,
         } => slurm(&file, shards, &out, jobs),
+        CampaignCommand::Plot { file, out } => {
+            let c = match load(&file) {
+                Ok(c) => c,
+                Err(code) => return code,
+            };
+            let dir = out.unwrap_or_else(|| default_out(&file));
+            match super::plot::plot_campaign(&c, &dir) {
+                Ok(paths) => {
+                    for p in paths {
+                        say!("plant campaign plot: {}", p.display());
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    tell!("plant campaign plot: {e}");
+                    ExitCode::from(exit_code::USAGE)
+                }
+            }
+        }
         CampaignCommand::Merge { dir } => match super::shard::merge(&dir) {
             Ok(m) => {
                 say!(

@@ -1,12 +1,13 @@
 //! Monte Carlo campaigns (DESIGN §11): a campaign file ([`file`]), its draws with
 //! common random numbers ([`draw`]) and the dispersed scenario of one (run, arm), written as a
 //! small overlay on the campaign's scenario that `plant run` flies as it is; flying them
-//! ([`run`]), their statistics ([`stats`]), shards and their merge ([`shard`]) and the Slurm
+//! ([`run`]), their statistics ([`stats`]) and figures ([`plot`]), shards and their merge ([`shard`]) and the Slurm
 //! scripts that run the shards as a job array ([`slurm`]).
 
 pub mod cli;
 pub mod draw;
 pub mod file;
+pub mod plot;
 pub mod run;
 pub mod shard;
 pub mod slurm;

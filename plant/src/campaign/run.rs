@@ -321,6 +321,11 @@ pub fn run_campaign(
             let json = out_dir.join("campaign.json");
             if complete {
                 super::stats::write_campaign_json(&csv_path, &json)?;
+                // The figures are not the result: a figure that cannot be drawn is said, and
+                // the campaign stands.
+                if let Err(e) = super::plot::plot_campaign(campaign, &out_dir) {
+                    crate::tell!("plant campaign: warning: {e}");
+                }
             } else {
                 // Statistics of a partial campaign would pass for the campaign's.
                 let _ = std::fs::remove_file(&json);
