@@ -420,12 +420,19 @@ fn the_dispersed_scenario_loads_with_exactly_the_drawn_values() {
 }
 
 #[test]
-fn the_smoke_campaign_in_config_is_valid() {
-    let path = Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../config/campaign-smoke.toml"
-    ));
-    Campaign::load(path).unwrap_or_else(|e| panic!("{e}"));
+fn every_campaign_in_config_is_valid() {
+    let config = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config"));
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir(config).expect("config/") {
+        let path = entry.expect("entry").path();
+        let name = path.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
+        if name.starts_with("campaign-") && name.ends_with(".toml") {
+            Campaign::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            found.push(name);
+        }
+    }
+    found.sort();
+    assert_eq!(found, ["campaign-footprint.toml", "campaign-smoke.toml"]);
 }
 
 #[test]
