@@ -515,16 +515,14 @@ mod tests {
         let p = offset_deg(lat0, lon0, (12.0, -7.0));
         let (e, n) = local_km(lat0, lon0, (p.0, p.1 - 360.0));
         assert!((e - 12.0).abs() < 1e-9 && (n + 7.0).abs() < 1e-9, "{e} {n}");
-        assert_eq!(unwrap_lon(-179.9, 179.9), 180.1);
+        assert!((unwrap_lon(-179.9, 179.9) - 180.1).abs() < 1e-12);
     }
 
     #[test]
     fn histogram_bins_hold_every_value_once_edges_included() {
         let v = [0.0, 0.1, 0.5, 0.99, 1.0, f64::NAN];
         let c = bin_counts(&v, 0.0, 1.0, 10);
-        assert_eq!(c.iter().sum::<u32>(), 5);
-        assert_eq!(c[0], 2);
-        assert_eq!(c[9], 2);
-        assert_eq!(c[5], 1);
+        // A bin holds its left edge; the top edge goes in the last bin; NaN in none.
+        assert_eq!(c, [1, 1, 0, 0, 0, 1, 0, 0, 0, 2]);
     }
 }
