@@ -77,7 +77,7 @@ fn a_campaign_is_reproducible_and_each_run_re_flies_alone() {
         "run,arm,seed,avum.isp_s,avum.thrust_n,debris.mass_kg,outcome,avum_in_window,\
          debris_in_window,avum_impact_lat_deg,avum_impact_lon_deg,debris_impact_lat_deg,\
          debris_impact_lon_deg,iip_error_km,cutoff_time_s,delta_v_mps,propellant_used_kg,\
-         max_tether_tension_n,max_attitude_error_deg,ok"
+         propellant_left_kg,delta_v_margin_mps,max_tether_tension_n,max_attitude_error_deg,ok"
     );
     assert_eq!(lines.len(), 5, "{csv_a}");
     let rows: Vec<Vec<&str>> = lines[1..].iter().map(|l| l.split(',').collect()).collect();
@@ -97,6 +97,18 @@ fn a_campaign_is_reproducible_and_each_run_re_flies_alone() {
         assert_eq!(pair[0][6], "max_duration");
     }
     assert_ne!(rows[0][2..6], rows[2][2..6], "runs differ");
+    // The margins: what was used and what is left make the load (950 kg); the delta-v margin
+    // is the rocket equation of AVUM alone (dry 1050 kg) on what is left, at the row's Isp.
+    for r in &rows {
+        let x = |i: usize| r[i].parse::<f64>().expect("number");
+        let (isp, used, left, margin) = (x(3), x(16), x(17), x(18));
+        assert!((used + left - 950.0).abs() < 1e-9, "{r:?}");
+        let rocket = isp * 9.806_65 * ((1050.0 + left) / 1050.0).ln();
+        assert!(
+            (margin - rocket).abs() < 1e-9 * rocket,
+            "{margin} vs {rocket}"
+        );
+    }
     // The telemetry is gone unless asked for.
     assert!(a.join("runs/r0001-baseline-dv/telemetry.csv").exists());
     assert!(!b.join("runs/r0001-baseline-dv/telemetry.csv").exists());
@@ -190,7 +202,7 @@ fn two_shards_merged_equal_the_unsharded_campaign_byte_for_byte() {
     ok(&campaign_run(&file, &whole, &["--jobs", "2"]), "unsharded");
     let json = std::fs::read_to_string(whole.join("campaign.json")).expect("campaign.json");
     assert!(
-        json.contains("\"format\": \"plant-campaign-stats-1\""),
+        json.contains("\"format\": \"plant-campaign-stats-2\""),
         "{json}"
     );
     assert!(json.contains("\"paired\": {"), "{json}");

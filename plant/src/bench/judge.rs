@@ -8,6 +8,7 @@ use serde::Serialize;
 
 use crate::sim::dynamics::World;
 use crate::sim::dynamics::state::{self, AVUM};
+use crate::sim::dynamics::world::G0_MPS2;
 
 /// Percentiles in microseconds, as written to `summary.json`.
 #[derive(Debug, Clone, Copy, Serialize, Default)]
@@ -264,6 +265,24 @@ impl Judge {
             Some(m0) => m0 - self.cutoff_mass_kg.unwrap_or(world.y[state::MASS]),
             None => 0.0,
         }
+    }
+
+    /// AVUM mass at cut-off (or now), kg.
+    fn mass_after_boost_kg(&self, world: &World) -> f64 {
+        self.cutoff_mass_kg.unwrap_or(world.y[state::MASS])
+    }
+
+    /// Usable propellant left at cut-off (or now), kg.
+    pub fn propellant_left_kg(&self, world: &World) -> f64 {
+        (self.mass_after_boost_kg(world) - world.params.avum_dry_mass_kg).max(0.0)
+    }
+
+    /// The delta-v AVUM alone could still give at cut-off (or now) with the propellant left
+    /// (the rocket equation on its own mass, the debris cut away), m/s.
+    pub fn delta_v_margin_mps(&self, world: &World) -> f64 {
+        let p = &world.params;
+        let m = self.mass_after_boost_kg(world).max(p.avum_dry_mass_kg);
+        p.isp_s * G0_MPS2 * (m / p.avum_dry_mass_kg).ln()
     }
 
     /// Timing statistics; the real-time ones only when `realtime`.

@@ -245,6 +245,11 @@ pub struct Summary {
     pub delta_v_mps: f64,
     /// Propellant used, kg.
     pub propellant_used_kg: f64,
+    /// Usable propellant left at cut-off, kg.
+    pub propellant_left_kg: f64,
+    /// Delta-v AVUM alone could still give with the propellant left at cut-off (the debris
+    /// cut away), m/s: the margin for a disposal of its own.
+    pub delta_v_margin_mps: f64,
     /// Largest tether tension, N.
     pub max_tether_tension_n: f64,
     /// Slack time after the tether first took the load, s.
@@ -883,6 +888,8 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         tether_cut_time_s: judge.tether_cut_time_s,
         delta_v_mps: judge.delta_v_mps,
         propellant_used_kg,
+        propellant_left_kg: judge.propellant_left_kg(&bench.world),
+        delta_v_margin_mps: judge.delta_v_margin_mps(&bench.world),
         max_tether_tension_n: judge.max_tether_tension_n,
         tether_slack_time_s: judge.tether_slack_time_s,
         max_tether_angle_deg: judge.max_tether_angle_deg,

@@ -458,7 +458,7 @@ fn finished_row(
 }
 
 /// The fixed columns of `runs.csv` after `run, arm, seed` and the dispersed keys.
-pub const RESULT_COLUMNS: [&str; 14] = [
+pub const RESULT_COLUMNS: [&str; 16] = [
     "outcome",
     "avum_in_window",
     "debris_in_window",
@@ -470,6 +470,8 @@ pub const RESULT_COLUMNS: [&str; 14] = [
     "cutoff_time_s",
     "delta_v_mps",
     "propellant_used_kg",
+    "propellant_left_kg",
+    "delta_v_margin_mps",
     "max_tether_tension_n",
     "max_attitude_error_deg",
     "ok",
@@ -505,6 +507,8 @@ pub fn result_cells(row: &Row) -> Vec<String> {
         cell(s, &["cutoff_time_s"]),
         cell(s, &["delta_v_mps"]),
         cell(s, &["propellant_used_kg"]),
+        cell(s, &["propellant_left_kg"]),
+        cell(s, &["delta_v_margin_mps"]),
         cell(s, &["max_tether_tension_n"]),
         cell(s, &["max_attitude_error_deg"]),
         row.ok.to_string(),

@@ -74,6 +74,10 @@ pub struct StatRow {
     pub delta_v_mps: Option<f64>,
     /// `propellant_used_kg`.
     pub propellant_used_kg: Option<f64>,
+    /// `propellant_left_kg`.
+    pub propellant_left_kg: Option<f64>,
+    /// `delta_v_margin_mps`.
+    pub delta_v_margin_mps: Option<f64>,
 }
 
 /// A count over a number of rows, with its rate and 95 % Wilson interval.
@@ -184,6 +188,10 @@ pub struct ArmStats {
     pub delta_v_mps: Option<Spread>,
     /// Propellant used, kg.
     pub propellant_used_kg: Option<Spread>,
+    /// Propellant left at cut-off, kg: the propellant margin.
+    pub propellant_left_kg: Option<Spread>,
+    /// Delta-v AVUM alone could still give at cut-off, m/s: the delta-v margin.
+    pub delta_v_margin_mps: Option<Spread>,
 }
 
 /// The 3-sigma along-track footprint lengths of one arm.
@@ -236,7 +244,7 @@ pub struct CampaignStats {
 }
 
 /// Format tag of `campaign.json`.
-pub const FORMAT: &str = "plant-campaign-stats-1";
+pub const FORMAT: &str = "plant-campaign-stats-2";
 
 /// The 95 % Wilson score interval of `k` successes in `n`.
 pub fn wilson95(k: u64, n: u64) -> Option<[f64; 2]> {
@@ -513,6 +521,8 @@ fn arm_stats(name: &str, rows: &[&StatRow], pole: Option<[f64; 3]>) -> ArmStats 
         iip_error_km: percentiles(&values(&|r| r.iip_error_km)),
         delta_v_mps: spread(&values(&|r| r.delta_v_mps)),
         propellant_used_kg: spread(&values(&|r| r.propellant_used_kg)),
+        propellant_left_kg: spread(&values(&|r| r.propellant_left_kg)),
+        delta_v_margin_mps: spread(&values(&|r| r.delta_v_margin_mps)),
     }
 }
 
@@ -621,6 +631,8 @@ pub fn parse_rows(text: &str, path: &Path) -> Result<Vec<StatRow>, CampaignError
     let c_iip = col("iip_error_km")?;
     let c_dv = col("delta_v_mps")?;
     let c_prop = col("propellant_used_kg")?;
+    let c_left = col("propellant_left_kg")?;
+    let c_margin = col("delta_v_margin_mps")?;
     let mut rows = Vec::new();
     for (i, rec) in r.records().enumerate() {
         let line = i + 2;
@@ -684,6 +696,8 @@ pub fn parse_rows(text: &str, path: &Path) -> Result<Vec<StatRow>, CampaignError
             iip_error_km: real(c_iip, "iip_error_km")?,
             delta_v_mps: real(c_dv, "delta_v_mps")?,
             propellant_used_kg: real(c_prop, "propellant_used_kg")?,
+            propellant_left_kg: real(c_left, "propellant_left_kg")?,
+            delta_v_margin_mps: real(c_margin, "delta_v_margin_mps")?,
         });
     }
     Ok(rows)
@@ -743,6 +757,8 @@ mod tests {
             iip_error_km: None,
             delta_v_mps: None,
             propellant_used_kg: None,
+            propellant_left_kg: None,
+            delta_v_margin_mps: None,
         }
     }
 
@@ -933,14 +949,17 @@ mod tests {
         let text = "run,arm,seed,avum.thrust_n,outcome,avum_in_window,debris_in_window,\
                     avum_impact_lat_deg,avum_impact_lon_deg,debris_impact_lat_deg,\
                     debris_impact_lon_deg,iip_error_km,cutoff_time_s,delta_v_mps,\
-                    propellant_used_kg,max_tether_tension_n,max_attitude_error_deg,ok\n\
-                    0,paper,5,2400.0,disposed,true,false,-40.0,170.0,-41.0,171.0,1.5,10.0,120.0,300.0,10.0,1.0,true\n\
-                    0,base,5,2400.0,fault,,,,,,,,,,,,,false\n";
+                    propellant_used_kg,propellant_left_kg,delta_v_margin_mps,\
+                    max_tether_tension_n,max_attitude_error_deg,ok\n\
+                    0,paper,5,2400.0,disposed,true,false,-40.0,170.0,-41.0,171.0,1.5,10.0,120.0,300.0,100.0,400.0,10.0,1.0,true\n\
+                    0,base,5,2400.0,fault,,,,,,,,,,,,,,,false\n";
         let rows = parse_rows(text, path).expect("rows");
         assert_eq!(rows.len(), 2);
         assert_eq!(rows[0].avum_impact_deg, Some((-40.0, 170.0)));
         assert!(rows[0].avum_in_window && !rows[0].debris_in_window);
         assert_eq!(rows[1].iip_error_km, None);
+        assert_eq!(rows[0].propellant_left_kg, Some(100.0));
+        assert_eq!(rows[0].delta_v_margin_mps, Some(400.0));
         assert_eq!(rows[1].outcome, "fault");
         let bad = text.replace("-41.0,", "x,");
         let e = parse_rows(&bad, path).expect_err("refused").to_string();
