@@ -1,9 +1,12 @@
 //! The `fsw` core on a Cortex-M4F (QEMU `mps2-an386`), fed a recorded uplink (DESIGN §1, §9; README.md here).
 //!
-//! Boot: paint the stack, read the semihosting command line `PROG INPUT OUTPUT [MAX_CYCLES]`.
-//! Then each `[u16 LE length][frame]` record of INPUT (the bench's `plant run --record`) goes
-//! through [`fsw::replay::Replay`], the same driver as the host's `fsw --replay`, and every frame
-//! the core answers with is written to OUTPUT in the same record format. The end reports the
+//! Boot: paint the stack, read the semihosting command line `PROG INPUT OUTPUT [MAX_CYCLES |
+//! pil]`. Then each `[u16 LE length][frame]` record of INPUT (the bench's `plant run --record`)
+//! goes through [`fsw::replay::Replay`], the same driver as the host's `fsw --replay`, and every
+//! frame the core answers with is written to OUTPUT in the same record format. With `pil`
+//! (processor in the loop, `plant run --fsw-target qemu`), INPUT and OUTPUT are the bench's
+//! byte streams (named pipes) and the answers to each frame are written out before the next
+//! frame is read: the bench flies the plant on them in lockstep. The end reports the
 //! counts, the worst instruction counts of a minor and of a guidance cycle, and the stack
 //! high-water mark on the console, and exits QEMU with a status ([`Status`]).
 //!
@@ -209,11 +212,13 @@ impl Line {
     }
 }
 
-/// The semihosting arguments: input path, output path, cycle limit.
+/// The semihosting arguments: input path, output path, cycle limit, processor in the loop.
 struct Args<'a> {
     input: &'a [u8],
     output: &'a [u8],
     max_cycles: u32,
+    /// Write the answers to each frame out at once (the bench waits for them).
+    in_the_loop: bool,
 }
 
 fn parse_args(line: &[u8]) -> Option<Args<'_>> {
@@ -223,8 +228,13 @@ fn parse_args(line: &[u8]) -> Option<Args<'_>> {
     let _program = words.next()?;
     let input = words.next()?;
     let output = words.next()?;
+    let mut in_the_loop = false;
     let max_cycles = match words.next() {
         None => u32::MAX,
+        Some(b"pil") => {
+            in_the_loop = true;
+            u32::MAX
+        }
         Some(w) => {
             let mut v: u32 = 0;
             for &b in w {
@@ -240,6 +250,7 @@ fn parse_args(line: &[u8]) -> Option<Args<'_>> {
         input,
         output,
         max_cycles,
+        in_the_loop,
     })
 }
 
@@ -277,7 +288,7 @@ fn run() -> Status {
     };
     let Some(args) = parse_args(&line_buf[..len]) else {
         Line::new()
-            .text("firmware: usage: PROG INPUT OUTPUT [MAX_CYCLES] on the semihosting command line")
+            .text("firmware: usage: PROG INPUT OUTPUT [MAX_CYCLES | pil] on the semihosting command line")
             .print();
         return Status::Usage;
     };
@@ -301,7 +312,6 @@ fn run() -> Status {
     };
 
     let mut replay = Replay::new();
-    let mut sink = |record: &[u8]| output.write(record);
     let mut status = Status::Ok;
     let mut ended = "end of recording";
     loop {
@@ -317,7 +327,13 @@ fn run() -> Status {
                 break;
             }
         };
-        match replay.feed(frame, &mut meter, &mut sink) {
+        let mut sink = |record: &[u8]| output.write(record);
+        let fed = replay.feed(frame, &mut meter, &mut sink);
+        if args.in_the_loop && output.flush().is_err() {
+            status = Status::WriteOutput;
+            break;
+        }
+        match fed {
             Ok(Fed::Shutdown) => {
                 ended = "shutdown";
                 break;

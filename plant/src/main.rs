@@ -86,6 +86,15 @@ enum Command {
         /// Fly this ignition instead of the scenario's (`time` or `iip`).
         #[arg(long, value_parser = parse_ignition)]
         ignition: Option<plant::scenario::IgnitionName>,
+        /// What flies the scenario: `host` (the fsw process over iceoryx2) or `qemu` (processor
+        /// in the loop: the Cortex-M4F firmware under qemu-system-arm -M mps2-an386, over a
+        /// byte stream, in lockstep; summary.json `target` has its instruction counts).
+        #[arg(long, value_name = "host|qemu", default_value = "host", value_parser = ["host", "qemu"])]
+        fsw_target: String,
+        /// Firmware image for --fsw-target qemu (default:
+        /// firmware/target/thumbv7em-none-eabihf/release/fsw-firmware of this workspace).
+        #[arg(long, value_name = "ELF")]
+        firmware: Option<PathBuf>,
     },
     /// Validate a scenario without running it and print its masses, modes (Eq. 6-7), the
     /// integration step against the fastest mode and every lag, the planned boost and the IIP
@@ -305,9 +314,15 @@ fn main() -> ExitCode {
             record,
             guidance,
             ignition,
+            fsw_target,
+            firmware,
         } => {
             if let Err(e) = interfaces::host::signals::install() {
                 tell!("plant: warning: {e}: SIGINT and SIGTERM will not stop the run cleanly");
+            }
+            if firmware.is_some() && fsw_target != "qemu" {
+                tell!("plant run: --firmware has no use without --fsw-target qemu");
+                return ExitCode::from(plant::bench::exit_code::USAGE);
             }
             let opts = RunOptions {
                 guidance,
@@ -325,6 +340,8 @@ fn main() -> ExitCode {
                 pin,
                 record,
                 quiet: false,
+                target: (fsw_target == "qemu")
+                    .then(|| plant::bench::run::TargetChoice { firmware }),
             };
             match run(&opts) {
                 Ok(result) => {

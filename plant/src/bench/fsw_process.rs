@@ -81,6 +81,14 @@ impl FswProcess {
         }
     }
 
+    /// A child's exit code once it has exited (after [`Self::finish`]).
+    pub fn exit_code(&mut self) -> Option<i32> {
+        match self {
+            Self::Child(c) => c.try_wait().ok().flatten().and_then(|s| s.code()),
+            Self::Attached { .. } => None,
+        }
+    }
+
     /// Waits up to `timeout` for the process to exit; kills a child that does not.
     pub fn finish(&mut self, timeout: std::time::Duration) -> Option<String> {
         let Self::Child(c) = self else { return None };

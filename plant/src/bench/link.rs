@@ -1,4 +1,5 @@
-//! The bench's end of the link: typed frames in, with the dead- and silent-peer watch.
+//! The bench's end of the link: typed frames in, with the dead- and silent-peer watch, over
+//! iceoryx2 (the host fsw) or a byte stream (the firmware under QEMU, [`super::stream_link`]).
 
 use std::time::{Duration, Instant};
 
@@ -10,6 +11,45 @@ use interfaces::{
 };
 
 use super::fsw_process::FswProcess;
+use super::stream_link::StreamLink;
+
+/// What carries the frames.
+enum Transport {
+    /// Shared memory (iceoryx2), to the host fsw.
+    Ipc(Link),
+    /// Named pipes, to the processor-in-the-loop target.
+    Stream(StreamLink),
+}
+
+impl Transport {
+    fn send<T: Frame>(&mut self, payload: &T, sim_time_ns: u64) -> Result<(), LinkFault> {
+        match self {
+            Self::Ipc(l) => Ok(l.send(payload, sim_time_ns)?),
+            Self::Stream(s) => s.send(payload, sim_time_ns).map_err(LinkFault::Peer),
+        }
+    }
+
+    fn last_sent(&self) -> &[u8] {
+        match self {
+            Self::Ipc(l) => l.last_sent(),
+            Self::Stream(s) => s.last_sent(),
+        }
+    }
+
+    fn receive<R>(&mut self, f: impl FnOnce(&[u8]) -> R) -> Result<Option<R>, LinkFault> {
+        match self {
+            Self::Ipc(l) => Ok(l.receive(f)?),
+            Self::Stream(s) => s.receive(f).map_err(LinkFault::Peer),
+        }
+    }
+
+    fn wait(&self, timeout: Duration) -> Result<(), LinkFault> {
+        match self {
+            Self::Ipc(l) => l.wait(timeout).map(|_| ()).map_err(LinkFault::from),
+            Self::Stream(s) => s.wait(timeout).map_err(LinkFault::Peer),
+        }
+    }
+}
 
 /// A frame from the fsw.
 #[derive(Debug, Clone)]
@@ -48,7 +88,7 @@ const LIVENESS_POLL: Duration = Duration::from_millis(20);
 
 /// The bench end.
 pub struct BenchLink {
-    link: Link,
+    link: Transport,
     gate: SequenceGate,
     /// Frames rejected (decode failures and stale sequence numbers).
     pub rejected: u32,
@@ -83,13 +123,31 @@ impl BenchLink {
         let link = Link::open(run_id, Side::Bench)?;
         let link = if spin { link.without_wakeups() } else { link };
         Ok(Self {
-            link,
+            link: Transport::Ipc(link),
             gate: SequenceGate::default(),
             rejected: 0,
             spin,
             interruptible: true,
             recorder: None,
         })
+    }
+
+    /// The bench end of a byte stream to the processor-in-the-loop target.
+    pub fn over_stream(stream: StreamLink) -> Self {
+        Self {
+            link: Transport::Stream(stream),
+            gate: SequenceGate::default(),
+            rejected: 0,
+            spin: false,
+            interruptible: true,
+            recorder: None,
+        }
+    }
+
+    /// Whether the peer announces its boot (the host fsw does; the target is booted once it
+    /// has opened the stream).
+    pub fn peer_announces_boot(&self) -> bool {
+        matches!(self.link, Transport::Ipc(_))
     }
 
     /// Records every frame sent to the fsw into `path`, in the format of [`interfaces::record`]
@@ -197,7 +255,7 @@ impl BenchLink {
                 if let Err(e) = self.link.wait(LIVENESS_POLL)
                     && interfaces::host::signals::pending().is_none()
                 {
-                    return Err(e.into());
+                    return Err(e);
                 }
             }
         }

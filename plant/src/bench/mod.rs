@@ -6,6 +6,8 @@ pub mod judge;
 pub mod link;
 pub mod out_dir;
 pub mod run;
+pub mod stream_link;
+pub mod target;
 pub mod telemetry_csv;
 pub mod telemetry_log;
 

@@ -19,6 +19,8 @@ use super::fsw_process::{FswProcess, locate_fsw};
 use super::judge::{Judge, Timing};
 use super::link::{BenchLink, Incoming, LinkFault, PEER_TIMEOUT};
 use super::out_dir::OutDir;
+use super::stream_link::{StreamLink, StreamPaths};
+use super::target::{TargetReport, locate_firmware, parse_report, spawn_qemu};
 use super::telemetry_log::{TelemetryLog, tether_angle_rad};
 use crate::scenario::{GuidanceName, IgnitionName, Scenario};
 use crate::sim::dynamics::state::{AVUM, DEBRIS};
@@ -29,6 +31,13 @@ use crate::sim::reentry::{
 };
 use crate::sim::sensors::{EquipmentEcho, Sensors};
 use interfaces::host::signals as interrupt;
+
+/// The processor-in-the-loop target of `plant run --fsw-target qemu`.
+#[derive(Debug, Clone, Default)]
+pub struct TargetChoice {
+    /// The firmware image (default: `firmware/target/...` of this workspace).
+    pub firmware: Option<PathBuf>,
+}
 
 /// Options of `plant run`.
 #[derive(Debug, Clone, Default)]
@@ -61,6 +70,8 @@ pub struct RunOptions {
     pub guidance: Option<GuidanceName>,
     /// Fly this ignition instead of the scenario's `[fsw] ignition`.
     pub ignition: Option<IgnitionName>,
+    /// Fly the firmware under QEMU instead of the host fsw (processor in the loop).
+    pub target: Option<TargetChoice>,
     /// Print no warning about the scenario (a campaign's runs: a dispersed plant differs
     /// from the design the flight program flies by construction); `summary.json` still says
     /// `gains_match_analysis`.
@@ -278,8 +289,10 @@ pub struct Summary {
     pub gains_match_analysis: bool,
     /// Why not, when they do not match.
     pub gain_mismatch: Option<String>,
-    /// Cycle timing.
+    /// Cycle timing (the target's compute time is not measured: see `target`).
     pub timing: Timing,
+    /// The processor-in-the-loop target's report (`--fsw-target qemu`), else null.
+    pub target: Option<TargetReport>,
     /// Admissible IIP window [south, north], geodetic latitude, deg (§5.4).
     pub iip_window_deg: [f64; 2],
     /// Pass of the window.
@@ -412,18 +425,20 @@ impl Bench {
         scenario_path: &Path,
         boot_timeout: Duration,
     ) -> Result<(), RunError> {
-        let booted = self.link.await_frame(
-            &mut self.fsw,
-            boot_timeout,
-            "boot message",
-            None,
-            |m| match m {
-                Incoming::Control(ControlMessage::Booted { pid }) => Some(pid),
-                _ => None,
-            },
-        )?;
-        if let FswProcess::Attached { pid } = &mut self.fsw {
-            *pid = Some(booted);
+        if self.link.peer_announces_boot() {
+            let booted = self.link.await_frame(
+                &mut self.fsw,
+                boot_timeout,
+                "boot message",
+                None,
+                |m| match m {
+                    Incoming::Control(ControlMessage::Booted { pid }) => Some(pid),
+                    _ => None,
+                },
+            )?;
+            if let FswProcess::Attached { pid } = &mut self.fsw {
+                *pid = Some(booted);
+            }
         }
         self.link.send(table, 0)?;
         let ack = self.link.await_frame(
@@ -621,12 +636,94 @@ fn check_options(opts: &RunOptions) -> Result<(), RunError> {
             "--spin with --pin would make both processes spin on one CPU: choose one".into(),
         ));
     }
+    if opts.target.is_some() {
+        let conflict = [
+            (opts.realtime, "--realtime"),
+            (opts.attach, "--attach"),
+            (opts.spin, "--spin"),
+            (opts.pin, "--pin"),
+            (opts.fsw_exe.is_some(), "--fsw"),
+        ];
+        if let Some((_, name)) = conflict.iter().find(|(on, _)| *on) {
+            return Err(RunError::Usage(format!(
+                "{name} has no use with --fsw-target qemu (the firmware flies in lockstep, under QEMU)"
+            )));
+        }
+    }
     if opts.attach && opts.fsw_exe.is_some() {
         return Err(RunError::Usage(
             "--fsw has no use with --attach (the flight program is started by hand)".into(),
         ));
     }
     Ok(())
+}
+
+/// The host fsw for the run: started by the bench, or by hand (`--attach`).
+#[allow(clippy::result_large_err)]
+fn spawn_host_fsw(
+    fsw_exe: Option<PathBuf>,
+    opts: &RunOptions,
+    run_id: &str,
+) -> Result<FswProcess, RunError> {
+    Ok(if let Some(exe) = fsw_exe {
+        let mut extra = Vec::new();
+        if opts.spin {
+            extra.push("--spin".to_string());
+        }
+        if opts.pin {
+            extra.push("--cpu".to_string());
+            extra.push(if opts.realtime { "1" } else { "0" }.to_string());
+        }
+        FswProcess::spawn(&exe, run_id, &extra).map_err(RunError::Usage)?
+    } else {
+        crate::tell!(
+            "plant: waiting for a flight program: start `fsw --run-id {run_id}` in another terminal"
+        );
+        FswProcess::Attached { pid: None }
+    })
+}
+
+/// The processor-in-the-loop target of a run: its pipes' directory and its console.
+struct PilTarget {
+    dir: PathBuf,
+    console: PathBuf,
+}
+
+impl PilTarget {
+    /// The target's report from its console, once it has exited; the pipes go.
+    fn finish(self, exit_status: Option<i32>) -> TargetReport {
+        let text = std::fs::read_to_string(&self.console).unwrap_or_default();
+        let _ = std::fs::remove_dir_all(&self.dir);
+        TargetReport {
+            exit_status,
+            ..parse_report(&text)
+        }
+    }
+}
+
+/// Boots QEMU on `image` with the run's pipes (in a directory of the system's temporary one:
+/// QEMU's semihosting command line cannot carry every output path) and connects to it.
+#[allow(clippy::result_large_err)]
+fn start_target(
+    image: &Path,
+    run_id: &str,
+    out_dir: &Path,
+) -> Result<(BenchLink, FswProcess, PilTarget), RunError> {
+    let dir = std::env::temp_dir().join(format!("plant-pil-{run_id}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| RunError::OutputIo(format!("cannot create {}: {e}", dir.display())))?;
+    let paths = StreamPaths::create(&dir).map_err(|e| {
+        RunError::OutputIo(format!("cannot create the pipes in {}: {e}", dir.display()))
+    })?;
+    let target = PilTarget {
+        dir,
+        console: out_dir.join("target-console.txt"),
+    };
+    let mut fsw = spawn_qemu(image, &paths, &target.console).map_err(RunError::Usage)?;
+    let stream = StreamLink::connect(&paths, Duration::from_secs(10), || fsw.check_alive())
+        .map_err(|e| RunError::PeerFault(format!("the QEMU target: {e}")))?;
+    Ok((BenchLink::over_stream(stream), fsw, target))
 }
 
 /// Runs a scenario; writes `telemetry.csv` and `summary.json` into the output directory.
@@ -660,7 +757,11 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         crate::tell!("plant: warning: {m}");
     }
     // Usage errors that need no output directory come before it is created.
-    let fsw_exe = if opts.attach {
+    let firmware = match &opts.target {
+        Some(t) => Some(locate_firmware(t.firmware.as_deref()).map_err(RunError::Usage)?),
+        None => None,
+    };
+    let fsw_exe = if opts.attach || firmware.is_some() {
         None
     } else {
         Some(locate_fsw(opts.fsw_exe.as_deref()).map_err(RunError::Usage)?)
@@ -687,26 +788,21 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
             crate::tell!("plant: {w}");
         }
     }
-    let mut link = BenchLink::open(&run_id, opts.spin).map_err(RunError::from)?;
+    let mut pil: Option<PilTarget> = None;
+    let (mut link, fsw) = match &firmware {
+        Some(image) => {
+            let (link, fsw, target) = start_target(image, &run_id, &out_dir)?;
+            pil = Some(target);
+            (link, fsw)
+        }
+        None => (
+            BenchLink::open(&run_id, opts.spin).map_err(RunError::from)?,
+            spawn_host_fsw(fsw_exe, opts, &run_id)?,
+        ),
+    };
     if let Some(path) = &opts.record {
         link.record_to(path).map_err(RunError::from)?;
     }
-    let fsw = if let Some(exe) = fsw_exe {
-        let mut extra = Vec::new();
-        if opts.spin {
-            extra.push("--spin".to_string());
-        }
-        if opts.pin {
-            extra.push("--cpu".to_string());
-            extra.push(if opts.realtime { "1" } else { "0" }.to_string());
-        }
-        FswProcess::spawn(&exe, &run_id, &extra).map_err(RunError::Usage)?
-    } else {
-        crate::tell!(
-            "plant: waiting for a flight program: start `fsw --run-id {run_id}` in another terminal"
-        );
-        FswProcess::Attached { pid: None }
-    };
     let minor_cycle_s = scenario.fsw.minor_cycle_s;
     let mut bench = Bench {
         world: initial_world(&scenario),
@@ -778,6 +874,7 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         );
     }
     let fsw_exit = bench.fsw.finish(Duration::from_secs(2));
+    let target = pil.map(|t| t.finish(bench.fsw.exit_code()));
     // Every completed cycle to disk, whatever ended the run.
     let mut flown = flown;
     let written = bench
@@ -905,6 +1002,7 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         gains_match_analysis: gain_mismatch.is_none(),
         gain_mismatch,
         timing: judge.timing(opts.realtime, bench.stale_frames_rt),
+        target,
         iip_window_deg: window_deg,
         iip_pass: format!("{:?}", scenario.reentry.iip_pass).to_lowercase(),
         impact_in_window,

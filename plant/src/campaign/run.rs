@@ -247,6 +247,7 @@ pub fn run_campaign(
                         guidance: None,
                         ignition: None,
                         quiet: true,
+                        target: None,
                     };
                     let result = crate::bench::run(&run_opts);
                     let summary = std::fs::read_to_string(dir.join("summary.json"))
