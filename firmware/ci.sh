@@ -35,3 +35,4 @@ echo "ci: recording config/nominal-sensors.toml --guidance paper --ignition iip"
     --ignition iip --out "$work/run" --record "$work/sensors-paper-iip.rec" >"$work/plant.log" 2>&1 ||
     { cat "$work/plant.log" >&2; echo "ci: FAIL: plant run failed" >&2; exit 1; }
 RECORDING="$work/sensors-paper-iip.rec" WORK_DIR="$work/compare" "$here/compare.sh"
+bash "$here/pil.sh"

@@ -341,7 +341,7 @@ fn main() -> ExitCode {
                 record,
                 quiet: false,
                 target: (fsw_target == "qemu")
-                    .then(|| plant::bench::run::TargetChoice { firmware }),
+                    .then_some(plant::bench::run::TargetChoice { firmware }),
             };
             match run(&opts) {
                 Ok(result) => {

@@ -16,7 +16,7 @@ use super::stream_link::StreamLink;
 /// What carries the frames.
 enum Transport {
     /// Shared memory (iceoryx2), to the host fsw.
-    Ipc(Link),
+    Ipc(Box<Link>),
     /// Named pipes, to the processor-in-the-loop target.
     Stream(StreamLink),
 }
@@ -123,7 +123,7 @@ impl BenchLink {
         let link = Link::open(run_id, Side::Bench)?;
         let link = if spin { link.without_wakeups() } else { link };
         Ok(Self {
-            link: Transport::Ipc(link),
+            link: Transport::Ipc(Box::new(link)),
             gate: SequenceGate::default(),
             rejected: 0,
             spin,

@@ -426,16 +426,18 @@ impl Bench {
         boot_timeout: Duration,
     ) -> Result<(), RunError> {
         if self.link.peer_announces_boot() {
-            let booted = self.link.await_frame(
-                &mut self.fsw,
-                boot_timeout,
-                "boot message",
-                None,
-                |m| match m {
-                    Incoming::Control(ControlMessage::Booted { pid }) => Some(pid),
-                    _ => None,
-                },
-            )?;
+            let booted =
+                self.link
+                    .await_frame(
+                        &mut self.fsw,
+                        boot_timeout,
+                        "boot message",
+                        None,
+                        |m| match m {
+                            Incoming::Control(ControlMessage::Booted { pid }) => Some(pid),
+                            _ => None,
+                        },
+                    )?;
             if let FswProcess::Attached { pid } = &mut self.fsw {
                 *pid = Some(booted);
             }

@@ -163,7 +163,12 @@ impl StreamLink {
         p.copy_from_slice(head);
         let n = frame_len(p)
             .filter(|n| *n <= WIRE_CAPACITY)
-            .ok_or_else(|| format!("the target sent a record of {} bytes", u16::from_le_bytes(p)))?;
+            .ok_or_else(|| {
+                format!(
+                    "the target sent a record of {} bytes",
+                    u16::from_le_bytes(p)
+                )
+            })?;
         if self.pending.len() < LEN_BYTES + n {
             self.pull()?;
             if self.pending.len() < LEN_BYTES + n {
@@ -240,7 +245,8 @@ mod tests {
                 down.write_all(&b).expect("echo");
             }
         });
-        let mut link = StreamLink::connect(&paths, Duration::from_secs(5), || Ok(())).expect("connect");
+        let mut link =
+            StreamLink::connect(&paths, Duration::from_secs(5), || Ok(())).expect("connect");
         let mut sent = Vec::new();
         for i in 0..50u32 {
             let msg = ControlMessage::Goodbye { last_cycle: i };
@@ -259,7 +265,12 @@ mod tests {
         for (i, f) in got.iter().enumerate() {
             let (h, m) = frame::decode::<ControlMessage>(f).expect("decodes");
             assert_eq!(h.sequence, i as u32 + 1);
-            assert_eq!(m, ControlMessage::Goodbye { last_cycle: i as u32 });
+            assert_eq!(
+                m,
+                ControlMessage::Goodbye {
+                    last_cycle: i as u32
+                }
+            );
         }
         drop(link);
         echo.join().expect("echo thread");

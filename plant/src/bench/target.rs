@@ -59,7 +59,11 @@ fn semihosting_word(p: &Path) -> Result<String, String> {
 }
 
 /// Starts QEMU on `firmware` in the loop over `paths`; its console goes to `console`.
-pub fn spawn_qemu(firmware: &Path, paths: &StreamPaths, console: &Path) -> Result<FswProcess, String> {
+pub fn spawn_qemu(
+    firmware: &Path,
+    paths: &StreamPaths,
+    console: &Path,
+) -> Result<FswProcess, String> {
     use std::os::unix::process::CommandExt;
     let semi = format!(
         "enable=on,target=native,arg=fw,arg={},arg={},arg=pil",
@@ -83,7 +87,9 @@ pub fn spawn_qemu(firmware: &Path, paths: &StreamPaths, console: &Path) -> Resul
         .process_group(0)
         .spawn()
         .map_err(|e| {
-            format!("cannot start {QEMU} ({e}): install it (Debian: apt-get install qemu-system-arm)")
+            format!(
+                "cannot start {QEMU} ({e}): install it (Debian: apt-get install qemu-system-arm)"
+            )
         })?;
     Ok(FswProcess::Child(child))
 }
@@ -163,6 +169,9 @@ mod tests {
     fn a_path_qemu_would_split_is_refused() {
         assert!(semihosting_word(Path::new("/tmp/a b")).is_err());
         assert!(semihosting_word(Path::new("/tmp/a,b")).is_err());
-        assert_eq!(semihosting_word(Path::new("/tmp/ab")).as_deref(), Ok("/tmp/ab"));
+        assert_eq!(
+            semihosting_word(Path::new("/tmp/ab")).as_deref(),
+            Ok("/tmp/ab")
+        );
     }
 }
