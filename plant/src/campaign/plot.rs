@@ -11,6 +11,7 @@
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
+use plotters::element::DynElement;
 use plotters::prelude::*;
 
 use super::stats::{CampaignStats, EARTH_RADIUS_KM, Footprint, StatRow, parse_rows, statistics};
@@ -109,6 +110,19 @@ const BODIES: [(&str, Body); 2] = [
     ("AVUM", |r| r.avum_impact_deg),
     ("debris", |r| r.debris_impact_deg),
 ];
+
+/// The marker of a body's impact: a circle for AVUM, a triangle for the debris.
+fn marker<DB: DrawingBackend, C: Clone + 'static>(
+    body: usize,
+    at: C,
+    style: ShapeStyle,
+) -> DynElement<'static, DB, C> {
+    if body == 0 {
+        Circle::new(at, 3, style).into_dyn()
+    } else {
+        TriangleMarker::new(at, 4, style).into_dyn()
+    }
+}
 
 fn fp_of(stats: &CampaignStats, arm: usize, body: usize) -> Option<&Footprint> {
     let fps = &stats.arms.get(arm)?.footprint;
@@ -212,25 +226,11 @@ where
                 .map(|(la, lo)| (unwrap_lon(lo, lon_ref), la))
                 .collect();
             let label = format!("{} {body} ({})", arm.name, pts.len());
-            let s = if b == 0 {
-                chart.draw_series(
-                    pts.iter()
-                        .map(|&p| Circle::new(p, 3, c.mix(0.6).filled()).into_dyn()),
-                )
-            } else {
-                chart.draw_series(
-                    pts.iter()
-                        .map(|&p| TriangleMarker::new(p, 4, c.mix(0.6).filled()).into_dyn()),
-                )
-            }
-            .map_err(|e| e.to_string())?;
-            if b == 0 {
-                s.label(label)
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
-            } else {
-                s.label(label)
-                    .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 5, c.filled()));
-            }
+            chart
+                .draw_series(pts.iter().map(|&p| marker(b, p, c.mix(0.6).filled())))
+                .map_err(|e| e.to_string())?
+                .label(label)
+                .legend(move |(x, y)| marker(b, (x + 10, y), c.filled()));
         }
     }
     for (a, ring) in rings {
@@ -302,18 +302,9 @@ where
         .axis_desc_style((FONT, 14))
         .draw()
         .map_err(|e| e.to_string())?;
-    if body == 0 {
-        chart.draw_series(
-            pts.iter()
-                .map(|&p| Circle::new(p, 3, c.mix(0.6).filled()).into_dyn()),
-        )
-    } else {
-        chart.draw_series(
-            pts.iter()
-                .map(|&p| TriangleMarker::new(p, 4, c.mix(0.6).filled()).into_dyn()),
-        )
-    }
-    .map_err(|e| e.to_string())?;
+    chart
+        .draw_series(pts.iter().map(|&p| marker(body, p, c.mix(0.6).filled())))
+        .map_err(|e| e.to_string())?;
     if let Some(r) = ring {
         let label = match (fp.along_3sigma_km, fp.cross_3sigma_km) {
             (Some(al), Some(cr)) => {
