@@ -15,6 +15,7 @@ pub mod campaign;
 pub mod ground;
 pub mod scenario;
 pub mod sim;
+pub mod timing;
 
 /// `println!` that stops quietly on a closed stdout ([`interfaces::host::console`]).
 #[macro_export]

@@ -1,6 +1,6 @@
 //! `plant`: the bench's command line.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -77,6 +77,10 @@ enum Command {
         /// Pin processes to CPUs (lockstep: both on CPU 0; real time: bench 0, fsw 1).
         #[arg(long)]
         pin: bool,
+        /// Real time at normal priority (SCHED_OTHER, no memory lock) for both processes,
+        /// instead of SCHED_FIFO (bench 50, fsw 60).
+        #[arg(long)]
+        sched_other: bool,
         /// Record the frames sent to the fsw (parameter table, sensor frames) into FILE.
         #[arg(long, value_name = "FILE")]
         record: Option<PathBuf>,
@@ -159,6 +163,28 @@ enum Command {
     /// Every scenario key: unit, allowed range, default, whether the flight program uses it
     /// (declared once in interfaces/src/params), as a Markdown table.
     Keys,
+    /// Real-time timing suite (DESIGN §13): the scenario flown in real time in configurations
+    /// (idle; stress-ng CPU, cache and I/O load on CPU 1; pinned or not; SCHED_FIFO or not),
+    /// each with cyclictest beside it, against one lockstep flight; writes OUT/timing.json,
+    /// OUT/timing.md, OUT/latency-histograms.png, OUT/lateness-series.png and each run in
+    /// OUT/<configuration>/. Installs stress-ng and rt-tests with apt-get if missing. Exit 0
+    /// when every configuration ends as the lockstep flight does, 1 when one does not.
+    Timing {
+        /// Scenario file (TOML).
+        #[arg(default_value = "config/nominal.toml")]
+        scenario: PathBuf,
+        /// Real time flown per configuration, s (the whole mission: the scenario's
+        /// run.max_duration_s, about 18 min of wall time each).
+        #[arg(long, default_value_t = 180.0, value_parser = parse_positive_s)]
+        duration: f64,
+        /// Configurations, comma-separated (default all: idle, idle-pinned, idle-sched-other,
+        /// cpu, cpu-pinned, cache-pinned, io-pinned).
+        #[arg(long)]
+        configs: Option<String>,
+        /// Output directory.
+        #[arg(long, default_value = "runs/timing")]
+        out: PathBuf,
+    },
     /// Monte Carlo campaigns: dispersed runs of a scenario, arm by arm (DESIGN §11).
     Campaign {
         #[command(subcommand)]
@@ -316,6 +342,7 @@ fn main() -> ExitCode {
             ignition,
             fsw_target,
             firmware,
+            sched_other,
         } => {
             if let Err(e) = interfaces::host::signals::install() {
                 tell!("plant: warning: {e}: SIGINT and SIGTERM will not stop the run cleanly");
@@ -340,6 +367,7 @@ fn main() -> ExitCode {
                 pin,
                 record,
                 quiet: false,
+                sched_other,
                 target: (fsw_target == "qemu")
                     .then_some(plant::bench::run::TargetChoice { firmware }),
             };
@@ -422,6 +450,12 @@ fn main() -> ExitCode {
             }
         }
         Command::Campaign { command } => plant::campaign::cli::main(command),
+        Command::Timing {
+            scenario,
+            duration,
+            configs,
+            out,
+        } => timing(&scenario, duration, configs.as_deref(), &out),
         Command::Keys => {
             say!("{}", plant::scenario::keys_reference().trim_end());
             ExitCode::SUCCESS
@@ -551,4 +585,54 @@ fn iip_table(scenario: &std::path::Path, out: Option<PathBuf>) -> Result<PathBuf
 
 fn opt_s(t: Option<f64>) -> String {
     t.map(|t| format!("{t:.2} s")).unwrap_or_else(|| "-".into())
+}
+
+/// A finite number of seconds > 0.
+fn parse_positive_s(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("{s}: allowed a finite number of seconds > 0")),
+    }
+}
+
+/// `plant timing`.
+fn timing(scenario: &Path, duration_s: f64, configs: Option<&str>, out: &Path) -> ExitCode {
+    let configs = match plant::timing::select(configs) {
+        Ok(c) => c,
+        Err(e) => {
+            tell!("plant timing: {e}");
+            return ExitCode::from(plant::bench::exit_code::USAGE);
+        }
+    };
+    if let Err(e) = plant::scenario::Scenario::load(scenario) {
+        tell!("plant timing: {e}");
+        return ExitCode::from(plant::bench::exit_code::USAGE);
+    }
+    let report = plant::timing::run_suite(scenario, &configs, duration_s, out, |m| {
+        say!("plant timing: {m}")
+    });
+    let report = match report {
+        Ok(r) => r,
+        Err(e) => {
+            tell!("plant timing: {e}");
+            return ExitCode::from(plant::bench::exit_code::OUTPUT_IO);
+        }
+    };
+    match plant::timing::write_report(&report, out) {
+        Ok(paths) => {
+            say!("{}", plant::timing::markdown(&report).trim_end());
+            for p in paths {
+                say!("plant timing: {}", p.display());
+            }
+        }
+        Err(e) => {
+            tell!("plant timing: {e}");
+            return ExitCode::from(plant::bench::exit_code::OUTPUT_IO);
+        }
+    }
+    if report.configs.iter().all(|c| c.same_as_lockstep) {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
 }

@@ -82,6 +82,9 @@ pub struct Judge {
     pub last_mode: FlightMode,
     /// Safe mode was entered.
     pub safe: bool,
+    /// The bench's cycle and the cycle of the telemetry it had then, of each entry of
+    /// `compute_ns`, `lateness_ns`, `frame_age_ns`.
+    timing_cycles: Vec<(u32, u32)>,
     compute_ns: Vec<f64>,
     lateness_ns: Vec<f64>,
     frame_age_ns: Vec<f64>,
@@ -222,6 +225,7 @@ impl Judge {
                 self.max_attitude_error_deg = self.max_attitude_error_deg.max(err.to_degrees());
             }
         }
+        self.timing_cycles.push((self.cycles - 1, tm.cycle));
         self.compute_ns.push(f64::from(tm.compute_time_ns));
         self.lateness_ns.push(f64::from(tm.wake_lateness_ns));
         self.frame_age_ns.push(f64::from(tm.frame_age_ns));
@@ -283,6 +287,36 @@ impl Judge {
         let p = &world.params;
         let m = self.mass_after_boost_kg(world).max(p.avum_dry_mass_kg);
         p.isp_s * G0_MPS2 * (m / p.avum_dry_mass_kg).ln()
+    }
+
+    /// Writes the fsw's timing of every cycle (real time: `timing.csv`): `cycle, t_s,
+    /// fsw_cycle, wake_lateness_us, compute_us, frame_age_us`; `fsw_cycle` is the cycle of the
+    /// telemetry the bench had at its cycle (behind it when the fsw's was late or lost, and
+    /// its timing then repeats the last one received). Call before [`Self::timing`], which sorts the samples.
+    pub fn write_timing_csv(&self, path: &std::path::Path) -> std::io::Result<()> {
+        use std::io::Write as _;
+        let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+        writeln!(
+            w,
+            "cycle,t_s,fsw_cycle,wake_lateness_us,compute_us,frame_age_us"
+        )?;
+        let rows = self
+            .timing_cycles
+            .iter()
+            .zip(&self.lateness_ns)
+            .zip(&self.compute_ns)
+            .zip(&self.frame_age_ns);
+        for ((((cycle, fsw_cycle), late), compute), age) in rows {
+            writeln!(
+                w,
+                "{cycle},{:?},{fsw_cycle},{:?},{:?},{:?}",
+                f64::from(*cycle) * self.minor_cycle_s,
+                late / 1e3,
+                compute / 1e3,
+                age / 1e3
+            )?;
+        }
+        w.flush()
     }
 
     /// Timing statistics; the real-time ones only when `realtime`.

@@ -64,6 +64,9 @@ pub struct RunOptions {
     pub spin: bool,
     /// Pin the bench to CPU 0 and the fsw to CPU 1 (real time) or both to CPU 0 (lockstep).
     pub pin: bool,
+    /// Real time at normal priority (SCHED_OTHER, no memory lock), both processes, instead of
+    /// SCHED_FIFO.
+    pub sched_other: bool,
     /// Record every frame sent to the fsw into this file (replay input for the firmware).
     pub record: Option<PathBuf>,
     /// Fly this guidance instead of the scenario's `[fsw] guidance`.
@@ -638,6 +641,11 @@ fn check_options(opts: &RunOptions) -> Result<(), RunError> {
             "--spin with --pin would make both processes spin on one CPU: choose one".into(),
         ));
     }
+    if opts.sched_other && !opts.realtime {
+        return Err(RunError::Usage(
+            "--sched-other has no use without --realtime (lockstep runs at normal priority)".into(),
+        ));
+    }
     if opts.target.is_some() {
         let conflict = [
             (opts.realtime, "--realtime"),
@@ -675,6 +683,9 @@ fn spawn_host_fsw(
         if opts.pin {
             extra.push("--cpu".to_string());
             extra.push(if opts.realtime { "1" } else { "0" }.to_string());
+        }
+        if opts.sched_other {
+            extra.push("--sched-other".to_string());
         }
         FswProcess::spawn(&exe, run_id, &extra).map_err(RunError::Usage)?
     } else {
@@ -785,7 +796,7 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         ))
     })?;
     let seed = opts.seed.unwrap_or(scenario.run.seed);
-    if opts.realtime {
+    if opts.realtime && !opts.sched_other {
         for w in enter_realtime(50) {
             crate::tell!("plant: {w}");
         }
@@ -965,6 +976,12 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         .as_ref()
         .map(|i| i.avum.is_some_and(|a| a.in_window) && i.debris.is_some_and(|d| d.in_window));
     let propellant_used_kg = judge.propellant_used_kg(&bench.world);
+    if opts.realtime {
+        let path = out_dir.join("timing.csv");
+        if let Err(e) = judge.write_timing_csv(&path) {
+            crate::tell!("plant: warning: cannot write {}: {e}", path.display());
+        }
+    }
     let summary = Summary {
         outcome,
         fault,

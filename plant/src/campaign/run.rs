@@ -248,6 +248,7 @@ pub fn run_campaign(
                         ignition: None,
                         quiet: true,
                         target: None,
+                        sched_other: false,
                     };
                     let result = crate::bench::run(&run_opts);
                     let summary = std::fs::read_to_string(dir.join("summary.json"))

@@ -144,6 +144,7 @@ pub fn serve(mut link: Link, cli: &Cli, run_id: &str) -> Result<(), ServeError> 
                             period_ns: minor_cycle_ns,
                             offset_ns: fsw_offset_ns,
                             cycles,
+                            fifo: !cli.sched_other,
                         },
                     );
                 }

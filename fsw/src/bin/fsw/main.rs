@@ -28,6 +28,9 @@ pub struct Cli {
     /// Pin this process to a CPU.
     #[arg(long)]
     cpu: Option<usize>,
+    /// Real time at normal priority (SCHED_OTHER, no memory lock) instead of SCHED_FIFO.
+    #[arg(long)]
+    sched_other: bool,
     /// Seconds to wait for the first frame of the bench (finite, > 0).
     #[arg(long, default_value_t = 60.0, value_parser = parse_wait_s, allow_hyphen_values = true)]
     wait_bench_s: f64,

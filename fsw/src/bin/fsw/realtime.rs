@@ -24,6 +24,8 @@ pub struct Schedule {
     pub offset_ns: u64,
     /// Cycles to run.
     pub cycles: u32,
+    /// Run at SCHED_FIFO with memory locked (else at normal priority).
+    pub fifo: bool,
 }
 
 /// Runs `schedule.cycles` paced cycles, then waits for the shutdown.
@@ -33,8 +35,10 @@ pub fn run(
     mut gate: SequenceGate,
     schedule: Schedule,
 ) -> Result<(), ServeError> {
-    for w in enter_realtime(60) {
-        interfaces::host::console::err_line(format_args!("fsw: {w}"));
+    if schedule.fifo {
+        for w in enter_realtime(60) {
+            interfaces::host::console::err_line(format_args!("fsw: {w}"));
+        }
     }
     let period_ns = schedule.period_ns;
     let mut overruns = 0u32;
