@@ -58,6 +58,12 @@ pub fn nominal_params() -> ParamTable {
         nav_gate_chi2: 30.0,
         nav_accel_bias_sigma_mps2: 5.0e-4,
         nav_accel_bias_walk_mps2_per_sqrt_s: 2.0e-6,
+        fdir_irs_accel_max_mps2: 30.0,
+        fdir_irs_rate_max_rad_s: 0.5,
+        fdir_irs_angular_accel_max_rad_s2: 2.0,
+        fdir_probe_range_max_m: 1500.0,
+        fdir_tvc_error_max_rad: 0.025,
+        fdir_rupture_accel_mps2: 0.6,
     }
 }
 

@@ -80,6 +80,32 @@ pub mod event {
     pub const GNSS_LOST: u32 = 1 << 15;
     /// The ignition was triggered by the IIP of the planned boost reaching its latitude (§5.4).
     pub const IGNITION_IIP: u32 = 1 << 16;
+    /// FDIR: an IRS sample failed a plausibility gate (increment beyond what the engine, the
+    /// RACS and the tether can give, rate or rate step out of bounds, frozen output) and was
+    /// not used: the last good one is held (first cycle of a run of rejections).
+    pub const IRS_REJECTED: u32 = 1 << 17;
+    /// FDIR: the IRS was declared failed (rejected beyond the hold allowance); latched.
+    pub const IRS_FAILED: u32 = 1 << 18;
+    /// FDIR: a probe fix failed the range gate (debris farther than the tether allows) and
+    /// was not used.
+    pub const PROBE_REJECTED: u32 = 1 << 19;
+    /// FDIR: the TVC position disagrees with its command beyond the tolerance (stuck,
+    /// hard-over, slow); latched.
+    pub const TVC_FAULT: u32 = 1 << 20;
+    /// FDIR: the engine does not give the thrust commanded (no ignition, thrust loss, early
+    /// shutdown); latched.
+    pub const ENGINE_FAULT: u32 = 1 << 21;
+    /// FDIR: the tether broke (AVUM accelerates as if alone, or the debris is beyond the
+    /// tether's reach); latched: AVUM-only disposal.
+    pub const TETHER_RUPTURE: u32 = 1 << 22;
+    /// FDIR: the cutter did not confirm the cut; latched (the command stays on).
+    pub const CUTTER_FAILED: u32 = 1 << 23;
+    /// FDIR, the rule of last resort: a cut-off was held back because the IIP is short of the
+    /// window (stopping now would put the impact outside it); the boost goes on to the window.
+    pub const LAST_RESORT: u32 = 1 << 24;
+    /// FDIR: a GNSS or probe fix was refused before navigation because its epoch does not move
+    /// forward (a frozen receiver).
+    pub const FIX_FROZEN: u32 = 1 << 25;
 }
 
 /// Health flag bits (`FswTelemetry::health`), set while the condition lasts.
@@ -104,6 +130,25 @@ pub mod health {
     pub const GNSS_GATED: u32 = 1 << 8;
     /// An IIP is predicted and inside the admissible window.
     pub const IIP_IN_WINDOW: u32 = 1 << 9;
+    /// FDIR: this cycle's IRS sample was rejected by a plausibility gate (the last good one is
+    /// held).
+    pub const IRS_REJECTED: u32 = 1 << 10;
+    /// FDIR: the IRS is declared failed.
+    pub const IRS_FAILED: u32 = 1 << 11;
+    /// FDIR: the last probe fix failed the range gate.
+    pub const PROBE_REJECTED: u32 = 1 << 12;
+    /// FDIR: TVC fault declared.
+    pub const TVC_FAULT: u32 = 1 << 13;
+    /// FDIR: engine fault declared.
+    pub const ENGINE_FAULT: u32 = 1 << 14;
+    /// FDIR: tether rupture declared (AVUM-only disposal).
+    pub const TETHER_RUPTURE: u32 = 1 << 15;
+    /// FDIR: the cutter did not confirm the cut.
+    pub const CUTTER_FAILED: u32 = 1 << 16;
+    /// FDIR: a cut-off is being held back by the rule of last resort.
+    pub const LAST_RESORT: u32 = 1 << 17;
+    /// FDIR: a GNSS or probe fix was refused as frozen this cycle.
+    pub const FIX_FROZEN: u32 = 1 << 18;
 }
 
 /// What the flight program reports each minor cycle.

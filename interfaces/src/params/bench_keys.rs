@@ -420,14 +420,6 @@ pub const BENCH_KEYS: &[ParamSpec] = &[
         "AVUM GNSS measurement-to-delivery latency.",
     ),
     key(
-        "sensors.gnss_outages_s",
-        K::Intervals,
-        "s",
-        [0.0, 86_400.0],
-        D::Empty,
-        "AVUM GNSS outages, `[[start_s, end_s], ...]` in sim time.",
-    ),
-    key(
         "sensors.probe_pos_noise_m",
         R,
         "m",
@@ -458,14 +450,6 @@ pub const BENCH_KEYS: &[ParamSpec] = &[
         [0.0, 1.0],
         REQ,
         "Probability that a probe fix is lost on the link.",
-    ),
-    key(
-        "sensors.probe_outages_s",
-        K::Intervals,
-        "s",
-        [0.0, 86_400.0],
-        D::Empty,
-        "Probe link outages, `[[start_s, end_s], ...]` in sim time.",
     ),
     key(
         "sensors.irs_gyro_bias_rad_s",

@@ -12,6 +12,7 @@ use crate::all_finite_fields;
 use crate::frame::{Frame, FrameKind};
 
 pub mod bench_keys;
+pub mod faults;
 pub mod spec;
 mod table;
 
@@ -314,7 +315,7 @@ impl Blank for IipCorrectionTable {
 
 impl Frame for ParamTable {
     const KIND: FrameKind = FrameKind::ParamUpload;
-    const VERSION: u8 = 5;
+    const VERSION: u8 = 6;
 }
 
 impl ParamTable {

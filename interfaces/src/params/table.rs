@@ -342,6 +342,48 @@ declare_table! {
         Source::Key("fsw.nav_accel_bias_walk_mps2_per_sqrt_s"), K::Real, "m/s^2/sqrt(s)", 1.0,
         [0.0, 1.0e-3], D::Real(2.0e-6),
     }
+    /// FDIR: largest plausible sensed acceleration, m/s^2: an IRS increment above
+    /// `fdir_irs_accel_max_mps2 * dt` is rejected. Default 30: the engine (2400 N, 20 %
+    /// margin), all six RACS thrusters (1440 N) and a tether snap (3 x the nominal 5.2 kN peak)
+    /// on the 1050 kg dry AVUM give 18 m/s^2.
+    fdir_irs_accel_max_mps2: f64 => FdirIrsAccelMax {
+        Source::Key("fsw.fdir_irs_accel_max_mps2"), K::Real, "m/s^2", 1.0, [1.0, 1000.0],
+        D::Real(30.0),
+    }
+    /// FDIR: largest plausible AVUM body rate per axis, rad/s (default 0.5: fifty times the
+    /// nominal peak of 0.01 rad/s).
+    fdir_irs_rate_max_rad_s: f64 => FdirIrsRateMax {
+        Source::Key("fsw.fdir_irs_rate_max_rad_s"), K::Real, "rad/s", 1.0, [0.01, 10.0],
+        D::Real(0.5),
+    }
+    /// FDIR: largest plausible angular acceleration per axis, rad/s^2: a rate step above
+    /// it times the time since the last good sample is rejected (default 2: two RACS
+    /// thrusters, 2 x 240 N at 1.5 m, on the 1500 kg m^2 roll inertia give 0.5; a TVC
+    /// hard-over 0.25).
+    fdir_irs_angular_accel_max_rad_s2: f64 => FdirIrsAngularAccelMax {
+        Source::Key("fsw.fdir_irs_angular_accel_max_rad_s2"), K::Real, "rad/s^2", 1.0,
+        [0.01, 100.0], D::Real(2.0),
+    }
+    /// FDIR: largest plausible AVUM-to-probe range, m: a probe fix farther is rejected, and
+    /// fixes beyond it on a few consecutive epochs declare a tether rupture (default 1500: the 1 km tether, its stretch and arms, with
+    /// margin).
+    fdir_probe_range_max_m: f64 => FdirProbeRangeMax {
+        Source::Key("fsw.fdir_probe_range_max_m"), K::Real, "m", 1.0, [10.0, 1.0e6],
+        D::Real(1500.0),
+    }
+    /// FDIR: largest tolerated TVC position error against the command, rad, per channel
+    /// (default 0.025: the nominal peak is 0.02 rad for 0.1 s at ignition).
+    fdir_tvc_error_max_rad: f64 => FdirTvcErrorMax {
+        Source::Key("fsw.fdir_tvc_error_max_rad"), K::Real, "rad", 1.0, [1.0e-3, 0.5],
+        D::Real(0.025),
+    }
+    /// FDIR: sensed axial acceleration in the boost above which the AVUM is taken as flying
+    /// alone (tether rupture), m/s^2 (default 0.6: the towed stack gives 0.24 to 0.3 and the
+    /// AVUM alone 1.2 to 2.3 at 2400 N).
+    fdir_rupture_accel_mps2: f64 => FdirRuptureAccel {
+        Source::Key("fsw.fdir_rupture_accel_mps2"), K::Real, "m/s^2", 1.0, [0.01, 100.0],
+        D::Real(0.6),
+    }
     @parts
     /// [`IipCorrectionTable::fpa_rad`]: descending entries only, from near-vertical to
     /// grazing, strictly increasing.

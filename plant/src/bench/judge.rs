@@ -1,13 +1,14 @@
 //! The bench's verdict on a run (DESIGN §5): what happened, and how well, from the true state.
 
 use interfaces::host::Percentiles;
-use interfaces::telemetry::event;
+use interfaces::telemetry::{event, health};
 use interfaces::{FlightMode, FswTelemetry};
 use nalgebra::Vector3;
 use serde::Serialize;
 
 use crate::sim::dynamics::World;
 use crate::sim::dynamics::state::{self, AVUM};
+use crate::sim::faults::{Fault, FaultKind};
 
 /// Percentiles in microseconds, as written to `summary.json`.
 #[derive(Debug, Clone, Copy, Serialize, Default)]
@@ -100,6 +101,83 @@ pub struct Judge {
     tvc_sq_sum: [f64; 2],
     boost_cycles: u32,
     late_window: std::collections::VecDeque<[f64; 2]>,
+    /// Injected faults, each with its detection time and response once seen.
+    faults: Vec<(Fault, Option<(f64, &'static str)>)>,
+}
+
+/// One injected fault in `summary.json` (DESIGN §12).
+#[derive(Debug, Clone, Serialize)]
+pub struct FaultReport {
+    /// Kind.
+    pub kind: &'static str,
+    /// Start, s.
+    pub at_s: f64,
+    /// Duration, s.
+    pub duration_s: f64,
+    /// Value in the kind's unit.
+    pub value: f64,
+    /// First cycle the flight program's telemetry named it (health or event bit), s.
+    pub detected_at_s: Option<f64>,
+    /// Detection latency, s.
+    pub latency_s: Option<f64>,
+    /// The response that detection stands for (`not_detected` if none was seen).
+    pub response: &'static str,
+}
+
+/// What shows that the flight program saw a fault of `kind`: (event bits, health bits,
+/// health bits that must be *clear*, response), in order of precedence.
+fn detections(kind: FaultKind) -> &'static [(u32, u32, u32, &'static str)] {
+    use FaultKind as K;
+    const IRS: &[(u32, u32, u32, &str)] = &[
+        (event::IRS_FAILED, 0, 0, "irs_failed_stop_safe"),
+        (event::IRS_REJECTED, health::IRS_REJECTED, 0, "reject_and_hold"),
+    ];
+    const TVC: &[(u32, u32, u32, &str)] = &[(event::TVC_FAULT, 0, 0, "stop_safe_or_last_resort")];
+    const ENGINE: &[(u32, u32, u32, &str)] = &[
+        (event::ENGINE_FAULT, 0, 0, "engine_fault"),
+        (event::TIMEOUT, 0, 0, "ignition_timeout_safe"),
+    ];
+    match kind {
+        K::IrsDvSpike | K::IrsGyroBiasStep | K::IrsStuck => IRS,
+        K::IrsLoss => &[
+            (event::IRS_FAILED, 0, 0, "irs_failed_stop_safe"),
+            (0, health::INPUTS_HELD, 0, "hold_inputs"),
+        ],
+        K::IrsAccelBiasStep | K::GnssJump => &[
+            (event::NAV_RESET, 0, 0, "navigation_restart"),
+            (event::GNSS_REJECTED, 0, 0, "reject_fix"),
+        ],
+        K::GnssOutage => &[(event::GNSS_LOST, health::IRS_ONLY, 0, "irs_only")],
+        K::GnssFrozen => &[
+            (event::FIX_FROZEN, health::FIX_FROZEN, 0, "reject_fix"),
+            (event::GNSS_LOST, health::IRS_ONLY, 0, "irs_only"),
+        ],
+        K::ProbeOutage => &[
+            (event::PROBE_LOST, 0, 0, "baseline_law"),
+            (0, 0, health::PROBE_OK, "no_debris_feedback"),
+        ],
+        K::ProbeCorrupt => &[(event::PROBE_REJECTED, health::PROBE_REJECTED, 0, "reject_fix")],
+        K::BusSensorDrop | K::BusSensorCorrupt => &[(event::INPUT_STALE, 0, 0, "hold_inputs")],
+        K::BusActuatorDrop | K::BusActuatorDelay => TVC,
+        K::TvcStuck | K::TvcHardover | K::TvcSlow => TVC,
+        K::EngineNoIgnition | K::EngineThrustLoss | K::EngineEarlyShutdown => ENGINE,
+        K::RacsStuckOn | K::RacsFailedOff => IRS,
+        K::TetherRupture => &[(event::TETHER_RUPTURE, 0, 0, "avum_only_disposal")],
+        K::CutterFailure => &[(event::CUTTER_FAILED, 0, 0, "cutter_refired")],
+    }
+}
+
+/// The fate of the stack (DESIGN §12) from each body's impact in the window (`None`: no
+/// impact computed) and whether it stays in orbit ([AVUM, debris]).
+pub fn classify(avum: Option<bool>, debris: Option<bool>, in_orbit: [bool; 2]) -> &'static str {
+    match (avum, debris) {
+        (Some(true), Some(true)) => "both_in_window",
+        (Some(false), _) | (_, Some(false)) => "impact_outside_window",
+        (Some(true), None) if in_orbit[1] => "avum_only_disposal",
+        (None, None) if in_orbit == [true, true] => "safe_in_orbit",
+        (None, Some(true)) if in_orbit[0] => "debris_only_disposal",
+        _ => "impact_unknown",
+    }
 }
 
 /// The boost reference of the bench, built from the true state at boost start the same way the
@@ -151,6 +229,27 @@ impl Judge {
             minor_cycle_s,
             ..Self::default()
         }
+    }
+
+    /// The faults the bench injects, to be watched for in the telemetry.
+    pub fn set_faults(&mut self, faults: &[Fault]) {
+        self.faults = faults.iter().map(|f| (*f, None)).collect();
+    }
+
+    /// Every injected fault with its detection (`summary.json`'s `faults`).
+    pub fn fault_reports(&self) -> Vec<FaultReport> {
+        self.faults
+            .iter()
+            .map(|(f, seen)| FaultReport {
+                kind: f.kind.name(),
+                at_s: f.at_s,
+                duration_s: f.duration_s,
+                value: f.value,
+                detected_at_s: seen.map(|s| s.0),
+                latency_s: seen.map(|s| s.0 - f.at_s),
+                response: seen.map_or("not_detected", |s| s.1),
+            })
+            .collect()
     }
 
     /// Takes one cycle: the world at its start, the fsw's telemetry, the tension and tether angle.
@@ -220,6 +319,17 @@ impl Judge {
                 let err = x_b.dot(&reference.thrust_axis(t)).clamp(-1.0, 1.0).acos();
                 self.max_attitude_error_deg = self.max_attitude_error_deg.max(err.to_degrees());
             }
+        }
+        for (f, seen) in self.faults.iter_mut().filter(|(_, s)| s.is_none()) {
+            if t < f.at_s - 0.5 * dt {
+                continue;
+            }
+            *seen = detections(f.kind)
+                .iter()
+                .find(|(e, h, clear, _)| {
+                    tm.events & e != 0 || tm.health & h != 0 || tm.health & clear != *clear
+                })
+                .map(|d| (t, d.3));
         }
         self.compute_ns.push(f64::from(tm.compute_time_ns));
         self.lateness_ns.push(f64::from(tm.wake_lateness_ns));

@@ -108,6 +108,33 @@ impl BenchLink {
     /// Sends a frame.
     pub fn send<T: Frame>(&mut self, payload: &T, sim_time_ns: u64) -> Result<(), LinkFault> {
         self.link.send(payload, sim_time_ns)?;
+        self.record_last()
+    }
+
+    /// Sends `payload` damaged on the bus (fault injection, DESIGN §12): with `corrupt` one
+    /// payload byte flipped (the CRC fails), else a one-byte stub in its slot (a lost frame
+    /// in lockstep: the fsw runs its cycle on held inputs). Recorded as sent.
+    pub fn send_damaged<T: Frame>(
+        &mut self,
+        payload: &T,
+        sim_time_ns: u64,
+        corrupt: bool,
+    ) -> Result<(), LinkFault> {
+        let mut buf = [0u8; interfaces::WIRE_CAPACITY];
+        let n = frame::encode(payload, 0, sim_time_ns, &mut buf)
+            .map_err(|e| LinkFault::Output(format!("encoding a damaged frame: {e:?}")))?;
+        let bytes = if corrupt {
+            let at = frame::HEADER_LEN + (n - frame::HEADER_LEN - frame::TRAILER_LEN) / 2;
+            buf[at] ^= 0x5A;
+            &buf[..n]
+        } else {
+            &buf[..1]
+        };
+        self.link.send_raw(bytes)?;
+        self.record_last()
+    }
+
+    fn record_last(&mut self) -> Result<(), LinkFault> {
         if let Some(rec) = &mut self.recorder {
             use std::io::Write;
             let bytes = self.link.last_sent();

@@ -27,6 +27,7 @@ use crate::sim::initial::initial_world;
 use crate::sim::reentry::{
     Impact, PointMass, ReentryConfig, impact_report, propagate, surface_distance_m,
 };
+use crate::sim::faults::{FaultInjector, SensorBus};
 use crate::sim::sensors::{EquipmentEcho, Sensors};
 use interfaces::host::signals as interrupt;
 
@@ -287,6 +288,12 @@ pub struct Summary {
     pub reentry_error: Option<String>,
     /// GNC comparison figures.
     pub gnc: GncFigures,
+    /// What became of the stack (DESIGN §12): `both_in_window`, `avum_only_disposal`,
+    /// `safe_in_orbit`, `impact_outside_window`, or the outcome of a run that did not end
+    /// (`fault`, `diverged`, `max_duration`, ...).
+    pub classification: String,
+    /// Every injected fault with its detection by the flight program.
+    pub faults: Vec<super::judge::FaultReport>,
 }
 
 /// What a completed run produced.
@@ -344,6 +351,14 @@ struct Bench {
     applied: ActuatorFrame,
     last_telemetry: FswTelemetry,
     stale_frames_rt: u32,
+    /// Injected faults (DESIGN §12).
+    faults: FaultInjector,
+    /// The cutter fired (latched; a rupture is not a cut).
+    cutter_fired: bool,
+    /// Last actuator frame the bus delivered (held when one is lost).
+    last_delivered: ActuatorFrame,
+    /// Real time: a lost sensor frame is silence (lockstep: a one-byte stub in its slot).
+    realtime: bool,
 }
 
 fn sim_ns(t_s: f64) -> u64 {
@@ -354,21 +369,48 @@ impl Bench {
     fn echo(&self) -> EquipmentEcho {
         EquipmentEcho {
             engine_on: self.applied.engine_on,
+            cutter_fired: self.cutter_fired,
         }
+    }
+
+    /// Sends the sensor frame `clean` with the scenario's sensor and bus faults applied
+    /// (DESIGN §12); the judge keeps the clean one.
+    fn send_sensor(&mut self, clean: &SensorFrame) -> Result<(), RunError> {
+        let t_ns = sim_ns(self.world.t_s);
+        if self.faults.is_empty() {
+            return Ok(self.link.send(clean, t_ns)?);
+        }
+        let mut f = *clean;
+        self.faults.apply_sensors(&mut f);
+        match self.faults.sensor_bus(f.t_s) {
+            SensorBus::Deliver => self.link.send(&f, t_ns)?,
+            SensorBus::Drop if self.realtime => {}
+            SensorBus::Drop => self.link.send_damaged(&f, t_ns, false)?,
+            SensorBus::Corrupt => self.link.send_damaged(&f, t_ns, true)?,
+        }
+        Ok(())
     }
 
     /// Applies `frame` after the transport delay and integrates one minor cycle; a state that is
     /// no longer physical ([`crate::sim::dynamics::World::check_state`]) is a physics error naming it
     /// (exit 6), not a link fault.
     fn integrate_cycle(&mut self, cycle: u32, frame: ActuatorFrame) -> Result<(), RunError> {
+        let t_s = f64::from(cycle) * self.minor_cycle_s;
+        let (lost, extra_delay) = self.faults.actuator_bus(t_s);
+        // A lost frame leaves the last delivered one applied (the actuators hold).
+        let frame = if lost { self.last_delivered } else { frame };
+        self.last_delivered = frame;
         self.pending.push_back(frame);
-        while self.pending.len() > self.delay_cycles {
+        while self.pending.len() > self.delay_cycles + extra_delay {
             if let Some(f) = self.pending.pop_front() {
                 self.applied = f;
             }
         }
         let a = self.applied;
-        self.world.tether_cut |= a.tether_cut;
+        let hw = self.faults.hardware(t_s);
+        self.world.faults = hw;
+        self.cutter_fired |= a.tether_cut && !hw.cutter_blocked;
+        self.world.tether_cut |= self.cutter_fired || hw.tether_rupture;
         let held = HeldCommands {
             tvc_cmd_rad: a.tvc_cmd_rad,
             engine_on: a.engine_on,
@@ -448,7 +490,7 @@ impl Bench {
             check_interrupt()?;
             let echo = self.echo();
             let sensor = self.sensors.sample(k, &mut self.world, echo);
-            self.link.send(&sensor, sim_ns(self.world.t_s))?;
+            self.send_sensor(&sensor)?;
             let mut telemetry: Option<FswTelemetry> = None;
             let cmd = self.link.await_frame(
                 &mut self.fsw,
@@ -532,7 +574,7 @@ impl Bench {
             check_interrupt()?;
             let echo = self.echo();
             let sensor = self.sensors.sample(k, &mut self.world, echo);
-            self.link.send(&sensor, sim_ns(self.world.t_s))?;
+            self.send_sensor(&sensor)?;
             // Collect what the fsw sent during the last cycle.
             let mut heard = false;
             while let Some(m) = self.link.try_next()? {
@@ -722,7 +764,12 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         applied: ActuatorFrame::default(),
         last_telemetry: FswTelemetry::default(),
         stale_frames_rt: 0,
+        faults: FaultInjector::new(&scenario.faults(), minor_cycle_s, seed),
+        cutter_fired: false,
+        last_delivered: ActuatorFrame::default(),
+        realtime: opts.realtime,
     };
+    bench.judge.set_faults(&scenario.faults());
     let started = Instant::now();
     let boot_timeout = if opts.attach {
         Duration::from_secs(300)
@@ -808,8 +855,13 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     let window_deg = [scenario.fsw.iip_lat_min_deg, scenario.fsw.iip_lat_max_deg];
     let pass = scenario.reentry.iip_pass;
     let mut reentry_error = None;
-    let impact = (matches!(flown, Ok(EndReason::Complete))
-        && bench.world.tether_cut
+    // Bodies still flying after the re-entry propagation's span ([AVUM, debris]): in orbit.
+    let mut in_orbit = [false; 2];
+    // A run that ended safe is propagated too, to tell a stack kept in orbit from one coming
+    // down outside the window (DESIGN §12); the nominal's condition is unchanged.
+    let ended = matches!(flown, Ok(EndReason::Complete))
+        || (matches!(flown, Ok(EndReason::Safe)) && !bench.faults.is_empty());
+    let impact = (ended && (bench.world.tether_cut || !bench.faults.is_empty())
         && scenario.reentry.propagate)
         .then(|| {
             let y = &bench.world.y;
@@ -832,6 +884,9 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
                         pass,
                     )),
                     Err(e) => {
+                        if matches!(e, crate::sim::reentry::ReentryError::NoImpact) {
+                            in_orbit[usize::from(b != AVUM)] = true;
+                        }
                         reentry_error = Some(e.to_string());
                         None
                     }
@@ -861,6 +916,16 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         .as_ref()
         .map(|i| i.avum.is_some_and(|a| a.in_window) && i.debris.is_some_and(|d| d.in_window));
     let propellant_used_kg = judge.propellant_used_kg(&bench.world);
+    let classification = match (&flown, &impact) {
+        (Ok(EndReason::Complete | EndReason::Safe), Some(i)) => {
+            super::judge::classify(i.avum.map(|a| a.in_window), i.debris.map(|d| d.in_window), in_orbit)
+        }
+        (Ok(EndReason::Safe), None) => "safe_in_orbit",
+        (Ok(EndReason::Complete), None) => "cut_off_and_tether_cut",
+        _ => outcome.as_str(),
+    }
+    .to_string();
+    let fault_reports = judge.fault_reports();
     let summary = Summary {
         outcome,
         fault,
@@ -904,6 +969,8 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         impact,
         reentry_error,
         gnc,
+        classification,
+        faults: fault_reports,
     };
     let json = serde_json::to_string_pretty(&summary)
         .map_err(|e| RunError::OutputIo(format!("summary.json: {e}")))?;

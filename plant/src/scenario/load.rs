@@ -119,6 +119,8 @@ fn layer(
     origins.chain.push(canonical.clone());
     chain.push(canonical);
     let lines = key_lines(text);
+    let mut own = own;
+    let own_faults = own.remove(FAULTS);
     let mut merged = match own.get("base") {
         None => Table::new(),
         Some(Value::String(base)) => {
@@ -183,8 +185,180 @@ fn layer(
             }
         }
     }
+    if let Some(faults) = own_faults {
+        add_faults(&mut merged, faults, path, &lines, origins)?;
+    }
     chain.pop();
     Ok(merged)
+}
+
+/// The top-level array of fault entries (`[[faults]]`, DESIGN §12).
+pub const FAULTS: &str = "faults";
+/// The fields of a fault entry.
+const FAULT_FIELDS: [&str; 4] = ["kind", "at_s", "duration_s", "value"];
+
+/// Appends this file's `[[faults]]` to those of its base (a scenario adds faults to its base's;
+/// it cannot remove them), recording the line of every entry and field as `faults[i].field`.
+fn add_faults(
+    merged: &mut Table,
+    faults: Value,
+    path: &Path,
+    lines: &HashMap<String, usize>,
+    origins: &mut Origins,
+) -> Result<(), ScenarioError> {
+    let Value::Array(entries) = faults else {
+        return Err(ScenarioError {
+            path: path.to_path_buf(),
+            line: lines.get("faults[0]").copied(),
+            message: "faults: expected `[[faults]]` tables (kind, at_s, duration_s, value)".into(),
+        });
+    };
+    let list = merged
+        .entry(FAULTS.to_string())
+        .or_insert_with(|| Value::Array(Vec::new()));
+    let Value::Array(list) = list else {
+        return Err(ScenarioError {
+            path: path.to_path_buf(),
+            line: None,
+            message: "faults: its base sets `faults` otherwise than as `[[faults]]`".into(),
+        });
+    };
+    let base_n = list.len();
+    for (j, entry) in entries.into_iter().enumerate() {
+        let i = base_n + j;
+        let mut record = |local: String, global: String| {
+            let line = lines.get(&local).copied().unwrap_or(0);
+            origins.by_key.insert(
+                global,
+                Origin {
+                    path: path.to_path_buf(),
+                    line,
+                },
+            );
+        };
+        record(format!("faults[{j}]"), format!("faults[{i}]"));
+        for f in FAULT_FIELDS {
+            record(format!("faults[{j}].{f}"), format!("faults[{i}].{f}"));
+        }
+        if let Value::Table(t) = &entry {
+            for k in t.keys() {
+                record(format!("faults[{j}].{k}"), format!("faults[{i}].{k}"));
+            }
+        }
+        list.push(entry);
+    }
+    Ok(())
+}
+
+/// Every `[[faults]]` entry against the fault kinds of [`interfaces::params::faults`]: a
+/// known kind, `at_s` and `duration_s` in `[0, FAULT_TIME_MAX_S]` s, `value` present exactly
+/// for the kinds that take one and within its range; each refusal names the entry's field.
+fn check_faults(table: &Table, origins: &Origins) -> Result<(), ScenarioError> {
+    use interfaces::params::faults::{FAULT_KINDS, FAULT_TIME_MAX_S, FaultValue, fault_kind};
+    let Some(Value::Array(entries)) = table.get(FAULTS) else {
+        return Ok(());
+    };
+    for (i, entry) in entries.iter().enumerate() {
+        let at = |field: &str| format!("faults[{i}].{field}");
+        let Value::Table(t) = entry else {
+            return Err(origins.error(
+                &format!("faults[{i}]"),
+                format!("faults[{i}] = {entry}: expected a table (kind, at_s, duration_s, value)"),
+            ));
+        };
+        for k in t.keys() {
+            if !FAULT_FIELDS.contains(&k.as_str()) {
+                return Err(origins.error(
+                    &at(k),
+                    format!(
+                        "unknown field `{}`: a fault has {}",
+                        at(k),
+                        FAULT_FIELDS.join(", ")
+                    ),
+                ));
+            }
+        }
+        let kinds = || {
+            FAULT_KINDS
+                .iter()
+                .map(|k| format!("\"{}\"", k.name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let spec = match t.get("kind") {
+            Some(Value::String(name)) => fault_kind(name).ok_or_else(|| {
+                origins.error(
+                    &at("kind"),
+                    format!("{} = {name:?}: unknown fault kind, expected one of {}", at("kind"), kinds()),
+                )
+            })?,
+            Some(v) => {
+                return Err(origins.error(
+                    &at("kind"),
+                    format!("{} = {v}: expected one of {}", at("kind"), kinds()),
+                ));
+            }
+            None => {
+                return Err(origins.error(
+                    &format!("faults[{i}]"),
+                    format!("faults[{i}]: missing `kind` (one of {})", kinds()),
+                ));
+            }
+        };
+        let time = |field: &str, required: bool| -> Result<(), ScenarioError> {
+            let name = at(field);
+            match t.get(field) {
+                None if required => Err(origins.error(
+                    &format!("faults[{i}]"),
+                    format!("faults[{i}] ({}): missing `{field}` (s, allowed [0, {FAULT_TIME_MAX_S}])", spec.name),
+                )),
+                None => Ok(()),
+                Some(v) => {
+                    let x = number(&name, v).map_err(|m| origins.error(&name, m))?;
+                    if (0.0..=FAULT_TIME_MAX_S).contains(&x) {
+                        Ok(())
+                    } else {
+                        Err(origins.error(&name, range_message(&name, x, 0.0, FAULT_TIME_MAX_S, "s")))
+                    }
+                }
+            }
+        };
+        time("at_s", true)?;
+        time("duration_s", false)?;
+        let name = at("value");
+        match (spec.value, t.get("value")) {
+            (FaultValue::None, None) => {}
+            (FaultValue::None, Some(v)) => {
+                return Err(origins.error(
+                    &name,
+                    format!("{name} = {v}: a `{}` fault takes no value", spec.name),
+                ));
+            }
+            (_, None) => {
+                return Err(origins.error(
+                    &format!("faults[{i}]"),
+                    format!(
+                        "faults[{i}] ({}): missing `value` ({}allowed [{}, {}]{})",
+                        spec.name,
+                        if spec.value == FaultValue::Probability { "a probability, " } else { "" },
+                        spec.min,
+                        spec.max,
+                        if spec.unit.is_empty() { String::new() } else { format!(" {}", spec.unit) }
+                    ),
+                ));
+            }
+            (kind, Some(v)) => {
+                let x = number(&name, v).map_err(|m| origins.error(&name, m))?;
+                if kind == FaultValue::Count && !matches!(v, Value::Integer(_)) {
+                    return Err(origins.error(&name, format!("{name} = {v}: expected a whole number")));
+                }
+                if !(x >= spec.min && x <= spec.max) {
+                    return Err(origins.error(&name, range_message(&name, x, spec.min, spec.max, spec.unit)));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn chain_text(chain: &[PathBuf]) -> String {
@@ -201,8 +375,20 @@ fn chain_text(chain: &[PathBuf]) -> String {
 fn key_lines(text: &str) -> HashMap<String, usize> {
     let mut section = String::new();
     let mut lines = HashMap::new();
+    let mut faults = 0usize;
     for (i, raw) in text.lines().enumerate() {
         let line = raw.trim();
+        if let Some(rest) = line.strip_prefix("[[") {
+            let name = rest.split("]]").next().unwrap_or("").trim();
+            section = if name == FAULTS {
+                faults += 1;
+                format!("{FAULTS}[{}]", faults - 1)
+            } else {
+                name.to_string()
+            };
+            lines.entry(section.clone()).or_insert(i + 1);
+            continue;
+        }
         if let Some(rest) = line.strip_prefix('[') {
             if let Some(name) = rest.split(']').next() {
                 section = name.trim().to_string();
@@ -232,7 +418,11 @@ fn is_key_char(c: char) -> bool {
 
 /// Every key of the merged table is declared and of its declared kind and range.
 fn check_declared(table: &Table, origins: &Origins) -> Result<(), ScenarioError> {
+    check_faults(table, origins)?;
     for (name, value) in table {
+        if name == FAULTS {
+            continue;
+        }
         let Value::Table(section) = value else {
             return Err(origins.error(name, unknown(name)));
         };

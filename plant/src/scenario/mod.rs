@@ -51,12 +51,32 @@ pub struct Scenario {
     pub analysis: AnalysisSection,
     /// Earth, re-entry and IIP.
     pub reentry: ReentrySection,
+    /// Injected faults (`[[faults]]`, DESIGN §12), checked by the loader.
+    #[serde(default)]
+    pub faults: Vec<FaultEntry>,
     /// The IIP correction table read from `reentry.iip_table_file` (not a TOML key).
     #[serde(skip)]
     pub iip_table: Option<IipCorrectionTable>,
     /// The file and line of every key (not a TOML key).
     #[serde(skip)]
     pub origins: Origins,
+}
+
+/// One `[[faults]]` entry as written (kinds, units and ranges:
+/// [`interfaces::params::faults`]; checked with its file and line by the loader).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultEntry {
+    /// Fault kind.
+    pub kind: String,
+    /// Start, sim time, s.
+    pub at_s: f64,
+    /// Duration, s (0: one minor cycle, or one fix).
+    #[serde(default)]
+    pub duration_s: f64,
+    /// Value in the kind's unit.
+    #[serde(default)]
+    pub value: Option<f64>,
 }
 
 /// `[reentry]`: the Earth's orientation, the bodies' ballistic coefficients, the re-entry
@@ -260,8 +280,6 @@ pub struct SensorsSection {
     pub gnss_vel_noise_mps: f64,
     /// AVUM GNSS measurement-to-delivery latency, s.
     pub gnss_latency_s: f64,
-    /// AVUM GNSS outages, `[[start_s, end_s], ...]` in sim time.
-    pub gnss_outages_s: Vec<[f64; 2]>,
     /// Probe GNSS position noise per axis, 1 sigma, m.
     pub probe_pos_noise_m: f64,
     /// Probe GNSS velocity noise per axis, 1 sigma, m/s.
@@ -270,8 +288,6 @@ pub struct SensorsSection {
     pub probe_latency_s: f64,
     /// Probability that a probe fix is lost on the link, 0..1.
     pub probe_dropout_probability: f64,
-    /// Probe link outages, `[[start_s, end_s], ...]` in sim time.
-    pub probe_outages_s: Vec<[f64; 2]>,
     /// IRS gyro bias per axis, 1 sigma over axes, rad/s.
     pub irs_gyro_bias_rad_s: f64,
     /// IRS gyro scale-factor error per axis, 1 sigma (dimensionless).
@@ -352,6 +368,18 @@ pub struct FswSection {
     pub nav_accel_bias_sigma_mps2: f64,
     /// Navigation filter: random walk of the accelerometer bias, m/s^2 per sqrt(s).
     pub nav_accel_bias_walk_mps2_per_sqrt_s: f64,
+    /// FDIR: largest plausible sensed acceleration, m/s^2.
+    pub fdir_irs_accel_max_mps2: f64,
+    /// FDIR: largest plausible body rate, rad/s.
+    pub fdir_irs_rate_max_rad_s: f64,
+    /// FDIR: largest plausible angular acceleration, rad/s^2.
+    pub fdir_irs_angular_accel_max_rad_s2: f64,
+    /// FDIR: largest plausible AVUM-to-probe range, m.
+    pub fdir_probe_range_max_m: f64,
+    /// FDIR: largest tolerated TVC position error, rad.
+    pub fdir_tvc_error_max_rad: f64,
+    /// FDIR: sensed axial acceleration of the AVUM alone (tether rupture), m/s^2.
+    pub fdir_rupture_accel_mps2: f64,
 }
 
 /// The scenario's `fsw.guidance` (the table's own enum).
@@ -574,6 +602,12 @@ impl Scenario {
             nav_gate_chi2: f.nav_gate_chi2,
             nav_accel_bias_sigma_mps2: f.nav_accel_bias_sigma_mps2,
             nav_accel_bias_walk_mps2_per_sqrt_s: f.nav_accel_bias_walk_mps2_per_sqrt_s,
+            fdir_irs_accel_max_mps2: f.fdir_irs_accel_max_mps2,
+            fdir_irs_rate_max_rad_s: f.fdir_irs_rate_max_rad_s,
+            fdir_irs_angular_accel_max_rad_s2: f.fdir_irs_angular_accel_max_rad_s2,
+            fdir_probe_range_max_m: f.fdir_probe_range_max_m,
+            fdir_tvc_error_max_rad: f.fdir_tvc_error_max_rad,
+            fdir_rupture_accel_mps2: f.fdir_rupture_accel_mps2,
         }
     }
 
@@ -646,6 +680,21 @@ impl Scenario {
         }
     }
 
+    /// The faults the bench injects (kinds checked by the loader).
+    pub fn faults(&self) -> Vec<crate::sim::faults::Fault> {
+        self.faults
+            .iter()
+            .filter_map(|f| {
+                Some(crate::sim::faults::Fault {
+                    kind: crate::sim::faults::FaultKind::from_name(&f.kind)?,
+                    at_s: f.at_s,
+                    duration_s: f.duration_s,
+                    value: f.value.unwrap_or(0.0),
+                })
+            })
+            .collect()
+    }
+
     /// The sensor error model of the run.
     pub fn sensor_model(&self) -> SensorModel {
         let s = &self.sensors;
@@ -667,14 +716,12 @@ impl Scenario {
                     vel_noise_mps: s.gnss_vel_noise_mps,
                     latency_s: s.gnss_latency_s,
                     dropout_probability: 0.0,
-                    outages_s: s.gnss_outages_s.clone(),
                 },
                 probe: GnssErrors {
                     pos_noise_m: s.probe_pos_noise_m,
                     vel_noise_mps: s.probe_vel_noise_mps,
                     latency_s: s.probe_latency_s,
                     dropout_probability: s.probe_dropout_probability,
-                    outages_s: s.probe_outages_s.clone(),
                 },
             },
         }

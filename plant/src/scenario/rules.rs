@@ -6,7 +6,7 @@ use interfaces::params::{ParamSpec, scenario_spec};
 
 use super::load::range_message;
 use super::{
-    GuidanceMode, IgnitionMode, Scenario, ScenarioError, SensorModelName, TetherModelName,
+    GuidanceMode, IgnitionMode, Scenario, ScenarioError, TetherModelName,
 };
 
 /// The declared range of `key`, `[min, max]` in its unit.
@@ -115,23 +115,6 @@ pub fn check(s: &Scenario) -> Result<(), ScenarioError> {
             60.0,
             "not below the minor cycle fsw.minor_cycle_s",
         )?;
-    }
-    if s.sensors.model == SensorModelName::Ideal {
-        // Ideal sensors have no outages: a scenario that writes some wants realistic ones.
-        for (key, list) in [
-            ("sensors.gnss_outages_s", &s.sensors.gnss_outages_s),
-            ("sensors.probe_outages_s", &s.sensors.probe_outages_s),
-        ] {
-            if !list.is_empty() {
-                return Err(s.origins.error(
-                    key,
-                    format!(
-                        "{key}: outages are flown by sensors.model = \"realistic\" only (this \
-                         scenario's sensors are ideal)"
-                    ),
-                ));
-            }
-        }
     }
     if s.fsw.ignition == IgnitionMode::Iip && s.fsw.ignition_iip_lat_deg.is_none() {
         return Err(s.origins.error(

@@ -156,11 +156,6 @@ fn rules_between_keys_are_named() {
         0,
         "massless ignores beads"
     );
-    let e = parse_with("gnss_outages_s = []", "gnss_outages_s = [[100.0, 90.0]]").unwrap_err();
-    assert!(e.message.contains("sensors.gnss_outages_s[0][1]"), "{e}");
-    // Outages need realistic sensors (ideal ones would silently ignore them).
-    let e = parse_with("gnss_outages_s = []", "gnss_outages_s = [[100.0, 190.0]]").unwrap_err();
-    assert!(e.message.contains("realistic"), "{e}");
     let e = parse_with(
         "probe_dropout_probability = 0.02",
         "probe_dropout_probability = 2.0",
@@ -510,4 +505,43 @@ fn truth_errors_reach_the_plant_and_never_the_flight_programs_knowledge() {
         );
     let e = Scenario::parse(&narrow, &in_config("x.toml")).unwrap_err();
     assert!(e.message.contains("half of tvc.limit_rad"), "{e}");
+}
+
+/// The nominal with `faults` (TOML text of `[[faults]]` tables) appended, as `x.toml`.
+fn with_faults(faults: &str) -> Result<Scenario, ScenarioError> {
+    Scenario::parse(&format!("{NOMINAL}\n{faults}"), &in_config("x.toml"))
+}
+
+#[test]
+fn faults_are_read_with_their_kind_and_each_bad_entry_is_refused_at_its_line() {
+    let n = NOMINAL.lines().count();
+    let ok = with_faults(
+        "[[faults]]\nkind = \"irs_dv_spike\"\nat_s = 20.0\nvalue = 300.0\n\n\
+         [[faults]]\nkind = \"tether_rupture\"\nat_s = 500.0\nduration_s = 0.0\n",
+    )
+    .unwrap();
+    let f = ok.faults();
+    assert_eq!(f.len(), 2);
+    assert_eq!(f[0].kind, crate::sim::faults::FaultKind::IrsDvSpike);
+    assert_eq!((f[0].at_s, f[0].duration_s, f[0].value), (20.0, 0.0, 300.0));
+    // f64::MAX is a value like any other (the hostile case of issue 12).
+    assert!(with_faults("[[faults]]\nkind = \"irs_dv_spike\"\nat_s = 20.0\nvalue = 1.7976931348623157e308\n").is_ok());
+    let cases: [(&str, usize, &str); 7] = [
+        ("kind = \"irs_spike\"\nat_s = 1.0\n", 2, "faults[0].kind = \"irs_spike\": unknown fault kind"),
+        ("kind = \"irs_loss\"\nat_s = -1.0\n", 3, "faults[0].at_s = -1: out of range, allowed [0, 86400] s"),
+        ("kind = \"irs_loss\"\nat_s = 1.0\nvalue = 2.0\n", 4, "faults[0].value = 2.0: a `irs_loss` fault takes no value"),
+        ("kind = \"probe_corrupt\"\nat_s = 1.0\nvalue = 1.5\n", 4, "faults[0].value = 1.5: out of range, allowed [0, 1]"),
+        ("kind = \"probe_corrupt\"\nat_s = 1.0\n", 1, "faults[0] (probe_corrupt): missing `value`"),
+        ("kind = \"racs_stuck_on\"\nat_s = 1.0\nvalue = 1.5\n", 4, "expected a whole number"),
+        ("kind = \"tvc_stuck\"\nat_s = 1.0\nstart_s = 2.0\n", 4, "unknown field `faults[0].start_s`"),
+    ];
+    for (body, line, text) in cases {
+        let e = with_faults(&format!("[[faults]]\n{body}")).unwrap_err();
+        assert!(e.message.contains(text), "{body}: {e}");
+        assert_eq!(e.line, Some(n + 1 + line), "{body}: {e}");
+        assert!(e.path.ends_with("x.toml"), "{e}");
+    }
+    // The outage keys are gone: they are faults now.
+    let e = parse_with("probe_dropout_probability = 0.02", "gnss_outages_s = []").unwrap_err();
+    assert!(e.message.contains("unknown key `sensors.gnss_outages_s`"), "{e}");
 }

@@ -3,6 +3,7 @@
 
 pub mod dynamics;
 pub mod earth;
+pub mod faults;
 pub mod initial;
 pub mod reentry;
 pub mod rng;

@@ -10,8 +10,8 @@
 //!   cycle (as pulse-counting instruments do, so no increment is lost in the long run);
 //!   accelerometers with bias, scale factor and white velocity noise. GNSS: white position and
 //!   velocity noise on each fix, the fix's `t_fix_s` its measurement epoch, delivered in the
-//!   frame `latency` later, no fix during an outage. Probe: the same, plus random link
-//!   drop-outs of single fixes.
+//!   frame `latency` later. Probe: the same, plus random link drop-outs of single fixes.
+//!   Outages and other faults are injected on the frame afterwards ([`crate::sim::faults`]).
 
 use std::collections::VecDeque;
 
@@ -33,8 +33,6 @@ pub struct GnssErrors {
     pub latency_s: f64,
     /// Probability that a fix is lost on the way (link drop-out), 0..1.
     pub dropout_probability: f64,
-    /// Intervals `[start, end]` of sim time without fixes, s.
-    pub outages_s: Vec<[f64; 2]>,
 }
 
 /// Error model of the IRS (per axis, body frame).
@@ -79,6 +77,8 @@ pub enum SensorModel {
 pub struct EquipmentEcho {
     /// Engine valve open (as applied).
     pub engine_on: bool,
+    /// The tether cutter fired (what its status reports; a rupture is not a cut).
+    pub cutter_fired: bool,
 }
 
 /// A GNSS receiver: samples, corrupts and delays fixes.
@@ -122,14 +122,13 @@ impl Receiver {
                     });
                 }
                 Some(e) => {
-                    // Draw the noise whether or not the fix survives, so that an outage or a
-                    // drop-out does not shift the noise of every later fix.
+                    // Draw the noise whether or not the fix survives, so that a drop-out (or
+                    // an outage fault, crate::sim::faults) does not shift later fixes' noise.
                     let rng = &mut self.rng;
                     let dp = Vector3::from_fn(|_, _| e.pos_noise_m * rng.normal());
                     let dv = Vector3::from_fn(|_, _| e.vel_noise_mps * rng.normal());
                     let dropped = rng.uniform() < e.dropout_probability;
-                    let out = e.outages_s.iter().any(|[a, b]| t_s >= *a && t_s <= *b);
-                    if !dropped && !out {
+                    if !dropped {
                         let fix = GnssFix {
                             t_fix_s: t_s,
                             pos_eci_m: (pos + dp).into(),
@@ -310,7 +309,7 @@ impl Sensors {
                 engine_on: echo.engine_on,
                 engine_thrust_fraction: world.thrust_fraction(y),
                 tvc_meas_rad: world.tvc_measured_rad(),
-                tether_cut: world.tether_cut,
+                tether_cut: echo.cutter_fired,
             },
         }
     }
@@ -353,11 +352,24 @@ mod tests {
     #[test]
     fn gnss_fix_arrives_latency_after_its_epoch_with_the_stated_noise() {
         let (s, mut model) = realistic();
-        if let SensorModel::Realistic { gnss, probe, .. } = &mut model {
-            gnss.outages_s = vec![[2.5, 4.5]];
+        if let SensorModel::Realistic { probe, .. } = &mut model {
             probe.dropout_probability = 0.0;
         }
-        let fs = frames(3, &model, 500);
+        // The outage is a fault on the frame (crate::sim::faults), as the bench applies it.
+        let outage = crate::sim::faults::Fault {
+            kind: crate::sim::faults::FaultKind::GnssOutage,
+            at_s: 2.5,
+            duration_s: 2.0,
+            value: 0.0,
+        };
+        let mut inject = crate::sim::faults::FaultInjector::new(&[outage], 0.02, 3);
+        let fs: Vec<SensorFrame> = frames(3, &model, 500)
+            .into_iter()
+            .map(|mut f| {
+                inject.apply_sensors(&mut f);
+                f
+            })
+            .collect();
         let world = initial_world(&s);
         let mut errors = Vec::new();
         for (k, f) in fs.iter().enumerate() {

@@ -10,6 +10,8 @@ use super::state::{
 use super::tether::{TetherModel, tether_force};
 use interfaces::{RACS_LAYOUT, RACS_THRUSTERS};
 
+use crate::sim::faults::HardwareFaults;
+
 /// Standard gravity for Isp, m/s^2.
 pub const G0_MPS2: f64 = 9.806_65;
 
@@ -104,7 +106,10 @@ pub struct World {
     /// State vector (`N_CORE + 6 * beads` long).
     pub y: StateVector,
     /// Tether cut (latched). The cutter is on AVUM: a lumped-mass tether stays on the debris.
+    /// A rupture at the AVUM attachment (a fault) parts it the same way.
     pub tether_cut: bool,
+    /// Hardware faults of the current minor cycle (DESIGN §12), set by the bench.
+    pub faults: HardwareFaults,
     /// Largest integration step, s (the lumped-mass tether may impose a smaller one).
     pub max_step_s: f64,
     rk: Rk4,
@@ -355,7 +360,7 @@ impl World {
     /// (the chamber empties in far less than a step, and a thrust without mass flow would break
     /// the rocket equation).
     pub fn thrust_fraction(&self, y: &[f64]) -> f64 {
-        self.applied_fraction(y, y[state::ENGINE])
+        self.applied_fraction(y, y[state::ENGINE]) * self.faults.thrust_scale
     }
 
     /// `fraction` of the thrust, or none once the propellant is out.
@@ -369,7 +374,7 @@ impl World {
 
     /// The engine lag over a step of `h_s` from the state `y` with `cmd` held.
     fn engine_lag(&self, y: &[f64], cmd: &HeldCommands, h_s: f64) -> EngineLag {
-        let burning = cmd.engine_on && self.propellant_left(y);
+        let burning = cmd.engine_on && !self.faults.engine_blocked && self.propellant_left(y);
         let p = &self.params;
         EngineLag::over(
             y[state::ENGINE],
@@ -408,17 +413,28 @@ impl World {
         // Engine: the chamber is advanced in closed form by `integrate` (EngineLag), and the
         // thrust stops at depletion; the mass flow is the thrust's, so the rocket equation holds.
         d[state::ENGINE] = 0.0;
-        let thrust = p.thrust_n * self.applied_fraction(y, engine_fraction);
+        let thrust =
+            p.thrust_n * self.applied_fraction(y, engine_fraction) * self.faults.thrust_scale;
         d[state::MASS] = -thrust / (p.isp_s * G0_MPS2);
 
         // TVC: second-order actuator on the position-limited command, its rate limited.
+        let fl = &self.faults;
         for ch in 0..2 {
             let pos = y[state::TVC_POS + ch];
             let rate = y[state::TVC_RATE + ch];
-            let target = (cmd.tvc_cmd_rad[ch] + p.tvc_null_offset_rad[ch])
-                .clamp(-p.tvc_limit_rad, p.tvc_limit_rad);
+            if ch == 0 && fl.tvc_stuck_y {
+                d[state::TVC_POS] = 0.0;
+                d[state::TVC_RATE] = 0.0;
+                continue;
+            }
+            let cmd_rad = match fl.tvc_hardover_y_rad {
+                Some(h) if ch == 0 => h,
+                _ => cmd.tvc_cmd_rad[ch],
+            };
+            let target =
+                (cmd_rad + p.tvc_null_offset_rad[ch]).clamp(-p.tvc_limit_rad, p.tvc_limit_rad);
             let wn = p.tvc_natural_freq_rad_s;
-            let lim = p.tvc_rate_limit_rad_s;
+            let lim = p.tvc_rate_limit_rad_s * fl.tvc_rate_scale;
             let accel = wn * wn * (target - pos) - 2.0 * p.tvc_damping * wn * rate;
             d[state::TVC_POS + ch] = rate.clamp(-lim, lim);
             // At the rate limit the actuator cannot accelerate further outward.
@@ -438,7 +454,8 @@ impl World {
 
         let racs_arm = p.racs_pitch_arm_m + (l1 - p.pivot_arm_m);
         for (i, &(side, dir)) in RACS_LAYOUT.iter().enumerate() {
-            if cmd.racs_on[i] {
+            let on = (cmd.racs_on[i] || fl.racs_stuck_on[i]) && !fl.racs_failed_off[i];
+            if on {
                 let f_body = p.racs_thrust_n * Vector3::from(dir);
                 let at = Vector3::new(-racs_arm, side * p.racs_roll_arm_m, 0.0);
                 force_body += f_body;
@@ -541,9 +558,14 @@ impl World {
             AVUM.normalize_attitude(&mut y);
             DEBRIS.normalize_attitude(&mut y);
             let p = &self.params;
+            let lim = p.tvc_rate_limit_rad_s * self.faults.tvc_rate_scale;
             for ch in 0..2 {
                 let rate = &mut y[state::TVC_RATE + ch];
-                *rate = rate.clamp(-p.tvc_rate_limit_rad_s, p.tvc_rate_limit_rad_s);
+                *rate = if ch == 0 && self.faults.tvc_stuck_y {
+                    0.0
+                } else {
+                    rate.clamp(-lim, lim)
+                };
                 let pos = &mut y[state::TVC_POS + ch];
                 if pos.abs() >= p.tvc_limit_rad {
                     *pos = pos.clamp(-p.tvc_limit_rad, p.tvc_limit_rad);
@@ -753,6 +775,7 @@ impl World {
             t_s: 0.0,
             y,
             tether_cut: false,
+            faults: HardwareFaults::NONE,
             max_step_s,
             rk: Rk4::new(n),
         };
