@@ -16,10 +16,13 @@ use interfaces::{ActuatorFrame, FlightMode, FswTelemetry, IgnitionMode, ParamErr
 
 use crate::control::law::{self, Available, ControlInputs, ControlOutput};
 use crate::control::tvc::TvcLaw;
-use crate::flight_manager::{FlightManager, FmInputs};
+use crate::fdir::{Fdir, FdirInputs, probe_range_ok};
+use crate::flight_manager::{FlightManager, FmInputs, IipState};
 use crate::guidance::{Guidance, GuidanceInputs, IipWindow};
 use crate::iip::tail_off_dv_mps;
-use crate::inputs::{CycleInput, DEFAULT_MINOR_CYCLE_S, InputMonitor, UNARMED_MAX_STALE_CYCLES};
+use crate::inputs::{
+    CycleInput, DEFAULT_MINOR_CYCLE_S, InputMonitor, IrsLimits, UNARMED_MAX_STALE_CYCLES,
+};
 use crate::math::{Vec3, v3};
 use crate::navigation::drift::Drift;
 use crate::navigation::kalman::KalmanConfig;
@@ -45,6 +48,13 @@ pub struct FlightProgram {
     pending_events: u32,
     /// Navigation health of the previous cycle (to raise loss events once).
     prev_nav: NavHealth,
+    /// The equipment monitors (DESIGN §12).
+    fdir: Fdir,
+    /// TVC command of the previous cycle, rad (the TVC monitor's reference).
+    last_tvc_cmd_rad: [f64; 2],
+    /// The previous cycle's IRS sample was rejected (to raise `IRS_REJECTED` once a run).
+    prev_irs_rejected: bool,
+    irs_failed_reported: bool,
 }
 
 impl Default for FlightProgram {
@@ -75,7 +85,39 @@ impl FlightProgram {
                 gnss_rejected_now: false,
                 reset_now: false,
             },
+            fdir: Fdir::new(),
+            last_tvc_cmd_rad: [0.0; 2],
+            prev_irs_rejected: false,
+            irs_failed_reported: false,
         }
+    }
+
+    /// Where the AVUM's IIP lies against the window (the rule of last resort): short of it
+    /// is on the side more delta-v moves it in from (south on a descending pass).
+    fn iip_state(&self, p: &ParamTable) -> IipState {
+        let Some(iip) = self.guidance.output().iip_avum else {
+            return IipState::None;
+        };
+        let w = IipWindow::from_params(p);
+        if w.contains(&iip) {
+            return IipState::InWindow;
+        }
+        let short = match p.iip_pass {
+            interfaces::IipPass::Descending => iip.lat_rad < w.lat_min_rad,
+            interfaces::IipPass::Ascending => iip.lat_rad > w.lat_max_rad,
+            interfaces::IipPass::Either => true,
+        };
+        if short { IipState::Short } else { IipState::Past }
+    }
+
+    /// Range from the navigated AVUM (propagated linearly to the fix epoch) to a probe fix, m.
+    fn probe_range_m(&self, fix: &interfaces::GnssFix, t_nav_s: f64) -> Option<f64> {
+        if !self.prev_nav.nav_ok {
+            return None;
+        }
+        let a = self.nav.avum();
+        let r = v3(&a.pos_eci_m) + v3(&a.vel_eci_mps) * (fix.t_fix_s - t_nav_s);
+        Some((v3(&fix.pos_eci_m) - r).norm())
     }
 
     fn kalman_config(p: &ParamTable) -> KalmanConfig {
@@ -185,9 +227,12 @@ impl FlightProgram {
         // By reference: a copy would put the 1 KB table on the stack every cycle.
         let Some(p) = self.params.as_ref() else {
             // Unarmed: nothing to fly; everything off, inputs still counted.
-            let input = self
-                .inputs
-                .accept(&raw, DEFAULT_MINOR_CYCLE_S, UNARMED_MAX_STALE_CYCLES);
+            let input = self.inputs.accept(
+                &raw,
+                DEFAULT_MINOR_CYCLE_S,
+                UNARMED_MAX_STALE_CYCLES,
+                &IrsLimits::NONE,
+            );
             self.cycle = input.cycle;
             if input.stale {
                 events |= event::INPUT_STALE;
@@ -207,12 +252,39 @@ impl FlightProgram {
             ports.telemetry(&tm);
             return;
         };
-        let input = self
-            .inputs
-            .accept(&raw, p.minor_cycle_s, p.max_stale_cycles);
+        let mut input = self.inputs.accept(
+            &raw,
+            p.minor_cycle_s,
+            p.max_stale_cycles,
+            &IrsLimits::from_params(p),
+        );
         self.cycle = input.cycle;
         if input.stale {
             events |= event::INPUT_STALE;
+        }
+        // FDIR input gates (inputs.rs): an event on the first rejection of a run, once on
+        // failure.
+        if input.irs_rejected && !self.prev_irs_rejected {
+            events |= event::IRS_REJECTED;
+        }
+        self.prev_irs_rejected = input.irs_rejected;
+        if input.irs_failed && !self.irs_failed_reported {
+            self.irs_failed_reported = true;
+            events |= event::IRS_FAILED;
+        }
+        if input.fix_frozen {
+            events |= event::FIX_FROZEN;
+        }
+        // Probe range gate: a debris beyond the tether's reach is a corrupt fix (or a rupture,
+        // for the tether monitor when it persists).
+        let probe_range_m = input
+            .probe
+            .as_ref()
+            .and_then(|f| self.probe_range_m(f, input.t_s - input.dt_s));
+        let probe_rejected = probe_range_m.is_some_and(|r| !probe_range_ok(p, r));
+        if probe_rejected {
+            input.probe = None;
+            events |= event::PROBE_REJECTED;
         }
 
         // Navigation, every cycle.
@@ -259,12 +331,25 @@ impl FlightProgram {
             }
         }
 
-        // Flight management, every cycle.
+        // Equipment monitors, every cycle (fdir.rs), then flight management.
+        let axial_accel = match input.irs {
+            Some(i) if input.irs_fresh && input.dt_s > 0.0 => i.dv_body_mps.x / input.dt_s,
+            _ => 0.0,
+        };
+        let mode_before = self.fm.mode();
+        events |= self.fdir.step(
+            p,
+            &FdirInputs {
+                mode: mode_before,
+                equipment: input.equipment,
+                axial_accel_mps2: axial_accel,
+                irs_fresh: input.irs_fresh,
+                tvc_cmd_rad: self.last_tvc_cmd_rad,
+                probe_range_m,
+            },
+        );
         if tasks.flight_management {
-            let axial_accel = match input.irs {
-                Some(i) if input.irs_fresh && input.dt_s > 0.0 => i.dv_body_mps.x / input.dt_s,
-                _ => 0.0,
-            };
+            let iip = self.iip_state(p);
             let out = self.fm.step(
                 p,
                 &FmInputs {
@@ -276,9 +361,17 @@ impl FlightProgram {
                     axial_dv_total_mps: self.nav.axial_dv_total_mps(),
                     iip_cutoff_time_s: self.guidance.output().cutoff_time_s,
                     iip_ignition_time_s: self.guidance.output().ignition_time_s,
+                    iip,
+                    stop_requested: self.fdir.stop_requested(),
+                    engine_out: self.fdir.engine_out(),
+                    ruptured: self.fdir.ruptured(),
+                    fault_declared: self.fdir.health() != 0 || input.irs_failed,
                 },
             );
             events |= out.events;
+            if mode_before == FlightMode::Ignition && out.events & event::SAFE != 0 {
+                events |= self.fdir.no_ignition();
+            }
             if out.boost_ended {
                 self.guidance.end_boost();
                 // Report the IIP at the cut-off instant itself (§5.4), not the last cycle's,
@@ -307,7 +400,8 @@ impl FlightProgram {
             Available {
                 irs: input.irs.is_some(),
                 nav: nav_health.nav_ok,
-                probe: nav_health.probe_ok,
+                // After a rupture the probe tracks a debris that is no longer towed.
+                probe: nav_health.probe_ok && !self.fdir.ruptured(),
                 reference: reference.is_some(),
             },
         );
@@ -343,7 +437,8 @@ impl FlightProgram {
             tether_cut: self.fm.tether_cut(),
         };
         ports.command(&cmd);
-        let mut h = Self::health_bits(&input, &nav_health, ctl.tvc_saturated);
+        self.last_tvc_cmd_rad = ctl.tvc_cmd_rad;
+        let mut h = Self::health_bits(&input, &nav_health, ctl.tvc_saturated) | self.fdir.health();
         let in_window = self
             .guidance
             .output()
@@ -354,6 +449,11 @@ impl FlightProgram {
             (laws.baseline_fallback, health::BASELINE_FALLBACK),
             (nav_health.gnss_gated, health::GNSS_GATED),
             (in_window, health::IIP_IN_WINDOW),
+            (input.irs_rejected, health::IRS_REJECTED),
+            (input.irs_failed, health::IRS_FAILED),
+            (probe_rejected, health::PROBE_REJECTED),
+            (self.fm.last_resort(), health::LAST_RESORT),
+            (input.fix_frozen, health::FIX_FROZEN),
         ] {
             if on {
                 h |= bit;

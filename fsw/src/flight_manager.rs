@@ -10,6 +10,15 @@
 //! | CutOff | `tether_cut_delay_s` elapsed (§5.4: cut after the cut-off) | the delay is the timer | `TETHER_CUT, COAST` |
 //! | Coast | terminal: three-axis RACS hold | none | none |
 //! | any armed | inputs lost beyond `max_stale_cycles` | the stale count is the timer | `SAFE` |
+//! | Boost, FDIR stop (TVC fault, engine out: [`crate::fdir`]) | the IIP: none (the stack stays in orbit) to Safe; in the window, or past it, to CutOff; short of it: engine out to Safe, TVC fault burns on to the window (last resort) | none | `SAFE` or `CUTOFF` (`LAST_RESORT`) |
+//!
+//! The rule of last resort (DESIGN §12): never cut off with the IIP short of the window when
+//! stopping would put the impact outside it. A delta-v cut-off after a declared fault, a boost
+//! timeout or a TVC fault's stop that finds the IIP short of the window is held (`LAST_RESORT`, once; health
+//! bit while it lasts) and the boost goes on until the IIP enters the window; a stack whose
+//! arc does not reach the ground yet (no IIP) is stopped at once and stays in orbit. After a
+//! tether rupture ([`crate::fdir`]) the cut-off is the IIP's, whatever the guidance: the AVUM
+//! disposes of itself.
 //!
 //! One transition per minor cycle. Checks run every minor cycle so the transition lands on
 //! the right cycle (DESIGN §2): the IIP cut-off instant predicted by guidance between its
@@ -58,6 +67,30 @@ pub struct FmInputs {
     pub iip_cutoff_time_s: Option<f64>,
     /// Ignition instant predicted by the IIP guidance (IIP ignition), s.
     pub iip_ignition_time_s: Option<f64>,
+    /// Where the AVUM's IIP lies against the window.
+    pub iip: IipState,
+    /// FDIR asks the boost to stop (TVC fault or engine out).
+    pub stop_requested: bool,
+    /// FDIR: the engine is out (nothing to burn on with).
+    pub engine_out: bool,
+    /// FDIR: the tether broke (AVUM-only disposal).
+    pub ruptured: bool,
+    /// FDIR: any fault declared (the delta-v cut-off is then subject to the last resort).
+    pub fault_declared: bool,
+}
+
+/// The AVUM's IIP against the admissible window, for the rule of last resort.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum IipState {
+    /// No IIP: the arc does not reach the entry interface (the stack stays in orbit).
+    #[default]
+    None,
+    /// Inside the window.
+    InWindow,
+    /// Not yet in the window: more delta-v moves it in.
+    Short,
+    /// Beyond the window: more delta-v moves it farther.
+    Past,
 }
 
 /// What the flight manager decided this cycle.
@@ -80,6 +113,7 @@ pub struct FlightManager {
     dv_at_ignition_mps: f64,
     ignition_commanded: bool,
     confirm_count: u32,
+    last_resort: bool,
 }
 
 impl Default for FlightManager {
@@ -97,7 +131,13 @@ impl FlightManager {
             dv_at_ignition_mps: 0.0,
             ignition_commanded: false,
             confirm_count: 0,
+            last_resort: false,
         }
+    }
+
+    /// A cut-off is being held back by the rule of last resort.
+    pub fn last_resort(&self) -> bool {
+        self.last_resort
     }
 
     /// Current mode.
@@ -132,9 +172,19 @@ impl FlightManager {
     }
 
     fn enter(&mut self, mode: FlightMode, t_s: Option<f64>) {
+        self.last_resort = false;
         self.mode = mode;
         self.t_mode_s = t_s;
         self.confirm_count = 0;
+    }
+
+    /// Holds a cut-off back (the rule of last resort): `LAST_RESORT` the first time.
+    fn hold(&mut self, out: &mut FmOutput) -> Option<u32> {
+        if !self.last_resort {
+            out.events |= event::LAST_RESORT;
+        }
+        self.last_resort = true;
+        None
     }
 
     /// Forces Safe (a fault found outside the machine, e.g. no reference at boost start).
@@ -221,22 +271,52 @@ impl FlightManager {
             }
             FlightMode::Boost => {
                 let dv = self.delta_v_mps(i.axial_dv_total_mps);
-                // The IIP needs navigation; without it the paper falls back on delta-v.
-                let iip_guidance = p.guidance_mode == GuidanceMode::Paper && i.nav_ok;
+                // The IIP needs navigation; without it the paper falls back on delta-v. After
+                // a rupture the AVUM alone is disposed of on its IIP, whatever the guidance.
+                let iip_guidance =
+                    (p.guidance_mode == GuidanceMode::Paper || i.ruptured) && i.nav_ok;
                 let iip_due = i
                     .iip_cutoff_time_s
                     .is_some_and(|t_c| i.t_s + 0.5 * p.minor_cycle_s >= t_c);
-                if iip_guidance && iip_due {
-                    self.enter(FlightMode::CutOff, Some(i.t_s));
-                    out.events = event::CUTOFF | event::CUTOFF_IIP;
-                    out.boost_ended = true;
+                let short = i.iip == IipState::Short;
+                let cut = if i.stop_requested {
+                    match i.iip {
+                        IipState::None => {
+                            self.enter(FlightMode::Safe, Some(i.t_s));
+                            out.events = event::SAFE;
+                            out.boost_ended = true;
+                            None
+                        }
+                        IipState::Short | IipState::Past if i.engine_out => {
+                            self.enter(FlightMode::Safe, Some(i.t_s));
+                            out.events = event::SAFE;
+                            out.boost_ended = true;
+                            None
+                        }
+                        IipState::Short => self.hold(&mut out),
+                        IipState::InWindow | IipState::Past => Some(event::CUTOFF),
+                    }
+                } else if iip_guidance && iip_due {
+                    Some(event::CUTOFF | event::CUTOFF_IIP)
                 } else if !iip_guidance && dv >= p.cutoff_delta_v_mps {
-                    self.enter(FlightMode::CutOff, Some(i.t_s));
-                    out.events = event::CUTOFF;
-                    out.boost_ended = true;
+                    // The baseline's own dispersion is not a fault: held only after one.
+                    if short && i.fault_declared {
+                        self.hold(&mut out)
+                    } else {
+                        Some(event::CUTOFF)
+                    }
                 } else if in_mode >= p.boost_max_duration_s {
+                    if short {
+                        self.hold(&mut out)
+                    } else {
+                        Some(event::CUTOFF | event::TIMEOUT)
+                    }
+                } else {
+                    None
+                };
+                if let Some(events) = cut {
                     self.enter(FlightMode::CutOff, Some(i.t_s));
-                    out.events = event::CUTOFF | event::TIMEOUT;
+                    out.events |= events;
                     out.boost_ended = true;
                 }
             }
@@ -267,6 +347,11 @@ mod tests {
             axial_dv_total_mps: 0.0,
             iip_cutoff_time_s: None,
             iip_ignition_time_s: None,
+            iip: IipState::None,
+            stop_requested: false,
+            engine_out: false,
+            ruptured: false,
+            fault_declared: false,
         }
     }
 

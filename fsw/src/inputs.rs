@@ -8,6 +8,16 @@
 //! for up to `max_stale_cycles` cycles; after that the inputs are *lost* and the flight
 //! manager goes Safe (engine off; RACS rate damping once rates return). GNSS and probe fixes
 //! are never held: they are one-shot measurements.
+//!
+//! FDIR gates on the IRS (DESIGN §12), armed only: a sample whose increment on any axis
+//! exceeds `fdir_irs_accel_max_mps2 * dt` (more than the engine, the RACS and a tether snap can
+//! give), whose rate exceeds `fdir_irs_rate_max_rad_s`, or whose rate jumps from the last good
+//! one by more than `fdir_irs_angular_accel_max_rad_s2` times the time between them, is
+//! rejected and the last good sample held, as for a missing frame. A rate jump that persists on
+//! the next sample (a step, not a spike), or [`IRS_STUCK_CYCLES`] bit-identical samples in a
+//! row (a frozen output), declares the IRS failed: latched, every later sample rejected, so the
+//! hold runs out after `max_stale_cycles` and the flight manager goes Safe. A GNSS or probe fix
+//! whose epoch does not move forward (a frozen receiver) is refused (`fix_frozen`).
 
 use interfaces::finite::AllFinite;
 use interfaces::{EquipmentStatus, GnssFix, SensorFrame};
@@ -19,6 +29,39 @@ use crate::ports::SensorInput;
 pub const DEFAULT_MINOR_CYCLE_S: f64 = 0.02;
 /// Hold allowance before arming: nothing is flown, so any gap is accepted.
 pub const UNARMED_MAX_STALE_CYCLES: u32 = 1_000_000;
+/// Bit-identical IRS samples in a row that declare its output frozen: 0.2 s (a live IRS's
+/// quantized rates and attitude never repeat all ten numbers for so long, in flight or in
+/// the stand-off hold).
+pub const IRS_STUCK_CYCLES: u32 = 10;
+
+/// The IRS plausibility bounds (from the parameter table; none before arming).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IrsLimits {
+    /// Largest increment per axis per second of the cycle, m/s^2.
+    pub accel_max_mps2: f64,
+    /// Largest rate per axis, rad/s.
+    pub rate_max_rad_s: f64,
+    /// Largest rate change per axis per second, rad/s^2.
+    pub angular_accel_max_rad_s2: f64,
+}
+
+impl IrsLimits {
+    /// No bound (unarmed).
+    pub const NONE: Self = Self {
+        accel_max_mps2: f64::INFINITY,
+        rate_max_rad_s: f64::INFINITY,
+        angular_accel_max_rad_s2: f64::INFINITY,
+    };
+
+    /// The bounds of the parameter table.
+    pub fn from_params(p: &interfaces::ParamTable) -> Self {
+        Self {
+            accel_max_mps2: p.fdir_irs_accel_max_mps2,
+            rate_max_rad_s: p.fdir_irs_rate_max_rad_s,
+            angular_accel_max_rad_s2: p.fdir_irs_angular_accel_max_rad_s2,
+        }
+    }
+}
 
 /// A usable IRS sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,6 +99,12 @@ pub struct CycleInput {
     pub held: bool,
     /// Held beyond `max_stale_cycles`.
     pub lost: bool,
+    /// This cycle's IRS sample failed a plausibility gate.
+    pub irs_rejected: bool,
+    /// The IRS is declared failed (latched).
+    pub irs_failed: bool,
+    /// A GNSS or probe fix was refused this cycle: its epoch did not move forward.
+    pub fix_frozen: bool,
 }
 
 /// Input acceptance state.
@@ -69,6 +118,17 @@ pub struct InputMonitor {
     last_equipment: EquipmentStatus,
     held_cycles: u32,
     frames_rejected: u32,
+    /// Time of the last good IRS sample, s.
+    last_irs_t_s: f64,
+    /// Fingerprint of the last IRS sample received (good or not), for the stuck check (8
+    /// bytes rather than the 88 of the sample: the core's RAM is counted).
+    last_raw: u64,
+    /// The last sample jumped in rate from the good one before it.
+    rate_jump_pending: bool,
+    stuck_cycles: u32,
+    irs_failed: bool,
+    last_gnss_t_s: f64,
+    last_probe_t_s: f64,
 }
 
 impl Default for InputMonitor {
@@ -96,6 +156,73 @@ impl InputMonitor {
             last_equipment: NO_EQUIPMENT,
             held_cycles: 0,
             frames_rejected: 0,
+            last_irs_t_s: 0.0,
+            last_raw: 0,
+            rate_jump_pending: false,
+            stuck_cycles: 0,
+            irs_failed: false,
+            last_gnss_t_s: f64::NEG_INFINITY,
+            last_probe_t_s: f64::NEG_INFINITY,
+        }
+    }
+
+    /// The FDIR gates on one IRS sample (see the module doc): `Ok` when usable; the sample is
+    /// remembered for the next check either way. `dt_s` is the minor cycle.
+    fn gate_irs(
+        &mut self,
+        raw: &interfaces::IrsSample,
+        irs: &IrsData,
+        t_s: f64,
+        dt_s: f64,
+        lim: &IrsLimits,
+    ) -> Result<(), ()> {
+        // Bit-identical samples give the same fingerprint; a live one changes some bit.
+        let print = raw
+            .q_eci_from_body
+            .iter()
+            .chain(&raw.rate_body_rad_s)
+            .chain(&raw.dv_body_mps)
+            .fold(0x9E37_79B9_7F4A_7C15_u64, |h, x| h.rotate_left(7) ^ x.to_bits());
+        let same = print == self.last_raw;
+        self.last_raw = print;
+        self.stuck_cycles = if same {
+            self.stuck_cycles.saturating_add(1)
+        } else {
+            0
+        };
+        if self.stuck_cycles >= IRS_STUCK_CYCLES {
+            self.irs_failed = true;
+        }
+        let dv_max = lim.accel_max_mps2 * dt_s;
+        let bounded = irs.dv_body_mps.iter().all(|x| x.abs() <= dv_max)
+            && irs.rate_body_rad_s.iter().all(|w| w.abs() <= lim.rate_max_rad_s);
+        let jump = self.last_irs.is_some_and(|last| {
+            let allowed = lim.angular_accel_max_rad_s2 * (t_s - self.last_irs_t_s).max(dt_s);
+            (irs.rate_body_rad_s - last.rate_body_rad_s)
+                .iter()
+                .any(|d| d.abs() > allowed)
+        });
+        // A jump that is still there one sample later is a step of the sensor, not a spike.
+        if jump && self.rate_jump_pending && bounded {
+            self.irs_failed = true;
+        }
+        self.rate_jump_pending = jump;
+        if self.irs_failed || !bounded || jump {
+            Err(())
+        } else {
+            Ok(())
+        }
+    }
+
+    /// The fix if its epoch moves forward from the last one of its receiver (`last_t_s`).
+    fn fresh_fix(fix: Option<GnssFix>, last_t_s: &mut f64, frozen: &mut bool) -> Option<GnssFix> {
+        let f = fix?;
+        if f.t_fix_s > *last_t_s {
+            *last_t_s = f.t_fix_s;
+            Some(f)
+        } else {
+            *frozen = true;
+            None
         }
     }
 
@@ -116,12 +243,13 @@ impl InputMonitor {
         f.cycle > self.last_cycle && dt > 0.0 && dt <= max_gap
     }
 
-    /// The inputs of this cycle from what the port delivered.
+    /// The inputs of this cycle from what the port delivered, the IRS gated by `limits`.
     pub fn accept(
         &mut self,
         input: &SensorInput,
         minor_cycle_s: f64,
         max_stale: u32,
+        limits: &IrsLimits,
     ) -> CycleInput {
         self.cycles_seen = self.cycles_seen.wrapping_add(1);
         let fresh = match input {
@@ -150,6 +278,9 @@ impl InputMonitor {
             stale: fresh.is_none(),
             held: false,
             lost: false,
+            irs_rejected: false,
+            irs_failed: self.irs_failed,
+            fix_frozen: false,
         };
         if let Some(f) = fresh {
             self.has_time = true;
@@ -157,20 +288,30 @@ impl InputMonitor {
             self.last_cycle = f.cycle;
             self.last_equipment = f.equipment;
             out.equipment = f.equipment;
-            out.gnss = f.gnss;
-            out.probe = f.probe;
+            out.gnss = Self::fresh_fix(f.gnss, &mut self.last_gnss_t_s, &mut out.fix_frozen);
+            out.probe = Self::fresh_fix(f.probe, &mut self.last_probe_t_s, &mut out.fix_frozen);
             let q = if f.irs.valid {
                 quat_from_wire(&f.irs.q_eci_from_body)
             } else {
                 None
             };
-            if let Some(q) = q {
-                let irs = IrsData {
-                    q_eci_from_body: q,
-                    rate_body_rad_s: v3(&f.irs.rate_body_rad_s),
-                    dv_body_mps: v3(&f.irs.dv_body_mps),
-                };
+            let irs = q.map(|q| IrsData {
+                q_eci_from_body: q,
+                rate_body_rad_s: v3(&f.irs.rate_body_rad_s),
+                dv_body_mps: v3(&f.irs.dv_body_mps),
+            });
+            let gated = match &irs {
+                Some(i) => {
+                    let g = self.gate_irs(&f.irs, i, f.t_s, minor_cycle_s, limits);
+                    out.irs_rejected = g.is_err();
+                    out.irs_failed = self.irs_failed;
+                    irs.filter(|_| g.is_ok())
+                }
+                None => None,
+            };
+            if let Some(irs) = gated {
                 self.last_irs = Some(irs);
+                self.last_irs_t_s = f.t_s;
                 self.held_cycles = 0;
                 out.irs = Some(irs);
                 out.irs_fresh = true;
@@ -211,38 +352,137 @@ mod tests {
     #[test]
     fn holds_then_loses() {
         let mut m = InputMonitor::new();
-        let a = m.accept(&SensorInput::Fresh(frame(10)), 0.02, 3);
+        let a = m.accept(&SensorInput::Fresh(frame(10)), 0.02, 3, &IrsLimits::NONE);
         assert!(a.irs_fresh && !a.held && a.dt_s == 0.0);
         for k in 1..=3 {
-            let c = m.accept(&SensorInput::Missing, 0.02, 3);
+            let c = m.accept(&SensorInput::Missing, 0.02, 3, &IrsLimits::NONE);
             assert!(c.held && !c.lost && c.stale);
             assert_eq!(c.cycle, 10 + k);
             assert!(c.irs.is_some());
         }
-        let c = m.accept(&SensorInput::Rejected, 0.02, 3);
+        let c = m.accept(&SensorInput::Rejected, 0.02, 3, &IrsLimits::NONE);
         assert!(c.lost && !c.held && c.irs.is_none());
         assert_eq!(m.frames_rejected(), 4);
         // Too long a gap: the frame is refused too.
-        let c = m.accept(&SensorInput::Fresh(frame(40)), 0.02, 3);
+        let c = m.accept(&SensorInput::Fresh(frame(40)), 0.02, 3, &IrsLimits::NONE);
         assert!(c.stale);
         // Back with the next expected frame.
-        let c = m.accept(&SensorInput::Fresh(frame(16)), 0.02, 3);
+        let c = m.accept(&SensorInput::Fresh(frame(16)), 0.02, 3, &IrsLimits::NONE);
         assert!(c.irs_fresh && !c.lost && (c.dt_s - 0.02).abs() < 1e-12);
     }
 
     #[test]
     fn non_finite_and_repeated_frames_are_rejected() {
         let mut m = InputMonitor::new();
-        m.accept(&SensorInput::Fresh(frame(1)), 0.02, 3);
+        m.accept(&SensorInput::Fresh(frame(1)), 0.02, 3, &IrsLimits::NONE);
         let mut bad = frame(2);
         bad.irs.rate_body_rad_s[1] = f64::NAN;
-        assert!(m.accept(&SensorInput::Fresh(bad), 0.02, 3).stale);
+        assert!(m.accept(&SensorInput::Fresh(bad), 0.02, 3, &IrsLimits::NONE).stale);
         // Cycle 2 is now the held cycle: a repeat of it is refused, cycle 3 is fine.
-        assert!(m.accept(&SensorInput::Fresh(frame(2)), 0.02, 3).stale);
-        assert!(!m.accept(&SensorInput::Fresh(frame(4)), 0.02, 3).stale);
+        assert!(m.accept(&SensorInput::Fresh(frame(2)), 0.02, 3, &IrsLimits::NONE).stale);
+        assert!(!m.accept(&SensorInput::Fresh(frame(4)), 0.02, 3, &IrsLimits::NONE).stale);
         let mut invalid = frame(5);
         invalid.irs.valid = false;
-        let c = m.accept(&SensorInput::Fresh(invalid), 0.02, 3);
+        let c = m.accept(&SensorInput::Fresh(invalid), 0.02, 3, &IrsLimits::NONE);
         assert!(!c.stale && !c.irs_fresh && c.held);
+    }
+
+    const LIMITS: IrsLimits = IrsLimits {
+        accel_max_mps2: 30.0,
+        rate_max_rad_s: 0.5,
+        angular_accel_max_rad_s2: 2.0,
+    };
+
+    fn moving(k: u32) -> SensorFrame {
+        let mut f = frame(k);
+        // A slowly changing rate, as a live IRS gives (never bit-identical).
+        f.irs.rate_body_rad_s[2] = 1.0e-3 + 1.0e-6 * f64::from(k);
+        f
+    }
+
+    #[test]
+    fn an_impossible_increment_is_rejected_and_the_last_good_one_held() {
+        for spike in [300.0, f64::MAX, -0.7] {
+            let mut m = InputMonitor::new();
+            for k in 0..10 {
+                assert!(!m.accept(&SensorInput::Fresh(moving(k)), 0.02, 25, &LIMITS).irs_rejected);
+            }
+            let mut bad = moving(10);
+            bad.irs.dv_body_mps[0] = spike;
+            let c = m.accept(&SensorInput::Fresh(bad), 0.02, 25, &LIMITS);
+            assert!(c.irs_rejected && c.held && !c.irs_failed, "{spike}");
+            assert_eq!(c.irs.unwrap().dv_body_mps.x, 0.01, "held the last good increment");
+            assert!(!c.stale, "the frame itself was good (GNSS, equipment used)");
+            let c = m.accept(&SensorInput::Fresh(moving(11)), 0.02, 25, &LIMITS);
+            assert!(c.irs_fresh && !c.irs_rejected, "back on the next sample");
+        }
+        // 0.59 m/s in a cycle is 29.5 m/s^2: plausible.
+        let mut m = InputMonitor::new();
+        let mut f = moving(0);
+        f.irs.dv_body_mps[0] = 0.59;
+        assert!(m.accept(&SensorInput::Fresh(f), 0.02, 25, &LIMITS).irs_fresh);
+    }
+
+    #[test]
+    fn a_rate_spike_is_rejected_once_a_rate_step_fails_the_irs() {
+        let mut m = InputMonitor::new();
+        for k in 0..10 {
+            m.accept(&SensorInput::Fresh(moving(k)), 0.02, 25, &LIMITS);
+        }
+        let mut spike = moving(10);
+        spike.irs.rate_body_rad_s[1] = 0.2;
+        let c = m.accept(&SensorInput::Fresh(spike), 0.02, 25, &LIMITS);
+        assert!(c.irs_rejected && !c.irs_failed);
+        assert!(m.accept(&SensorInput::Fresh(moving(11)), 0.02, 25, &LIMITS).irs_fresh);
+        // A step of 0.1 rad/s (a gyro bias step): rejected, then failed on the next sample.
+        let stepped = |k: u32| {
+            let mut f = moving(k);
+            f.irs.rate_body_rad_s[1] = 0.1;
+            f
+        };
+        assert!(m.accept(&SensorInput::Fresh(stepped(12)), 0.02, 25, &LIMITS).irs_rejected);
+        let c = m.accept(&SensorInput::Fresh(stepped(13)), 0.02, 25, &LIMITS);
+        assert!(c.irs_failed && c.irs_rejected && c.held);
+        // Latched: even a good sample is refused, until the hold runs out.
+        let mut lost = false;
+        for k in 14..60 {
+            let c = m.accept(&SensorInput::Fresh(moving(k)), 0.02, 25, &LIMITS);
+            assert!(c.irs_rejected && !c.irs_fresh);
+            lost |= c.lost;
+        }
+        assert!(lost);
+        // A rate beyond the bound is refused.
+        let mut m = InputMonitor::new();
+        let mut f = moving(0);
+        f.irs.rate_body_rad_s[0] = 0.6;
+        assert!(m.accept(&SensorInput::Fresh(f), 0.02, 25, &LIMITS).irs_rejected);
+    }
+
+    #[test]
+    fn a_frozen_irs_fails_after_its_cycles_and_a_frozen_fix_is_refused() {
+        let mut m = InputMonitor::new();
+        let mut failed_at = None;
+        for k in 0..30 {
+            let mut f = moving(5);
+            f.cycle = k;
+            f.t_s = f64::from(k) * 0.02;
+            let c = m.accept(&SensorInput::Fresh(f), 0.02, 25, &LIMITS);
+            if c.irs_failed && failed_at.is_none() {
+                failed_at = Some(k);
+            }
+        }
+        assert_eq!(failed_at, Some(IRS_STUCK_CYCLES));
+        let mut m = InputMonitor::new();
+        let fix = GnssFix {
+            t_fix_s: 1.0,
+            ..Default::default()
+        };
+        let mut f = moving(50);
+        f.gnss = Some(fix);
+        assert!(m.accept(&SensorInput::Fresh(f), 0.02, 25, &LIMITS).gnss.is_some());
+        let mut g = moving(51);
+        g.gnss = Some(fix);
+        let c = m.accept(&SensorInput::Fresh(g), 0.02, 25, &LIMITS);
+        assert!(c.gnss.is_none() && c.fix_frozen);
     }
 }

@@ -15,7 +15,8 @@
 //! - [`reference`](mod@reference): the boost reference frame (the OLG pitch law, §4.3) and the planar state;
 //! - [`guidance`]: the guidance-cycle outputs, the IIP cut-off prediction;
 //! - [`iip`], [`geodesy`]: the instantaneous impact point on WGS-84 (§5.4);
-//! - [`flight_manager`]: the mode machine;
+//! - [`flight_manager`]: the mode machine, with the rule of last resort;
+//! - [`fdir`]: the equipment monitors (TVC, engine, tether, cutter), DESIGN §12;
 //! - [`control`]: TVC law (§4.4), RACS laws with PWM (§4.5), and which flies when ([`control::law`]);
 //! - [`ports`]: the traits through which the core reaches its hardware;
 //! - [`uplink`]: how a frame from the bench is decoded and gated before the core sees it;
@@ -37,6 +38,7 @@
 
 pub mod control;
 pub mod executive;
+pub mod fdir;
 pub mod flight_manager;
 pub mod geodesy;
 pub mod gravity;
