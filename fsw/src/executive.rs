@@ -55,6 +55,8 @@ pub struct FlightProgram {
     /// The previous cycle's IRS sample was rejected (to raise `IRS_REJECTED` once a run).
     prev_irs_rejected: bool,
     irs_failed_reported: bool,
+    /// A GNSS fix was gated or navigation restarted since arming (latched).
+    nav_anomaly: bool,
 }
 
 impl Default for FlightProgram {
@@ -89,16 +91,18 @@ impl FlightProgram {
             last_tvc_cmd_rad: [0.0; 2],
             prev_irs_rejected: false,
             irs_failed_reported: false,
+            nav_anomaly: false,
         }
     }
 
-    /// Where the AVUM's IIP lies against the window (the rule of last resort): short of it
-    /// is on the side more delta-v moves it in from (south on a descending pass).
+    /// Where the AVUM's IIP lies against the window shrunk by its margin (the cut-off's
+    /// target, as the IIP guidance's), for the rule of last resort: short of it is on the
+    /// side more delta-v moves it in from (south on a descending pass).
     fn iip_state(&self, p: &ParamTable) -> IipState {
         let Some(iip) = self.guidance.output().iip_avum else {
             return IipState::None;
         };
-        let w = IipWindow::from_params(p);
+        let w = IipWindow::from_params(p).shrunk(p.iip_window_margin_rad);
         if w.contains(&iip) {
             return IipState::InWindow;
         }
@@ -107,7 +111,11 @@ impl FlightProgram {
             interfaces::IipPass::Ascending => iip.lat_rad > w.lat_max_rad,
             interfaces::IipPass::Either => true,
         };
-        if short { IipState::Short } else { IipState::Past }
+        if short {
+            IipState::Short
+        } else {
+            IipState::Past
+        }
     }
 
     /// Range from the navigated AVUM (propagated linearly to the fix epoch) to a probe fix, m.
@@ -302,6 +310,9 @@ impl FlightProgram {
         if nav_health.reset_now {
             events |= event::NAV_RESET;
         }
+        // A gated fix or a restart says the IRS and the GNSS disagree: the delta-v the
+        // baseline cuts off on may be wrong, so its cut-off comes under the last resort.
+        self.nav_anomaly |= nav_health.gnss_rejected_now || nav_health.reset_now;
         if self.prev_nav.gnss_ok && !nav_health.gnss_ok {
             events |= event::GNSS_LOST;
         }
@@ -363,9 +374,9 @@ impl FlightProgram {
                     iip_ignition_time_s: self.guidance.output().ignition_time_s,
                     iip,
                     stop_requested: self.fdir.stop_requested(),
-                    engine_out: self.fdir.engine_out(),
+                    give_up: self.fdir.engine_given_up(),
                     ruptured: self.fdir.ruptured(),
-                    fault_declared: self.fdir.health() != 0 || input.irs_failed,
+                    fault_declared: self.fdir.health() != 0 || input.irs_failed || self.nav_anomaly,
                 },
             );
             events |= out.events;

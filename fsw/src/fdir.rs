@@ -8,8 +8,8 @@
 //! | monitor | condition (persistence) | declared | response (flight manager) |
 //! | --- | --- | --- | --- |
 //! | TVC | a channel's position off its last command by more than `fdir_tvc_error_max_rad` ([`TVC_PERSIST_CYCLES`]) in Ignition or Boost | `TVC_FAULT` | stop: Safe while the stack stays in orbit, cut-off if the IIP is in the window, else burn on to the window (last resort) |
-//! | engine out | Boost, chamber below [`ENGINE_OUT_FRACTION`] and sensed acceleration below [`crate::flight_manager::IGNITION_ACCEL_MPS2`] ([`ENGINE_PERSIST_CYCLES`]) | `ENGINE_FAULT` | stop (as TVC; nothing to burn on with) |
-//! | thrust loss | Boost after [`ENGINE_SETTLE_CYCLES`], chamber below [`THRUST_LOW_FRACTION`] ([`THRUST_LOW_PERSIST_CYCLES`]) | `ENGINE_FAULT` | continue: the delta-v or IIP cut-off comes later; no cut-off on the boost timeout while the IIP is short of the window |
+//! | engine out | Boost, chamber below [`ENGINE_OUT_FRACTION`] and sensed acceleration below [`crate::flight_manager::IGNITION_ACCEL_MPS2`] ([`ENGINE_PERSIST_CYCLES`]) | `ENGINE_FAULT` | stop (as TVC; short of the window the engine stays commanded for a relight, Safe after [`ENGINE_RELIGHT_CYCLES`]) |
+//! | thrust loss | Boost after [`ENGINE_SETTLE_CYCLES`], chamber below [`THRUST_LOW_FRACTION`] ([`THRUST_LOW_PERSIST_CYCLES`]) | `ENGINE_FAULT` | stop (as TVC): the stack stays in orbit if the arc does not reach the ground yet (a weak engine's longer boost is not known to reach the window), else burn on to the window |
 //! | no ignition | the Ignition mode's timeout | `ENGINE_FAULT` | Safe (the stack stays in orbit) |
 //! | tether rupture | Boost, sensed axial acceleration above `fdir_rupture_accel_mps2` ([`RUPTURE_PERSIST_CYCLES`] once the tow has been steady [`RUPTURE_ARM_CYCLES`], else [`RUPTURE_PERSIST_UNARMED_CYCLES`]); or the probe between one and three times `fdir_probe_range_max_m` on [`RUPTURE_RANGE_FIXES`] fixes in a row | `TETHER_RUPTURE` | AVUM-only disposal: debris feedback dropped, cut-off on the AVUM's IIP entering the window whatever the guidance |
 //! | cutter | Coast, no cut confirmed ([`CUTTER_CONFIRM_CYCLES`]) | `CUTTER_FAILED` | the cut command stays on |
@@ -48,6 +48,8 @@ pub const RUPTURE_PERSIST_UNARMED_CYCLES: u32 = 150;
 /// Probe fixes in a row beyond the tether's reach (but within three times it: farther is a
 /// corrupt fix) that declare a rupture.
 pub const RUPTURE_RANGE_FIXES: u32 = 5;
+/// Engine-out cycles after which a relight is no longer waited for: 30 s.
+pub const ENGINE_RELIGHT_CYCLES: u32 = 1500;
 /// Coast cycles without the cutter's confirmation that declare it failed: 0.1 s.
 pub const CUTTER_CONFIRM_CYCLES: u32 = 5;
 
@@ -114,9 +116,14 @@ impl Fdir {
         self.health & health::TETHER_RUPTURE != 0
     }
 
-    /// The boost must stop: TVC fault or engine out (see the module's table).
+    /// The boost must stop: TVC fault, engine out or thrust loss (see the module's table).
     pub fn stop_requested(&self) -> bool {
-        self.tvc_failed() || self.engine_out()
+        self.tvc_failed() || self.engine_out() || self.health & health::ENGINE_FAULT != 0
+    }
+
+    /// The engine stayed out beyond [`ENGINE_RELIGHT_CYCLES`].
+    pub fn engine_given_up(&self) -> bool {
+        self.engine_out_count >= ENGINE_RELIGHT_CYCLES
     }
 
     /// A TVC fault is declared.
@@ -170,7 +177,8 @@ impl Fdir {
             0
         };
         let fraction = i.equipment.engine_thrust_fraction;
-        let out = boost && fraction < ENGINE_OUT_FRACTION && i.axial_accel_mps2 < IGNITION_ACCEL_MPS2;
+        let out =
+            boost && fraction < ENGINE_OUT_FRACTION && i.axial_accel_mps2 < IGNITION_ACCEL_MPS2;
         self.engine_out_count = if out {
             self.engine_out_count.saturating_add(1)
         } else if boost {
@@ -178,7 +186,8 @@ impl Fdir {
         } else {
             self.engine_out_count
         };
-        let low = boost && self.boost_cycles > ENGINE_SETTLE_CYCLES && fraction < THRUST_LOW_FRACTION;
+        let low =
+            boost && self.boost_cycles > ENGINE_SETTLE_CYCLES && fraction < THRUST_LOW_FRACTION;
         self.thrust_low_count = if low {
             self.thrust_low_count.saturating_add(1)
         } else {
@@ -271,7 +280,10 @@ mod tests {
         let mut f = Fdir::new();
         let mut i = towing();
         i.equipment.tvc_meas_rad[0] = 0.1; // hard-over
-        assert_eq!(cycles_to(&mut f, &i, event::TVC_FAULT, 100), Some(TVC_PERSIST_CYCLES));
+        assert_eq!(
+            cycles_to(&mut f, &i, event::TVC_FAULT, 100),
+            Some(TVC_PERSIST_CYCLES)
+        );
         assert!(f.stop_requested());
         // A transient shorter than the persistence is not a fault.
         let mut f = Fdir::new();
@@ -289,7 +301,10 @@ mod tests {
         let mut i = towing();
         i.equipment.engine_thrust_fraction = 0.0;
         i.axial_accel_mps2 = 0.0;
-        assert_eq!(cycles_to(&mut f, &i, event::ENGINE_FAULT, 100), Some(ENGINE_PERSIST_CYCLES));
+        assert_eq!(
+            cycles_to(&mut f, &i, event::ENGINE_FAULT, 100),
+            Some(ENGINE_PERSIST_CYCLES)
+        );
         assert!(f.engine_out() && f.stop_requested());
         let mut f = Fdir::new();
         let mut i = towing();
@@ -299,7 +314,10 @@ mod tests {
             cycles_to(&mut f, &i, event::ENGINE_FAULT, 1000),
             Some(ENGINE_SETTLE_CYCLES + THRUST_LOW_PERSIST_CYCLES)
         );
-        assert!(!f.stop_requested(), "a thrust loss flies on");
+        assert!(
+            f.stop_requested() && !f.engine_out(),
+            "a thrust loss stops, not as an engine out"
+        );
     }
 
     #[test]
@@ -319,7 +337,10 @@ mod tests {
         // Before the tow is steady: a 2.3 s slack spell is not a rupture.
         let mut f = Fdir::new();
         assert_eq!(cycles_to(&mut f, &alone, event::TETHER_RUPTURE, 115), None);
-        assert_eq!(cycles_to(&mut f, &alone, event::TETHER_RUPTURE, 100), Some(150 - 115));
+        assert_eq!(
+            cycles_to(&mut f, &alone, event::TETHER_RUPTURE, 100),
+            Some(150 - 115)
+        );
         // By range: five fixes beyond the tether; a corrupt fix (far beyond) is not one.
         let mut f = Fdir::new();
         let mut i = towing();
@@ -327,7 +348,10 @@ mod tests {
         i.probe_range_m = Some(50.0e3);
         assert_eq!(cycles_to(&mut f, &i, event::TETHER_RUPTURE, 20), None);
         i.probe_range_m = Some(1600.0);
-        assert_eq!(cycles_to(&mut f, &i, event::TETHER_RUPTURE, 20), Some(RUPTURE_RANGE_FIXES));
+        assert_eq!(
+            cycles_to(&mut f, &i, event::TETHER_RUPTURE, 20),
+            Some(RUPTURE_RANGE_FIXES)
+        );
     }
 
     #[test]
@@ -335,7 +359,10 @@ mod tests {
         let mut f = Fdir::new();
         let mut i = towing();
         i.mode = FlightMode::Coast;
-        assert_eq!(cycles_to(&mut f, &i, event::CUTTER_FAILED, 20), Some(CUTTER_CONFIRM_CYCLES));
+        assert_eq!(
+            cycles_to(&mut f, &i, event::CUTTER_FAILED, 20),
+            Some(CUTTER_CONFIRM_CYCLES)
+        );
         let mut f = Fdir::new();
         i.equipment.tether_cut = true;
         assert_eq!(cycles_to(&mut f, &i, event::CUTTER_FAILED, 20), None);

@@ -10,7 +10,7 @@
 //! | CutOff | `tether_cut_delay_s` elapsed (§5.4: cut after the cut-off) | the delay is the timer | `TETHER_CUT, COAST` |
 //! | Coast | terminal: three-axis RACS hold | none | none |
 //! | any armed | inputs lost beyond `max_stale_cycles` | the stale count is the timer | `SAFE` |
-//! | Boost, FDIR stop (TVC fault, engine out: [`crate::fdir`]) | the IIP: none (the stack stays in orbit) to Safe; in the window, or past it, to CutOff; short of it: engine out to Safe, TVC fault burns on to the window (last resort) | none | `SAFE` or `CUTOFF` (`LAST_RESORT`) |
+//! | Boost, FDIR stop (TVC fault, engine out, thrust loss: [`crate::fdir`]) | the IIP: none (the stack stays in orbit) to Safe; in the window, or past it, to CutOff; short of it, burn on to the window (last resort; the engine commanded on, so an engine that went out may relight), Safe once an engine out outlasts [`crate::fdir::ENGINE_RELIGHT_CYCLES`] | none | `SAFE` or `CUTOFF` (`LAST_RESORT`) |
 //!
 //! The rule of last resort (DESIGN §12): never cut off with the IIP short of the window when
 //! stopping would put the impact outside it. A delta-v cut-off after a declared fault, a boost
@@ -71,8 +71,8 @@ pub struct FmInputs {
     pub iip: IipState,
     /// FDIR asks the boost to stop (TVC fault or engine out).
     pub stop_requested: bool,
-    /// FDIR: the engine is out (nothing to burn on with).
-    pub engine_out: bool,
+    /// FDIR: the engine stayed out beyond its relight wait (nothing left to burn on with).
+    pub give_up: bool,
     /// FDIR: the tether broke (AVUM-only disposal).
     pub ruptured: bool,
     /// FDIR: any fault declared (the delta-v cut-off is then subject to the last resort).
@@ -287,7 +287,7 @@ impl FlightManager {
                             out.boost_ended = true;
                             None
                         }
-                        IipState::Short | IipState::Past if i.engine_out => {
+                        IipState::Short if i.give_up => {
                             self.enter(FlightMode::Safe, Some(i.t_s));
                             out.events = event::SAFE;
                             out.boost_ended = true;
@@ -349,7 +349,7 @@ mod tests {
             iip_ignition_time_s: None,
             iip: IipState::None,
             stop_requested: false,
-            engine_out: false,
+            give_up: false,
             ruptured: false,
             fault_declared: false,
         }

@@ -182,7 +182,9 @@ impl InputMonitor {
             .iter()
             .chain(&raw.rate_body_rad_s)
             .chain(&raw.dv_body_mps)
-            .fold(0x9E37_79B9_7F4A_7C15_u64, |h, x| h.rotate_left(7) ^ x.to_bits());
+            .fold(0x9E37_79B9_7F4A_7C15_u64, |h, x| {
+                h.rotate_left(7) ^ x.to_bits()
+            });
         let same = print == self.last_raw;
         self.last_raw = print;
         self.stuck_cycles = if same {
@@ -195,7 +197,10 @@ impl InputMonitor {
         }
         let dv_max = lim.accel_max_mps2 * dt_s;
         let bounded = irs.dv_body_mps.iter().all(|x| x.abs() <= dv_max)
-            && irs.rate_body_rad_s.iter().all(|w| w.abs() <= lim.rate_max_rad_s);
+            && irs
+                .rate_body_rad_s
+                .iter()
+                .all(|w| w.abs() <= lim.rate_max_rad_s);
         let jump = self.last_irs.is_some_and(|last| {
             let allowed = lim.angular_accel_max_rad_s2 * (t_s - self.last_irs_t_s).max(dt_s);
             (irs.rate_body_rad_s - last.rate_body_rad_s)
@@ -377,10 +382,19 @@ mod tests {
         m.accept(&SensorInput::Fresh(frame(1)), 0.02, 3, &IrsLimits::NONE);
         let mut bad = frame(2);
         bad.irs.rate_body_rad_s[1] = f64::NAN;
-        assert!(m.accept(&SensorInput::Fresh(bad), 0.02, 3, &IrsLimits::NONE).stale);
+        assert!(
+            m.accept(&SensorInput::Fresh(bad), 0.02, 3, &IrsLimits::NONE)
+                .stale
+        );
         // Cycle 2 is now the held cycle: a repeat of it is refused, cycle 3 is fine.
-        assert!(m.accept(&SensorInput::Fresh(frame(2)), 0.02, 3, &IrsLimits::NONE).stale);
-        assert!(!m.accept(&SensorInput::Fresh(frame(4)), 0.02, 3, &IrsLimits::NONE).stale);
+        assert!(
+            m.accept(&SensorInput::Fresh(frame(2)), 0.02, 3, &IrsLimits::NONE)
+                .stale
+        );
+        assert!(
+            !m.accept(&SensorInput::Fresh(frame(4)), 0.02, 3, &IrsLimits::NONE)
+                .stale
+        );
         let mut invalid = frame(5);
         invalid.irs.valid = false;
         let c = m.accept(&SensorInput::Fresh(invalid), 0.02, 3, &IrsLimits::NONE);
@@ -405,13 +419,20 @@ mod tests {
         for spike in [300.0, f64::MAX, -0.7] {
             let mut m = InputMonitor::new();
             for k in 0..10 {
-                assert!(!m.accept(&SensorInput::Fresh(moving(k)), 0.02, 25, &LIMITS).irs_rejected);
+                assert!(
+                    !m.accept(&SensorInput::Fresh(moving(k)), 0.02, 25, &LIMITS)
+                        .irs_rejected
+                );
             }
             let mut bad = moving(10);
             bad.irs.dv_body_mps[0] = spike;
             let c = m.accept(&SensorInput::Fresh(bad), 0.02, 25, &LIMITS);
             assert!(c.irs_rejected && c.held && !c.irs_failed, "{spike}");
-            assert_eq!(c.irs.unwrap().dv_body_mps.x, 0.01, "held the last good increment");
+            assert_eq!(
+                c.irs.unwrap().dv_body_mps.x,
+                0.01,
+                "held the last good increment"
+            );
             assert!(!c.stale, "the frame itself was good (GNSS, equipment used)");
             let c = m.accept(&SensorInput::Fresh(moving(11)), 0.02, 25, &LIMITS);
             assert!(c.irs_fresh && !c.irs_rejected, "back on the next sample");
@@ -420,7 +441,10 @@ mod tests {
         let mut m = InputMonitor::new();
         let mut f = moving(0);
         f.irs.dv_body_mps[0] = 0.59;
-        assert!(m.accept(&SensorInput::Fresh(f), 0.02, 25, &LIMITS).irs_fresh);
+        assert!(
+            m.accept(&SensorInput::Fresh(f), 0.02, 25, &LIMITS)
+                .irs_fresh
+        );
     }
 
     #[test]
@@ -433,14 +457,20 @@ mod tests {
         spike.irs.rate_body_rad_s[1] = 0.2;
         let c = m.accept(&SensorInput::Fresh(spike), 0.02, 25, &LIMITS);
         assert!(c.irs_rejected && !c.irs_failed);
-        assert!(m.accept(&SensorInput::Fresh(moving(11)), 0.02, 25, &LIMITS).irs_fresh);
+        assert!(
+            m.accept(&SensorInput::Fresh(moving(11)), 0.02, 25, &LIMITS)
+                .irs_fresh
+        );
         // A step of 0.1 rad/s (a gyro bias step): rejected, then failed on the next sample.
         let stepped = |k: u32| {
             let mut f = moving(k);
             f.irs.rate_body_rad_s[1] = 0.1;
             f
         };
-        assert!(m.accept(&SensorInput::Fresh(stepped(12)), 0.02, 25, &LIMITS).irs_rejected);
+        assert!(
+            m.accept(&SensorInput::Fresh(stepped(12)), 0.02, 25, &LIMITS)
+                .irs_rejected
+        );
         let c = m.accept(&SensorInput::Fresh(stepped(13)), 0.02, 25, &LIMITS);
         assert!(c.irs_failed && c.irs_rejected && c.held);
         // Latched: even a good sample is refused, until the hold runs out.
@@ -455,7 +485,10 @@ mod tests {
         let mut m = InputMonitor::new();
         let mut f = moving(0);
         f.irs.rate_body_rad_s[0] = 0.6;
-        assert!(m.accept(&SensorInput::Fresh(f), 0.02, 25, &LIMITS).irs_rejected);
+        assert!(
+            m.accept(&SensorInput::Fresh(f), 0.02, 25, &LIMITS)
+                .irs_rejected
+        );
     }
 
     #[test]
@@ -479,7 +512,11 @@ mod tests {
         };
         let mut f = moving(50);
         f.gnss = Some(fix);
-        assert!(m.accept(&SensorInput::Fresh(f), 0.02, 25, &LIMITS).gnss.is_some());
+        assert!(
+            m.accept(&SensorInput::Fresh(f), 0.02, 25, &LIMITS)
+                .gnss
+                .is_some()
+        );
         let mut g = moving(51);
         g.gnss = Some(fix);
         let c = m.accept(&SensorInput::Fresh(g), 0.02, 25, &LIMITS);

@@ -16,11 +16,13 @@ fn scenario(dir: &Path, name: &str, bias_states: bool) -> std::path::PathBuf {
     // An overlay of the realistic-sensor scenario (itself an overlay of the nominal).
     let base = workspace_root().join("config/nominal-sensors.toml");
     let mut text = format!(
-        "base = {:?}\n[sensors]\ngnss_outages_s = [[800.0, 1100.0]]\n",
+        "base = {:?}\n[[faults]]\nkind = \"gnss_outage\"\nat_s = 800.0\nduration_s = 300.0\n",
         base.display().to_string()
     );
     if !bias_states {
-        text.push_str(
+        // Before `[[faults]]`: keys after that header would belong to the fault.
+        text.insert_str(
+            text.find("[[faults]]").expect("faults"),
             "[fsw]\nnav_dv_sigma_mps = 2.0e-4\nnav_accel_bias_sigma_mps2 = 0.0\n\
              nav_accel_bias_walk_mps2_per_sqrt_s = 0.0\n",
         );

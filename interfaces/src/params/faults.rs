@@ -15,8 +15,7 @@
 //!
 //! A fault acts on the minor cycles from the one nearest `at_s` to the one nearest
 //! `at_s + duration_s`; GNSS and probe kinds on the fixes measured in `[at_s, at_s +
-//! duration_s]`. `tether_rupture` and `engine_early_shutdown` are latched: what broke stays
-//! broken. A probability is drawn per frame from the run seed (its own stream per fault).
+//! duration_s]`. `tether_rupture` is latched: a broken tether stays broken. A probability is drawn per frame from the run seed (its own stream per fault).
 
 /// What `value` means for a kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -212,7 +211,7 @@ pub const FAULT_KINDS: &[FaultKindSpec] = &[
         V::None,
         "",
         NONE,
-        "Engine: shuts down at `at_s` and does not relight while it lasts.",
+        "Engine: shuts down at `at_s` and cannot burn while it lasts (then relights if commanded).",
     ),
     kind(
         "racs_stuck_on",

@@ -130,7 +130,12 @@ fn detections(kind: FaultKind) -> &'static [(u32, u32, u32, &'static str)] {
     use FaultKind as K;
     const IRS: &[(u32, u32, u32, &str)] = &[
         (event::IRS_FAILED, 0, 0, "irs_failed_stop_safe"),
-        (event::IRS_REJECTED, health::IRS_REJECTED, 0, "reject_and_hold"),
+        (
+            event::IRS_REJECTED,
+            health::IRS_REJECTED,
+            0,
+            "reject_and_hold",
+        ),
     ];
     const TVC: &[(u32, u32, u32, &str)] = &[(event::TVC_FAULT, 0, 0, "stop_safe_or_last_resort")];
     const ENGINE: &[(u32, u32, u32, &str)] = &[
@@ -138,7 +143,18 @@ fn detections(kind: FaultKind) -> &'static [(u32, u32, u32, &'static str)] {
         (event::TIMEOUT, 0, 0, "ignition_timeout_safe"),
     ];
     match kind {
-        K::IrsDvSpike | K::IrsGyroBiasStep | K::IrsStuck => IRS,
+        K::IrsDvSpike | K::IrsStuck => IRS,
+        K::IrsGyroBiasStep => &[
+            (event::IRS_FAILED, 0, 0, "irs_failed_stop_safe"),
+            (
+                event::IRS_REJECTED,
+                health::IRS_REJECTED,
+                0,
+                "reject_and_hold",
+            ),
+            (event::NAV_RESET, 0, 0, "navigation_restart"),
+            (event::GNSS_REJECTED, 0, 0, "reject_fix"),
+        ],
         K::IrsLoss => &[
             (event::IRS_FAILED, 0, 0, "irs_failed_stop_safe"),
             (0, health::INPUTS_HELD, 0, "hold_inputs"),
@@ -156,12 +172,25 @@ fn detections(kind: FaultKind) -> &'static [(u32, u32, u32, &'static str)] {
             (event::PROBE_LOST, 0, 0, "baseline_law"),
             (0, 0, health::PROBE_OK, "no_debris_feedback"),
         ],
-        K::ProbeCorrupt => &[(event::PROBE_REJECTED, health::PROBE_REJECTED, 0, "reject_fix")],
+        K::ProbeCorrupt => &[(
+            event::PROBE_REJECTED,
+            health::PROBE_REJECTED,
+            0,
+            "reject_fix",
+        )],
         K::BusSensorDrop | K::BusSensorCorrupt => &[(event::INPUT_STALE, 0, 0, "hold_inputs")],
         K::BusActuatorDrop | K::BusActuatorDelay => TVC,
         K::TvcStuck | K::TvcHardover | K::TvcSlow => TVC,
         K::EngineNoIgnition | K::EngineThrustLoss | K::EngineEarlyShutdown => ENGINE,
-        K::RacsStuckOn | K::RacsFailedOff => IRS,
+        K::RacsStuckOn | K::RacsFailedOff => &[
+            (
+                event::IRS_REJECTED,
+                health::IRS_REJECTED,
+                0,
+                "reject_and_hold",
+            ),
+            (event::TVC_FAULT, 0, 0, "stop_safe_or_last_resort"),
+        ],
         K::TetherRupture => &[(event::TETHER_RUPTURE, 0, 0, "avum_only_disposal")],
         K::CutterFailure => &[(event::CUTTER_FAILED, 0, 0, "cutter_refired")],
     }

@@ -23,11 +23,11 @@ use super::telemetry_log::{TelemetryLog, tether_angle_rad};
 use crate::scenario::{GuidanceName, IgnitionName, Scenario};
 use crate::sim::dynamics::state::{AVUM, DEBRIS};
 use crate::sim::dynamics::{HeldCommands, World};
+use crate::sim::faults::{FaultInjector, SensorBus};
 use crate::sim::initial::initial_world;
 use crate::sim::reentry::{
     Impact, PointMass, ReentryConfig, impact_report, propagate, surface_distance_m,
 };
-use crate::sim::faults::{FaultInjector, SensorBus};
 use crate::sim::sensors::{EquipmentEcho, Sensors};
 use interfaces::host::signals as interrupt;
 
@@ -861,7 +861,8 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     // down outside the window (DESIGN §12); the nominal's condition is unchanged.
     let ended = matches!(flown, Ok(EndReason::Complete))
         || (matches!(flown, Ok(EndReason::Safe)) && !bench.faults.is_empty());
-    let impact = (ended && (bench.world.tether_cut || !bench.faults.is_empty())
+    let impact = (ended
+        && (bench.world.tether_cut || !bench.faults.is_empty())
         && scenario.reentry.propagate)
         .then(|| {
             let y = &bench.world.y;
@@ -917,9 +918,11 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         .map(|i| i.avum.is_some_and(|a| a.in_window) && i.debris.is_some_and(|d| d.in_window));
     let propellant_used_kg = judge.propellant_used_kg(&bench.world);
     let classification = match (&flown, &impact) {
-        (Ok(EndReason::Complete | EndReason::Safe), Some(i)) => {
-            super::judge::classify(i.avum.map(|a| a.in_window), i.debris.map(|d| d.in_window), in_orbit)
-        }
+        (Ok(EndReason::Complete | EndReason::Safe), Some(i)) => super::judge::classify(
+            i.avum.map(|a| a.in_window),
+            i.debris.map(|d| d.in_window),
+            in_orbit,
+        ),
         (Ok(EndReason::Safe), None) => "safe_in_orbit",
         (Ok(EndReason::Complete), None) => "cut_off_and_tether_cut",
         _ => outcome.as_str(),

@@ -13,9 +13,7 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::stats::{
-    CampaignStats, EARTH_RADIUS_KM, Footprint, StatRow, parse_rows, statistics,
-};
+use super::stats::{CampaignStats, EARTH_RADIUS_KM, Footprint, StatRow, parse_rows, statistics};
 use super::{Campaign, CampaignError};
 use crate::ground::fonts::{FONT, register_font};
 use crate::scenario::Scenario;
@@ -184,7 +182,10 @@ where
         let label = if windows.len() == 1 {
             "window edges".to_string()
         } else {
-            format!("window edges of {}", stats.arms.get(k).map_or("", |a| &a.name))
+            format!(
+                "window edges of {}",
+                stats.arms.get(k).map_or("", |a| &a.name)
+            )
         };
         let c = if windows.len() == 1 {
             BLACK
@@ -316,7 +317,10 @@ where
     if let Some(r) = ring {
         let label = match (fp.along_3sigma_km, fp.cross_3sigma_km) {
             (Some(al), Some(cr)) => {
-                format!("{} impacts, 3-sigma {al:.1} km along, {cr:.1} km across", pts.len())
+                format!(
+                    "{} impacts, 3-sigma {al:.1} km along, {cr:.1} km across",
+                    pts.len()
+                )
             }
             _ => format!("{} impacts", pts.len()),
         };
@@ -396,7 +400,10 @@ where
         chart
             .draw_series(counts.iter().enumerate().map(|(k, &n)| {
                 let x0 = lo + k as f64 * width;
-                Rectangle::new([(x0, 0.0), (x0 + width, f64::from(n))], c.mix(0.45).filled())
+                Rectangle::new(
+                    [(x0, 0.0), (x0 + width, f64::from(n))],
+                    c.mix(0.45).filled(),
+                )
             }))
             .map_err(|e| e.to_string())?
             .label(format!("{name} ({} runs)", values.len()))
@@ -448,7 +455,11 @@ pub fn plot_campaign(campaign: &Campaign, dir: &Path) -> Result<Vec<PathBuf>, Ca
             .arms
             .iter()
             .map(|a| {
-                let v = rows.iter().filter(|r| r.arm == a.name).filter_map(f).collect();
+                let v = rows
+                    .iter()
+                    .filter(|r| r.arm == a.name)
+                    .filter_map(f)
+                    .collect();
                 (a.name.clone(), v)
             })
             .collect()

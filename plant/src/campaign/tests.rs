@@ -425,7 +425,9 @@ fn every_campaign_in_config_is_valid() {
     let mut found = Vec::new();
     for entry in std::fs::read_dir(config).expect("config/") {
         let path = entry.expect("entry").path();
-        let name = path.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
+        let name = path
+            .file_name()
+            .map_or(String::new(), |n| n.to_string_lossy().into_owned());
         if name.starts_with("campaign-") && name.ends_with(".toml") {
             Campaign::load(&path).unwrap_or_else(|e| panic!("{e}"));
             found.push(name);

@@ -289,7 +289,11 @@ fn check_faults(table: &Table, origins: &Origins) -> Result<(), ScenarioError> {
             Some(Value::String(name)) => fault_kind(name).ok_or_else(|| {
                 origins.error(
                     &at("kind"),
-                    format!("{} = {name:?}: unknown fault kind, expected one of {}", at("kind"), kinds()),
+                    format!(
+                        "{} = {name:?}: unknown fault kind, expected one of {}",
+                        at("kind"),
+                        kinds()
+                    ),
                 )
             })?,
             Some(v) => {
@@ -310,7 +314,10 @@ fn check_faults(table: &Table, origins: &Origins) -> Result<(), ScenarioError> {
             match t.get(field) {
                 None if required => Err(origins.error(
                     &format!("faults[{i}]"),
-                    format!("faults[{i}] ({}): missing `{field}` (s, allowed [0, {FAULT_TIME_MAX_S}])", spec.name),
+                    format!(
+                        "faults[{i}] ({}): missing `{field}` (s, allowed [0, {FAULT_TIME_MAX_S}])",
+                        spec.name
+                    ),
                 )),
                 None => Ok(()),
                 Some(v) => {
@@ -318,7 +325,8 @@ fn check_faults(table: &Table, origins: &Origins) -> Result<(), ScenarioError> {
                     if (0.0..=FAULT_TIME_MAX_S).contains(&x) {
                         Ok(())
                     } else {
-                        Err(origins.error(&name, range_message(&name, x, 0.0, FAULT_TIME_MAX_S, "s")))
+                        Err(origins
+                            .error(&name, range_message(&name, x, 0.0, FAULT_TIME_MAX_S, "s")))
                     }
                 }
             }
@@ -340,20 +348,33 @@ fn check_faults(table: &Table, origins: &Origins) -> Result<(), ScenarioError> {
                     format!(
                         "faults[{i}] ({}): missing `value` ({}allowed [{}, {}]{})",
                         spec.name,
-                        if spec.value == FaultValue::Probability { "a probability, " } else { "" },
+                        if spec.value == FaultValue::Probability {
+                            "a probability, "
+                        } else {
+                            ""
+                        },
                         spec.min,
                         spec.max,
-                        if spec.unit.is_empty() { String::new() } else { format!(" {}", spec.unit) }
+                        if spec.unit.is_empty() {
+                            String::new()
+                        } else {
+                            format!(" {}", spec.unit)
+                        }
                     ),
                 ));
             }
             (kind, Some(v)) => {
                 let x = number(&name, v).map_err(|m| origins.error(&name, m))?;
                 if kind == FaultValue::Count && !matches!(v, Value::Integer(_)) {
-                    return Err(origins.error(&name, format!("{name} = {v}: expected a whole number")));
+                    return Err(
+                        origins.error(&name, format!("{name} = {v}: expected a whole number"))
+                    );
                 }
                 if !(x >= spec.min && x <= spec.max) {
-                    return Err(origins.error(&name, range_message(&name, x, spec.min, spec.max, spec.unit)));
+                    return Err(origins.error(
+                        &name,
+                        range_message(&name, x, spec.min, spec.max, spec.unit),
+                    ));
                 }
             }
         }

@@ -5,9 +5,7 @@
 use interfaces::params::{ParamSpec, scenario_spec};
 
 use super::load::range_message;
-use super::{
-    GuidanceMode, IgnitionMode, Scenario, ScenarioError, TetherModelName,
-};
+use super::{GuidanceMode, IgnitionMode, Scenario, ScenarioError, TetherModelName};
 
 /// The declared range of `key`, `[min, max]` in its unit.
 fn declared(key: &str) -> (f64, f64) {

@@ -525,15 +525,48 @@ fn faults_are_read_with_their_kind_and_each_bad_entry_is_refused_at_its_line() {
     assert_eq!(f[0].kind, crate::sim::faults::FaultKind::IrsDvSpike);
     assert_eq!((f[0].at_s, f[0].duration_s, f[0].value), (20.0, 0.0, 300.0));
     // f64::MAX is a value like any other (the hostile case of issue 12).
-    assert!(with_faults("[[faults]]\nkind = \"irs_dv_spike\"\nat_s = 20.0\nvalue = 1.7976931348623157e308\n").is_ok());
+    assert!(
+        with_faults(
+            "[[faults]]\nkind = \"irs_dv_spike\"\nat_s = 20.0\nvalue = 1.7976931348623157e308\n"
+        )
+        .is_ok()
+    );
     let cases: [(&str, usize, &str); 7] = [
-        ("kind = \"irs_spike\"\nat_s = 1.0\n", 2, "faults[0].kind = \"irs_spike\": unknown fault kind"),
-        ("kind = \"irs_loss\"\nat_s = -1.0\n", 3, "faults[0].at_s = -1: out of range, allowed [0, 86400] s"),
-        ("kind = \"irs_loss\"\nat_s = 1.0\nvalue = 2.0\n", 4, "faults[0].value = 2.0: a `irs_loss` fault takes no value"),
-        ("kind = \"probe_corrupt\"\nat_s = 1.0\nvalue = 1.5\n", 4, "faults[0].value = 1.5: out of range, allowed [0, 1]"),
-        ("kind = \"probe_corrupt\"\nat_s = 1.0\n", 1, "faults[0] (probe_corrupt): missing `value`"),
-        ("kind = \"racs_stuck_on\"\nat_s = 1.0\nvalue = 1.5\n", 4, "expected a whole number"),
-        ("kind = \"tvc_stuck\"\nat_s = 1.0\nstart_s = 2.0\n", 4, "unknown field `faults[0].start_s`"),
+        (
+            "kind = \"irs_spike\"\nat_s = 1.0\n",
+            2,
+            "faults[0].kind = \"irs_spike\": unknown fault kind",
+        ),
+        (
+            "kind = \"irs_loss\"\nat_s = -1.0\n",
+            3,
+            "faults[0].at_s = -1: out of range, allowed [0, 86400] s",
+        ),
+        (
+            "kind = \"irs_loss\"\nat_s = 1.0\nvalue = 2.0\n",
+            4,
+            "faults[0].value = 2.0: a `irs_loss` fault takes no value",
+        ),
+        (
+            "kind = \"probe_corrupt\"\nat_s = 1.0\nvalue = 1.5\n",
+            4,
+            "faults[0].value = 1.5: out of range, allowed [0, 1]",
+        ),
+        (
+            "kind = \"probe_corrupt\"\nat_s = 1.0\n",
+            1,
+            "faults[0] (probe_corrupt): missing `value`",
+        ),
+        (
+            "kind = \"racs_stuck_on\"\nat_s = 1.0\nvalue = 1.5\n",
+            4,
+            "expected a whole number",
+        ),
+        (
+            "kind = \"tvc_stuck\"\nat_s = 1.0\nstart_s = 2.0\n",
+            4,
+            "unknown field `faults[0].start_s`",
+        ),
     ];
     for (body, line, text) in cases {
         let e = with_faults(&format!("[[faults]]\n{body}")).unwrap_err();
@@ -543,5 +576,8 @@ fn faults_are_read_with_their_kind_and_each_bad_entry_is_refused_at_its_line() {
     }
     // The outage keys are gone: they are faults now.
     let e = parse_with("probe_dropout_probability = 0.02", "gnss_outages_s = []").unwrap_err();
-    assert!(e.message.contains("unknown key `sensors.gnss_outages_s`"), "{e}");
+    assert!(
+        e.message.contains("unknown key `sensors.gnss_outages_s`"),
+        "{e}"
+    );
 }

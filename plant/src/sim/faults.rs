@@ -102,10 +102,7 @@ impl Fault {
     /// `at_s` to the one nearest `at_s + duration_s`; latched kinds from `at_s` on.
     pub fn active(&self, t_s: f64, dt_s: f64) -> bool {
         let from = t_s >= self.at_s - 0.5 * dt_s;
-        let latched = matches!(
-            self.kind,
-            FaultKind::TetherRupture | FaultKind::EngineEarlyShutdown
-        );
+        let latched = self.kind == FaultKind::TetherRupture;
         from && (latched || t_s < self.at_s + self.duration_s + 0.5 * dt_s)
     }
 
@@ -181,7 +178,6 @@ pub struct FaultInjector {
     gyro_angle_rad: f64,
     last_gnss: Option<GnssFix>,
     gnss_frozen: Option<GnssFix>,
-    early_shutdown: bool,
 }
 
 /// Stream of the fault generators (the sensors use 1 to 3).
@@ -200,7 +196,6 @@ impl FaultInjector {
             gyro_angle_rad: 0.0,
             last_gnss: None,
             gnss_frozen: None,
-            early_shutdown: false,
         }
     }
 
@@ -267,7 +262,8 @@ impl FaultInjector {
             // The IRS attitude integrates the biased rate: q * exp(angle/2 about body y).
             let (s, c) = (0.5 * self.gyro_angle_rad).sin_cos();
             let [w, x, y, z] = frame.irs.q_eci_from_body;
-            frame.irs.q_eci_from_body = [w * c - y * s, x * c - z * s, y * c + w * s, z * c + x * s];
+            frame.irs.q_eci_from_body =
+                [w * c - y * s, x * c - z * s, y * c + w * s, z * c + x * s];
         }
         if stuck {
             let held = *self.irs_frozen.get_or_insert(frame.irs);
@@ -320,9 +316,8 @@ impl FaultInjector {
         (drop, delay)
     }
 
-    /// The hardware faults of the cycle at `t_s`; `engine_on` is the applied valve command
-    /// (an early shutdown latches once the engine burned).
-    pub fn hardware(&mut self, t_s: f64) -> HardwareFaults {
+    /// The hardware faults of the cycle at `t_s`.
+    pub fn hardware(&self, t_s: f64) -> HardwareFaults {
         let mut h = HardwareFaults::NONE;
         for f in &self.faults {
             if !f.active(t_s, self.dt_s) {
@@ -335,7 +330,7 @@ impl FaultInjector {
                 FaultKind::TvcSlow => h.tvc_rate_scale = h.tvc_rate_scale.min(f.value),
                 FaultKind::EngineNoIgnition => h.engine_blocked = true,
                 FaultKind::EngineThrustLoss => h.thrust_scale *= 1.0 - f.value,
-                FaultKind::EngineEarlyShutdown => self.early_shutdown = true,
+                FaultKind::EngineEarlyShutdown => h.engine_blocked = true,
                 FaultKind::RacsStuckOn => h.racs_stuck_on[thruster] = true,
                 FaultKind::RacsFailedOff => h.racs_failed_off[thruster] = true,
                 FaultKind::TetherRupture => h.tether_rupture = true,
@@ -343,7 +338,6 @@ impl FaultInjector {
                 _ => {}
             }
         }
-        h.engine_blocked |= self.early_shutdown;
         h
     }
 
@@ -392,7 +386,8 @@ mod tests {
 
     #[test]
     fn a_zero_duration_spike_hits_one_cycle() {
-        let mut inj = FaultInjector::new(&[fault(FaultKind::IrsDvSpike, 20.0, 0.0, 300.0)], 0.02, 1);
+        let mut inj =
+            FaultInjector::new(&[fault(FaultKind::IrsDvSpike, 20.0, 0.0, 300.0)], 0.02, 1);
         let hit: Vec<f64> = (990..1010)
             .map(|k| {
                 let mut f = frame(f64::from(k) * 0.02);
