@@ -2,7 +2,8 @@
 # CI of the firmware (firmware/README.md): installs what the firmware comparison needs, then runs compare.sh twice:
 # on the nominal recording (baseline guidance, timed ignition, ideal sensors) and on a
 # recording of the realistic-sensor scenario flown with the paper's guidance and the IIP
-# ignition (the accelerometer-bias estimate, the IIP ignition and cut-off on the target).
+# ignition (the accelerometer-bias estimate, the IIP ignition and cut-off on the target), and
+# a recording with faults injected (config/faults-mix.toml: the FDIR gates and monitors).
 # Each whole recording is about 25 s of QEMU on these machines; set FW_MAX_CYCLES=N (>= 5000)
 # to compare only the first N minor cycles.
 set -euo pipefail
@@ -35,3 +36,9 @@ echo "ci: recording config/nominal-sensors.toml --guidance paper --ignition iip"
     --ignition iip --out "$work/run" --record "$work/sensors-paper-iip.rec" >"$work/plant.log" 2>&1 ||
     { cat "$work/plant.log" >&2; echo "ci: FAIL: plant run failed" >&2; exit 1; }
 RECORDING="$work/sensors-paper-iip.rec" WORK_DIR="$work/compare" "$here/compare.sh"
+echo "ci: recording config/faults-mix.toml (faults at every interface of the link, a rupture)"
+"$root/target/release/plant" run "$root/config/faults-mix.toml" --guidance paper \
+    --out "$work/faults" --record "$work/faults-mix.rec" >"$work/plant-faults.log" 2>&1 ||
+    { cat "$work/plant-faults.log" >&2; echo "ci: FAIL: plant run failed" >&2; exit 1; }
+RECORDING="$work/faults-mix.rec" WORK_DIR="$work/compare-faults" "$here/compare.sh"
+

@@ -514,4 +514,65 @@ mod tests {
         assert_eq!(out.events, event::SAFE);
         assert!(out.boost_ended);
     }
+
+    #[test]
+    fn a_stop_with_no_iip_goes_safe_and_short_of_the_window_burns_on_to_it() {
+        let p = nominal_params();
+        // No IIP: the stack stays in orbit.
+        let mut fm = in_boost(&p);
+        let mut i = inputs(100.0);
+        i.stop_requested = true;
+        let out = fm.step(&p, &i);
+        assert_eq!(out.events, event::SAFE);
+        assert_eq!(fm.mode(), FlightMode::Safe);
+        // Short of the window: held, once announced, until the IIP is in.
+        let mut fm = in_boost(&p);
+        i.iip = IipState::Short;
+        assert_eq!(fm.step(&p, &i).events, event::LAST_RESORT);
+        assert!(fm.last_resort() && fm.mode() == FlightMode::Boost);
+        i.t_s += 0.02;
+        assert_eq!(fm.step(&p, &i).events, 0);
+        i.iip = IipState::InWindow;
+        i.t_s += 0.02;
+        assert_eq!(fm.step(&p, &i).events, event::CUTOFF);
+        assert!(!fm.last_resort());
+        // An engine out beyond its relight wait gives up: Safe.
+        let mut fm = in_boost(&p);
+        i.iip = IipState::Short;
+        i.give_up = true;
+        assert_eq!(fm.step(&p, &i).events, event::SAFE);
+    }
+
+    #[test]
+    fn last_resort_holds_the_timeout_and_a_faulted_delta_v_cutoff_but_not_the_nominal_one() {
+        let p = nominal_params();
+        let mut i = inputs(20.0);
+        i.iip = IipState::Short;
+        i.axial_dv_total_mps = p.cutoff_delta_v_mps;
+        // The baseline's own cut-off, no fault: as designed.
+        let mut fm = in_boost(&p);
+        assert_eq!(fm.step(&p, &i).events, event::CUTOFF);
+        // After a declared fault: held.
+        let mut fm = in_boost(&p);
+        i.fault_declared = true;
+        assert_eq!(fm.step(&p, &i).events, event::LAST_RESORT);
+        // The boost timeout, short of the window: held too.
+        let mut fm = in_boost(&p);
+        let mut i = inputs(10.0 + p.boost_max_duration_s + 1.0);
+        i.iip = IipState::Short;
+        assert_eq!(fm.step(&p, &i).events, event::LAST_RESORT);
+        i.iip = IipState::Past;
+        assert_eq!(fm.step(&p, &i).events, event::CUTOFF | event::TIMEOUT);
+    }
+
+    #[test]
+    fn after_a_rupture_the_baseline_cuts_off_on_the_iip() {
+        let p = nominal_params();
+        let mut fm = in_boost(&p);
+        let mut i = inputs(50.0);
+        i.ruptured = true;
+        i.iip_cutoff_time_s = Some(50.01);
+        assert_eq!(fm.step(&p, &i).events, event::CUTOFF | event::CUTOFF_IIP);
+    }
 }
+

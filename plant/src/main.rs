@@ -150,6 +150,20 @@ enum Command {
     /// Every scenario key: unit, allowed range, default, whether the flight program uses it
     /// (declared once in interfaces/src/params), as a Markdown table.
     Keys,
+    /// The fault matrix (DESIGN §12): every fault kind flown once on the scenario, at a
+    /// representative time and magnitude; prints and writes DIR/faults.md and faults.json
+    /// (kind | injected | detected after | response | outcome). Exit 1 when a run failed or
+    /// a body landed outside the window, 2 on a bad scenario.
+    Faults {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Output directory.
+        #[arg(long, default_value = "runs/faults")]
+        out: PathBuf,
+        /// Runs flown at once.
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+    },
     /// Monte Carlo campaigns: dispersed runs of a scenario, arm by arm (DESIGN §11).
     Campaign {
         #[command(subcommand)]
@@ -405,6 +419,22 @@ fn main() -> ExitCode {
             }
         }
         Command::Campaign { command } => plant::campaign::cli::main(command),
+        Command::Faults { scenario, out, jobs } => {
+            match plant::bench::fault_matrix::fly(&scenario, &out, jobs, None) {
+                Ok(rows) => {
+                    say!("{}", plant::bench::fault_matrix::table(&rows).trim_end());
+                    say!("written to {}", out.join("faults.md").display());
+                    let bad = rows
+                        .iter()
+                        .any(|r| !r.ok || r.outcome == "impact_outside_window");
+                    if bad { ExitCode::from(1) } else { ExitCode::SUCCESS }
+                }
+                Err(e) => {
+                    tell!("plant faults: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         Command::Keys => {
             say!("{}", plant::scenario::keys_reference().trim_end());
             ExitCode::SUCCESS

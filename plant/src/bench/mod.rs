@@ -1,6 +1,7 @@
 //! The test bench: boots the flight program, steps it against the plant, logs and judges.
 
 pub mod diff;
+pub mod fault_matrix;
 pub mod fsw_process;
 pub mod judge;
 pub mod link;

@@ -22,6 +22,25 @@ pub fn reference() -> String {
             s.doc.trim().replace('\n', " ")
         ));
     }
+    out.push_str(&faults_reference());
+    out
+}
+
+/// The fault kinds of `[[faults]]` (DESIGN §12): kind, unit and range of `value`, meaning.
+pub fn faults_reference() -> String {
+    use interfaces::params::faults::{FAULT_KINDS, FAULT_TIME_MAX_S, FaultValue};
+    let mut out = format!(
+        "\n[[faults]]: kind, at_s and duration_s (s, in [0, {FAULT_TIME_MAX_S}]), value\n\
+         kind | value unit | value allowed | meaning\n--- | --- | --- | ---\n"
+    );
+    for k in FAULT_KINDS {
+        let allowed = match k.value {
+            FaultValue::None => "none".to_string(),
+            FaultValue::Probability => format!("probability [{}, {}]", k.min, k.max),
+            FaultValue::Magnitude | FaultValue::Count => format!("[{:e}, {:e}]", k.min, k.max),
+        };
+        out.push_str(&format!("`{}` | {} | {} | {}\n", k.name, k.unit, allowed, k.doc));
+    }
     out
 }
 

@@ -425,7 +425,7 @@ mod tests {
 
     #[test]
     fn latched_hardware_faults_stay() {
-        let mut inj = FaultInjector::new(
+        let inj = FaultInjector::new(
             &[
                 fault(FaultKind::TetherRupture, 5.0, 0.0, 0.0),
                 fault(FaultKind::TvcStuck, 5.0, 1.0, 0.0),

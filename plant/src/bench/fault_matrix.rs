@@ -1,0 +1,184 @@
+//! `plant faults SCENARIO`: the fault matrix (DESIGN §12, issue 12). Flies every fault kind
+//! once, at a representative time and magnitude ([`REPRESENTATIVE`]), on top of the scenario,
+//! each a full two-process run (`plant run`'s code path), `jobs` at a time; prints and writes
+//! the table kind | injected | detected after | response | outcome.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use serde_json::Value as Json;
+
+use super::run::{RunOptions, run};
+
+/// One kind at its representative time, duration and value (a mid-boost instant where the
+/// stack is still in orbit for the stopping faults; magnitudes the detectors are sized for).
+pub const REPRESENTATIVE: &[(&str, f64, f64, Option<f64>)] = &[
+    ("irs_dv_spike", 20.0, 0.0, Some(300.0)),
+    ("irs_gyro_bias_step", 300.0, 5000.0, Some(0.01)),
+    ("irs_accel_bias_step", 300.0, 5000.0, Some(0.01)),
+    ("irs_stuck", 300.0, 5000.0, None),
+    ("irs_loss", 300.0, 5000.0, None),
+    ("gnss_outage", 800.0, 300.0, None),
+    ("gnss_jump", 500.0, 0.0, Some(2000.0)),
+    ("gnss_frozen", 500.0, 20.0, None),
+    ("probe_outage", 500.0, 100.0, None),
+    ("probe_corrupt", 100.0, 900.0, Some(0.3)),
+    ("bus_sensor_drop", 100.0, 900.0, Some(0.05)),
+    ("bus_sensor_corrupt", 100.0, 900.0, Some(0.05)),
+    ("bus_actuator_drop", 100.0, 900.0, Some(0.05)),
+    ("bus_actuator_delay", 100.0, 900.0, Some(5.0)),
+    ("tvc_stuck", 300.0, 5000.0, None),
+    ("tvc_hardover", 300.0, 5000.0, Some(0.1)),
+    ("tvc_slow", 11.0, 5000.0, Some(0.05)),
+    ("engine_no_ignition", 0.0, 5000.0, None),
+    ("engine_thrust_loss", 100.0, 5000.0, Some(0.3)),
+    ("engine_early_shutdown", 500.0, 5000.0, None),
+    ("racs_stuck_on", 300.0, 5000.0, Some(0.0)),
+    ("racs_failed_off", 0.0, 5000.0, Some(0.0)),
+    ("tether_rupture", 500.0, 0.0, None),
+    ("cutter_failure", 0.0, 5000.0, None),
+];
+
+/// One row of the matrix.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct MatrixRow {
+    /// Fault kind.
+    pub kind: String,
+    /// What was injected, in words.
+    pub injected: String,
+    /// Detection latency, s.
+    pub detected_after_s: Option<f64>,
+    /// Response (the judge's name for it).
+    pub response: String,
+    /// `classification` of the run (or the error of a run that failed).
+    pub outcome: String,
+    /// `plant run` would have exited 0.
+    pub ok: bool,
+}
+
+/// The overlay of `scenario` with one fault.
+fn overlay(scenario: &Path, kind: &str, at_s: f64, duration_s: f64, value: Option<f64>) -> String {
+    let base = scenario
+        .canonicalize()
+        .unwrap_or_else(|_| scenario.to_path_buf());
+    let mut text = format!(
+        "base = {:?}\n[[faults]]\nkind = \"{kind}\"\nat_s = {at_s:?}\nduration_s = {duration_s:?}\n",
+        base.display().to_string()
+    );
+    if let Some(v) = value {
+        if kind.starts_with("racs_") {
+            text.push_str(&format!("value = {}\n", v.round() as i64));
+        } else {
+            text.push_str(&format!("value = {v:?}\n"));
+        }
+    }
+    text
+}
+
+/// Flies the matrix of `scenario` into `out_dir` (`scenarios/`, `runs/`, `faults.md`,
+/// `faults.json`), `jobs` runs at a time; returns the rows in [`REPRESENTATIVE`]'s order.
+pub fn fly(
+    scenario: &Path,
+    out_dir: &Path,
+    jobs: usize,
+    fsw_exe: Option<PathBuf>,
+) -> Result<Vec<MatrixRow>, String> {
+    let scen_dir = out_dir.join("scenarios");
+    std::fs::create_dir_all(&scen_dir).map_err(|e| format!("{}: {e}", scen_dir.display()))?;
+    for (kind, at, dur, value) in REPRESENTATIVE {
+        let path = scen_dir.join(format!("{kind}.toml"));
+        std::fs::write(&path, overlay(scenario, kind, *at, *dur, *value))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        // Refused before anything flies, with its file and line.
+        crate::scenario::Scenario::load(&path).map_err(|e| e.to_string())?;
+    }
+    let rows: Mutex<Vec<Option<MatrixRow>>> = Mutex::new(vec![None; REPRESENTATIVE.len()]);
+    let next = AtomicUsize::new(0);
+    let pid = std::process::id();
+    std::thread::scope(|s| {
+        for _ in 0..jobs.max(1) {
+            s.spawn(|| {
+                loop {
+                    if interfaces::host::signals::pending().is_some() {
+                        return;
+                    }
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    let Some((kind, at, dur, value)) = REPRESENTATIVE.get(i) else {
+                        return;
+                    };
+                    let dir = out_dir.join("runs").join(kind);
+                    let opts = RunOptions {
+                        scenario: scen_dir.join(format!("{kind}.toml")),
+                        out_dir: Some(dir.clone()),
+                        force: true,
+                        run_id: Some(format!("f{pid}-{i}")),
+                        fsw_exe: fsw_exe.clone(),
+                        quiet: true,
+                        ..RunOptions::default()
+                    };
+                    let result = run(&opts);
+                    let summary = std::fs::read_to_string(dir.join("summary.json"))
+                        .ok()
+                        .and_then(|t| serde_json::from_str::<Json>(&t).ok());
+                    let fault = summary
+                        .as_ref()
+                        .and_then(|s| s["faults"].get(0).cloned())
+                        .unwrap_or(Json::Null);
+                    let injected = match value {
+                        Some(v) => format!("{v} at {at} s for {dur} s"),
+                        None => format!("at {at} s for {dur} s"),
+                    };
+                    let row = MatrixRow {
+                        kind: (*kind).to_string(),
+                        injected,
+                        detected_after_s: fault["latency_s"].as_f64(),
+                        response: fault["response"].as_str().unwrap_or("-").to_string(),
+                        outcome: match &result {
+                            Ok(r) => r.summary.classification.clone(),
+                            Err(e) => format!("error: {e}"),
+                        },
+                        ok: result.is_ok(),
+                    };
+                    let _ = std::fs::remove_file(dir.join("telemetry.csv"));
+                    if let Ok(mut rows) = rows.lock()
+                        && let Some(slot) = rows.get_mut(i)
+                    {
+                        *slot = Some(row);
+                    }
+                }
+            });
+        }
+    });
+    let rows: Vec<MatrixRow> = rows
+        .into_inner()
+        .map_err(|_| "a matrix worker panicked".to_string())?
+        .into_iter()
+        .flatten()
+        .collect();
+    if rows.len() < REPRESENTATIVE.len() {
+        return Err("interrupted".into());
+    }
+    let md = table(&rows);
+    std::fs::write(out_dir.join("faults.md"), &md).map_err(|e| e.to_string())?;
+    let json = serde_json::to_string_pretty(&rows).map_err(|e| e.to_string())?;
+    std::fs::write(out_dir.join("faults.json"), json + "\n").map_err(|e| e.to_string())?;
+    Ok(rows)
+}
+
+/// The matrix as a Markdown table.
+pub fn table(rows: &[MatrixRow]) -> String {
+    let mut out = String::from(
+        "| kind | injected | detected after | response | outcome |\n| --- | --- | --- | --- | --- |\n",
+    );
+    for r in rows {
+        let after = r
+            .detected_after_s
+            .map_or_else(|| "not detected".to_string(), |s| format!("{s:.2} s"));
+        out.push_str(&format!(
+            "| `{}` | {} | {} | {} | {} |\n",
+            r.kind, r.injected, after, r.response, r.outcome
+        ));
+    }
+    out
+}
