@@ -95,26 +95,40 @@ impl FlightProgram {
         }
     }
 
-    /// Where the AVUM's IIP lies against the window shrunk by its margin (the cut-off's
-    /// target, as the IIP guidance's), for the rule of last resort: short of it is on the
-    /// side more delta-v moves it in from (south on a descending pass).
+    /// Where the IIPs lie against the window shrunk by its margin (the cut-off's target, as
+    /// the IIP guidance's), for the rule of last resort: the AVUM's, and the debris' while it
+    /// is towed and has one; short if either is short of it (on the side more delta-v moves
+    /// it in from: south on a descending pass), in the window if both are.
     fn iip_state(&self, p: &ParamTable) -> IipState {
-        let Some(iip) = self.guidance.output().iip_avum else {
+        let Some(avum) = self.guidance.output().iip_avum else {
             return IipState::None;
         };
         let w = IipWindow::from_params(p).shrunk(p.iip_window_margin_rad);
-        if w.contains(&iip) {
-            return IipState::InWindow;
-        }
-        let short = match p.iip_pass {
-            interfaces::IipPass::Descending => iip.lat_rad < w.lat_min_rad,
-            interfaces::IipPass::Ascending => iip.lat_rad > w.lat_max_rad,
-            interfaces::IipPass::Either => true,
+        let of = |iip: &crate::iip::Iip| {
+            if w.contains(iip) {
+                return IipState::InWindow;
+            }
+            let short = match p.iip_pass {
+                interfaces::IipPass::Descending => iip.lat_rad < w.lat_min_rad,
+                interfaces::IipPass::Ascending => iip.lat_rad > w.lat_max_rad,
+                interfaces::IipPass::Either => true,
+            };
+            if short {
+                IipState::Short
+            } else {
+                IipState::Past
+            }
         };
-        if short {
-            IipState::Short
-        } else {
-            IipState::Past
+        let debris = self
+            .guidance
+            .output()
+            .iip_debris
+            .filter(|_| !self.fdir.ruptured())
+            .map_or(IipState::InWindow, |d| of(&d));
+        match (of(&avum), debris) {
+            (IipState::Short, _) | (_, IipState::Short) => IipState::Short,
+            (IipState::InWindow, IipState::InWindow) => IipState::InWindow,
+            _ => IipState::Past,
         }
     }
 

@@ -31,13 +31,13 @@ pub const REPRESENTATIVE: &[(&str, f64, f64, Option<f64>)] = &[
     ("tvc_stuck", 300.0, 5000.0, None),
     ("tvc_hardover", 300.0, 5000.0, Some(0.1)),
     ("tvc_slow", 11.0, 5000.0, Some(0.05)),
-    ("engine_no_ignition", 0.0, 5000.0, None),
+    ("engine_no_ignition", 10.0, 5000.0, None),
     ("engine_thrust_loss", 100.0, 5000.0, Some(0.3)),
     ("engine_early_shutdown", 500.0, 5000.0, None),
     ("racs_stuck_on", 300.0, 5000.0, Some(0.0)),
     ("racs_failed_off", 0.0, 5000.0, Some(0.0)),
     ("tether_rupture", 500.0, 0.0, None),
-    ("cutter_failure", 0.0, 5000.0, None),
+    ("cutter_failure", 1000.0, 5000.0, None),
 ];
 
 /// One row of the matrix.
@@ -67,7 +67,7 @@ fn overlay(scenario: &Path, kind: &str, at_s: f64, duration_s: f64, value: Optio
         base.display().to_string()
     );
     if let Some(v) = value {
-        if kind.starts_with("racs_") {
+        if kind.starts_with("racs_") || kind == "bus_actuator_delay" {
             text.push_str(&format!("value = {}\n", v.round() as i64));
         } else {
             text.push_str(&format!("value = {v:?}\n"));
