@@ -575,4 +575,3 @@ mod tests {
         assert_eq!(fm.step(&p, &i).events, event::CUTOFF | event::CUTOFF_IIP);
     }
 }
-

@@ -419,22 +419,28 @@ fn main() -> ExitCode {
             }
         }
         Command::Campaign { command } => plant::campaign::cli::main(command),
-        Command::Faults { scenario, out, jobs } => {
-            match plant::bench::fault_matrix::fly(&scenario, &out, jobs, None) {
-                Ok(rows) => {
-                    say!("{}", plant::bench::fault_matrix::table(&rows).trim_end());
-                    say!("written to {}", out.join("faults.md").display());
-                    let bad = rows
-                        .iter()
-                        .any(|r| !r.ok || r.outcome == "impact_outside_window");
-                    if bad { ExitCode::from(1) } else { ExitCode::SUCCESS }
-                }
-                Err(e) => {
-                    tell!("plant faults: {e}");
-                    ExitCode::from(2)
+        Command::Faults {
+            scenario,
+            out,
+            jobs,
+        } => match plant::bench::fault_matrix::fly(&scenario, &out, jobs, None) {
+            Ok(rows) => {
+                say!("{}", plant::bench::fault_matrix::table(&rows).trim_end());
+                say!("written to {}", out.join("faults.md").display());
+                let bad = rows
+                    .iter()
+                    .any(|r| !r.ok || r.outcome == "impact_outside_window");
+                if bad {
+                    ExitCode::from(1)
+                } else {
+                    ExitCode::SUCCESS
                 }
             }
-        }
+            Err(e) => {
+                tell!("plant faults: {e}");
+                ExitCode::from(2)
+            }
+        },
         Command::Keys => {
             say!("{}", plant::scenario::keys_reference().trim_end());
             ExitCode::SUCCESS

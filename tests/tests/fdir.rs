@@ -124,8 +124,8 @@ fn fly(dir: &Path, case: Option<&Case>) -> serde_json::Value {
 fn every_interface_fault_is_detected_and_none_lands_outside_the_window() {
     let dir = scratch("faults");
     // Two runs at once: the machine has two cores.
-    let (a, b): (Vec<(usize, &Case)>, Vec<(usize, &Case)>) =
-        CASES.iter().enumerate().partition(|(i, _)| i % 2 == 0);
+    type Share<'a> = Vec<(usize, &'a Case)>;
+    let (a, b): (Share, Share) = CASES.iter().enumerate().partition(|(i, _)| i % 2 == 0);
     let d = dir.clone();
     let other = std::thread::spawn(move || {
         let mut s: Vec<_> = b.into_iter().map(|(i, c)| (i, fly(&d, Some(c)))).collect();

@@ -110,7 +110,7 @@ const BODIES: [(&str, Body); 2] = [
     ("debris", |r| r.debris_impact_deg),
 ];
 
-fn fp_of<'a>(stats: &'a CampaignStats, arm: usize, body: usize) -> Option<&'a Footprint> {
+fn fp_of(stats: &CampaignStats, arm: usize, body: usize) -> Option<&Footprint> {
     let fps = &stats.arms.get(arm)?.footprint;
     if body == 0 {
         fps.avum.as_ref()

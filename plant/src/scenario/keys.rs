@@ -39,7 +39,10 @@ pub fn faults_reference() -> String {
             FaultValue::Probability => format!("probability [{}, {}]", k.min, k.max),
             FaultValue::Magnitude | FaultValue::Count => format!("[{:e}, {:e}]", k.min, k.max),
         };
-        out.push_str(&format!("`{}` | {} | {} | {}\n", k.name, k.unit, allowed, k.doc));
+        out.push_str(&format!(
+            "`{}` | {} | {} | {}\n",
+            k.name, k.unit, allowed, k.doc
+        ));
     }
     out
 }

@@ -265,6 +265,12 @@ fn set_field(p: &mut ParamTable, field: ParamField, value_si: f64) {
         F::NavGateChi2 => p.nav_gate_chi2 = value_si,
         F::NavAccelBiasSigma => p.nav_accel_bias_sigma_mps2 = value_si,
         F::NavAccelBiasWalk => p.nav_accel_bias_walk_mps2_per_sqrt_s = value_si,
+        F::FdirIrsAccelMax => p.fdir_irs_accel_max_mps2 = value_si,
+        F::FdirIrsRateMax => p.fdir_irs_rate_max_rad_s = value_si,
+        F::FdirIrsAngularAccelMax => p.fdir_irs_angular_accel_max_rad_s2 = value_si,
+        F::FdirProbeRangeMax => p.fdir_probe_range_max_m = value_si,
+        F::FdirTvcErrorMax => p.fdir_tvc_error_max_rad = value_si,
+        F::FdirRuptureAccel => p.fdir_rupture_accel_mps2 = value_si,
         other => panic!("{other:?} is not a scalar keyed field"),
     }
 }

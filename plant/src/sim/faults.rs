@@ -217,18 +217,14 @@ impl FaultInjector {
             match f.kind {
                 FaultKind::IrsDvSpike if on => irs.dv_body_mps[0] += f.value,
                 FaultKind::IrsAccelBiasStep if on => irs.dv_body_mps[0] += f.value * dt,
-                FaultKind::IrsGyroBiasStep => {
-                    if on {
-                        irs.rate_body_rad_s[1] += f.value;
-                        self.gyro_angle_rad += f.value * dt;
-                    }
+                FaultKind::IrsGyroBiasStep if on => {
+                    irs.rate_body_rad_s[1] += f.value;
+                    self.gyro_angle_rad += f.value * dt;
                 }
                 FaultKind::IrsLoss if on => irs.valid = false,
                 FaultKind::IrsStuck if on => stuck = true,
-                FaultKind::GnssOutage => {
-                    if frame.gnss.is_some_and(|x| f.on_fix(x.t_fix_s)) {
-                        frame.gnss = None;
-                    }
+                FaultKind::GnssOutage if frame.gnss.is_some_and(|x| f.on_fix(x.t_fix_s)) => {
+                    frame.gnss = None;
                 }
                 FaultKind::GnssJump => {
                     if let Some(x) = frame.gnss.as_mut().filter(|x| f.on_fix(x.t_fix_s)) {
@@ -241,10 +237,8 @@ impl FaultInjector {
                         frame.gnss = Some(frozen);
                     }
                 }
-                FaultKind::ProbeOutage => {
-                    if frame.probe.is_some_and(|x| f.on_fix(x.t_fix_s)) {
-                        frame.probe = None;
-                    }
+                FaultKind::ProbeOutage if frame.probe.is_some_and(|x| f.on_fix(x.t_fix_s)) => {
+                    frame.probe = None;
                 }
                 FaultKind::ProbeCorrupt => {
                     if let Some(x) = frame.probe.as_mut().filter(|x| f.on_fix(x.t_fix_s)) {

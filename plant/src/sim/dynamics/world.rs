@@ -946,11 +946,8 @@ mod tests {
         // Settled (25 rad/s, damping 0.7: 3 s is 50 time constants): nozzle at command +
         // offset, the sensor at the command.
         let settled = [off[0], -0.05 + off[1]];
-        for ch in 0..2 {
-            assert!(
-                (w.y[state::TVC_POS + ch] - settled[ch]).abs() < 1e-9,
-                "{ch}"
-            );
+        for (ch, settled) in settled.iter().enumerate() {
+            assert!((w.y[state::TVC_POS + ch] - settled).abs() < 1e-9, "{ch}");
             assert!((w.tvc_measured_rad()[ch] - cmd.tvc_cmd_rad[ch]).abs() < 1e-9);
         }
         // Commanded hard over, the nozzle stops at the mechanical stop, not the stop + offset.
