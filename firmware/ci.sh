@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# CI of the firmware (firmware/README.md): installs what the firmware comparison needs, then runs compare.sh twice:
+# CI of the firmware (firmware/README.md): installs what the firmware comparison needs, then runs compare.sh three times:
 # on the nominal recording (baseline guidance, timed ignition, ideal sensors) and on a
 # recording of the realistic-sensor scenario flown with the paper's guidance and the IIP
 # ignition (the accelerometer-bias estimate, the IIP ignition and cut-off on the target), and

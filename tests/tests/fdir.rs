@@ -181,3 +181,42 @@ fn every_interface_fault_is_detected_and_none_lands_outside_the_window() {
         }
     }
 }
+
+/// `plant faults`: every kind once on the nominal; none lands a body outside the window, none
+/// fails, the hostile spike is rejected in its cycle, and the table names every kind.
+#[test]
+fn the_fault_matrix_lands_nothing_outside_the_window() {
+    let dir = scratch("fault-matrix");
+    let out = std::process::Command::new(system_tests::bin("plant"))
+        .arg("faults")
+        .arg(workspace_root().join("config/nominal.toml"))
+        .arg("--out")
+        .arg(&dir)
+        .args(["--jobs", "2"])
+        .output()
+        .expect("plant starts");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: Vec<serde_json::Value> = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("faults.json")).expect("faults.json"),
+    )
+    .expect("faults.json parses");
+    assert_eq!(rows.len(), 24, "{stdout}");
+    for r in &rows {
+        assert_eq!(r["ok"], true, "{r}");
+        assert_ne!(r["outcome"], "impact_outside_window", "{r}");
+        assert!(stdout.contains(&format!("`{}`", r["kind"].as_str().unwrap_or("?"))));
+    }
+    let spike = rows
+        .iter()
+        .find(|r| r["kind"] == "irs_dv_spike")
+        .expect("spike");
+    assert_eq!(spike["detected_after_s"], 0.0, "{spike}");
+    assert_eq!(spike["outcome"], "both_in_window", "{spike}");
+    let md = std::fs::read_to_string(dir.join("faults.md")).expect("faults.md");
+    assert!(md.starts_with("| kind | injected | detected after | response | outcome |"));
+}
