@@ -126,6 +126,18 @@ impl StreamLink {
         self.sequence = self.sequence.wrapping_add(1);
         let len = frame::encode(payload, self.sequence, sim_time_ns, &mut self.scratch)
             .map_err(|e| format!("encode: {e:?}"))?;
+        self.write_record(len)
+    }
+
+    /// Sends raw bytes as one frame (a damaged frame of a bus fault).
+    pub fn send_raw(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let len = bytes.len().min(WIRE_CAPACITY);
+        self.scratch[..len].copy_from_slice(&bytes[..len]);
+        self.write_record(len)
+    }
+
+    /// Writes the first `len` bytes of `scratch` as one record.
+    fn write_record(&mut self, len: usize) -> Result<(), String> {
         self.last_len = len;
         let head = prefix(len).ok_or_else(|| format!("a frame of {len} bytes"))?;
         let mut record = [0u8; LEN_BYTES + WIRE_CAPACITY];
