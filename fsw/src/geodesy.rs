@@ -23,7 +23,7 @@ pub fn earth_rotation_angle_rad(era_t0_rad: f64, t_s: f64) -> f64 {
 
 /// ECI to ECEF: rotation about z by `era_rad`.
 pub fn eci_to_ecef(r_eci: &Vec3, era_rad: f64) -> Vec3 {
-    let (s, c) = (libm::sin(era_rad), libm::cos(era_rad));
+    let (s, c) = (crate::trig::sin(era_rad), crate::trig::cos(era_rad));
     Vec3::new(
         c * r_eci.x + s * r_eci.y,
         c * r_eci.y - s * r_eci.x,
@@ -79,13 +79,13 @@ mod tests {
         let z = r_ecef.z;
         let mut lat = libm::atan2(z, p * (1.0 - WGS84_E2));
         for _ in 0..5 {
-            let (s, c) = (libm::sin(lat), libm::cos(lat));
+            let (s, c) = (crate::trig::sin(lat), crate::trig::cos(lat));
             let w = libm::sqrt(1.0 - WGS84_E2 * s * s);
             let n = WGS84_A_M / w;
             let alt = p * c + z * s - WGS84_A_M * w;
             lat = libm::atan2(z, p * (1.0 - WGS84_E2 * n / (n + alt)));
         }
-        let (s, c) = (libm::sin(lat), libm::cos(lat));
+        let (s, c) = (crate::trig::sin(lat), crate::trig::cos(lat));
         let w = libm::sqrt(1.0 - WGS84_E2 * s * s);
         Geodetic {
             lat_rad: lat,
@@ -95,11 +95,11 @@ mod tests {
     }
 
     fn ecef_from_geodetic(lat: f64, lon: f64, h: f64) -> Vec3 {
-        let (s, c) = (libm::sin(lat), libm::cos(lat));
+        let (s, c) = (crate::trig::sin(lat), crate::trig::cos(lat));
         let n = WGS84_A_M / libm::sqrt(1.0 - WGS84_E2 * s * s);
         Vec3::new(
-            (n + h) * c * libm::cos(lon),
-            (n + h) * c * libm::sin(lon),
+            (n + h) * c * crate::trig::cos(lon),
+            (n + h) * c * crate::trig::sin(lon),
             (n * (1.0 - WGS84_E2) + h) * s,
         )
     }

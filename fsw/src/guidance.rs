@@ -650,11 +650,11 @@ mod tests {
         // The increment matters: retrograde, the AVUM lands uprange, kilometres away.
         let (c, u) = (corrected.unwrap(), plain.unwrap());
         let on_sphere = |i: &Iip| {
-            let cl = libm::cos(i.lat_rad);
+            let cl = crate::trig::cos(i.lat_rad);
             Vec3::new(
-                cl * libm::cos(i.lon_rad),
-                cl * libm::sin(i.lon_rad),
-                libm::sin(i.lat_rad),
+                cl * crate::trig::cos(i.lon_rad),
+                cl * crate::trig::sin(i.lon_rad),
+                crate::trig::sin(i.lat_rad),
             )
         };
         let moved_km = (on_sphere(&c) - on_sphere(&u)).norm() * 6371.0;

@@ -349,9 +349,9 @@ pub fn predict(r: &Vec3, v: &Vec3, t_s: f64, cfg: &IipConfig<'_>) -> Result<Iip,
     let u = unit(&ei.pos_eci_m).ok_or(IipError::NonFinite)?;
     let n = unit(&ei.pos_eci_m.cross(&ei.vel_eci_mps)).ok_or(IipError::NonFinite)?;
     let along = n.cross(&u);
-    let u_down = u * libm::cos(down) + along * libm::sin(down);
-    let u_imp =
-        unit(&(u_down * libm::cos(cross) + n * libm::sin(cross))).ok_or(IipError::NonFinite)?;
+    let u_down = u * crate::trig::cos(down) + along * crate::trig::sin(down);
+    let u_imp = unit(&(u_down * crate::trig::cos(cross) + n * crate::trig::sin(cross)))
+        .ok_or(IipError::NonFinite)?;
     let t_impact_s = t_s + ei.time_of_flight_s + dt_atm;
     let ecef = eci_to_ecef(&u_imp, earth_rotation_angle_rad(cfg.era_t0_rad, t_impact_s));
     let motion = n.cross(&u_imp);

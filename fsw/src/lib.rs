@@ -52,6 +52,7 @@ pub mod ports;
 pub mod reference;
 pub mod replay;
 pub mod schedule;
+pub mod trig;
 pub mod uplink;
 
 #[cfg(test)]

@@ -64,8 +64,8 @@ pub fn quat_from_axes(x: &Vec3, y: &Vec3, z: &Vec3) -> Quat {
 
 /// `v` rotated by `angle_rad` about the unit axis `k` (Rodrigues).
 pub fn rotate_about(v: &Vec3, k: &Vec3, angle_rad: f64) -> Vec3 {
-    let c = libm::cos(angle_rad);
-    let s = libm::sin(angle_rad);
+    let c = crate::trig::cos(angle_rad);
+    let s = crate::trig::sin(angle_rad);
     v * c + k.cross(v) * s + k * (k.dot(v) * (1.0 - c))
 }
 

@@ -289,7 +289,7 @@ mod tests {
 
         // Aft end tilted toward +e2 by 0.1 rad: nose toward -e2.
         let a = 0.1_f64;
-        let x_b = f.e1 * libm::cos(a) - f.e2 * libm::sin(a);
+        let x_b = f.e1 * crate::trig::cos(a) - f.e2 * crate::trig::sin(a);
         let q = quat_from_axes(&x_b, &f.e3.cross(&x_b), &f.e3);
         let s = f.measure(&Measurement {
             q_eci_from_body: &q,
@@ -317,7 +317,7 @@ mod tests {
         let f = frame();
         let phi = 0.05_f64;
         // Body rolled by +phi about x_b = e1: y_b = cos e2 + sin e3.
-        let y_b = f.e2 * libm::cos(phi) + f.e3 * libm::sin(phi);
+        let y_b = f.e2 * crate::trig::cos(phi) + f.e3 * crate::trig::sin(phi);
         let z_b = f.e1.cross(&y_b);
         assert!((roll_error(&y_b, &z_b, &f.e3) - phi).abs() < 1e-12);
     }

@@ -175,9 +175,9 @@ mod tests {
         for k in 0..200 {
             let f = f64::from(k);
             let tq = Vec3::new(
-                libm::sin(f) * 30.0,
-                libm::cos(1.3 * f) * 50.0,
-                libm::sin(0.7 * f) * 25.0,
+                crate::trig::sin(f) * 30.0,
+                crate::trig::cos(1.3 * f) * 50.0,
+                crate::trig::sin(0.7 * f) * 25.0,
             );
             let on = modulate(&tq, &c);
             assert!(

@@ -191,7 +191,7 @@ mod tests {
             for psi in [0.05_f64, -0.05] {
                 let e_lat = f.lateral()[ch];
                 // Aft vector a = cos(psi)(-e1) + sin(psi) e_lat, nose x_b = -a.
-                let x_b = f.e1 * libm::cos(psi) - e_lat * libm::sin(psi);
+                let x_b = f.e1 * crate::trig::cos(psi) - e_lat * crate::trig::sin(psi);
                 let q = if ch == 0 {
                     quat_from_axes(&x_b, &f.e3.cross(&x_b), &f.e3)
                 } else {
@@ -211,15 +211,18 @@ mod tests {
                 let delta = out.delta_rad[ch];
                 assert!(delta * psi > 0.0, "psi {psi} gives delta {delta}");
                 let force_body = if ch == 0 {
-                    Vec3::new(libm::cos(delta), -libm::sin(delta), 0.0) * thrust
+                    Vec3::new(crate::trig::cos(delta), -crate::trig::sin(delta), 0.0) * thrust
                 } else {
-                    Vec3::new(libm::cos(delta), 0.0, -libm::sin(delta)) * thrust
+                    Vec3::new(crate::trig::cos(delta), 0.0, -crate::trig::sin(delta)) * thrust
                 };
                 // The deflection's lateral force is -F sin(delta) along e_lat (B = -F [1, l1]),
                 // cos(psi) for the body's tilt.
-                let deflected = force_body - Vec3::x() * (thrust * libm::cos(delta));
+                let deflected = force_body - Vec3::x() * (thrust * crate::trig::cos(delta));
                 let lateral = (q * deflected).dot(&e_lat);
-                assert!((lateral + thrust * libm::sin(delta) * libm::cos(psi)).abs() < 1e-9);
+                assert!(
+                    (lateral + thrust * crate::trig::sin(delta) * crate::trig::cos(psi)).abs()
+                        < 1e-9
+                );
                 let torque_body = Vec3::new(-l1, 0.0, 0.0).cross(&force_body);
                 // A small rotation about the torque axis (from rest) reduces |psi|.
                 let q2 = q * Quat::from_scaled_axis(torque_body * 1.0e-6);

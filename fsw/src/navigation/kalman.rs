@@ -361,7 +361,7 @@ mod tests {
         }
         fn normal(&mut self) -> f64 {
             let (u1, u2) = (self.uniform(), self.uniform());
-            libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(core::f64::consts::TAU * u2)
+            libm::sqrt(-2.0 * libm::log(u1)) * crate::trig::cos(core::f64::consts::TAU * u2)
         }
         fn vec3(&mut self, sigma: f64) -> Vec3 {
             Vec3::new(self.normal(), self.normal(), self.normal()) * sigma

@@ -321,7 +321,7 @@ mod tests {
         let g = gravity::accel_eci(&Vec3::new(r0, 0.0, 0.0)).unwrap().norm();
         let v0 = libm::sqrt(g * r0);
         let w = v0 / r0;
-        let (s, c) = (libm::sin(w * t), libm::cos(w * t));
+        let (s, c) = (crate::trig::sin(w * t), crate::trig::cos(w * t));
         (
             Vec3::new(r0 * c, r0 * s, 0.0),
             Vec3::new(-v0 * s, v0 * c, 0.0),
