@@ -18,7 +18,7 @@ use crate::control::law::{self, Available, ControlInputs, ControlOutput};
 use crate::control::tvc::TvcLaw;
 use crate::flight_manager::{FlightManager, FmInputs};
 use crate::guidance::{Guidance, GuidanceInputs, IipWindow};
-use crate::iip::tail_off_dv_mps;
+use crate::iip::{tail_off_dv_mps, tether_attached_s};
 use crate::inputs::{CycleInput, DEFAULT_MINOR_CYCLE_S, InputMonitor, UNARMED_MAX_STALE_CYCLES};
 use crate::math::{Vec3, v3};
 use crate::navigation::drift::Drift;
@@ -109,6 +109,7 @@ impl FlightProgram {
                     p.thrust_nominal_n,
                     p.debris_mass_kg,
                     self.nav.axial_accel_mps2(),
+                    tether_attached_s(p.tether_cut_delay_s, p.minor_cycle_s),
                 );
                 i.q_eci_from_body * Vec3::x() * dv
             }
@@ -453,6 +454,7 @@ impl FlightProgram {
             iip_lon_rad: iip.map_or(0.0, |i| i.lon_rad),
             iip_valid: iip.is_some(),
             iip_debris_lat_rad: iip_d.map_or(0.0, |i| i.lat_rad),
+            iip_debris_lon_rad: iip_d.map_or(0.0, |i| i.lon_rad),
             iip_debris_valid: iip_d.is_some(),
             iip_entry_fpa_rad: iip.map_or(0.0, |i| i.entry_fpa_rad),
             iip_impact_time_s: iip.map_or(0.0, |i| i.t_impact_s),

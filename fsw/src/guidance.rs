@@ -623,6 +623,7 @@ mod tests {
             p.thrust_nominal_n,
             p.debris_mass_kg,
             a,
+            0.0,
         );
         assert!((dv - 720.0 / 1163.0).abs() < 1e-9);
         let dv_eci = -along * dv;

@@ -43,7 +43,7 @@
 //!
 //! [`ParamTable::engine_tail_off_impulse_n_s`]: interfaces::ParamTable::engine_tail_off_impulse_n_s
 
-use interfaces::{IIP_TABLE_BC_LEN, IIP_TABLE_FPA_LEN, IipCorrectionTable};
+use interfaces::{IIP_POLY_EXPONENTS, IIP_POLY_TERMS, IIP_POLY_VARS, IipCorrectionTable};
 
 use crate::geodesy::{
     WGS84_A_M, altitude_m, earth_rotation_angle_rad, eci_to_ecef, surface_geodetic_lat_rad,
@@ -76,35 +76,55 @@ pub const TAIL_OFF_MIN_ACCEL_MPS2: f64 = 0.025;
 pub const TAIL_OFF_MIN_AVUM_MASS_KG: f64 = 100.0;
 
 /// The velocity the engine's tail-off still gives the AVUM after the cut-off, m/s along the
-/// thrust axis: `impulse / m_avum`, with the AVUM mass estimated from the sensed axial
-/// acceleration `a` of the thrusting AVUM. Towed, the stack accelerates as one body,
-/// `a = thrust / (m_avum + m_debris)` (§6.1), so `m_avum = thrust / a - m_debris`, the debris
-/// mass being known (§6.2); if `thrust / a` does not exceed the debris mass by
-/// [`TAIL_OFF_MIN_AVUM_MASS_KG`], the AVUM thrusts alone and `m_avum = thrust / a`.
-/// Zero when the engine is not thrusting (`a` below [`TAIL_OFF_MIN_ACCEL_MPS2`]) or an input
-/// is not finite.
+/// thrust axis: `(impulse - T attached_s) / m_avum`, with the AVUM mass estimated from the
+/// sensed axial acceleration `a` of the thrusting AVUM. Towed, the stack accelerates as one
+/// body, `a = thrust / (m_avum + m_debris)` (§6.1), so `m_avum = thrust / a - m_debris`, the
+/// debris mass being known (§6.2), and the tether pulls the AVUM back along the thrust axis with
+/// the tow's tension `T = m_debris a` until it is cut, `attached_s` after the cut-off takes
+/// effect (the flight manager cuts it `tether_cut_delay_s` later, on a later minor cycle: at
+/// least one cycle): the stretched tether keeps that tension for the few tens of ms, a small
+/// part of the quarter period of its axial mode (about 1 s), so `T attached_s` is what the
+/// AVUM loses to the debris (nominally 42 N s of the 720: 0.036 m/s, 1.5 km at the impact).
+/// If `thrust / a` does not exceed the debris mass by [`TAIL_OFF_MIN_AVUM_MASS_KG`], the AVUM
+/// thrusts alone: `m_avum = thrust / a`, no tension. Zero when the engine is not thrusting
+/// (`a` below [`TAIL_OFF_MIN_ACCEL_MPS2`]) or an input is not finite.
 pub fn tail_off_dv_mps(
     impulse_n_s: f64,
     thrust_n: f64,
     debris_mass_kg: f64,
     axial_accel_mps2: f64,
+    attached_s: f64,
 ) -> f64 {
     // Written so that NaN gives no increment.
     if !(axial_accel_mps2 >= TAIL_OFF_MIN_ACCEL_MPS2
         && thrust_n > 0.0
         && impulse_n_s > 0.0
-        && debris_mass_kg >= 0.0)
+        && debris_mass_kg >= 0.0
+        && attached_s >= 0.0)
     {
         return 0.0;
     }
     let stack_kg = thrust_n / axial_accel_mps2;
-    let avum_kg = if stack_kg - debris_mass_kg >= TAIL_OFF_MIN_AVUM_MASS_KG {
-        stack_kg - debris_mass_kg
+    let (avum_kg, tension_n_s) = if stack_kg - debris_mass_kg >= TAIL_OFF_MIN_AVUM_MASS_KG {
+        (
+            stack_kg - debris_mass_kg,
+            debris_mass_kg * axial_accel_mps2 * attached_s,
+        )
     } else {
-        stack_kg
+        (stack_kg, 0.0)
     };
-    let dv = impulse_n_s / avum_kg;
+    let dv = (impulse_n_s - tension_n_s) / avum_kg;
     if dv.is_finite() { dv } else { 0.0 }
+}
+
+/// How long the tether stays on after the cut-off, s, for [`tail_off_dv_mps`]: the flight
+/// manager cuts it on the first minor cycle at least `tether_cut_delay_s` after the cut-off,
+/// and never on the cut-off cycle itself.
+pub fn tether_attached_s(tether_cut_delay_s: f64, minor_cycle_s: f64) -> f64 {
+    if !(minor_cycle_s > 0.0 && tether_cut_delay_s >= 0.0) {
+        return 0.0;
+    }
+    libm::ceil(tether_cut_delay_s / minor_cycle_s).max(1.0) * minor_cycle_s
 }
 
 /// Why no IIP could be computed.
@@ -292,60 +312,82 @@ pub fn entry_point(r: &Vec3, v: &Vec3, entry_alt_m: f64) -> Result<EntryPoint, I
     Err(IipError::NoEntry)
 }
 
-/// Interpolation weights: index `i` and fraction `w` between nodes `i` and `i + 1` of the
-/// transformed node values `s`, clamped at the ends (strictly increasing `s`).
-fn bracket<const N: usize>(s: &[f64; N], x: f64) -> (usize, f64) {
-    let last = N.saturating_sub(1);
-    if N < 2 {
-        return (0, 0.0);
-    }
-    let mut i = 0;
-    while i + 1 < last && s.get(i + 1).is_some_and(|&n| x > n) {
-        i += 1;
-    }
-    let (a, b) = (
-        s.get(i).copied().unwrap_or(0.0),
-        s.get(i + 1).copied().unwrap_or(0.0),
-    );
-    let w = if b > a { (x - a) / (b - a) } else { 0.0 };
-    (i, w.clamp(0.0, 1.0))
+/// Entry angle used in `-1 / fpa` at most, rad (the arc only returns descending crossings;
+/// this keeps a grazing one finite).
+const FPA_MAX_RAD: f64 = -1.0e-3;
+
+/// The variables of the atmospheric correction at an entry point (units and order of
+/// [`IIP_POLY_VARS`]): `-1 / fpa`, inertial speed, `ln(bc)`, `z / r` (sine of the geocentric
+/// latitude: geometry only, no geodetic quantity enters) and the north component of the unit
+/// along-track direction.
+pub fn correction_variables(ei: &EntryPoint, bc_kg_m2: f64) -> Option<[f64; IIP_POLY_VARS]> {
+    let u = unit(&ei.pos_eci_m)?;
+    let n = unit(&ei.pos_eci_m.cross(&ei.vel_eci_mps))?;
+    let along = n.cross(&u);
+    Some([
+        -1.0 / ei.fpa_rad.min(FPA_MAX_RAD),
+        ei.vel_eci_mps.norm(),
+        libm::log(bc_kg_m2.max(1.0)),
+        u.z,
+        along.z,
+    ])
 }
 
-/// The atmospheric correction `(downrange_rad, crossrange_rad, flight_time_s)` at an entry
-/// flight-path angle and ballistic coefficient: bilinear in `-1/fpa` (the range grows about
-/// as `1/|fpa|`, so the interpolation is nearly exact in that variable) and in `ln(bc)`.
-pub fn correction(table: &IipCorrectionTable, fpa_rad: f64, bc_kg_m2: f64) -> (f64, f64, f64) {
-    let mut s_fpa = [0.0; IIP_TABLE_FPA_LEN];
-    for (s, f) in s_fpa.iter_mut().zip(&table.fpa_rad) {
-        *s = -1.0 / *f;
+/// The monomials of [`IIP_POLY_EXPONENTS`] at the variables `x` (of
+/// [`correction_variables`]), normalized by the table's design box and held in it, except
+/// the linear term of `-1 / fpa`, which goes on outside it: the range grows about as
+/// `-1 / fpa` (DESIGN §8), so a shallower arc than the box's still lands further, not at
+/// the box's edge. The ground design fits the same monomials.
+pub fn correction_terms(table: &IipCorrectionTable, x: &[f64; IIP_POLY_VARS]) -> [f64; IIP_POLY_TERMS] {
+    // powers[k][p] = xi_k^p, p = 0..3.
+    let mut powers = [[1.0; 4]; IIP_POLY_VARS];
+    let mut free0 = 0.0;
+    for (k, pk) in powers.iter_mut().enumerate() {
+        let (c, h) = (
+            table.centre.get(k).copied().unwrap_or(0.0),
+            table.half_width.get(k).copied().unwrap_or(1.0),
+        );
+        let xi = (x.get(k).copied().unwrap_or(0.0) - c) / h;
+        if k == 0 {
+            free0 = xi;
+        }
+        let held = xi.clamp(-1.0, 1.0);
+        pk[1] = held;
+        pk[2] = held * held;
+        pk[3] = pk[2] * held;
     }
-    let mut s_bc = [0.0; IIP_TABLE_BC_LEN];
-    for (s, b) in s_bc.iter_mut().zip(&table.ballistic_coeff_kg_m2) {
-        *s = libm::log(*b);
+    let mut out = [0.0; IIP_POLY_TERMS];
+    for (o, e) in out.iter_mut().zip(IIP_POLY_EXPONENTS.iter()) {
+        if *e == [1, 0, 0, 0, 0] {
+            *o = free0;
+            continue;
+        }
+        let mut m = 1.0;
+        for (pk, &ek) in powers.iter().zip(e.iter()) {
+            m *= pk.get(usize::from(ek)).copied().unwrap_or(0.0);
+        }
+        *o = m;
     }
-    // Table checked: fpa nodes negative; a grazing or positive angle takes the last node.
-    let fpa = fpa_rad.min(table.fpa_rad.last().copied().unwrap_or(-1.0e-3));
-    let (i, wi) = bracket(&s_fpa, -1.0 / fpa);
-    let (j, wj) = bracket(&s_bc, libm::log(bc_kg_m2.max(1.0)));
-    let at = |q: &[f64; interfaces::IIP_TABLE_LEN], ii: usize, jj: usize| {
-        q.get(ii * IIP_TABLE_BC_LEN + jj).copied().unwrap_or(0.0)
-    };
-    let interp = |q: &[f64; interfaces::IIP_TABLE_LEN]| {
-        let lo = at(q, i, j) * (1.0 - wj) + at(q, i, j + 1) * wj;
-        let hi = at(q, i + 1, j) * (1.0 - wj) + at(q, i + 1, j + 1) * wj;
-        lo * (1.0 - wi) + hi * wi
-    };
+    out
+}
+
+/// The atmospheric correction `(downrange_rad, crossrange_rad, flight_time_s)` at the
+/// variables `x` of [`correction_variables`]: the table's three polynomials.
+pub fn correction(table: &IipCorrectionTable, x: &[f64; IIP_POLY_VARS]) -> (f64, f64, f64) {
+    let m = correction_terms(table, x);
+    let dot = |c: &[f64; IIP_POLY_TERMS]| c.iter().zip(m.iter()).fold(0.0, |s, (a, b)| s + a * b);
     (
-        interp(&table.downrange_rad),
-        interp(&table.crossrange_rad),
-        interp(&table.flight_time_s),
+        dot(&table.downrange_rad),
+        dot(&table.crossrange_rad),
+        dot(&table.flight_time_s),
     )
 }
 
 /// The IIP of a body at `(r, v)` at sim time `t_s`.
 pub fn predict(r: &Vec3, v: &Vec3, t_s: f64, cfg: &IipConfig<'_>) -> Result<Iip, IipError> {
     let ei = entry_point(r, v, cfg.entry_alt_m)?;
-    let (down, cross, dt_atm) = correction(cfg.table, ei.fpa_rad, cfg.ballistic_coeff_kg_m2);
+    let x = correction_variables(&ei, cfg.ballistic_coeff_kg_m2).ok_or(IipError::NonFinite)?;
+    let (down, cross, dt_atm) = correction(cfg.table, &x);
     let u = unit(&ei.pos_eci_m).ok_or(IipError::NonFinite)?;
     let n = unit(&ei.pos_eci_m.cross(&ei.vel_eci_mps)).ok_or(IipError::NonFinite)?;
     let along = n.cross(&u);
@@ -470,9 +512,9 @@ mod tests {
 
     fn table_with(down: f64, cross: f64, dt: f64) -> IipCorrectionTable {
         let mut t = IipCorrectionTable::zero();
-        t.downrange_rad = [down; interfaces::IIP_TABLE_LEN];
-        t.crossrange_rad = [cross; interfaces::IIP_TABLE_LEN];
-        t.flight_time_s = [dt; interfaces::IIP_TABLE_LEN];
+        t.downrange_rad[0] = down;
+        t.crossrange_rad[0] = cross;
+        t.flight_time_s[0] = dt;
         t
     }
 
@@ -480,40 +522,47 @@ mod tests {
     fn tail_off_increment_from_the_towed_acceleration() {
         // Nominal cut-off: 1163 kg AVUM towing 8000 kg at 2400 N.
         let a = 2400.0 / (1163.0 + 8000.0);
-        let dv = tail_off_dv_mps(720.0, 2400.0, 8000.0, a);
+        let dv = tail_off_dv_mps(720.0, 2400.0, 8000.0, a, 0.0);
         assert!((dv - 720.0 / 1163.0).abs() < 1e-9, "{dv}");
+        // One 20 ms cycle attached: the tow's tension takes 8000 a 0.02 N s of it.
+        let attached = tail_off_dv_mps(720.0, 2400.0, 8000.0, a, 0.02);
+        assert!((attached - (720.0 - 8000.0 * a * 0.02) / 1163.0).abs() < 1e-9);
+        assert_eq!(tether_attached_s(0.0, 0.02), 0.02);
+        assert!((tether_attached_s(0.05, 0.02) - 0.06).abs() < 1e-12);
         // A 1 % error on the sensed acceleration: 8 % on the AVUM mass, 0.05 m/s.
-        let dv_err = tail_off_dv_mps(720.0, 2400.0, 8000.0, a * 1.01) - dv;
+        let dv_err = tail_off_dv_mps(720.0, 2400.0, 8000.0, a * 1.01, 0.0) - dv;
         assert!(dv_err.abs() < 0.06, "{dv_err}");
-        // The AVUM alone (tether slack): its own mass.
-        let alone = tail_off_dv_mps(720.0, 2400.0, 8000.0, 2400.0 / 1163.0);
+        // The AVUM alone (tether slack): its own mass, no tension.
+        let alone = tail_off_dv_mps(720.0, 2400.0, 8000.0, 2400.0 / 1163.0, 0.02);
         assert!((alone - 720.0 / 1163.0).abs() < 1e-9, "{alone}");
         // Not thrusting, no impulse, non-finite: nothing.
-        assert_eq!(tail_off_dv_mps(720.0, 2400.0, 8000.0, 0.0), 0.0);
-        assert_eq!(tail_off_dv_mps(0.0, 2400.0, 8000.0, a), 0.0);
-        assert_eq!(tail_off_dv_mps(720.0, 2400.0, 8000.0, f64::NAN), 0.0);
-        assert_eq!(tail_off_dv_mps(f64::INFINITY, 2400.0, 8000.0, a), 0.0);
+        assert_eq!(tail_off_dv_mps(720.0, 2400.0, 8000.0, 0.0, 0.0), 0.0);
+        assert_eq!(tail_off_dv_mps(0.0, 2400.0, 8000.0, a, 0.0), 0.0);
+        assert_eq!(tail_off_dv_mps(720.0, 2400.0, 8000.0, f64::NAN, 0.0), 0.0);
+        assert_eq!(tail_off_dv_mps(f64::INFINITY, 2400.0, 8000.0, a, 0.0), 0.0);
     }
 
     #[test]
-    fn correction_is_exact_at_nodes_and_on_one_over_fpa() {
+    fn correction_holds_the_box_but_extends_linearly_in_one_over_fpa() {
         let mut t = IipCorrectionTable::zero();
-        // Downrange c / |fpa| exactly: interpolation in -1/fpa reproduces it between nodes.
-        for (i, f) in t.fpa_rad.iter().enumerate() {
-            for j in 0..IIP_TABLE_BC_LEN {
-                t.downrange_rad[i * IIP_TABLE_BC_LEN + j] = 0.001 / -f * (1.0 + j as f64);
-            }
+        t.centre = [20.0, 7600.0, 5.0, -0.7, -0.6];
+        t.half_width = [5.0, 50.0, 0.7, 0.1, 0.1];
+        // downrange = 0.3 + 0.1 xi0 + 0.02 xi0^2 + 0.01 xi2.
+        let idx = |e: [u8; 5]| IIP_POLY_EXPONENTS.iter().position(|x| *x == e).unwrap();
+        t.downrange_rad[0] = 0.3;
+        t.downrange_rad[idx([1, 0, 0, 0, 0])] = 0.1;
+        t.downrange_rad[idx([2, 0, 0, 0, 0])] = 0.02;
+        t.downrange_rad[idx([0, 0, 1, 0, 0])] = 0.01;
+        let at = |x0: f64, x2: f64| correction(&t, &[x0, 7600.0, x2, -0.7, -0.6]).0;
+        assert!((at(20.0, 5.0) - 0.3).abs() < 1e-15);
+        assert!((at(22.5, 5.35) - (0.3 + 0.05 + 0.005 + 0.005)).abs() < 1e-15);
+        // Beyond the box: xi2 held at 1, xi0^2 held at 1, the linear xi0 term goes on.
+        assert!((at(35.0, 9.0) - (0.3 + 0.3 + 0.02 + 0.01)).abs() < 1e-15);
+        // Every term of the list is a distinct monomial.
+        for (i, a) in IIP_POLY_EXPONENTS.iter().enumerate() {
+            assert!(IIP_POLY_EXPONENTS[..i].iter().all(|b| b != a));
+            assert!(a.iter().all(|&e| e <= 3));
         }
-        let (d, _, _) = correction(&t, -0.035, 150.0);
-        assert!((d - 0.001 / 0.035 * 2.0).abs() < 1e-12, "{d}");
-        let (d, _, _) = correction(&t, -0.5, 50.0);
-        assert!((d - 0.001 / 0.10).abs() < 1e-12, "clamped at the steep end");
-        let bc_mid = libm::sqrt(50.0 * 150.0);
-        let (d, _, _) = correction(&t, -0.05, bc_mid);
-        assert!(
-            (d - 0.001 / 0.05 * 1.5).abs() < 1e-12,
-            "log-midpoint of bc: {d}"
-        );
     }
 
     #[test]

@@ -36,7 +36,7 @@ pub use actuator::{ActuatorFrame, RACS_LAYOUT, RACS_THRUSTERS};
 pub use control::{ControlMessage, ParamAck};
 pub use frame::{DecodeError, EncodeError, Frame, FrameKind, Header, SequenceGate, WIRE_CAPACITY};
 pub use params::{
-    GuidanceMode, IIP_TABLE_BC_LEN, IIP_TABLE_FPA_LEN, IIP_TABLE_LEN, IgnitionMode,
+    GuidanceMode, IIP_POLY_EXPONENTS, IIP_POLY_TERMS, IIP_POLY_VARS, IgnitionMode,
     IipCorrectionTable, IipPass, ParamError, ParamField, ParamTable, TVC_GAIN_LEN,
 };
 pub use sensor::{EquipmentStatus, GnssFix, IrsSample, SensorFrame};

@@ -146,6 +146,8 @@ pub struct FswTelemetry {
     /// IIP geodetic latitude of the debris (its own ballistic coefficient), rad (when
     /// `iip_debris_valid`).
     pub iip_debris_lat_rad: f64,
+    /// IIP longitude of the debris, rad (when `iip_debris_valid`).
+    pub iip_debris_lon_rad: f64,
     /// A debris IIP was computed (probe track usable).
     pub iip_debris_valid: bool,
     /// Inertial flight-path angle at the entry interface of the AVUM's arc, rad.
@@ -182,6 +184,7 @@ all_finite_fields!(FswTelemetry {
     iip_lat_rad,
     iip_lon_rad,
     iip_debris_lat_rad,
+    iip_debris_lon_rad,
     iip_entry_fpa_rad,
     iip_impact_time_s,
     nav_pos_sigma_m,
@@ -190,7 +193,7 @@ all_finite_fields!(FswTelemetry {
 
 impl Frame for FswTelemetry {
     const KIND: FrameKind = FrameKind::Telemetry;
-    const VERSION: u8 = 2;
+    const VERSION: u8 = 3;
 }
 
 // The worst case of every field (postcard's maximum varint and option sizes) fits one wire buffer.

@@ -155,14 +155,26 @@ enum Command {
         #[command(subcommand)]
         command: plant::campaign::cli::CampaignCommand,
     },
-    /// Compute the IIP atmospheric range correction table (§5.4) with the bench's re-entry
-    /// propagation and write it where the scenario's `reentry.iip_table_file` points.
+    /// Design the IIP atmospheric correction (§5.4): a least-squares fit over the campaign
+    /// envelope with the bench's re-entry propagation, written where the scenario's
+    /// `reentry.iip_table_file` points.
     IipTable {
         /// Scenario file (TOML).
         scenario: PathBuf,
         /// Write here instead of `reentry.iip_table_file`.
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Check the IIP (§5.4): the flight's IIP at the cut-off against the propagated impact
+    /// over a sweep of orbit phase (+-2 deg), cut-off delta-v (+-5 %) and ballistic
+    /// coefficient (+-20 %), each case flown to its cut-off on the ground; prints every case
+    /// and the worst.
+    IipCheck {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Exit 1 when the worst error exceeds this, km.
+        #[arg(long, value_name = "KM")]
+        limit_km: Option<f64>,
     },
 }
 
@@ -395,6 +407,9 @@ fn main() -> ExitCode {
                     if let Some(e) = s.gnc.iip_error_at_cutoff_km {
                         say!("  IIP at cut-off to the AVUM impact: {e:.2} km");
                     }
+                    if let Some(e) = s.gnc.iip_debris_error_at_cutoff_km {
+                        say!("  debris IIP at cut-off to the debris impact: {e:.2} km");
+                    }
                     ExitCode::SUCCESS
                 }
                 Err(e) => {
@@ -455,6 +470,14 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
+        Command::IipCheck { scenario, limit_km } => match iip_check(&scenario, limit_km) {
+            Ok(true) => ExitCode::SUCCESS,
+            Ok(false) => ExitCode::from(1),
+            Err(e) => {
+                tell!("plant iip-check: {e}");
+                ExitCode::from(2)
+            }
+        },
         Command::IipTable { scenario, out } => match iip_table(&scenario, out) {
             Ok(path) => {
                 say!("plant: wrote {}", path.display());
@@ -493,42 +516,48 @@ fn ignition_target(scenario: &std::path::Path, write: bool) -> Result<(), String
 }
 
 fn iip_table(scenario: &std::path::Path, out: Option<PathBuf>) -> Result<PathBuf, String> {
-    // Parsed without validation: the table it references may not exist yet.
-    let text =
-        std::fs::read_to_string(scenario).map_err(|e| format!("{}: {e}", scenario.display()))?;
-    let s: plant::scenario::Scenario =
-        toml::from_str(&text).map_err(|e| format!("{}: {e}", scenario.display()))?;
+    // Read without its table and checks: the table it references may not exist yet.
+    let s = plant::scenario::Scenario::load_for_design(scenario).map_err(|e| e.to_string())?;
     let path = out.or_else(|| s.iip_table_path()).ok_or_else(|| {
         format!(
             "{}: no reentry.iip_table_file and no --out",
             scenario.display()
         )
     })?;
-    let (a, d) = (
-        s.reentry.avum_ballistic_coeff_kg_m2,
-        s.reentry.debris_ballistic_coeff_kg_m2,
+    let (text, d) = plant::ground::iip_table::table_file(&s, &scenario.display().to_string())
+        .ok_or_else(|| format!("{}: too few de-orbits of the envelope reach the ground", scenario.display()))?;
+    say!(
+        "plant iip-table: {} samples; IIP vs propagated impact: fit max {:.3} km, rms {:.3} km; check set max {:.3} km",
+        d.samples,
+        d.fit_max_km,
+        d.fit_rms_km,
+        d.check_km
     );
-    // Nodes at both bodies' coefficients exactly, and their geometric mean between.
-    let (lo, hi) = if (a - d).abs() > 1.0 {
-        (a.min(d), a.max(d))
-    } else {
-        (0.7 * a, 1.4 * a)
-    };
-    let geo = plant::ground::iip_table::TableGeometry {
-        apoapsis_radius_m: plant::sim::dynamics::gravity::RE_M + s.orbit.altitude_m,
-        inclination_rad: s.orbit.inclination_deg.to_radians(),
-        target_lat_rad: (0.5 * (s.fsw.iip_lat_min_deg + s.fsw.iip_lat_max_deg)).to_radians(),
-        pass: s.reentry.iip_pass,
-        step_s: s.reentry.step_s,
-    };
-    let t = plant::ground::iip_table::compute_table(&geo, [lo, (lo * hi).sqrt(), hi])
-        .map_err(|e| e.to_string())?;
-    std::fs::write(
-        &path,
-        plant::scenario::iip_table_file::table_file_text(&t, &scenario.display().to_string()),
-    )
-    .map_err(|e| format!("{}: {e}", path.display()))?;
+    std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(path)
+}
+
+fn iip_check(scenario: &std::path::Path, limit_km: Option<f64>) -> Result<bool, String> {
+    let s = plant::scenario::Scenario::load(scenario).map_err(|e| e.to_string())?;
+    let rows = plant::ground::iip_check::sweep(&s);
+    let km = |e: Option<f64>| e.map_or("-".to_string(), |e| format!("{e:.3}"));
+    say!("phase_deg  dv_scale  bc_scale  avum_impact_lat_deg  avum_impact_lon_deg  avum_iip_error_km  debris_iip_error_km");
+    for r in &rows {
+        let (lat, lon) = r
+            .avum_impact_deg
+            .map_or(("-".to_string(), "-".to_string()), |(a, b)| (format!("{a:.3}"), format!("{b:.3}")));
+        say!(
+            "{:9.1}  {:8.2}  {:8.2}  {lat:>19}  {lon:>19}  {:>17}  {:>19}",
+            r.case.phase_deg,
+            r.case.dv_scale,
+            r.case.bc_scale,
+            km(r.avum_km),
+            km(r.debris_km)
+        );
+    }
+    let worst = plant::ground::iip_check::worst_km(&rows);
+    say!("worst IIP error over {} cases: {worst:.3} km", rows.len());
+    Ok(limit_km.is_none_or(|l| worst <= l))
 }
 
 fn opt_s(t: Option<f64>) -> String {

@@ -527,6 +527,22 @@ pub const BENCH_KEYS: &[ParamSpec] = &[
         "Propagate both bodies to the ground after the run.",
     ),
     key(
+        "reentry.drag",
+        K::Flag,
+        "",
+        NO_RANGE,
+        D::Flag(true),
+        "Drag in the re-entry propagation; false: the vacuum arc (gravity only), for validation term by term.",
+    ),
+    key(
+        "reentry.density_scale",
+        R,
+        "",
+        [0.3, 3.0],
+        D::Real(1.0),
+        "Factor on the atmosphere's density in the re-entry propagation (a dispersion the IIP does not know).",
+    ),
+    key(
         "reentry.iip_table_file",
         K::File,
         "",

@@ -46,12 +46,47 @@ pub enum IgnitionMode {
     Iip,
 }
 
-/// Flight-path angles tabulated in the atmospheric range correction (§5.4).
-pub const IIP_TABLE_FPA_LEN: usize = 8;
-/// Ballistic coefficients tabulated in the atmospheric range correction (§5.4).
-pub const IIP_TABLE_BC_LEN: usize = 3;
-/// Entries of each quantity of the correction table (`fpa` major, `bc` minor).
-pub const IIP_TABLE_LEN: usize = IIP_TABLE_FPA_LEN * IIP_TABLE_BC_LEN;
+/// Variables of the IIP atmospheric correction (§5.4, `fsw::iip`), in this order: `-1 / fpa`
+/// (inertial flight-path angle at the entry interface, 1/rad), the inertial entry speed (m/s),
+/// `ln(bc)` (ballistic coefficient in kg/m^2), `z / r` of the entry position (the sine of its
+/// geocentric latitude) and the northward component of the unit along-track direction there
+/// (with the latitude, the azimuth of the ground track).
+pub const IIP_POLY_VARS: usize = 5;
+/// Terms of the correction polynomial in the normalized variables ([`IIP_POLY_EXPONENTS`]).
+pub const IIP_POLY_TERMS: usize = 28;
+/// The exponent of each variable in each term, in the order of the coefficients: every
+/// monomial of total degree at most 2, and the cubic terms of `-1/fpa` and `ln(bc)` and the
+/// products of `(-1/fpa)^2` with the three others (the range goes nearly as `-1/fpa`).
+pub const IIP_POLY_EXPONENTS: [[u8; IIP_POLY_VARS]; IIP_POLY_TERMS] = [
+    [0, 0, 0, 0, 0],
+    [1, 0, 0, 0, 0],
+    [0, 1, 0, 0, 0],
+    [0, 0, 1, 0, 0],
+    [0, 0, 0, 1, 0],
+    [0, 0, 0, 0, 1],
+    [2, 0, 0, 0, 0],
+    [1, 1, 0, 0, 0],
+    [1, 0, 1, 0, 0],
+    [1, 0, 0, 1, 0],
+    [1, 0, 0, 0, 1],
+    [0, 2, 0, 0, 0],
+    [0, 1, 1, 0, 0],
+    [0, 1, 0, 1, 0],
+    [0, 1, 0, 0, 1],
+    [0, 0, 2, 0, 0],
+    [0, 0, 1, 1, 0],
+    [0, 0, 1, 0, 1],
+    [0, 0, 0, 2, 0],
+    [0, 0, 0, 1, 1],
+    [0, 0, 0, 0, 2],
+    [3, 0, 0, 0, 0],
+    [2, 0, 1, 0, 0],
+    [1, 0, 2, 0, 0],
+    [0, 0, 3, 0, 0],
+    [2, 1, 0, 0, 0],
+    [2, 0, 0, 1, 0],
+    [2, 0, 0, 0, 1],
+];
 
 /// Which pass of the ground track the admissible IIP window lies on (§5.4: the window is an
 /// interval of latitudes on the ground track; a track crosses each latitude twice per orbit).
@@ -67,30 +102,32 @@ pub enum IipPass {
     Either,
 }
 
-/// The atmospheric range correction of the IIP (§5.4, DESIGN §8), computed on the ground by the
-/// bench's re-entry propagation (`plant iip-table`): from the entry interface (the Keplerian
-/// arc's crossing of `iip_entry_altitude_m` above the WGS-84 ellipsoid) to the impact, as a
-/// function of the inertial flight-path angle at the entry interface and the ballistic
-/// coefficient. Entry `[i * IIP_TABLE_BC_LEN + j]` is for `fpa_rad[i]`, `ballistic_coeff[j]`.
+/// The atmospheric range correction of the IIP (§5.4, DESIGN §8), designed on the ground by
+/// least squares over the bench's re-entry propagation of the campaign envelope
+/// (`plant iip-table`): from the entry interface (the flight's ballistic arc's crossing of
+/// `iip_entry_altitude_m` above the WGS-84 ellipsoid) to the impact, three polynomials in the
+/// normalized variables `xi_k = (x_k - centre[k]) / half_width[k]` of [`IIP_POLY_VARS`], terms
+/// [`IIP_POLY_EXPONENTS`]. The flight's evaluation (`fsw::iip::correction`) holds each
+/// `xi_k` in [-1, 1], the design box, except in the linear term of `-1 / fpa`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, MaxSize)]
 pub struct IipCorrectionTable {
-    /// Inertial flight-path angles at the entry interface, rad, strictly increasing (negative:
-    /// descending), e.g. -6 deg to -1 deg.
-    pub fpa_rad: [f64; IIP_TABLE_FPA_LEN],
-    /// Ballistic coefficients `m / (Cd A)`, kg/m^2, strictly increasing.
-    pub ballistic_coeff_kg_m2: [f64; IIP_TABLE_BC_LEN],
+    /// Centre of the design box of each variable (units of [`IIP_POLY_VARS`]).
+    pub centre: [f64; IIP_POLY_VARS],
+    /// Half-width of the design box of each variable, positive.
+    pub half_width: [f64; IIP_POLY_VARS],
     /// Central angle from the entry-interface position to the impact, measured in the inertial
-    /// orbit plane in the direction of motion, rad.
-    pub downrange_rad: [f64; IIP_TABLE_LEN],
-    /// Central angle of the impact out of the orbit plane, positive along the orbit normal, rad.
-    pub crossrange_rad: [f64; IIP_TABLE_LEN],
-    /// Flight time from the entry interface to the impact, s.
-    pub flight_time_s: [f64; IIP_TABLE_LEN],
+    /// orbit plane in the direction of motion, rad: coefficients.
+    pub downrange_rad: [f64; IIP_POLY_TERMS],
+    /// Central angle of the impact out of the orbit plane, positive along the orbit normal,
+    /// rad: coefficients.
+    pub crossrange_rad: [f64; IIP_POLY_TERMS],
+    /// Flight time from the entry interface to the impact, s: coefficients.
+    pub flight_time_s: [f64; IIP_POLY_TERMS],
 }
 
 all_finite_fields!(IipCorrectionTable {
-    fpa_rad,
-    ballistic_coeff_kg_m2,
+    centre,
+    half_width,
     downrange_rad,
     crossrange_rad,
     flight_time_s,
@@ -100,11 +137,11 @@ impl IipCorrectionTable {
     /// No correction (Keplerian IIP at the entry interface), for tests and analysis.
     pub const fn zero() -> Self {
         Self {
-            fpa_rad: [-0.10, -0.08, -0.06, -0.05, -0.04, -0.03, -0.02, -0.01],
-            ballistic_coeff_kg_m2: [50.0, 150.0, 450.0],
-            downrange_rad: [0.0; IIP_TABLE_LEN],
-            crossrange_rad: [0.0; IIP_TABLE_LEN],
-            flight_time_s: [0.0; IIP_TABLE_LEN],
+            centre: [0.0; IIP_POLY_VARS],
+            half_width: [1.0; IIP_POLY_VARS],
+            downrange_rad: [0.0; IIP_POLY_TERMS],
+            crossrange_rad: [0.0; IIP_POLY_TERMS],
+            flight_time_s: [0.0; IIP_POLY_TERMS],
         }
     }
 }
@@ -238,30 +275,12 @@ impl<const N: usize> CheckRange for [f64; N] {
 impl CheckRange for IipCorrectionTable {
     fn check_range(&self, _: ParamField) -> Result<(), ParamError> {
         use ParamField as P;
-        increasing(P::IipTableFpa, &self.fpa_rad)?;
-        increasing(P::IipTableBallisticCoeff, &self.ballistic_coeff_kg_m2)?;
+        self.centre.check_range(P::IipTableCentre)?;
+        self.half_width.check_range(P::IipTableHalfWidth)?;
         self.downrange_rad.check_range(P::IipTableDownrange)?;
         self.crossrange_rad.check_range(P::IipTableCrossrange)?;
         self.flight_time_s.check_range(P::IipTableFlightTime)
     }
-}
-
-/// Every node within the declared range and strictly above the previous one.
-fn increasing(field: ParamField, nodes: &[f64]) -> Result<(), ParamError> {
-    let mut lower = f64::NEG_INFINITY;
-    for &x in nodes {
-        declared_range(field, x)?;
-        if x <= lower {
-            return Err(ParamError {
-                field,
-                value: x,
-                min: lower,
-                max: field.bounds().max,
-            });
-        }
-        lower = x;
-    }
-    Ok(())
 }
 
 macro_rules! no_range {

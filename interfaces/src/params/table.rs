@@ -343,23 +343,23 @@ declare_table! {
         [0.0, 1.0e-3], D::Real(2.0e-6),
     }
     @parts
-    /// [`IipCorrectionTable::fpa_rad`]: descending entries only, from near-vertical to
-    /// grazing, strictly increasing.
-    IipTableFpa => "iip_table.fpa_rad" { IIP_FILE, K::Reals(super::IIP_TABLE_FPA_LEN), "rad",
-        [-core::f64::consts::FRAC_PI_2, -1.0e-4] }
-    /// [`IipCorrectionTable::ballistic_coeff_kg_m2`], strictly increasing.
-    IipTableBallisticCoeff => "iip_table.ballistic_coeff_kg_m2" { IIP_FILE,
-        K::Reals(super::IIP_TABLE_BC_LEN), "kg/m^2", [1.0, 1.0e4] }
-    /// [`IipCorrectionTable::downrange_rad`]: at most a full revolution in the atmosphere.
-    IipTableDownrange => "iip_table.downrange_rad" { IIP_FILE, K::Reals(super::IIP_TABLE_LEN),
-        "rad", [0.0, core::f64::consts::TAU] }
-    /// [`IipCorrectionTable::crossrange_rad`]: a few hundred km sideways at most.
+    /// [`IipCorrectionTable::centre`]: the design box's centre (`-1/fpa` 1/rad, speed m/s,
+    /// `ln(bc)`, `z/r`, north component).
+    IipTableCentre => "iip_table.centre" { IIP_FILE, K::Reals(super::IIP_POLY_VARS), "",
+        [-1.0e4, 1.0e4] }
+    /// [`IipCorrectionTable::half_width`]: the design box's half-widths, positive.
+    IipTableHalfWidth => "iip_table.half_width" { IIP_FILE, K::Reals(super::IIP_POLY_VARS), "",
+        [1.0e-6, 1.0e4] }
+    /// [`IipCorrectionTable::downrange_rad`]: coefficients, none beyond a full revolution.
+    IipTableDownrange => "iip_table.downrange_rad" { IIP_FILE, K::Reals(super::IIP_POLY_TERMS),
+        "rad", [-core::f64::consts::TAU, core::f64::consts::TAU] }
+    /// [`IipCorrectionTable::crossrange_rad`]: coefficients, a few hundred km sideways at most.
     IipTableCrossrange => "iip_table.crossrange_rad" { IIP_FILE,
-        K::Reals(super::IIP_TABLE_LEN), "rad", [-0.1, 0.1] }
+        K::Reals(super::IIP_POLY_TERMS), "rad", [-0.1, 0.1] }
     /// Not a field: a table uploaded after stand-off, refused whatever it holds.
     UploadInFlight => "upload_in_flight" { Source::Derived("the flight mode at upload"), K::Flag,
         "", [0.0, 0.0] }
-    /// [`IipCorrectionTable::flight_time_s`]: at most a day.
-    IipTableFlightTime => "iip_table.flight_time_s" { IIP_FILE, K::Reals(super::IIP_TABLE_LEN),
-        "s", [0.0, 86_400.0] }
+    /// [`IipCorrectionTable::flight_time_s`]: coefficients, at most a day.
+    IipTableFlightTime => "iip_table.flight_time_s" { IIP_FILE,
+        K::Reals(super::IIP_POLY_TERMS), "s", [-86_400.0, 86_400.0] }
 }

@@ -91,8 +91,11 @@ pub struct Judge {
     reference: Option<BoostReference>,
     /// The flight program's IIP at the cut-off cycle, (lat, lon) deg.
     pub iip_at_cutoff_deg: Option<(f64, f64)>,
-    /// The flight program's debris IIP latitude at the cut-off cycle, deg.
-    pub iip_debris_lat_at_cutoff_deg: Option<f64>,
+    /// The flight program's debris IIP at the cut-off, (lat, lon) deg: refreshed by the
+    /// flight program on the minor cycle after the cut-off cycle (`fsw::guidance`), so taken
+    /// from that cycle's telemetry.
+    pub iip_debris_at_cutoff_deg: Option<(f64, f64)>,
+    debris_iip_due: bool,
     /// Largest |drift| per channel during the boost (navigation), m.
     pub max_drift_m: [f64; 2],
     /// RMS of the TVC deflection command during the boost, per channel, rad.
@@ -178,9 +181,12 @@ impl Judge {
                 self.iip_at_cutoff_deg =
                     Some((tm.iip_lat_rad.to_degrees(), tm.iip_lon_rad.to_degrees()));
             }
-            if tm.iip_debris_valid {
-                self.iip_debris_lat_at_cutoff_deg = Some(tm.iip_debris_lat_rad.to_degrees());
-            }
+            self.debris_iip_due = true;
+        } else if core::mem::take(&mut self.debris_iip_due) && tm.iip_debris_valid {
+            self.iip_debris_at_cutoff_deg = Some((
+                tm.iip_debris_lat_rad.to_degrees(),
+                tm.iip_debris_lon_rad.to_degrees(),
+            ));
         }
         if tm.events & event::TETHER_CUT != 0 && self.tether_cut_time_s.is_none() {
             self.tether_cut_time_s = Some(t);

@@ -83,10 +83,15 @@ pub struct GncFigures {
     pub tvc_rms_deg: [f64; 2],
     /// The flight program's AVUM IIP at the cut-off cycle, [lat, lon] deg.
     pub iip_at_cutoff_deg: Option<[f64; 2]>,
-    /// The flight program's debris IIP latitude at the cut-off cycle, deg.
+    /// The flight program's debris IIP latitude at the cut-off (refreshed on the minor cycle
+    /// after it), deg.
     pub iip_debris_lat_at_cutoff_deg: Option<f64>,
+    /// The same, [lat, lon] deg.
+    pub iip_debris_at_cutoff_deg: Option<[f64; 2]>,
     /// Distance from the IIP at cut-off to the AVUM's propagated impact, km.
     pub iip_error_at_cutoff_km: Option<f64>,
+    /// Distance from the debris' IIP at cut-off to its propagated impact, km.
+    pub iip_debris_error_at_cutoff_km: Option<f64>,
 }
 
 /// Exit codes of `plant run`, one per [`RunError`] variant (`plant --help` and the README list
@@ -811,9 +816,13 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
             let y = &bench.world.y;
             let mut one = |b: crate::sim::dynamics::state::BodyBlock, bc: f64| {
                 let cfg = ReentryConfig {
-                    ballistic_coeff_kg_m2: bc,
-                    step_s: scenario.reentry.step_s,
-                    era_t0_rad: scenario.reentry.earth_rotation_angle_t0_deg.to_radians(),
+                    drag: scenario.reentry.drag,
+                    density_scale: scenario.reentry.density_scale,
+                    ..ReentryConfig::nominal(
+                        bc,
+                        scenario.reentry.step_s,
+                        scenario.reentry.earth_rotation_angle_t0_deg.to_radians(),
+                    )
                 };
                 let start = PointMass {
                     t_s: bench.world.t_s,
@@ -845,13 +854,21 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         }
         _ => None,
     };
+    let iip_debris_error_at_cutoff_km = match (&impact, judge.iip_debris_at_cutoff_deg) {
+        (Some(Impacts { debris: Some(d), .. }), Some((lat, lon))) => {
+            Some(surface_distance_m(lat, lon, d.lat_deg, d.lon_deg) / 1e3)
+        }
+        _ => None,
+    };
     let gnc = GncFigures {
         max_drift_m: judge.max_drift_m,
         late_theta_minus_psi_deg: judge.late_theta_minus_psi_deg(),
         tvc_rms_deg: judge.tvc_rms_rad.map(f64::to_degrees),
         iip_at_cutoff_deg: judge.iip_at_cutoff_deg.map(|(a, b)| [a, b]),
-        iip_debris_lat_at_cutoff_deg: judge.iip_debris_lat_at_cutoff_deg,
+        iip_debris_lat_at_cutoff_deg: judge.iip_debris_at_cutoff_deg.map(|(a, _)| a),
+        iip_debris_at_cutoff_deg: judge.iip_debris_at_cutoff_deg.map(|(a, b)| [a, b]),
         iip_error_at_cutoff_km,
+        iip_debris_error_at_cutoff_km,
     };
     let impact_in_window = impact
         .as_ref()

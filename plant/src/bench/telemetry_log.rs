@@ -69,6 +69,7 @@ pub const COLUMNS: &[&str] = &[
     "debris_alpha_z_rad",
     "iip_debris_valid",
     "iip_debris_lat_rad",
+    "iip_debris_lon_rad",
     "iip_entry_fpa_rad",
     "iip_impact_time_s",
     "nav_pos_sigma_m",
@@ -166,6 +167,7 @@ impl TelemetryLog {
         row.int(u8::from(tm.iip_debris_valid));
         row.floats([
             tm.iip_debris_lat_rad,
+            tm.iip_debris_lon_rad,
             tm.iip_entry_fpa_rad,
             tm.iip_impact_time_s,
             tm.nav_pos_sigma_m,

@@ -60,7 +60,7 @@ impl std::fmt::Display for TargetError {
     }
 }
 
-fn coast(start: &PointMass, t_end_s: f64) -> PointMass {
+pub(crate) fn coast(start: &PointMass, t_end_s: f64) -> PointMass {
     let g = GravityModel { j2: true };
     let f = |r: &Vector3<f64>, v: &Vector3<f64>| (*v, g.accel_eci_mps2(r));
     let mut s = *start;
@@ -119,11 +119,11 @@ pub fn ignition_target(s: &Scenario) -> Result<IgnitionTarget, TargetError> {
         },
     )
     .map_err(TargetError::Flight)?;
-    let cfg = ReentryConfig {
-        ballistic_coeff_kg_m2: s.reentry.avum_ballistic_coeff_kg_m2,
-        step_s: s.reentry.step_s,
-        era_t0_rad: s.reentry.earth_rotation_angle_t0_deg.to_radians(),
-    };
+    let cfg = ReentryConfig::nominal(
+        s.reentry.avum_ballistic_coeff_kg_m2,
+        s.reentry.step_s,
+        s.reentry.earth_rotation_angle_t0_deg.to_radians(),
+    );
     let tr = reentry::propagate(&after, &cfg).map_err(TargetError::Reentry)?;
     let window = (s.fsw.iip_lat_min_deg, s.fsw.iip_lat_max_deg);
     let impact = reentry::impact_report(&tr, &cfg, window, s.reentry.iip_pass);

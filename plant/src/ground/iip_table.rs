@@ -1,153 +1,245 @@
-//! Design of the IIP atmospheric range correction table (§5.4, `plant iip-table`) with the
+//! Design of the IIP atmospheric correction (§5.4, `plant iip-table`): a least-squares fit,
+//! over the campaign envelope of the scenario, of what the flight's ballistic arc misses
+//! (the atmosphere, from its entry-interface crossing to the ground), measured with the
 //! bench's re-entry propagation ([`crate::sim::reentry`]).
+//!
+//! Samples: the de-orbits of [`DESIGN_ENVELOPE`] (orbit phase, cut-off delta-v, ballistic
+//! coefficient, thrust and inclination offsets, a 5-dimensional Halton sequence so the
+//! design is deterministic), each flown on the ground ([`crate::ground::deorbit`]) to its
+//! cut-off, both bodies. For each body: the flight's own entry point
+//! ([`fsw::iip::entry_point`]) and correction variables ([`fsw::iip::correction_variables`]),
+//! and the bench's impact of the same cut-off state; the target is the impact's downrange
+//! and crossrange central angles in the frame of the flight's entry point and the flight time
+//! from it ([`correction_of`]), so that whatever the arc leaves out (the drag above the
+//! entry interface, the arc's own 60 s step) is fitted too. The design box is the samples'
+//! range of each variable; the terms are [`interfaces::IIP_POLY_EXPONENTS`], evaluated by
+//! the flight's own [`fsw::iip::correction_terms`]; the fit is an SVD least squares.
+//! A second, disjoint Halton set checks the fit ([`Design::check_km`]).
 
-use interfaces::{IIP_TABLE_BC_LEN, IIP_TABLE_FPA_LEN};
-use nalgebra::Vector3;
+use interfaces::{IIP_POLY_TERMS, IIP_POLY_VARS, IipCorrectionTable};
+use nalgebra::{DMatrix, DVector};
 
-use crate::scenario::iip_table_file::IipTableFile;
-use crate::sim::dynamics::gravity::MU_M3_S2;
-use crate::sim::earth::altitude_m;
-use crate::sim::reentry::{ENTRY_INTERFACE_M, PointMass, ReentryConfig, ReentryError, propagate};
+use crate::ground::deorbit::{Case, Cutoff, cutoff};
+use crate::scenario::Scenario;
+use crate::scenario::iip_table_file::{IipTableFile, table_file_text};
+use crate::sim::reentry::{PointMass, ReentryConfig, impact_report, propagate, surface_distance_m};
 
-/// The tabulated flight-path angles, deg: dense where the de-orbit's cut-off lands (-2 to -4
-/// deg, DESIGN §8).
-pub const TABLE_FPA_DEG: [f64; IIP_TABLE_FPA_LEN] =
-    [-8.0, -6.0, -4.75, -4.0, -3.25, -2.75, -2.25, -1.75];
+/// Half-widths of the design envelope about the scenario's nominal: wider than the sweep it
+/// is accepted on (`plant iip-check`: +-2 deg, +-5 %, +-20 %) so that no accepted case sits
+/// at the edge of the fit, and thrust and inclination offsets so that the entry speed and the
+/// azimuth vary independently of the flight-path angle and the latitude.
+pub const DESIGN_ENVELOPE: Case = Case {
+    phase_deg: 3.0,
+    dv_scale: 0.08,
+    bc_scale: 0.25,
+    thrust_scale: 0.10,
+    inclination_offset_deg: 1.0,
+};
+/// De-orbits sampled for the fit (two bodies each).
+pub const DESIGN_CASES: usize = 240;
+/// De-orbits of the check set, drawn after the design's in the same sequence.
+pub const CHECK_CASES: usize = 60;
 
-/// Geometry of the table's entries.
-#[derive(Debug, Clone, Copy)]
-pub struct TableGeometry {
-    /// Radius of the circular orbit the de-orbit starts from (the apoapsis), m.
-    pub apoapsis_radius_m: f64,
-    /// Inclination, rad.
-    pub inclination_rad: f64,
-    /// Target impact latitude (the window centre), rad.
-    pub target_lat_rad: f64,
-    /// The pass of the window.
-    pub pass: interfaces::IipPass,
-    /// RK4 step, s.
-    pub step_s: f64,
+/// A designed correction.
+#[derive(Debug, Clone)]
+pub struct Design {
+    /// The table.
+    pub table: IipCorrectionTable,
+    /// Samples fitted (bodies with an entry and an impact).
+    pub samples: usize,
+    /// Largest distance between the flight's IIP with this table and the bench's impact on
+    /// the design samples, km.
+    pub fit_max_km: f64,
+    /// Root mean square of the same, km.
+    pub fit_rms_km: f64,
+    /// Largest distance on the check set, km.
+    pub check_km: f64,
 }
 
-/// Entry-interface state at argument of latitude `u` (orbit with node on ECI x) with
-/// inertial flight-path angle `fpa` on the transfer ellipse whose apoapsis is `r_a`.
-pub(crate) fn entry_state(u: f64, fpa: f64, geo: &TableGeometry) -> PointMass {
-    let inc = geo.inclination_rad;
-    let n = Vector3::new(0.0, -inc.sin(), inc.cos());
-    let dir = Vector3::new(u.cos(), u.sin() * inc.cos(), u.sin() * inc.sin());
-    let mut r = crate::sim::earth::WGS84_A_M + ENTRY_INTERFACE_M;
-    for _ in 0..5 {
-        r += ENTRY_INTERFACE_M - altitude_m(&(dir * r));
-    }
-    let ra = geo.apoapsis_radius_m;
-    // Energy and angular momentum shared with the apoapsis (v_a = h / r_a).
-    let v2 = 2.0 * MU_M3_S2 * (1.0 / r - 1.0 / ra) / (1.0 - (r * fpa.cos() / ra).powi(2));
-    let along = n.cross(&dir);
-    PointMass {
-        t_s: 0.0,
-        pos_eci_m: dir * r,
-        vel_eci_mps: (along * fpa.cos() + dir * fpa.sin()) * v2.sqrt(),
-    }
-}
-
-/// Downrange, crossrange and flight time of a trajectory from its entry state.
-pub(crate) fn correction_of(entry: &PointMass, impact: &PointMass) -> (f64, f64, f64) {
-    let u = entry.pos_eci_m.normalize();
-    let n = entry.pos_eci_m.cross(&entry.vel_eci_mps).normalize();
+/// Downrange, crossrange and flight time of an impact from an entry state (the frame of
+/// [`fsw::iip::predict`]: the entry's radial unit vector, its orbit normal and the
+/// along-track direction between them).
+pub(crate) fn correction_of(
+    entry_pos_eci_m: &nalgebra::Vector3<f64>,
+    entry_vel_eci_mps: &nalgebra::Vector3<f64>,
+    entry_t_s: f64,
+    impact: &PointMass,
+) -> (f64, f64, f64) {
+    let u = entry_pos_eci_m.normalize();
+    let n = entry_pos_eci_m.cross(entry_vel_eci_mps).normalize();
     let along = n.cross(&u);
     let ri = impact.pos_eci_m.normalize();
-    let down = ri
-        .dot(&along)
-        .atan2(ri.dot(&u))
-        .rem_euclid(std::f64::consts::TAU);
+    let down = ri.dot(&along).atan2(ri.dot(&u));
     let cross = ri.dot(&n).clamp(-1.0, 1.0).asin();
-    (down, cross, impact.t_s - entry.t_s)
+    (down, cross, impact.t_s - entry_t_s)
 }
 
-/// Computes the correction table: for each flight-path angle and ballistic coefficient, an
-/// entry placed on the orbit plane so that the impact falls at the target latitude on the
-/// chosen pass (two fixed-point iterations on the entry's argument of latitude), propagated to
-/// the ground with [`propagate`].
-pub fn compute_table(
-    geo: &TableGeometry,
-    ballistic_coeff_kg_m2: [f64; IIP_TABLE_BC_LEN],
-) -> Result<IipTableFile, ReentryError> {
-    let inc = geo.inclination_rad;
-    // Argument of latitude of the target latitude on the pass (sin(lat_gc) = sin(u) sin(i)).
-    let s = (geo.target_lat_rad.sin() / inc.sin()).clamp(-1.0, 1.0);
-    let u0 = s.asin();
-    // dz/dt ∝ cos(u) sin(i): descending where cos(u) sin(i) < 0.
-    let descending_u = if inc.sin() * u0.cos() < 0.0 {
-        u0
-    } else {
-        std::f64::consts::PI - u0
-    };
-    let u_target = match geo.pass {
-        interfaces::IipPass::Ascending => std::f64::consts::PI - descending_u,
-        _ => descending_u,
-    };
-    let mut out = IipTableFile {
-        fpa_rad: TABLE_FPA_DEG.map(f64::to_radians),
-        ballistic_coeff_kg_m2,
-        downrange_rad: [[0.0; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN],
-        crossrange_rad: [[0.0; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN],
-        flight_time_s: [[0.0; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN],
-    };
-    for (i, &fpa) in out.fpa_rad.clone().iter().enumerate() {
-        for (j, &bc) in ballistic_coeff_kg_m2.iter().enumerate() {
-            let cfg = ReentryConfig {
-                ballistic_coeff_kg_m2: bc,
-                step_s: geo.step_s,
-                era_t0_rad: 0.0,
-            };
-            let mut u = u_target;
-            let mut result = (0.0, 0.0, 0.0);
-            for _ in 0..3 {
-                let e = entry_state(u, fpa, geo);
-                let tr = propagate(&e, &cfg)?;
-                result = correction_of(&e, &tr.impact);
-                u = u_target - result.0;
-            }
-            out.downrange_rad[i][j] = result.0;
-            out.crossrange_rad[i][j] = result.1;
-            out.flight_time_s[i][j] = result.2;
-        }
+/// The radical inverse of `i` in base `b` (Halton).
+fn halton(mut i: usize, b: usize) -> f64 {
+    let (mut f, mut x) = (1.0, 0.0);
+    while i > 0 {
+        f /= b as f64;
+        x += f * (i % b) as f64;
+        i /= b;
     }
-    Ok(out)
+    x
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::scenario::iip_table_file::table_file_text;
+/// Case `i` of the envelope's Halton sequence (index from 1).
+pub fn envelope_case(i: usize) -> Case {
+    let e = DESIGN_ENVELOPE;
+    let q = |b: usize| 2.0 * halton(i, b) - 1.0;
+    Case {
+        phase_deg: e.phase_deg * q(2),
+        dv_scale: 1.0 + e.dv_scale * q(3),
+        // Log-uniform in the ballistic coefficient.
+        bc_scale: (1.0 + e.bc_scale).powf(q(5)),
+        thrust_scale: 1.0 + e.thrust_scale * q(7),
+        inclination_offset_deg: e.inclination_offset_deg * q(11),
+    }
+}
 
-    #[test]
-    fn table_entries_land_on_the_target_latitude() {
-        let geo = TableGeometry {
-            step_s: 2.0,
-            ..crate::sim::reentry::tests::geometry()
+/// One body of a case: the flight's variables, the target and the truth impact.
+struct Sample {
+    vars: [f64; IIP_POLY_VARS],
+    target: (f64, f64, f64),
+    state: PointMass,
+    bc: f64,
+    impact_deg: (f64, f64),
+}
+
+fn samples(s: &Scenario, cases: impl Iterator<Item = Case>) -> Vec<Sample> {
+    let entry_alt = s.reentry.entry_altitude_m;
+    let era = s.reentry.earth_rotation_angle_t0_deg.to_radians();
+    let mut out = Vec::new();
+    for c in cases {
+        let Some(Cutoff {
+            avum,
+            debris,
+            avum_bc_kg_m2,
+            debris_bc_kg_m2,
+        }) = cutoff(s, &c)
+        else {
+            continue;
         };
-        let t = compute_table(&geo, [100.0, 150.0, 300.0]).unwrap();
-        for i in 0..IIP_TABLE_FPA_LEN {
-            // Steeper: shorter range; heavier: longer.
-            if i > 0 {
-                assert!(t.downrange_rad[i][1] > t.downrange_rad[i - 1][1], "{i}");
-            }
-            assert!(t.downrange_rad[i][2] > t.downrange_rad[i][0], "{i}");
-            // The co-rotating air carries the body east at up to 465 cos(lat) m/s over a few
-            // hundred seconds: 100-200 km, about 0.02-0.03 rad, never more.
-            assert!(
-                t.crossrange_rad[i].iter().all(|c| c.abs() < 0.04),
-                "{:?}",
-                t.crossrange_rad[i]
-            );
+        for (state, bc) in [(avum, avum_bc_kg_m2), (debris, debris_bc_kg_m2)] {
+            let Ok(ei) = fsw::iip::entry_point(&state.pos_eci_m, &state.vel_eci_mps, entry_alt)
+            else {
+                continue;
+            };
+            let Some(vars) = fsw::iip::correction_variables(&ei, bc) else {
+                continue;
+            };
+            let cfg = ReentryConfig::nominal(bc, s.reentry.step_s, era);
+            let Ok(tr) = propagate(&state, &cfg) else {
+                continue;
+            };
+            let imp = impact_report(&tr, &cfg, (-90.0, 90.0), interfaces::IipPass::Either);
+            out.push(Sample {
+                vars,
+                target: correction_of(
+                    &ei.pos_eci_m,
+                    &ei.vel_eci_mps,
+                    state.t_s + ei.time_of_flight_s,
+                    &tr.impact,
+                ),
+                state,
+                bc,
+                impact_deg: (imp.lat_deg, imp.lon_deg),
+            });
         }
-        // Round trip through the file text.
-        let text = table_file_text(&t, "test");
-        let back: IipTableFile = toml::from_str(&text).unwrap();
-        assert_eq!(back.downrange_rad, t.downrange_rad);
-        let mut p_check = back.to_table();
-        p_check.fpa_rad = t.fpa_rad;
-        assert_eq!(p_check.downrange_rad[5], t.downrange_rad[1][2]);
     }
+    out
+}
+
+/// The flight's IIP of a sample with `table` against its impact, km.
+fn error_km(s: &Scenario, table: &IipCorrectionTable, x: &Sample) -> f64 {
+    let p = s.param_table();
+    let cfg = fsw::iip::IipConfig {
+        table,
+        entry_alt_m: p.iip_entry_altitude_m,
+        era_t0_rad: p.earth_rotation_angle_t0_rad,
+        ballistic_coeff_kg_m2: x.bc,
+    };
+    match fsw::iip::predict(&x.state.pos_eci_m, &x.state.vel_eci_mps, x.state.t_s, &cfg) {
+        Ok(i) => {
+            surface_distance_m(
+                i.lat_rad.to_degrees(),
+                i.lon_rad.to_degrees(),
+                x.impact_deg.0,
+                x.impact_deg.1,
+            ) / 1e3
+        }
+        Err(_) => f64::INFINITY,
+    }
+}
+
+/// Designs the correction of scenario `s` (see the module doc). `None` if too few of the
+/// envelope's de-orbits reach the ground to fit the terms.
+pub fn design(s: &Scenario) -> Option<Design> {
+    let fit = samples(s, (1..=DESIGN_CASES).map(envelope_case));
+    if fit.len() < 2 * IIP_POLY_TERMS {
+        return None;
+    }
+    let mut table = IipCorrectionTable::zero();
+    for k in 0..IIP_POLY_VARS {
+        let (lo, hi) = fit.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x.vars[k]), b.max(x.vars[k]))
+        });
+        table.centre[k] = 0.5 * (lo + hi);
+        table.half_width[k] = (0.5 * (hi - lo)).max(1.0e-6);
+    }
+    let a = DMatrix::from_fn(fit.len(), IIP_POLY_TERMS, |i, j| {
+        fsw::iip::correction_terms(&table, &fit[i].vars)[j]
+    });
+    let svd = a.svd(true, true);
+    let solve = |f: &dyn Fn(&Sample) -> f64| -> Option<[f64; IIP_POLY_TERMS]> {
+        let b = DVector::from_iterator(fit.len(), fit.iter().map(f));
+        let x = svd.solve(&b, 1.0e-12).ok()?;
+        let mut out = [0.0; IIP_POLY_TERMS];
+        out.iter_mut().zip(x.iter()).for_each(|(o, v)| *o = *v);
+        Some(out)
+    };
+    table.downrange_rad = solve(&|x| x.target.0)?;
+    table.crossrange_rad = solve(&|x| x.target.1)?;
+    table.flight_time_s = solve(&|x| x.target.2)?;
+    let errs: Vec<f64> = fit.iter().map(|x| error_km(s, &table, x)).collect();
+    let check = samples(
+        s,
+        (DESIGN_CASES + 1..=DESIGN_CASES + CHECK_CASES).map(envelope_case),
+    );
+    let check_km = check
+        .iter()
+        .map(|x| error_km(s, &table, x))
+        .fold(0.0, f64::max);
+    Some(Design {
+        table,
+        samples: fit.len(),
+        fit_max_km: errs.iter().copied().fold(0.0, f64::max),
+        fit_rms_km: (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt(),
+        check_km,
+    })
+}
+
+/// The designed table of `s` and its file's text (`source`: the scenario as named on the
+/// command line, for the header).
+pub fn table_file(s: &Scenario, source: &str) -> Option<(String, Design)> {
+    let d = design(s)?;
+    let e = DESIGN_ENVELOPE;
+    let notes = [
+        format!(
+            "Envelope: orbit phase +-{} deg, cut-off delta-v +-{} %, ballistic coefficients x/ {}, thrust +-{} %, inclination +-{} deg;",
+            e.phase_deg,
+            e.dv_scale * 100.0,
+            1.0 + e.bc_scale,
+            e.thrust_scale * 100.0,
+            e.inclination_offset_deg
+        ),
+        format!(
+            "{DESIGN_CASES} de-orbits ({} body samples): IIP to impact max {:.3} km, rms {:.3} km; {CHECK_CASES} more (check) max {:.3} km.",
+            d.samples, d.fit_max_km, d.fit_rms_km, d.check_km
+        ),
+    ];
+    let text = table_file_text(&IipTableFile::from_table(&d.table), source, &notes);
+    Some((text, d))
 }

@@ -4,9 +4,11 @@
 
 pub mod analysis;
 pub mod check;
+pub mod deorbit;
 pub mod design;
 pub mod fonts;
 pub mod ignition;
+pub mod iip_check;
 pub mod iip_table;
 pub mod plot;
 

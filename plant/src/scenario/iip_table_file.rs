@@ -3,23 +3,24 @@
 
 use std::path::Path;
 
-use interfaces::{IIP_TABLE_BC_LEN, IIP_TABLE_FPA_LEN, IIP_TABLE_LEN, IipCorrectionTable};
+use interfaces::{IIP_POLY_TERMS, IIP_POLY_VARS, IipCorrectionTable};
 use serde::{Deserialize, Serialize};
 
-/// The correction table file (`[reentry] iip_table_file`), angles in radians.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+/// The correction table file (`[reentry] iip_table_file`): the design box and the three
+/// polynomials' coefficients of [`IipCorrectionTable`], angles in radians.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IipTableFile {
-    /// Inertial flight-path angles at the entry interface, rad.
-    pub fpa_rad: [f64; IIP_TABLE_FPA_LEN],
-    /// Ballistic coefficients, kg/m^2.
-    pub ballistic_coeff_kg_m2: [f64; IIP_TABLE_BC_LEN],
-    /// Downrange central angle, rad, one row per flight-path angle.
-    pub downrange_rad: [[f64; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN],
-    /// Crossrange central angle, rad.
-    pub crossrange_rad: [[f64; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN],
-    /// Flight time from the entry interface to the impact, s.
-    pub flight_time_s: [[f64; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN],
+    /// Centre of the design box of each variable.
+    pub centre: [f64; IIP_POLY_VARS],
+    /// Half-width of the design box of each variable.
+    pub half_width: [f64; IIP_POLY_VARS],
+    /// Downrange central angle, rad: coefficients.
+    pub downrange_rad: [f64; IIP_POLY_TERMS],
+    /// Crossrange central angle, rad: coefficients.
+    pub crossrange_rad: [f64; IIP_POLY_TERMS],
+    /// Flight time from the entry interface to the impact, s: coefficients.
+    pub flight_time_s: [f64; IIP_POLY_TERMS],
 }
 
 impl IipTableFile {
@@ -32,48 +33,50 @@ impl IipTableFile {
 
     /// The parameter-table form.
     pub fn to_table(&self) -> IipCorrectionTable {
-        let flat = |q: &[[f64; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN]| {
-            let mut out = [0.0; IIP_TABLE_LEN];
-            for (i, row) in q.iter().enumerate() {
-                out[i * IIP_TABLE_BC_LEN..(i + 1) * IIP_TABLE_BC_LEN].copy_from_slice(row);
-            }
-            out
-        };
         IipCorrectionTable {
-            fpa_rad: self.fpa_rad,
-            ballistic_coeff_kg_m2: self.ballistic_coeff_kg_m2,
-            downrange_rad: flat(&self.downrange_rad),
-            crossrange_rad: flat(&self.crossrange_rad),
-            flight_time_s: flat(&self.flight_time_s),
+            centre: self.centre,
+            half_width: self.half_width,
+            downrange_rad: self.downrange_rad,
+            crossrange_rad: self.crossrange_rad,
+            flight_time_s: self.flight_time_s,
+        }
+    }
+
+    /// The file form of a table.
+    pub fn from_table(t: &IipCorrectionTable) -> Self {
+        Self {
+            centre: t.centre,
+            half_width: t.half_width,
+            downrange_rad: t.downrange_rad,
+            crossrange_rad: t.crossrange_rad,
+            flight_time_s: t.flight_time_s,
         }
     }
 }
 
-/// The table file's text, with a header saying where it came from.
-pub fn table_file_text(t: &IipTableFile, source: &str) -> String {
+/// The table file's text, with a header saying where it came from (`notes`: one comment line
+/// each).
+pub fn table_file_text(t: &IipTableFile, source: &str, notes: &[String]) -> String {
     let row = |r: &[f64]| {
-        format!(
-            "[{}]",
-            r.iter()
-                .map(|x| format!("{x:e}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
-    };
-    let rows = |q: &[[f64; IIP_TABLE_BC_LEN]; IIP_TABLE_FPA_LEN]| {
-        let lines: Vec<String> = q.iter().map(|r| format!("    {},", row(r))).collect();
+        let cells: Vec<String> = r.iter().map(|x| format!("{x:e}")).collect();
+        let lines: Vec<String> = cells.chunks(4).map(|c| format!("    {},", c.join(", "))).collect();
         format!("[\n{}\n]", lines.join("\n"))
     };
+    let notes: String = notes.iter().map(|n| format!("# {n}\n")).collect();
     format!(
-        "# Atmospheric range correction of the IIP (paper §5.4), written by `plant iip-table {source}`.\n\
-         # From the entry interface (120 km above WGS-84) to the impact: central angles in the\n\
-         # inertial orbit plane (downrange) and out of it (crossrange, along the orbit normal), and\n\
-         # the flight time; rows: flight-path angle, columns: ballistic coefficient.\n\
-         fpa_rad = {}\nballistic_coeff_kg_m2 = {}\ndownrange_rad = {}\ncrossrange_rad = {}\nflight_time_s = {}\n",
-        row(&t.fpa_rad),
-        row(&t.ballistic_coeff_kg_m2),
-        rows(&t.downrange_rad),
-        rows(&t.crossrange_rad),
-        rows(&t.flight_time_s),
+        "# Atmospheric correction of the IIP (paper §5.4), written by `plant iip-table {source}`.\n\
+         # From the flight's entry-interface crossing (120 km above WGS-84) to the impact: central\n\
+         # angles in the inertial orbit plane (downrange) and out of it (crossrange, along the\n\
+         # orbit normal) and the flight time, each a polynomial (terms: interfaces::IIP_POLY_EXPONENTS)\n\
+         # in the variables [-1/fpa (1/rad), speed (m/s), ln(bc), z/r, north component of the\n\
+         # along-track direction], normalized by the design box (centre, half_width). Do not edit:\n\
+         # a test regenerates it and compares (plant/tests/designed_values.rs).\n\
+         {notes}\
+         centre = {}\nhalf_width = {}\ndownrange_rad = {}\ncrossrange_rad = {}\nflight_time_s = {}\n",
+        row(&t.centre),
+        row(&t.half_width),
+        row(&t.downrange_rad),
+        row(&t.crossrange_rad),
+        row(&t.flight_time_s),
     )
 }

@@ -79,6 +79,10 @@ pub struct ReentrySection {
     pub iip_pass: IipPass,
     /// Entry interface above the ellipsoid, m (§5.4).
     pub entry_altitude_m: f64,
+    /// Drag in the re-entry propagation (off: the vacuum arc, for validation).
+    pub drag: bool,
+    /// Factor on the atmosphere's density in the re-entry propagation.
+    pub density_scale: f64,
 }
 
 /// `[run]`
@@ -454,6 +458,28 @@ impl Scenario {
             s.iip_table = Some(t.to_table());
         }
         s.validate()?;
+        Ok(s)
+    }
+
+    /// Reads the scenario at `path` and its `base` chain with the declared defaults, but
+    /// neither its IIP table nor the checks: what `plant iip-table` designs the table from
+    /// (the table it names may not exist yet, or be stale).
+    pub fn load_for_design(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            path: path.to_path_buf(),
+            line: None,
+            message: format!("cannot read: {e}"),
+        })?;
+        let merged = load::merged(&text, path)?;
+        let mut s: Scenario =
+            toml::Value::Table(merged.table)
+                .try_into()
+                .map_err(|e: toml::de::Error| ScenarioError {
+                    path: path.to_path_buf(),
+                    line: None,
+                    message: e.to_string().trim_end().replace('\n', "\n    "),
+                })?;
+        s.origins = merged.origins;
         Ok(s)
     }
 

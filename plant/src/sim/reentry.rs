@@ -2,9 +2,13 @@
 //! [`crate::ground::iip_table`]; its file format is [`crate::scenario::iip_table_file`].
 //!
 //! After the tether cut each body flies as a point mass under gravity (central + J2) and drag
-//! `a = -rho |v_rel| v_rel / (2 B)`, `v_rel = v - w_E x r` (the atmosphere co-rotates), with
-//! its ballistic coefficient `B = m / (Cd A)` from the scenario, to altitude 0 above the
-//! WGS-84 ellipsoid. Fixed-step RK4; the crossings of the entry interface (for its
+//! `a = -s rho |v_rel| v_rel / (2 B)`, `v_rel = v - w_E x r` (the atmosphere co-rotates), with
+//! its ballistic coefficient `B = m / (Cd A)` from the scenario and the density scale `s`
+//! (`reentry.density_scale`, 1 nominally: a dispersion of the atmosphere), to altitude 0 above
+//! the WGS-84 ellipsoid. For validation term by term the drag can be switched off
+//! (`reentry.drag = false`: the body then falls on its conic, checked against the analytic
+//! Kepler ellipse in `plant/tests/physics_validation.rs`), and J2 too (not a scenario key:
+//! that check's own). Fixed-step RK4; the crossings of the entry interface (for its
 //! flight-path angle) and of the ground are found by re-integrating the crossing step with a
 //! bisected step length, so they land exactly. The step is chosen by a convergence test
 //! (`impact_point_converges_in_step`, validation 7(g)).
@@ -46,6 +50,42 @@ pub struct ReentryConfig {
     pub step_s: f64,
     /// Earth rotation angle at t = 0, rad.
     pub era_t0_rad: f64,
+    /// Drag on (`reentry.drag`); off, the body flies its vacuum arc to the ground.
+    pub drag: bool,
+    /// Factor on the atmosphere's density (`reentry.density_scale`).
+    pub density_scale: f64,
+    /// J2 in the gravity (the bench's always; off only for the analytic Kepler check).
+    pub j2: bool,
+}
+
+impl ReentryConfig {
+    /// The bench's model (drag, nominal atmosphere, J2) with ballistic coefficient `bc`,
+    /// step `step_s` and epoch `era_t0_rad`.
+    pub fn nominal(bc: f64, step_s: f64, era_t0_rad: f64) -> Self {
+        Self {
+            ballistic_coeff_kg_m2: bc,
+            step_s,
+            era_t0_rad,
+            drag: true,
+            density_scale: 1.0,
+            j2: true,
+        }
+    }
+}
+
+/// The last downward crossing of the entry interface (120 km above the ellipsoid).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EntryCrossing {
+    /// Sim time, s.
+    pub time_s: f64,
+    /// Geodetic latitude, deg.
+    pub lat_deg: f64,
+    /// Longitude, deg.
+    pub lon_deg: f64,
+    /// Inertial flight-path angle, deg.
+    pub flight_path_angle_deg: f64,
+    /// Inertial speed, m/s.
+    pub speed_mps: f64,
 }
 
 /// Where and how a body came down.
@@ -61,6 +101,8 @@ pub struct Impact {
     pub velocity_mps: f64,
     /// Inertial flight-path angle at the entry interface (120 km), deg.
     pub flight_path_angle_120km_deg: f64,
+    /// The last crossing of the entry interface (120 km) before the impact.
+    pub entry_120km: EntryCrossing,
     /// Inside the admissible window (latitude interval on the chosen pass).
     pub in_window: bool,
     /// The body moved southward at the impact.
@@ -94,16 +136,19 @@ impl std::fmt::Display for ReentryError {
     }
 }
 
-fn accel(r: &Vector3<f64>, v: &Vector3<f64>, bc: f64) -> Vector3<f64> {
-    let g = GravityModel { j2: true }.accel_eci_mps2(r);
+fn accel(r: &Vector3<f64>, v: &Vector3<f64>, cfg: &ReentryConfig) -> Vector3<f64> {
+    let g = GravityModel { j2: cfg.j2 }.accel_eci_mps2(r);
+    if !cfg.drag {
+        return g;
+    }
     let w = Vector3::new(0.0, 0.0, OMEGA_EARTH_RAD_S);
     let v_rel = v - w.cross(r);
-    let rho = density_kg_m3(altitude_m(r));
-    g - v_rel * (0.5 * rho * v_rel.norm() / bc)
+    let rho = cfg.density_scale * density_kg_m3(altitude_m(r));
+    g - v_rel * (0.5 * rho * v_rel.norm() / cfg.ballistic_coeff_kg_m2)
 }
 
-fn rk4(s: &PointMass, h: f64, bc: f64) -> PointMass {
-    let f = |r: &Vector3<f64>, v: &Vector3<f64>| (*v, accel(r, v, bc));
+fn rk4(s: &PointMass, h: f64, cfg: &ReentryConfig) -> PointMass {
+    let f = |r: &Vector3<f64>, v: &Vector3<f64>| (*v, accel(r, v, cfg));
     let (r, v) = (s.pos_eci_m, s.vel_eci_mps);
     let k1 = f(&r, &v);
     let k2 = f(&(r + k1.0 * (0.5 * h)), &(v + k1.1 * (0.5 * h)));
@@ -117,27 +162,26 @@ fn rk4(s: &PointMass, h: f64, bc: f64) -> PointMass {
 }
 
 /// The state where the step from `s` of length `h` crosses `alt` downward.
-fn crossing(s: &PointMass, h: f64, bc: f64, alt: f64) -> PointMass {
+fn crossing(s: &PointMass, h: f64, cfg: &ReentryConfig, alt: f64) -> PointMass {
     let (mut lo, mut hi) = (0.0, h);
     for _ in 0..CROSSING_BISECTIONS {
         let mid = 0.5 * (lo + hi);
-        if altitude_m(&rk4(s, mid, bc).pos_eci_m) >= alt {
+        if altitude_m(&rk4(s, mid, cfg).pos_eci_m) >= alt {
             lo = mid;
         } else {
             hi = mid;
         }
     }
-    rk4(s, 0.5 * (lo + hi), bc)
+    rk4(s, 0.5 * (lo + hi), cfg)
 }
 
 /// Propagates `start` to the ground.
 pub fn propagate(start: &PointMass, cfg: &ReentryConfig) -> Result<Trajectory, ReentryError> {
-    let bc = cfg.ballistic_coeff_kg_m2;
     let mut s = *start;
     let mut entry = None;
     let steps = (MAX_FLIGHT_S / cfg.step_s).ceil() as u64;
     for _ in 0..steps {
-        let n = rk4(&s, cfg.step_s, bc);
+        let n = rk4(&s, cfg.step_s, cfg);
         if !(n.pos_eci_m.iter().all(|x| x.is_finite())
             && n.vel_eci_mps.iter().all(|x| x.is_finite()))
         {
@@ -145,10 +189,10 @@ pub fn propagate(start: &PointMass, cfg: &ReentryConfig) -> Result<Trajectory, R
         }
         let (h0, h1) = (altitude_m(&s.pos_eci_m), altitude_m(&n.pos_eci_m));
         if h0 >= ENTRY_INTERFACE_M && h1 < ENTRY_INTERFACE_M {
-            entry = Some(crossing(&s, cfg.step_s, bc, ENTRY_INTERFACE_M));
+            entry = Some(crossing(&s, cfg.step_s, cfg, ENTRY_INTERFACE_M));
         }
         if h1 < 0.0 {
-            let impact = crossing(&s, cfg.step_s, bc, 0.0);
+            let impact = crossing(&s, cfg.step_s, cfg, 0.0);
             return Ok(Trajectory {
                 entry: entry.unwrap_or(*start),
                 impact,
@@ -184,12 +228,23 @@ pub fn impact_report(
         interfaces::IipPass::Ascending => !descending,
         interfaces::IipPass::Either => true,
     };
+    let ge = geodetic_from_ecef(&eci_to_ecef(
+        &tr.entry.pos_eci_m,
+        earth_rotation_angle_rad(cfg.era_t0_rad, tr.entry.t_s),
+    ));
     Impact {
         time_s: tr.impact.t_s,
         lat_deg,
         lon_deg: g.lon_rad.to_degrees(),
         velocity_mps: v_rel.norm(),
         flight_path_angle_120km_deg: flight_path_angle_rad(&tr.entry).to_degrees(),
+        entry_120km: EntryCrossing {
+            time_s: tr.entry.t_s,
+            lat_deg: ge.lat_rad.to_degrees(),
+            lon_deg: ge.lon_rad.to_degrees(),
+            flight_path_angle_deg: flight_path_angle_rad(&tr.entry).to_degrees(),
+            speed_mps: tr.entry.vel_eci_mps.norm(),
+        },
         in_window: on_pass && lat_deg >= window_deg.0 && lat_deg <= window_deg.1,
         descending,
     }
