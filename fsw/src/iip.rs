@@ -2,9 +2,42 @@
 //!
 //! Two parts, as the paper describes it: the ballistic arc down to the entry interface
 //! (`iip_entry_altitude_m`, about 120 km above the local WGS-84 ellipsoid), then an
-//! atmospheric range correction read from a table computed on the ground (`plant iip-table`)
-//! against the flight-path angle at the entry interface and the ballistic coefficient
-//! (DESIGN §8: at these entry angles the Keplerian IIP alone lands 1000-4000 km short).
+//! atmospheric correction designed on the ground (`plant iip-table`, DESIGN §8: at these entry
+//! angles the Keplerian IIP alone lands 1000-4000 km short): downrange and crossrange central
+//! angles and the flight time from the arc's entry point to the impact, each a polynomial
+//! ([`correction`], terms [`interfaces::IIP_POLY_EXPONENTS`]) in five variables of the entry
+//! ([`correction_variables`]): `-1 / fpa` (the range goes nearly as `1 / |fpa|`), the inertial
+//! speed, `ln(bc)`, the sine of the geocentric latitude `z / r` and the north component of the
+//! along-track direction (with the latitude, the azimuth: the co-rotating atmosphere's wind and
+//! the ellipsoid under the track). Geocentric quantities only, from the entry state's
+//! geometry; the one geodetic quantity, the impact's latitude, is computed at the end from the
+//! impact direction ([`crate::geodesy::surface_geodetic_lat_rad`]). The polynomials are fitted
+//! by least squares over the campaign envelope of the scenario (orbit phase +-3 deg, cut-off
+//! delta-v +-8 %, ballistic coefficient x/ 1.25, thrust +-10 %, inclination +-1 deg), each
+//! sample the flight's own arc against the bench's propagation of the same cut-off state; the
+//! variables are held in the design box, but `-1 / fpa` goes on linearly beyond it, so a
+//! shallower arc early in the boost still lands further downrange (never inside the window
+//! before its time). 28 terms x 3 plus the box: 752 B of the parameter table (the 8 x 3
+//! table it replaces was 664 B); about 100 double operations per evaluation.
+//!
+//! Error budget of the IIP at the cut-off against the bench's impact (measured; the
+//! acceptance is 1 km on the nominal runs, 2 km over `plant iip-check`'s sweep):
+//!
+//! | term | size | measured by |
+//! | --- | --- | --- |
+//! | ballistic arc (RK4 at 60 s, Hermite crossing) | 37-80 m at the entry point | `entry_point_matches_a_fine_numerical_propagation` |
+//! | correction fit, design samples (480) | rms 0.30 km, max 0.98 km | `plant iip-table` (header of the table file) |
+//! | correction fit, check set (120 samples not fitted) | max 0.71 km | `plant iip-table` |
+//! | the same over the sweep of `plant iip-check` (+-2 deg, +-5 %, +-20 %) | max 0.38 km | `plant iip-check config/nominal.toml` |
+//! | tail-off impulse and the tether's tension until the cut ([`tail_off_dv_mps`]) | 0.6 m/s predicted to about 0.01 m/s: 0.4 km (1 cm/s is 0.42 km at the impact) | nominal SIL runs: 0.41-0.43 km in all |
+//! | the one-cycle actuator delay (20 ms more thrust, not predicted) | 0.005 m/s: 0.2 km | included in the SIL figure above |
+//! | navigation, ideal sensors | none | |
+//! | navigation, realistic sensors: AVUM (IRS + GNSS filter) | under 0.2 km | `config/nominal-sensors.toml`: 0.23, 0.39 km |
+//! | navigation, realistic sensors: debris (one probe fix, 0.05 m/s 1-sigma per axis, not filtered) | about 2 km 1-sigma | `config/nominal-sensors.toml`: debris 3.2, 4.6 km |
+//! | density (`reentry.density_scale`) or ballistic coefficient unknown to the flight | 10 % of either: about 20 km | not in the IIP: a dispersion |
+//!
+//! The sensitivity that sets the budget: 1 m/s of velocity at the cut-off moves the impact by
+//! about 42 km (`plant iip-check`: 5 % of the delta-v, 13.5 m/s, moves it 570 km).
 //!
 //! The ballistic arc is flown with the navigation's own gravity model (central term plus J2,
 //! [`crate::gravity`]) by a bounded RK4 integration rather than by the Kepler formula: J2's
@@ -338,7 +371,10 @@ pub fn correction_variables(ei: &EntryPoint, bc_kg_m2: f64) -> Option<[f64; IIP_
 /// the linear term of `-1 / fpa`, which goes on outside it: the range grows about as
 /// `-1 / fpa` (DESIGN §8), so a shallower arc than the box's still lands further, not at
 /// the box's edge. The ground design fits the same monomials.
-pub fn correction_terms(table: &IipCorrectionTable, x: &[f64; IIP_POLY_VARS]) -> [f64; IIP_POLY_TERMS] {
+pub fn correction_terms(
+    table: &IipCorrectionTable,
+    x: &[f64; IIP_POLY_VARS],
+) -> [f64; IIP_POLY_TERMS] {
     // powers[k][p] = xi_k^p, p = 0..3.
     let mut powers = [[1.0; 4]; IIP_POLY_VARS];
     let mut free0 = 0.0;

@@ -525,7 +525,12 @@ fn iip_table(scenario: &std::path::Path, out: Option<PathBuf>) -> Result<PathBuf
         )
     })?;
     let (text, d) = plant::ground::iip_table::table_file(&s, &scenario.display().to_string())
-        .ok_or_else(|| format!("{}: too few de-orbits of the envelope reach the ground", scenario.display()))?;
+        .ok_or_else(|| {
+            format!(
+                "{}: too few de-orbits of the envelope reach the ground",
+                scenario.display()
+            )
+        })?;
     say!(
         "plant iip-table: {} samples; IIP vs propagated impact: fit max {:.3} km, rms {:.3} km; check set max {:.3} km",
         d.samples,
@@ -541,11 +546,15 @@ fn iip_check(scenario: &std::path::Path, limit_km: Option<f64>) -> Result<bool, 
     let s = plant::scenario::Scenario::load(scenario).map_err(|e| e.to_string())?;
     let rows = plant::ground::iip_check::sweep(&s);
     let km = |e: Option<f64>| e.map_or("-".to_string(), |e| format!("{e:.3}"));
-    say!("phase_deg  dv_scale  bc_scale  avum_impact_lat_deg  avum_impact_lon_deg  avum_iip_error_km  debris_iip_error_km");
+    say!(
+        "phase_deg  dv_scale  bc_scale  avum_impact_lat_deg  avum_impact_lon_deg  avum_iip_error_km  debris_iip_error_km"
+    );
     for r in &rows {
         let (lat, lon) = r
             .avum_impact_deg
-            .map_or(("-".to_string(), "-".to_string()), |(a, b)| (format!("{a:.3}"), format!("{b:.3}")));
+            .map_or(("-".to_string(), "-".to_string()), |(a, b)| {
+                (format!("{a:.3}"), format!("{b:.3}"))
+            });
         say!(
             "{:9.1}  {:8.2}  {:8.2}  {lat:>19}  {lon:>19}  {:>17}  {:>19}",
             r.case.phase_deg,

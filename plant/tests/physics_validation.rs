@@ -976,3 +976,80 @@ fn a_diverging_integration_is_a_physics_error_naming_the_state() {
             .expect("nominal stays physical");
     }
 }
+
+/// Validation of the re-entry propagation term by term (issue 13): with `reentry.drag = false`
+/// and J2 off, the impact must be where the analytic Kepler ellipse meets the WGS-84
+/// ellipsoid. The reference: the conic `r(nu) = p / (1 + e cos nu)` from the start state's
+/// elements, its first crossing of altitude 0 after the start found by bisection in the true
+/// anomaly, the time by Kepler's equation, the longitude with the Earth's rotation at that
+/// time. Tolerance 10 m and 10 ms: 1 % of the 1 km the IIP is judged to; RK4 at 1 s over the
+/// 2000 s arc and the crossing's bisection to a nanosecond are good to millimetres here.
+#[test]
+fn vacuum_reentry_lands_on_the_kepler_ellipse() {
+    use plant::sim::earth::{
+        altitude_m, earth_rotation_angle_rad, eci_to_ecef, geodetic_from_ecef,
+    };
+    use plant::sim::reentry::{PointMass, ReentryConfig, impact_report, propagate};
+    // 800 km circular, 98.6 deg, then 270 m/s retrograde: perigee below the ground.
+    let (r0, v0) = circular_orbit(RE_M + 800.0e3, 98.6_f64.to_radians(), 1.2, 1.9);
+    let v0 = v0 * (1.0 - 270.0 / v0.norm());
+    let era0 = 0.4;
+    let cfg = ReentryConfig {
+        drag: false,
+        j2: false,
+        ..ReentryConfig::nominal(125.0, 1.0, era0)
+    };
+    let start = PointMass {
+        t_s: 100.0,
+        pos_eci_m: r0,
+        vel_eci_mps: v0,
+    };
+    let tr = propagate(&start, &cfg).unwrap();
+    let imp = impact_report(&tr, &cfg, (-90.0, 90.0), interfaces::IipPass::Either);
+
+    // The analytic conic.
+    let h = r0.cross(&v0);
+    let e_vec = v0.cross(&h) / MU_M3_S2 - r0.normalize();
+    let e = e_vec.norm();
+    let p = h.norm_squared() / MU_M3_S2;
+    let a = p / (1.0 - e * e);
+    let pp = e_vec / e;
+    let qq = h.normalize().cross(&pp);
+    let nu0 = r0.dot(&qq).atan2(r0.dot(&pp));
+    let at = |nu: f64| (pp * nu.cos() + qq * nu.sin()) * (p / (1.0 + e * nu.cos()));
+    let (mut lo, mut hi) = (nu0, nu0);
+    while altitude_m(&at(hi)) > 0.0 {
+        lo = hi;
+        hi += 1.0e-3;
+        assert!(hi < nu0 + 2.0 * PI);
+    }
+    for _ in 0..80 {
+        let mid = 0.5 * (lo + hi);
+        if altitude_m(&at(mid)) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let nu = 0.5 * (lo + hi);
+    let mean = |nu: f64| {
+        let ea = 2.0 * (((1.0 - e) / (1.0 + e)).sqrt() * (nu / 2.0).tan()).atan();
+        ea - e * ea.sin()
+    };
+    let n = (MU_M3_S2 / a.powi(3)).sqrt();
+    let dm = (mean(nu) - mean(nu0)).rem_euclid(2.0 * PI);
+    let t_ref = start.t_s + dm / n;
+    let r_ref = at(nu);
+    let g = geodetic_from_ecef(&eci_to_ecef(&r_ref, earth_rotation_angle_rad(era0, t_ref)));
+    let d_m = (tr.impact.pos_eci_m - r_ref).norm();
+    let dt = tr.impact.t_s - t_ref;
+    println!(
+        "vacuum impact vs Kepler: {d_m:.3} m, {dt:.5} s; lat {:.6} / {:.6} deg",
+        imp.lat_deg,
+        g.lat_rad.to_degrees()
+    );
+    assert!(d_m < 10.0, "{d_m} m");
+    assert!(dt.abs() < 0.01, "{dt} s");
+    assert!((imp.lat_deg - g.lat_rad.to_degrees()).abs() < 1e-4);
+    assert!((imp.lon_deg - g.lon_rad.to_degrees()).abs() < 1e-4);
+}

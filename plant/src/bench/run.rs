@@ -855,9 +855,12 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         _ => None,
     };
     let iip_debris_error_at_cutoff_km = match (&impact, judge.iip_debris_at_cutoff_deg) {
-        (Some(Impacts { debris: Some(d), .. }), Some((lat, lon))) => {
-            Some(surface_distance_m(lat, lon, d.lat_deg, d.lon_deg) / 1e3)
-        }
+        (
+            Some(Impacts {
+                debris: Some(d), ..
+            }),
+            Some((lat, lon)),
+        ) => Some(surface_distance_m(lat, lon, d.lat_deg, d.lon_deg) / 1e3),
         _ => None,
     };
     let gnc = GncFigures {

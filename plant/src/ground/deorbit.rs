@@ -80,8 +80,8 @@ pub fn cutoff(s: &Scenario, c: &Case) -> Option<Cutoff> {
         vel_eci_mps: v,
     };
     let ign = coast(&start, s.fsw.ignition_time_s);
-    let law = fsw::reference::BoostReference::capture(&ign.pos_eci_m, &ign.vel_eci_mps, ign.t_s)
-        .ok()?;
+    let law =
+        fsw::reference::BoostReference::capture(&ign.pos_eci_m, &ign.vel_eci_mps, ign.t_s).ok()?;
     let thrust_n = s.avum.thrust_n * c.thrust_scale;
     let ve = s.avum.isp_s * G0_MPS2;
     let mdot = thrust_n / ve;
@@ -103,8 +103,16 @@ pub fn cutoff(s: &Scenario, c: &Case) -> Option<Cutoff> {
         }
         let (t, r, v) = (st.t_s, st.pos_eci_m, st.vel_eci_mps);
         let k1 = f(t, &r, &v);
-        let k2 = f(t + 0.5 * h, &(r + k1.0 * (0.5 * h)), &(v + k1.1 * (0.5 * h)));
-        let k3 = f(t + 0.5 * h, &(r + k2.0 * (0.5 * h)), &(v + k2.1 * (0.5 * h)));
+        let k2 = f(
+            t + 0.5 * h,
+            &(r + k1.0 * (0.5 * h)),
+            &(v + k1.1 * (0.5 * h)),
+        );
+        let k3 = f(
+            t + 0.5 * h,
+            &(r + k2.0 * (0.5 * h)),
+            &(v + k2.1 * (0.5 * h)),
+        );
         let k4 = f(t + h, &(r + k3.0 * h), &(v + k3.1 * h));
         st = PointMass {
             t_s: t + h,

@@ -52,9 +52,10 @@ pub fn sweep(s: &Scenario) -> Vec<CheckRow> {
                     avum_impact_deg: None,
                 };
                 if let Some(c) = cutoff(s, &case) {
-                    for (k, (state, bc)) in [(c.avum, c.avum_bc_kg_m2), (c.debris, c.debris_bc_kg_m2)]
-                        .into_iter()
-                        .enumerate()
+                    for (k, (state, bc)) in
+                        [(c.avum, c.avum_bc_kg_m2), (c.debris, c.debris_bc_kg_m2)]
+                            .into_iter()
+                            .enumerate()
                     {
                         let iip = fsw::iip::predict(
                             &state.pos_eci_m,

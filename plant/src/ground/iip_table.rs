@@ -183,9 +183,11 @@ pub fn design(s: &Scenario) -> Option<Design> {
     }
     let mut table = IipCorrectionTable::zero();
     for k in 0..IIP_POLY_VARS {
-        let (lo, hi) = fit.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(x.vars[k]), b.max(x.vars[k]))
-        });
+        let (lo, hi) = fit
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x.vars[k]), b.max(x.vars[k]))
+            });
         table.centre[k] = 0.5 * (lo + hi);
         table.half_width[k] = (0.5 * (hi - lo)).max(1.0e-6);
     }
@@ -242,4 +244,20 @@ pub fn table_file(s: &Scenario, source: &str) -> Option<(String, Design)> {
     ];
     let text = table_file_text(&IipTableFile::from_table(&d.table), source, &notes);
     Some((text, d))
+}
+
+/// The largest difference between the corrections of tables `a` and `b` over the design
+/// samples of `s`: (downrange and crossrange together, m on the mean Earth radius; flight
+/// time, s).
+pub fn compare_tables(s: &Scenario, a: &IipCorrectionTable, b: &IipCorrectionTable) -> (f64, f64) {
+    const R_MEAN_M: f64 = 6_371_008.8;
+    let fit = samples(s, (1..=DESIGN_CASES).map(envelope_case));
+    fit.iter().fold((0.0_f64, 0.0_f64), |(m, t), x| {
+        let (da, ca, ta) = fsw::iip::correction(a, &x.vars);
+        let (db, cb, tb) = fsw::iip::correction(b, &x.vars);
+        (
+            m.max((da - db).hypot(ca - cb) * R_MEAN_M),
+            t.max((ta - tb).abs()),
+        )
+    })
 }

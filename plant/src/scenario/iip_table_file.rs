@@ -59,7 +59,10 @@ impl IipTableFile {
 pub fn table_file_text(t: &IipTableFile, source: &str, notes: &[String]) -> String {
     let row = |r: &[f64]| {
         let cells: Vec<String> = r.iter().map(|x| format!("{x:e}")).collect();
-        let lines: Vec<String> = cells.chunks(4).map(|c| format!("    {},", c.join(", "))).collect();
+        let lines: Vec<String> = cells
+            .chunks(4)
+            .map(|c| format!("    {},", c.join(", ")))
+            .collect();
         format!("[\n{}\n]", lines.join("\n"))
     };
     let notes: String = notes.iter().map(|n| format!("# {n}\n")).collect();

@@ -264,39 +264,49 @@ pub fn surface_distance_m(lat1_deg: f64, lon1_deg: f64, lat2_deg: f64, lon2_deg:
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::ground::iip_table::{TableGeometry, correction_of, entry_state};
+    use crate::ground::iip_table::correction_of;
+    use crate::sim::dynamics::gravity::MU_M3_S2;
 
-    pub(crate) fn geometry() -> TableGeometry {
-        TableGeometry {
-            apoapsis_radius_m: crate::sim::dynamics::gravity::RE_M + 800.0e3,
-            inclination_rad: 98.6_f64.to_radians(),
-            target_lat_rad: (-47.5_f64).to_radians(),
-            pass: interfaces::IipPass::Descending,
-            step_s: 1.0,
+    /// An entry-interface state on an orbit of inclination 98.6 deg at argument of latitude
+    /// `u` with inertial flight-path angle `fpa`, on the ellipse whose apoapsis is at 800 km.
+    pub(crate) fn entry_state(u: f64, fpa: f64) -> PointMass {
+        let inc = 98.6_f64.to_radians();
+        let n = Vector3::new(0.0, -inc.sin(), inc.cos());
+        let dir = Vector3::new(u.cos(), u.sin() * inc.cos(), u.sin() * inc.sin());
+        let mut r = crate::sim::earth::WGS84_A_M + ENTRY_INTERFACE_M;
+        for _ in 0..5 {
+            r += ENTRY_INTERFACE_M - altitude_m(&(dir * r));
+        }
+        let ra = crate::sim::dynamics::gravity::RE_M + 800.0e3;
+        let v2 = 2.0 * MU_M3_S2 * (1.0 / r - 1.0 / ra) / (1.0 - (r * fpa.cos() / ra).powi(2));
+        let along = n.cross(&dir);
+        PointMass {
+            t_s: 0.0,
+            pos_eci_m: dir * r,
+            vel_eci_mps: (along * fpa.cos() + dir * fpa.sin()) * v2.sqrt(),
         }
     }
 
     /// Validation (g) of the plant (DESIGN §5): a ballistic re-entry's impact point converged in step size to within
-    /// 1 km. The budget: the IIP has to be judged to 10 km (DESIGN §6, paper §5.4), so 1 km is a tenth of
-    /// it; the run's step (1 s) against a quarter of it.
+    /// 1 km. The budget: the IIP has to be judged to 1 km (issue 13), so the run's step (1 s)
+    /// is held to a tenth of it against a quarter of it.
     #[test]
     fn impact_point_converges_in_step() {
-        let geo = geometry();
-        let start = entry_state(3.5, (-3.0_f64).to_radians(), &geo);
+        let start = entry_state(3.5, (-3.0_f64).to_radians());
         // Start well above the entry interface: 600 s back along a vacuum arc.
+        let vacuum = ReentryConfig {
+            drag: false,
+            ..ReentryConfig::nominal(150.0, 1.0, 0.0)
+        };
         let back = {
             let mut s = start;
             for _ in 0..600 {
-                s = rk4(&s, -1.0, 1.0e12);
+                s = rk4(&s, -1.0, &vacuum);
             }
             PointMass { t_s: 0.0, ..s }
         };
         let impact = |h: f64| {
-            let cfg = ReentryConfig {
-                ballistic_coeff_kg_m2: 150.0,
-                step_s: h,
-                era_t0_rad: 0.3,
-            };
+            let cfg = ReentryConfig::nominal(150.0, h, 0.3);
             let tr = propagate(&back, &cfg).unwrap();
             impact_report(&tr, &cfg, (-90.0, 90.0), interfaces::IipPass::Either)
         };
@@ -306,7 +316,7 @@ pub(crate) mod tests {
         println!(
             "impact step convergence: 1 s vs 0.25 s {d_run:.1} m, 2 s vs 0.25 s {d_coarse:.1} m"
         );
-        assert!(d_run < 1000.0, "{d_run} m");
+        assert!(d_run < 100.0, "{d_run} m");
         assert!(d_coarse < 1000.0, "{d_coarse} m");
         assert!((b.time_s - c.time_s).abs() < 1.0);
         assert!(
@@ -319,45 +329,46 @@ pub(crate) mod tests {
             "{}",
             b.flight_path_angle_120km_deg
         );
+        // The 120 km crossing reported is the entry's.
+        assert!((b.entry_120km.flight_path_angle_deg + 3.0).abs() < 0.01);
+        assert!(
+            (b.entry_120km.time_s - 600.0).abs() < 0.5,
+            "{}",
+            b.entry_120km.time_s
+        );
+        assert!((b.entry_120km.speed_mps - start.vel_eci_mps.norm()).abs() < 1.0);
     }
 
     #[test]
-    fn drag_off_falls_on_the_kepler_arc_and_drag_shortens_the_range() {
-        let geo = geometry();
-        let e = entry_state(3.5, (-3.0_f64).to_radians(), &geo);
-        let heavy = propagate(
-            &e,
-            &ReentryConfig {
-                ballistic_coeff_kg_m2: 1.0e12,
-                step_s: 1.0,
-                era_t0_rad: 0.0,
-            },
-        )
-        .unwrap();
-        let light = propagate(
-            &e,
-            &ReentryConfig {
-                ballistic_coeff_kg_m2: 150.0,
-                step_s: 1.0,
-                era_t0_rad: 0.0,
-            },
-        )
-        .unwrap();
-        let (d_heavy, _, _) = correction_of(&e, &heavy.impact);
-        let (d_light, _, t_light) = correction_of(&e, &light.impact);
+    fn drag_off_flies_further_and_density_scale_shortens_the_range() {
+        let e = entry_state(3.5, (-3.0_f64).to_radians());
+        let range = |cfg: ReentryConfig| {
+            let tr = propagate(&e, &cfg).unwrap();
+            correction_of(&e.pos_eci_m, &e.vel_eci_mps, e.t_s, &tr.impact)
+        };
+        let nominal = ReentryConfig::nominal(150.0, 1.0, 0.0);
+        let (d_vacuum, _, _) = range(ReentryConfig {
+            drag: false,
+            ..nominal
+        });
+        let (d_light, _, t_light) = range(nominal);
+        let (d_dense, _, _) = range(ReentryConfig {
+            density_scale: 2.0,
+            ..nominal
+        });
         // Vacuum from 120 km at -3 deg and near-orbital speed: the conic meets the ground
         // some 27 deg on; drag stops the body short of that, yet 1000-4000 km from the entry
-        // interface (DESIGN §8: the Keplerian IIP at 120 km is that far off).
+        // interface (DESIGN §8: the Keplerian IIP at 120 km is that far off); a denser
+        // atmosphere stops it shorter.
         assert!(
-            d_light < d_heavy,
-            "{} {}",
-            d_light.to_degrees(),
-            d_heavy.to_degrees()
+            d_light < d_vacuum && d_dense < d_light,
+            "{d_vacuum} {d_light} {d_dense}"
         );
         let km = d_light * 6371.0;
         println!(
-            "-3 deg, 150 kg/m^2: drag range {km:.0} km, vacuum {:.0} km, {t_light:.0} s",
-            d_heavy * 6371.0
+            "-3 deg, 150 kg/m^2: drag range {km:.0} km, x2 density {:.0} km, vacuum {:.0} km, {t_light:.0} s",
+            d_dense * 6371.0,
+            d_vacuum * 6371.0
         );
         assert!(km > 1000.0 && km < 4000.0, "{km}");
     }
