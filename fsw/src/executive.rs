@@ -119,7 +119,17 @@ impl FlightProgram {
             params: p,
             avum: nav.nav_ok.then(|| (v3(&a.pos_eci_m), v3(&a.vel_eci_mps))),
             avum_tail_off_dv_eci_mps: tail_off_dv_eci_mps,
-            debris: nav.probe_ok.then(|| (v3(&d.pos_eci_m), v3(&d.vel_eci_mps))),
+            // Towed (boost and cut-off), the debris' IIP flies the smoothed relative velocity
+            // (navigation::debris::RelativeVelocity); after the tether cut, the track's own.
+            debris: nav.probe_ok.then(|| {
+                let towed = matches!(self.fm.mode(), FlightMode::Boost | FlightMode::CutOff);
+                let v = self
+                    .nav
+                    .debris_towed_vel_eci_mps()
+                    .filter(|_| towed)
+                    .unwrap_or_else(|| v3(&d.vel_eci_mps));
+                (v3(&d.pos_eci_m), v)
+            }),
             ignition_dv_eci_mps: self.ignition_impulse_eci_mps(p, nav),
         }
     }
@@ -224,6 +234,8 @@ impl FlightProgram {
             gnss: input.gnss.as_ref(),
             probe: input.probe.as_ref(),
             kalman: Self::kalman_config(p),
+            tow_debris_accel_mps2: (self.fm.mode() == FlightMode::Boost)
+                .then(|| p.thrust_nominal_n / p.debris_mass_kg),
         });
         if nav_health.gnss_rejected_now {
             events |= event::GNSS_REJECTED;
@@ -247,6 +259,10 @@ impl FlightProgram {
 
         // Guidance, on its divider: the AVUM's stage, then the debris' on the next cycle.
         let tasks = self.schedule.tasks(input.cycle);
+        // On a guidance cycle of the boost the AVUM's IIP is computed from the state the
+        // cut-off would use: a cut-off on this cycle reuses it rather than running the arc a
+        // second time in the cycle (firmware/README.md: the worst cycle).
+        let avum_iip_current = tasks.guidance && self.fm.mode() == FlightMode::Boost;
         if tasks.guidance || tasks.guidance_debris || self.guidance.debris_refresh_due() {
             let thrusting = self.fm.mode() == FlightMode::Boost;
             let g = self.guidance_inputs(p, &nav_health, &input, thrusting);
@@ -284,8 +300,12 @@ impl FlightProgram {
                 self.guidance.end_boost();
                 // Report the IIP at the cut-off instant itself (§5.4), not the last cycle's,
                 // with the tail-off the engine is about to give; the debris' next cycle.
-                let g = self.guidance_inputs(p, &nav_health, &input, true);
-                self.guidance.refresh_avum(input.t_s, &g);
+                if avum_iip_current {
+                    self.guidance.request_debris_refresh();
+                } else {
+                    let g = self.guidance_inputs(p, &nav_health, &input, true);
+                    self.guidance.refresh_avum(input.t_s, &g);
+                }
             }
             if out.boost_started {
                 events |= Self::start_boost(

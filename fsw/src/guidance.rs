@@ -390,6 +390,13 @@ impl Guidance {
         self.debris_refresh_due = true;
     }
 
+    /// The cut-off cycle when this cycle's AVUM IIP is already the cut-off instant's (the
+    /// guidance stage ran on it from the same state): marks the debris' for the next minor
+    /// cycle only.
+    pub fn request_debris_refresh(&mut self) {
+        self.debris_refresh_due = true;
+    }
+
     /// The debris' IIP reported, refreshed at `t_s` if [`Self::refresh_avum`] asked for it.
     /// The tether is cut at the cut-off (§5.4): from then on the debris' arc is ballistic, so
     /// one minor cycle later it is the same arc.

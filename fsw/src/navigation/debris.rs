@@ -11,7 +11,7 @@
 use interfaces::GnssFix;
 
 use crate::gravity;
-use crate::math::{Vec3, arr3, v3};
+use crate::math::{Vec3, arr3, finite3, v3};
 
 /// Oldest probe fix accepted, s (link latency 200 ms in DESIGN §8, with margin).
 pub const PROBE_FIX_MAX_AGE_S: f64 = 2.0;
@@ -96,9 +96,119 @@ impl DebrisTrack {
     }
 }
 
+/// Gain of the smoother of the debris' velocity relative to the AVUM (alpha of an alpha-beta
+/// filter per ECI axis, one update per accepted probe fix; beta = alpha^2 / (2 - alpha), the
+/// critically damped choice). 0.02 passes 0.12 of the fix's velocity noise (0.05 m/s 1-sigma
+/// per axis in DESIGN §8: 0.006 m/s, 0.25 km at the impact, against 2 km for one fix). The
+/// relative increments the IRS sees and the gravity gradient over the line are added between
+/// fixes ([`RelativeVelocity::add`]); the rate term follows what is left (the turn of the line
+/// with the orbit, 1e-3 m/s^2 in ECI, the slow errors of the thrust and mass estimates)
+/// without lag.
+pub const REL_VEL_ALPHA: f64 = 0.02;
+/// A gap between accepted probe fixes longer than this restarts the smoother, s.
+pub const REL_VEL_MAX_GAP_S: f64 = 5.0;
+
+/// The debris' velocity relative to the AVUM, smoothed, ECI: what the debris' IIP is
+/// computed from while towed (§5.4), one probe fix's velocity noise being worth about 2 km
+/// at the impact. Between fixes it follows the relative increment the IRS sees
+/// ([`Self::add`]: the tether's axial oscillation, 0.015 m/s at 1.3 rad/s nominally, which the
+/// probe's 1 Hz fixes alias and a smoother alone would remove from the relative velocity
+/// while the AVUM's navigated velocity keeps its share). Not used by control.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RelativeVelocity {
+    /// Relative velocity, ECI, m/s.
+    pub vel_eci_mps: [f64; 3],
+    /// Its rate, m/s^2.
+    pub rate_eci_mps2: [f64; 3],
+    /// Time of the last update, s (minus infinity: no estimate).
+    pub t_s: f64,
+}
+
+impl RelativeVelocity {
+    /// No estimate.
+    pub const fn new() -> Self {
+        Self {
+            vel_eci_mps: [0.0; 3],
+            rate_eci_mps2: [0.0; 3],
+            t_s: f64::NEG_INFINITY,
+        }
+    }
+
+    /// Adds a relative increment `dv` (ECI, m/s) known from the IRS.
+    pub fn add(&mut self, dv: &Vec3) {
+        if self.t_s.is_finite() {
+            for (x, d) in self.vel_eci_mps.iter_mut().zip(dv.iter()) {
+                *x += d;
+            }
+        }
+    }
+
+    /// Updates with a measured relative velocity (ECI) at `t_s`.
+    pub fn update(&mut self, rel_eci_mps: &Vec3, t_s: f64) {
+        let dt = t_s - self.t_s;
+        if !(dt > 0.0 && dt <= REL_VEL_MAX_GAP_S) {
+            let finite = finite3(rel_eci_mps);
+            *self = Self {
+                vel_eci_mps: arr3(rel_eci_mps),
+                rate_eci_mps2: [0.0; 3],
+                t_s: if finite { t_s } else { f64::NEG_INFINITY },
+            };
+            return;
+        }
+        let a = REL_VEL_ALPHA;
+        let b = a * a / (2.0 - a);
+        for ((x, r), m) in self
+            .vel_eci_mps
+            .iter_mut()
+            .zip(self.rate_eci_mps2.iter_mut())
+            .zip(rel_eci_mps.iter())
+        {
+            let predicted = *x + *r * dt;
+            let residual = m - predicted;
+            *x = predicted + a * residual;
+            *r += b / dt * residual;
+        }
+        let finite = finite3(&v3(&self.vel_eci_mps)) && finite3(&v3(&self.rate_eci_mps2));
+        self.t_s = if finite { t_s } else { f64::NEG_INFINITY };
+    }
+
+    /// The estimate at `t_s` (ECI), if there is one not older than [`REL_VEL_MAX_GAP_S`].
+    pub fn at(&self, t_s: f64) -> Option<Vec3> {
+        let dt = t_s - self.t_s;
+        if !(0.0..=REL_VEL_MAX_GAP_S).contains(&dt) {
+            return None;
+        }
+        Some(v3(&self.vel_eci_mps) + v3(&self.rate_eci_mps2) * dt)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn relative_velocity_smoother_follows_a_drift_and_cuts_the_noise() {
+        let mut s = RelativeVelocity::new();
+        // A drift of 1.5 mm/s^2 on one axis, alternating +-0.05 m/s of noise.
+        let mut worst = 0.0_f64;
+        for k in 0..400 {
+            let t = f64::from(k);
+            let truth = -1.0 + 0.0015 * t;
+            let noise = if k % 2 == 0 { 0.05 } else { -0.05 };
+            s.update(&Vec3::new(truth + noise, 0.02, 0.0), t);
+            if k > 150 {
+                let e = s.at(t + 0.5).unwrap().x - (truth + 0.0015 * 0.5);
+                worst = worst.max(e.abs());
+            }
+        }
+        assert!(worst < 0.01, "{worst}");
+        // A gap restarts it; too old an estimate is none.
+        assert!(s.at(399.0 + REL_VEL_MAX_GAP_S + 1.0).is_none());
+        s.update(&Vec3::new(3.0, 0.0, 0.0), 420.0);
+        assert_eq!(s.at(420.0).unwrap().x, 3.0);
+        s.add(&Vec3::new(0.5, 0.0, 0.0));
+        assert_eq!(s.at(420.0).unwrap().x, 3.5);
+    }
 
     #[test]
     fn old_or_future_fixes_are_refused() {

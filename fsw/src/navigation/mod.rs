@@ -39,7 +39,7 @@ use interfaces::GnssFix;
 
 use crate::gravity;
 use crate::math::{Quat, Vec3, arr3, finite3, v3};
-use debris::DebrisTrack;
+use debris::{DebrisTrack, RelativeVelocity};
 use history::{DvHistory, Increment};
 use kalman::{FixOutcome, GnssKalman, KalmanConfig};
 
@@ -66,6 +66,10 @@ pub struct NavInput<'a> {
     pub probe: Option<&'a GnssFix>,
     /// Noise model of the hybridization filter.
     pub kalman: KalmanConfig,
+    /// While the engine tows the debris: the debris' acceleration under the full thrust,
+    /// `thrust / m_debris`, m/s^2 (for the relative increment of
+    /// [`debris::RelativeVelocity::add`]); `None` otherwise.
+    pub tow_debris_accel_mps2: Option<f64>,
 }
 
 /// Health of the navigation sources after a cycle.
@@ -114,6 +118,8 @@ pub struct Navigation {
     history: DvHistory,
     hybrid: GnssKalman,
     debris: DebrisTrack,
+    /// The debris' velocity relative to the AVUM, smoothed (for its IIP).
+    debris_rel_vel: RelativeVelocity,
     /// Time of the estimate, s.
     t_s: f64,
     /// Time the last GNSS fix was accepted, s (meaningful when `gnss_seen`).
@@ -143,6 +149,7 @@ impl Navigation {
             history: DvHistory::new(),
             hybrid: GnssKalman::new(),
             debris: DebrisTrack::new(),
+            debris_rel_vel: RelativeVelocity::new(),
             t_s: 0.0,
             last_gnss_t_s: 0.0,
             gnss_seen: false,
@@ -215,6 +222,30 @@ impl Navigation {
             }
             // Towed: the debris shares the AVUM's sensed acceleration (module debris).
             self.debris.propagate(dt, &dv_eci);
+            // The debris' increment relative to the AVUM's, from the AVUM's own: with the
+            // stack mass `M = thrust / a` (a low-passed), `m_a dv_a = F dt + J` and
+            // `m_d dv_d = -J` give `dv_d - dv_a = (M / m_d) (a x_b dt - dv_a)`, zero on the
+            // steady tow, the tether's oscillation otherwise.
+            // Plus the gravity gradient over the line, `(mu / r^3) (3 (u . d) u - d)` (2e-3
+            // m/s^2 over 1 km): with both, what the smoother's rate term has left to follow is
+            // the slow error of the thrust and mass estimates.
+            if let (Some(k), Some(q)) = (input.tow_debris_accel_mps2, attitude)
+                && self.axial_accel_mps2 >= crate::iip::TAIL_OFF_MIN_ACCEL_MPS2
+            {
+                let x_b = q * Vec3::x();
+                let ratio = k / self.axial_accel_mps2;
+                let ra = v3(&self.avum.pos_eci_m);
+                let d = v3(&self.debris.pos_eci_m) - ra;
+                let r2 = ra.norm_squared();
+                let tidal = if r2 > 0.0 {
+                    let u = ra / libm::sqrt(r2);
+                    (u * (3.0 * u.dot(&d)) - d) * (gravity::MU_M3_S2 / (r2 * libm::sqrt(r2)))
+                } else {
+                    Vec3::zeros()
+                };
+                self.debris_rel_vel
+                    .add(&((x_b * (self.axial_accel_mps2 * dt) - dv_eci) * ratio + tidal * dt));
+            }
         }
         self.t_s = input.t_s;
         if let Some(fix) = input.gnss
@@ -246,7 +277,10 @@ impl Navigation {
         }
         if let Some(fix) = input.probe {
             let accel = if dt > 0.0 { dv_eci / dt } else { Vec3::zeros() };
-            self.debris.accept_fix(fix, input.t_s, &accel);
+            if self.debris.accept_fix(fix, input.t_s, &accel) && self.avum.valid {
+                let rel = v3(&self.debris.vel_eci_mps) - v3(&self.avum.vel_eci_mps);
+                self.debris_rel_vel.update(&rel, input.t_s);
+            }
         }
         let mut h = self.health();
         h.gnss_rejected_now = gnss_rejected_now;
@@ -282,6 +316,17 @@ impl Navigation {
     /// The debris track.
     pub fn debris(&self) -> &DebrisTrack {
         &self.debris
+    }
+
+    /// The debris' velocity for its IIP while towed, ECI, m/s: the AVUM's navigated velocity
+    /// plus the smoothed relative velocity ([`debris::RelativeVelocity`]); `None` without a
+    /// recent smoothed estimate or a valid AVUM state.
+    pub fn debris_towed_vel_eci_mps(&self) -> Option<Vec3> {
+        if !self.avum.valid {
+            return None;
+        }
+        let v = v3(&self.avum.vel_eci_mps) + self.debris_rel_vel.at(self.t_s)?;
+        finite3(&v).then_some(v)
     }
 
     /// Sensed increments along the body x (thrust) axis summed since start, m/s.
@@ -341,6 +386,7 @@ mod tests {
             gnss: None,
             probe: None,
             kalman: TEST_KALMAN,
+            tow_debris_accel_mps2: None,
         });
         assert!(!h.nav_ok && !h.gnss_ok);
         for k in 1..=3000 {
@@ -360,6 +406,7 @@ mod tests {
                 gnss: fix.as_ref(),
                 probe: None,
                 kalman: TEST_KALMAN,
+                tow_debris_accel_mps2: None,
             });
             assert_eq!(h.nav_ok, k >= 50);
         }
@@ -387,6 +434,7 @@ mod tests {
             gnss: None,
             probe: None,
             kalman: TEST_KALMAN,
+            tow_debris_accel_mps2: None,
         });
         nav.step(&NavInput {
             t_s: 0.02,
@@ -395,6 +443,7 @@ mod tests {
             gnss: Some(&fix),
             probe: None,
             kalman: TEST_KALMAN,
+            tow_debris_accel_mps2: None,
         });
         let v_before = v3(&nav.avum().vel_eci_mps);
         nav.step(&NavInput {
@@ -404,6 +453,7 @@ mod tests {
             gnss: None,
             probe: None,
             kalman: TEST_KALMAN,
+            tow_debris_accel_mps2: None,
         });
         let dv = v3(&nav.avum().vel_eci_mps) - v_before;
         assert!((dv.y + 0.1).abs() < 1e-3, "{dv:?}");
@@ -438,6 +488,7 @@ mod tests {
                 gnss: fix.as_ref(),
                 probe: None,
                 kalman: TEST_KALMAN,
+                tow_debris_accel_mps2: None,
             });
         }
         let est = nav.filter().accel_bias_body_mps2();
