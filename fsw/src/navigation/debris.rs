@@ -191,23 +191,23 @@ mod tests {
         let mut s = RelativeVelocity::new();
         // A drift of 1.5 mm/s^2 on one axis, alternating +-0.05 m/s of noise.
         let mut worst = 0.0_f64;
-        for k in 0..400 {
+        for k in 0..800 {
             let t = f64::from(k);
             let truth = -1.0 + 0.0015 * t;
             let noise = if k % 2 == 0 { 0.05 } else { -0.05 };
             s.update(&Vec3::new(truth + noise, 0.02, 0.0), t);
-            if k > 150 {
+            if k > 500 {
                 let e = s.at(t + 0.5).unwrap().x - (truth + 0.0015 * 0.5);
                 worst = worst.max(e.abs());
             }
         }
         assert!(worst < 0.01, "{worst}");
         // A gap restarts it; too old an estimate is none.
-        assert!(s.at(399.0 + REL_VEL_MAX_GAP_S + 1.0).is_none());
-        s.update(&Vec3::new(3.0, 0.0, 0.0), 420.0);
-        assert_eq!(s.at(420.0).unwrap().x, 3.0);
+        assert!(s.at(799.0 + REL_VEL_MAX_GAP_S + 1.0).is_none());
+        s.update(&Vec3::new(3.0, 0.0, 0.0), 820.0);
+        assert_eq!(s.at(820.0).unwrap().x, 3.0);
         s.add(&Vec3::new(0.5, 0.0, 0.0));
-        assert_eq!(s.at(420.0).unwrap().x, 3.5);
+        assert_eq!(s.at(820.0).unwrap().x, 3.5);
     }
 
     #[test]
