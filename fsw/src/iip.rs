@@ -398,9 +398,12 @@ pub fn correction_terms(
             *o = free0;
             continue;
         }
+        // Only the variables the term has (a soft-double multiply costs on the Cortex-M4F).
         let mut m = 1.0;
         for (pk, &ek) in powers.iter().zip(e.iter()) {
-            m *= pk.get(usize::from(ek)).copied().unwrap_or(0.0);
+            if ek != 0 {
+                m *= pk.get(usize::from(ek)).copied().unwrap_or(0.0);
+            }
         }
         *o = m;
     }

@@ -65,15 +65,27 @@ fn paper_law_aligns_the_tether_and_cuts_off_on_the_iip_where_the_baseline_drifts
         assert_eq!(s["impact_in_window"], true, "{s}");
         assert_eq!(s["impact"]["avum"]["in_window"], true, "{s}");
         assert_eq!(s["impact"]["debris"]["in_window"], true, "{s}");
-        // The IIP the flight program computed at cut-off (§5.4) predicts the AVUM's impact,
-        // found by the bench's own re-entry propagation, within 10 km.
-        let iip_error_km = s["gnc"]["iip_error_at_cutoff_km"]
-            .as_f64()
-            .expect("IIP error");
-        assert!(
-            iip_error_km < 10.0,
-            "IIP at cut-off {iip_error_km} km from the impact"
-        );
+        // The IIPs the flight program computed at cut-off (§5.4) predict both impacts, found
+        // by the bench's own re-entry propagation, within 1 km (issue 13; measured 0.24-0.43
+        // km, fsw::iip's error budget).
+        for (key, body) in [
+            ("iip_error_at_cutoff_km", "AVUM"),
+            ("iip_debris_error_at_cutoff_km", "debris"),
+        ] {
+            let e = s["gnc"][key].as_f64().expect("IIP error");
+            assert!(e < 1.0, "{body} IIP at cut-off {e} km from its impact");
+        }
+        // The 120 km crossing beside each impact.
+        for b in ["avum", "debris"] {
+            let e = &s["impact"][b]["entry_120km"];
+            let fpa = e["flight_path_angle_deg"].as_f64().expect("fpa");
+            assert!((-5.0..-2.0).contains(&fpa), "{b}: {e}");
+            assert!(e["speed_mps"].as_f64().expect("speed") > 7000.0, "{b}: {e}");
+            assert!(
+                e["time_s"].as_f64() < s["impact"][b]["time_s"].as_f64(),
+                "{b}: {e}"
+            );
+        }
     }
 
     // Paper: cut-off on the IIP, not on delta-v.

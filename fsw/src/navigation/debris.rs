@@ -124,6 +124,12 @@ pub struct RelativeVelocity {
     pub t_s: f64,
 }
 
+impl Default for RelativeVelocity {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl RelativeVelocity {
     /// No estimate.
     pub const fn new() -> Self {

@@ -120,6 +120,8 @@ pub struct Navigation {
     debris: DebrisTrack,
     /// The debris' velocity relative to the AVUM, smoothed (for its IIP).
     debris_rel_vel: RelativeVelocity,
+    /// The sensed axial sum at its last update, m/s.
+    debris_rel_axial_dv_mps: f64,
     /// Time of the estimate, s.
     t_s: f64,
     /// Time the last GNSS fix was accepted, s (meaningful when `gnss_seen`).
@@ -150,6 +152,7 @@ impl Navigation {
             hybrid: GnssKalman::new(),
             debris: DebrisTrack::new(),
             debris_rel_vel: RelativeVelocity::new(),
+            debris_rel_axial_dv_mps: 0.0,
             t_s: 0.0,
             last_gnss_t_s: 0.0,
             gnss_seen: false,
@@ -222,30 +225,6 @@ impl Navigation {
             }
             // Towed: the debris shares the AVUM's sensed acceleration (module debris).
             self.debris.propagate(dt, &dv_eci);
-            // The debris' increment relative to the AVUM's, from the AVUM's own: with the
-            // stack mass `M = thrust / a` (a low-passed), `m_a dv_a = F dt + J` and
-            // `m_d dv_d = -J` give `dv_d - dv_a = (M / m_d) (a x_b dt - dv_a)`, zero on the
-            // steady tow, the tether's oscillation otherwise.
-            // Plus the gravity gradient over the line, `(mu / r^3) (3 (u . d) u - d)` (2e-3
-            // m/s^2 over 1 km): with both, what the smoother's rate term has left to follow is
-            // the slow error of the thrust and mass estimates.
-            if let (Some(k), Some(q)) = (input.tow_debris_accel_mps2, attitude)
-                && self.axial_accel_mps2 >= crate::iip::TAIL_OFF_MIN_ACCEL_MPS2
-            {
-                let x_b = q * Vec3::x();
-                let ratio = k / self.axial_accel_mps2;
-                let ra = v3(&self.avum.pos_eci_m);
-                let d = v3(&self.debris.pos_eci_m) - ra;
-                let r2 = ra.norm_squared();
-                let tidal = if r2 > 0.0 {
-                    let u = ra / libm::sqrt(r2);
-                    (u * (3.0 * u.dot(&d)) - d) * (gravity::MU_M3_S2 / (r2 * libm::sqrt(r2)))
-                } else {
-                    Vec3::zeros()
-                };
-                self.debris_rel_vel
-                    .add(&((x_b * (self.axial_accel_mps2 * dt) - dv_eci) * ratio + tidal * dt));
-            }
         }
         self.t_s = input.t_s;
         if let Some(fix) = input.gnss
@@ -278,8 +257,13 @@ impl Navigation {
         if let Some(fix) = input.probe {
             let accel = if dt > 0.0 { dv_eci / dt } else { Vec3::zeros() };
             if self.debris.accept_fix(fix, input.t_s, &accel) && self.avum.valid {
+                if let Some(dv) = self.debris_rel_increment(input.tow_debris_accel_mps2, input.t_s)
+                {
+                    self.debris_rel_vel.add(&dv);
+                }
                 let rel = v3(&self.debris.vel_eci_mps) - v3(&self.avum.vel_eci_mps);
                 self.debris_rel_vel.update(&rel, input.t_s);
+                self.debris_rel_axial_dv_mps = self.axial_dv_total_mps;
             }
         }
         let mut h = self.health();
@@ -321,12 +305,43 @@ impl Navigation {
     /// The debris' velocity for its IIP while towed, ECI, m/s: the AVUM's navigated velocity
     /// plus the smoothed relative velocity ([`debris::RelativeVelocity`]); `None` without a
     /// recent smoothed estimate or a valid AVUM state.
-    pub fn debris_towed_vel_eci_mps(&self) -> Option<Vec3> {
+    pub fn debris_towed_vel_eci_mps(&self, tow_debris_accel_mps2: Option<f64>) -> Option<Vec3> {
         if !self.avum.valid {
             return None;
         }
-        let v = v3(&self.avum.vel_eci_mps) + self.debris_rel_vel.at(self.t_s)?;
+        let mut v = v3(&self.avum.vel_eci_mps) + self.debris_rel_vel.at(self.t_s)?;
+        if let Some(dv) = self.debris_rel_increment(tow_debris_accel_mps2, self.t_s) {
+            v += dv;
+        }
         finite3(&v).then_some(v)
+    }
+
+    /// The debris' velocity increment relative to the AVUM's since the smoother's last update
+    /// (at its time `t_u`) to `t_s`, ECI, m/s, from what the IRS saw, while towed
+    /// (`tow_debris_accel_mps2` = thrust / m_debris). With the stack mass `M = thrust / a` (a
+    /// low-passed), `m_a dv_a = F dt + J` and `m_d dv_d = -J` give `dv_d - dv_a = (M / m_d)
+    /// (a dt - dv_a)` along the line: zero on the steady tow, the tether's axial oscillation
+    /// otherwise (the sensed axial sum since `t_u` against `a (t_s - t_u)`). Plus the gravity
+    /// gradient over the line, `(mu / r^3) (3 (u . d) u - d)` (2e-3 m/s^2 over 1 km). Computed
+    /// once per probe fix and when read, not every cycle (the worst cycle's budget).
+    fn debris_rel_increment(&self, tow_debris_accel_mps2: Option<f64>, t_s: f64) -> Option<Vec3> {
+        let k = tow_debris_accel_mps2?;
+        let a = self.axial_accel_mps2;
+        let dt = t_s - self.debris_rel_vel.t_s;
+        if !(a >= crate::iip::TAIL_OFF_MIN_ACCEL_MPS2 && dt > 0.0) {
+            return None;
+        }
+        let ra = v3(&self.avum.pos_eci_m);
+        let d = v3(&self.debris.pos_eci_m) - ra;
+        // The line from the debris to the AVUM: the thrust axis, towed.
+        let line = crate::math::unit(&-d)?;
+        let axial = (k / a) * (a * dt - (self.axial_dv_total_mps - self.debris_rel_axial_dv_mps));
+        let r2 = ra.norm_squared();
+        let r = libm::sqrt(r2);
+        let u = ra / r;
+        let tidal = (u * (3.0 * u.dot(&d)) - d) * (gravity::MU_M3_S2 / (r2 * r));
+        let dv = line * axial + tidal * dt;
+        finite3(&dv).then_some(dv)
     }
 
     /// Sensed increments along the body x (thrust) axis summed since start, m/s.
