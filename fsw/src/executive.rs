@@ -107,6 +107,7 @@ impl FlightProgram {
         nav: &NavHealth,
         input: &CycleInput,
         thrusting: bool,
+        debris_stage: bool,
     ) -> GuidanceInputs<'a> {
         let a = self.nav.avum();
         let d = self.nav.debris();
@@ -130,7 +131,9 @@ impl FlightProgram {
             // Towed (boost and cut-off), the debris' IIP flies the smoothed relative velocity
             // (navigation::debris::RelativeVelocity); after the tether cut, the track's own.
             debris: nav.probe_ok.then(|| {
-                let towed = matches!(self.fm.mode(), FlightMode::Boost | FlightMode::CutOff);
+                // Only where the debris' IIP is computed (the worst cycle's budget).
+                let towed = debris_stage
+                    && matches!(self.fm.mode(), FlightMode::Boost | FlightMode::CutOff);
                 let v = self
                     .nav
                     .debris_towed_vel_eci_mps(Self::tow_debris_accel(p, self.fm.mode()))
@@ -272,7 +275,8 @@ impl FlightProgram {
         let avum_iip_current = tasks.guidance && self.fm.mode() == FlightMode::Boost;
         if tasks.guidance || tasks.guidance_debris || self.guidance.debris_refresh_due() {
             let thrusting = self.fm.mode() == FlightMode::Boost;
-            let g = self.guidance_inputs(p, &nav_health, &input, thrusting);
+            let debris_stage = tasks.guidance_debris || self.guidance.debris_refresh_due();
+            let g = self.guidance_inputs(p, &nav_health, &input, thrusting, debris_stage);
             if tasks.guidance {
                 self.guidance.step(input.t_s, input.cycle, &g);
             }
@@ -310,7 +314,7 @@ impl FlightProgram {
                 if avum_iip_current {
                     self.guidance.request_debris_refresh();
                 } else {
-                    let g = self.guidance_inputs(p, &nav_health, &input, true);
+                    let g = self.guidance_inputs(p, &nav_health, &input, true, false);
                     self.guidance.refresh_avum(input.t_s, &g);
                 }
             }

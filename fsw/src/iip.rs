@@ -91,8 +91,9 @@ pub const ARC_MAX_STEPS: u32 = 120;
 /// Iterations of the crossing search at most (Illinois false position: superlinear; four
 /// iterations reach the tolerance on the test arcs at a 60 s step).
 const CROSSING_ITERATIONS: u32 = 16;
-/// Altitude tolerance of the crossing, m (a millimetre: 2 cm along the arc at -3 deg).
-const CROSSING_TOLERANCE_M: f64 = 1.0e-3;
+/// Altitude tolerance of the crossing, m (a centimetre: 20 cm along the arc at -3 deg, and
+/// an iteration fewer than a millimetre on the worst cycle).
+const CROSSING_TOLERANCE_M: f64 = 1.0e-2;
 /// Margin on the radius under which the altitude is tested, m (the closed-form height differs
 /// from `r - R` by under a metre at the entry interface).
 const ENTRY_RADIUS_MARGIN_M: f64 = 10.0;

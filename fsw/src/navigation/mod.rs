@@ -333,14 +333,14 @@ impl Navigation {
         }
         let ra = v3(&self.avum.pos_eci_m);
         let d = v3(&self.debris.pos_eci_m) - ra;
-        // The line from the debris to the AVUM: the thrust axis, towed.
-        let line = crate::math::unit(&-d)?;
-        let axial = (k / a) * (a * dt - (self.axial_dv_total_mps - self.debris_rel_axial_dv_mps));
-        let r2 = ra.norm_squared();
-        let r = libm::sqrt(r2);
-        let u = ra / r;
-        let tidal = (u * (3.0 * u.dot(&d)) - d) * (gravity::MU_M3_S2 / (r2 * r));
-        let dv = line * axial + tidal * dt;
+        // Soft double on the Cortex-M4F: two square roots and three divisions in all.
+        let d_norm = libm::sqrt(d.norm_squared());
+        let inv_r = 1.0 / libm::sqrt(ra.norm_squared());
+        let u = ra * inv_r;
+        // Along the line from the debris to the AVUM (the thrust axis, towed).
+        let axial = k * (dt - (self.axial_dv_total_mps - self.debris_rel_axial_dv_mps) / a);
+        let tidal = (u * (3.0 * u.dot(&d)) - d) * (gravity::MU_M3_S2 * inv_r * inv_r * inv_r);
+        let dv = d * (-axial / d_norm) + tidal * dt;
         finite3(&dv).then_some(dv)
     }
 
