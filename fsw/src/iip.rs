@@ -7,7 +7,7 @@
 //! angles and the flight time from the arc's entry point to the impact, each a polynomial
 //! ([`correction`], terms [`interfaces::IIP_POLY_EXPONENTS`]) in five variables of the entry
 //! ([`correction_variables`]): `-1 / fpa` (the range goes nearly as `1 / |fpa|`), the inertial
-//! speed, `ln(bc)`, the sine of the geocentric latitude `z / r` and the north component of the
+//! speed squared, `ln(bc)`, the sine of the geocentric latitude `z / r` and the north component of the
 //! along-track direction (with the latitude, the azimuth: the co-rotating atmosphere's wind and
 //! the ellipsoid under the track). Geocentric quantities only, from the entry state's
 //! geometry; the one geodetic quantity, the impact's latitude, is computed at the end from the
@@ -18,7 +18,8 @@
 //! variables are held in the design box, but `-1 / fpa` goes on linearly beyond it, so a
 //! shallower arc early in the boost still lands further downrange (never inside the window
 //! before its time). 28 terms x 3 plus the box: 752 B of the parameter table (the 8 x 3
-//! table it replaces was 664 B); about 100 double operations per evaluation.
+//! table it replaces was 664 B); about 150 double multiplies and adds and one logarithm per
+//! evaluation (the table it replaces took four logarithms and nine divisions).
 //!
 //! Error budget of the IIP at the cut-off against the bench's impact (measured; the
 //! acceptance is 1 km on the nominal runs, 2 km over `plant iip-check`'s sweep):
@@ -32,8 +33,8 @@
 //! | tail-off impulse and the tether's tension until the cut ([`tail_off_dv_mps`]) | 0.6 m/s predicted to about 0.01 m/s: 0.4 km (1 cm/s is 0.42 km at the impact) | nominal SIL runs: 0.41-0.43 km in all |
 //! | the one-cycle actuator delay (20 ms more thrust, and 20 ms more tension on the debris after its refresh; not predicted) | 0.005 m/s each: 0.2 km south | included in the SIL figures (AVUM 0.39-0.43, debris 0.24-0.37 km, ideal sensors) |
 //! | navigation, ideal sensors | none | |
-//! | navigation, realistic sensors: AVUM (IRS + GNSS filter) | 0.1-0.5 km by seed | `config/nominal-sensors.toml`: 0.23, 0.29 km (seed 1), 0.36-0.69 km (seeds 2-6, paper) |
-//! | navigation, realistic sensors: debris (probe fixes, 0.05 m/s 1-sigma per axis: 2 km for one fix; smoothed relative velocity, [`crate::navigation::debris::RelativeVelocity`]) | about 0.25 km 1-sigma | `config/nominal-sensors.toml`: 0.59, 0.50 km (seed 1), 0.04-1.43 km (seeds 2-6, paper) |
+//! | navigation, realistic sensors: AVUM (IRS + GNSS filter) | 0.1-0.5 km by seed | `config/nominal-sensors.toml`: 0.23, 0.29 km (seed 1), 0.34-0.71 km (seeds 2-6, paper) |
+//! | navigation, realistic sensors: debris (probe fixes, 0.05 m/s 1-sigma per axis: 2 km for one fix; smoothed relative velocity, [`crate::navigation::debris::RelativeVelocity`]) | about 0.25 km 1-sigma | `config/nominal-sensors.toml`: 0.57, 0.54 km (seed 1), 0.08-1.40 km (seeds 2-6, paper) |
 //! | density (`reentry.density_scale`) or ballistic coefficient unknown to the flight | 10 % of either: about 20 km | not in the IIP: a dispersion |
 //!
 //! The sensitivity that sets the budget: 1 m/s of velocity at the cut-off moves the impact by
@@ -351,20 +352,25 @@ pub fn entry_point(r: &Vec3, v: &Vec3, entry_alt_m: f64) -> Result<EntryPoint, I
 const FPA_MAX_RAD: f64 = -1.0e-3;
 
 /// The variables of the atmospheric correction at an entry point (units and order of
-/// [`IIP_POLY_VARS`]): `-1 / fpa`, inertial speed, `ln(bc)`, `z / r` (sine of the geocentric
+/// [`IIP_POLY_VARS`]): `-1 / fpa`, inertial speed squared, `ln(bc)`, `z / r` (sine of the geocentric
 /// latitude: geometry only, no geodetic quantity enters) and the north component of the unit
 /// along-track direction.
 pub fn correction_variables(ei: &EntryPoint, bc_kg_m2: f64) -> Option<[f64; IIP_POLY_VARS]> {
-    let u = unit(&ei.pos_eci_m)?;
-    let n = unit(&ei.pos_eci_m.cross(&ei.vel_eci_mps))?;
-    let along = n.cross(&u);
-    Some([
+    // Two square roots and two divisions (soft double on the Cortex-M4F): the north component
+    // of `along = n x u` with `n = h / |h|`, `u = r / |r|` is `(h x r).z / (|h| |r|)`.
+    let (r, v) = (&ei.pos_eci_m, &ei.vel_eci_mps);
+    let r2 = r.norm_squared();
+    let h = r.cross(v);
+    let inv_r = 1.0 / libm::sqrt(r2);
+    let inv_hr = 1.0 / libm::sqrt(h.norm_squared() * r2);
+    let x = [
         -1.0 / ei.fpa_rad.min(FPA_MAX_RAD),
-        ei.vel_eci_mps.norm(),
+        v.norm_squared(),
         libm::log(bc_kg_m2.max(1.0)),
-        u.z,
-        along.z,
-    ])
+        r.z * inv_r,
+        h.cross(r).z * inv_hr,
+    ];
+    x.iter().all(|x| x.is_finite()).then_some(x)
 }
 
 /// The monomials of [`IIP_POLY_EXPONENTS`] at the variables `x` (of
@@ -380,11 +386,11 @@ pub fn correction_terms(
     let mut powers = [[1.0; 4]; IIP_POLY_VARS];
     let mut free0 = 0.0;
     for (k, pk) in powers.iter_mut().enumerate() {
-        let (c, h) = (
+        let (c, s) = (
             table.centre.get(k).copied().unwrap_or(0.0),
-            table.half_width.get(k).copied().unwrap_or(1.0),
+            table.inv_half_width.get(k).copied().unwrap_or(1.0),
         );
-        let xi = (x.get(k).copied().unwrap_or(0.0) - c) / h;
+        let xi = (x.get(k).copied().unwrap_or(0.0) - c) * s;
         if k == 0 {
             free0 = xi;
         }
@@ -586,7 +592,7 @@ mod tests {
     fn correction_holds_the_box_but_extends_linearly_in_one_over_fpa() {
         let mut t = IipCorrectionTable::zero();
         t.centre = [20.0, 7600.0, 5.0, -0.7, -0.6];
-        t.half_width = [5.0, 50.0, 0.7, 0.1, 0.1];
+        t.inv_half_width = [0.2, 0.02, 2.0, 10.0, 10.0];
         // downrange = 0.3 + 0.1 xi0 + 0.02 xi0^2 + 0.01 xi2.
         let idx = |e: [u8; 5]| IIP_POLY_EXPONENTS.iter().position(|x| *x == e).unwrap();
         t.downrange_rad[0] = 0.3;
@@ -595,7 +601,7 @@ mod tests {
         t.downrange_rad[idx([0, 0, 1, 0, 0])] = 0.01;
         let at = |x0: f64, x2: f64| correction(&t, &[x0, 7600.0, x2, -0.7, -0.6]).0;
         assert!((at(20.0, 5.0) - 0.3).abs() < 1e-15);
-        assert!((at(22.5, 5.35) - (0.3 + 0.05 + 0.005 + 0.005)).abs() < 1e-15);
+        assert!((at(22.5, 5.25) - (0.3 + 0.05 + 0.005 + 0.005)).abs() < 1e-15);
         // Beyond the box: xi2 held at 1, xi0^2 held at 1, the linear xi0 term goes on.
         assert!((at(35.0, 9.0) - (0.3 + 0.3 + 0.02 + 0.01)).abs() < 1e-15);
         // Every term of the list is a distinct monomial.

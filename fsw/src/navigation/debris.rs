@@ -162,7 +162,7 @@ impl RelativeVelocity {
             return;
         }
         let a = REL_VEL_ALPHA;
-        let b = a * a / (2.0 - a);
+        let b_per_dt = a * a / (2.0 - a) / dt;
         for ((x, r), m) in self
             .vel_eci_mps
             .iter_mut()
@@ -172,7 +172,7 @@ impl RelativeVelocity {
             let predicted = *x + *r * dt;
             let residual = m - predicted;
             *x = predicted + a * residual;
-            *r += b / dt * residual;
+            *r += b_per_dt * residual;
         }
         let finite = finite3(&v3(&self.vel_eci_mps)) && finite3(&v3(&self.rate_eci_mps2));
         self.t_s = if finite { t_s } else { f64::NEG_INFINITY };

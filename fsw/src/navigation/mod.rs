@@ -122,6 +122,8 @@ pub struct Navigation {
     debris_rel_vel: RelativeVelocity,
     /// The sensed axial sum at its last update, m/s.
     debris_rel_axial_dv_mps: f64,
+    /// `[1 / line length (1/m), mu / r^3 (1/s^2)]` at its last update.
+    debris_rel_geometry: [f64; 2],
     /// Time of the estimate, s.
     t_s: f64,
     /// Time the last GNSS fix was accepted, s (meaningful when `gnss_seen`).
@@ -153,6 +155,7 @@ impl Navigation {
             debris: DebrisTrack::new(),
             debris_rel_vel: RelativeVelocity::new(),
             debris_rel_axial_dv_mps: 0.0,
+            debris_rel_geometry: [0.0; 2],
             t_s: 0.0,
             last_gnss_t_s: 0.0,
             gnss_seen: false,
@@ -264,6 +267,7 @@ impl Navigation {
                 let rel = v3(&self.debris.vel_eci_mps) - v3(&self.avum.vel_eci_mps);
                 self.debris_rel_vel.update(&rel, input.t_s);
                 self.debris_rel_axial_dv_mps = self.axial_dv_total_mps;
+                self.debris_rel_geometry = self.debris_rel_geometry_now();
             }
         }
         let mut h = self.health();
@@ -333,15 +337,28 @@ impl Navigation {
         }
         let ra = v3(&self.avum.pos_eci_m);
         let d = v3(&self.debris.pos_eci_m) - ra;
-        // Soft double on the Cortex-M4F: two square roots and three divisions in all.
-        let d_norm = libm::sqrt(d.norm_squared());
-        let inv_r = 1.0 / libm::sqrt(ra.norm_squared());
-        let u = ra * inv_r;
+        // Soft double on the Cortex-M4F: one division here; the line's length and `mu / r^3`
+        // (they change by centimetres and 0.1 % between fixes) are the last update's.
+        let [inv_line_per_m, mu_over_r3_per_s2] = self.debris_rel_geometry;
         // Along the line from the debris to the AVUM (the thrust axis, towed).
         let axial = k * (dt - (self.axial_dv_total_mps - self.debris_rel_axial_dv_mps) / a);
-        let tidal = (u * (3.0 * u.dot(&d)) - d) * (gravity::MU_M3_S2 * inv_r * inv_r * inv_r);
-        let dv = d * (-axial / d_norm) + tidal * dt;
+        let r2 = ra.norm_squared();
+        let tidal = (ra * (3.0 * ra.dot(&d) / r2) - d) * mu_over_r3_per_s2;
+        let dv = d * (-axial * inv_line_per_m) + tidal * dt;
         finite3(&dv).then_some(dv)
+    }
+
+    /// `[1 / |d|, mu / r^3]` of the current line `d` (debris from AVUM) and AVUM radius `r`
+    /// (zeros if degenerate), for [`Self::debris_rel_increment`].
+    fn debris_rel_geometry_now(&self) -> [f64; 2] {
+        let ra = v3(&self.avum.pos_eci_m);
+        let d = v3(&self.debris.pos_eci_m) - ra;
+        let (l, r) = (libm::sqrt(d.norm_squared()), libm::sqrt(ra.norm_squared()));
+        if l > 0.0 && r > 0.0 {
+            [1.0 / l, gravity::MU_M3_S2 / (r * r * r)]
+        } else {
+            [0.0, 0.0]
+        }
     }
 
     /// Sensed increments along the body x (thrust) axis summed since start, m/s.

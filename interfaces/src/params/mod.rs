@@ -47,7 +47,8 @@ pub enum IgnitionMode {
 }
 
 /// Variables of the IIP atmospheric correction (§5.4, `fsw::iip`), in this order: `-1 / fpa`
-/// (inertial flight-path angle at the entry interface, 1/rad), the inertial entry speed (m/s),
+/// (inertial flight-path angle at the entry interface, 1/rad), the inertial entry speed
+/// squared (m^2/s^2: no square root),
 /// `ln(bc)` (ballistic coefficient in kg/m^2), `z / r` of the entry position (the sine of its
 /// geocentric latitude) and the northward component of the unit along-track direction there
 /// (with the latitude, the azimuth of the ground track).
@@ -106,15 +107,16 @@ pub enum IipPass {
 /// least squares over the bench's re-entry propagation of the campaign envelope
 /// (`plant iip-table`): from the entry interface (the flight's ballistic arc's crossing of
 /// `iip_entry_altitude_m` above the WGS-84 ellipsoid) to the impact, three polynomials in the
-/// normalized variables `xi_k = (x_k - centre[k]) / half_width[k]` of [`IIP_POLY_VARS`], terms
+/// normalized variables `xi_k = (x_k - centre[k]) * inv_half_width[k]` of [`IIP_POLY_VARS`], terms
 /// [`IIP_POLY_EXPONENTS`]. The flight's evaluation (`fsw::iip::correction`) holds each
 /// `xi_k` in [-1, 1], the design box, except in the linear term of `-1 / fpa`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, MaxSize)]
 pub struct IipCorrectionTable {
     /// Centre of the design box of each variable (units of [`IIP_POLY_VARS`]).
     pub centre: [f64; IIP_POLY_VARS],
-    /// Half-width of the design box of each variable, positive.
-    pub half_width: [f64; IIP_POLY_VARS],
+    /// One over the half-width of the design box of each variable, positive (a multiply for
+    /// a division on the Cortex-M4F's soft double).
+    pub inv_half_width: [f64; IIP_POLY_VARS],
     /// Central angle from the entry-interface position to the impact, measured in the inertial
     /// orbit plane in the direction of motion, rad: coefficients.
     pub downrange_rad: [f64; IIP_POLY_TERMS],
@@ -127,7 +129,7 @@ pub struct IipCorrectionTable {
 
 all_finite_fields!(IipCorrectionTable {
     centre,
-    half_width,
+    inv_half_width,
     downrange_rad,
     crossrange_rad,
     flight_time_s,
@@ -138,7 +140,7 @@ impl IipCorrectionTable {
     pub const fn zero() -> Self {
         Self {
             centre: [0.0; IIP_POLY_VARS],
-            half_width: [1.0; IIP_POLY_VARS],
+            inv_half_width: [1.0; IIP_POLY_VARS],
             downrange_rad: [0.0; IIP_POLY_TERMS],
             crossrange_rad: [0.0; IIP_POLY_TERMS],
             flight_time_s: [0.0; IIP_POLY_TERMS],
@@ -276,7 +278,7 @@ impl CheckRange for IipCorrectionTable {
     fn check_range(&self, _: ParamField) -> Result<(), ParamError> {
         use ParamField as P;
         self.centre.check_range(P::IipTableCentre)?;
-        self.half_width.check_range(P::IipTableHalfWidth)?;
+        self.inv_half_width.check_range(P::IipTableInvHalfWidth)?;
         self.downrange_rad.check_range(P::IipTableDownrange)?;
         self.crossrange_rad.check_range(P::IipTableCrossrange)?;
         self.flight_time_s.check_range(P::IipTableFlightTime)

@@ -343,13 +343,13 @@ declare_table! {
         [0.0, 1.0e-3], D::Real(2.0e-6),
     }
     @parts
-    /// [`IipCorrectionTable::centre`]: the design box's centre (`-1/fpa` 1/rad, speed m/s,
-    /// `ln(bc)`, `z/r`, north component).
+    /// [`IipCorrectionTable::centre`]: the design box's centre (`-1/fpa` 1/rad, speed squared
+    /// m^2/s^2, `ln(bc)`, `z/r`, north component).
     IipTableCentre => "iip_table.centre" { IIP_FILE, K::Reals(super::IIP_POLY_VARS), "",
-        [-1.0e4, 1.0e4] }
-    /// [`IipCorrectionTable::half_width`]: the design box's half-widths, positive.
-    IipTableHalfWidth => "iip_table.half_width" { IIP_FILE, K::Reals(super::IIP_POLY_VARS), "",
-        [1.0e-6, 1.0e4] }
+        [-1.0e9, 1.0e9] }
+    /// [`IipCorrectionTable::inv_half_width`]: one over the design box's half-widths, positive.
+    IipTableInvHalfWidth => "iip_table.inv_half_width" { IIP_FILE,
+        K::Reals(super::IIP_POLY_VARS), "", [1.0e-12, 1.0e6] }
     /// [`IipCorrectionTable::downrange_rad`]: coefficients, none beyond a full revolution.
     IipTableDownrange => "iip_table.downrange_rad" { IIP_FILE, K::Reals(super::IIP_POLY_TERMS),
         "rad", [-core::f64::consts::TAU, core::f64::consts::TAU] }

@@ -189,7 +189,7 @@ pub fn design(s: &Scenario) -> Option<Design> {
                 (a.min(x.vars[k]), b.max(x.vars[k]))
             });
         table.centre[k] = 0.5 * (lo + hi);
-        table.half_width[k] = (0.5 * (hi - lo)).max(1.0e-6);
+        table.inv_half_width[k] = 1.0 / (0.5 * (hi - lo)).max(1.0e-6);
     }
     let a = DMatrix::from_fn(fit.len(), IIP_POLY_TERMS, |i, j| {
         fsw::iip::correction_terms(&table, &fit[i].vars)[j]

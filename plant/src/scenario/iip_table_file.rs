@@ -13,8 +13,8 @@ use serde::{Deserialize, Serialize};
 pub struct IipTableFile {
     /// Centre of the design box of each variable.
     pub centre: [f64; IIP_POLY_VARS],
-    /// Half-width of the design box of each variable.
-    pub half_width: [f64; IIP_POLY_VARS],
+    /// One over the half-width of the design box of each variable.
+    pub inv_half_width: [f64; IIP_POLY_VARS],
     /// Downrange central angle, rad: coefficients.
     pub downrange_rad: [f64; IIP_POLY_TERMS],
     /// Crossrange central angle, rad: coefficients.
@@ -35,7 +35,7 @@ impl IipTableFile {
     pub fn to_table(&self) -> IipCorrectionTable {
         IipCorrectionTable {
             centre: self.centre,
-            half_width: self.half_width,
+            inv_half_width: self.inv_half_width,
             downrange_rad: self.downrange_rad,
             crossrange_rad: self.crossrange_rad,
             flight_time_s: self.flight_time_s,
@@ -46,7 +46,7 @@ impl IipTableFile {
     pub fn from_table(t: &IipCorrectionTable) -> Self {
         Self {
             centre: t.centre,
-            half_width: t.half_width,
+            inv_half_width: t.inv_half_width,
             downrange_rad: t.downrange_rad,
             crossrange_rad: t.crossrange_rad,
             flight_time_s: t.flight_time_s,
@@ -71,13 +71,13 @@ pub fn table_file_text(t: &IipTableFile, source: &str, notes: &[String]) -> Stri
          # From the flight's entry-interface crossing (120 km above WGS-84) to the impact: central\n\
          # angles in the inertial orbit plane (downrange) and out of it (crossrange, along the\n\
          # orbit normal) and the flight time, each a polynomial (terms: interfaces::IIP_POLY_EXPONENTS)\n\
-         # in the variables [-1/fpa (1/rad), speed (m/s), ln(bc), z/r, north component of the\n\
-         # along-track direction], normalized by the design box (centre, half_width). Do not edit:\n\
+         # in the variables [-1/fpa (1/rad), speed squared (m^2/s^2), ln(bc), z/r, north component of the\n\
+         # along-track direction], normalized by the design box (centre, inv_half_width). Do not edit:\n\
          # a test regenerates it and compares (plant/tests/designed_values.rs).\n\
          {notes}\
-         centre = {}\nhalf_width = {}\ndownrange_rad = {}\ncrossrange_rad = {}\nflight_time_s = {}\n",
+         centre = {}\ninv_half_width = {}\ndownrange_rad = {}\ncrossrange_rad = {}\nflight_time_s = {}\n",
         row(&t.centre),
-        row(&t.half_width),
+        row(&t.inv_half_width),
         row(&t.downrange_rad),
         row(&t.crossrange_rad),
         row(&t.flight_time_s),
