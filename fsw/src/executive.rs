@@ -246,8 +246,6 @@ impl FlightProgram {
             probe: input.probe.as_ref(),
             kalman: Self::kalman_config(p),
             tow_debris_accel_mps2: Self::tow_debris_accel(p, self.fm.mode()),
-            rel_update: !(self.schedule.tasks(input.cycle).guidance_debris
-                || self.guidance.debris_refresh_due()),
         });
         if nav_health.gnss_rejected_now {
             events |= event::GNSS_REJECTED;

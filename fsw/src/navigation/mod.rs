@@ -70,10 +70,6 @@ pub struct NavInput<'a> {
     /// `thrust / m_debris`, m/s^2 (for the relative increment of
     /// [`debris::RelativeVelocity::add`]); `None` otherwise.
     pub tow_debris_accel_mps2: Option<f64>,
-    /// The debris' relative-velocity smoother may take a probe fix this cycle (the executive
-    /// keeps it off the debris' IIP cycles, the worst cycle's budget: a fix lost there is one
-    /// in 64).
-    pub rel_update: bool,
 }
 
 /// Health of the navigation sources after a cycle.
@@ -263,8 +259,7 @@ impl Navigation {
         }
         if let Some(fix) = input.probe {
             let accel = if dt > 0.0 { dv_eci / dt } else { Vec3::zeros() };
-            if self.debris.accept_fix(fix, input.t_s, &accel) && self.avum.valid && input.rel_update
-            {
+            if self.debris.accept_fix(fix, input.t_s, &accel) && self.avum.valid {
                 if let Some(dv) = self.debris_rel_increment(input.tow_debris_accel_mps2, input.t_s)
                 {
                     self.debris_rel_vel.add(&dv);
@@ -424,7 +419,6 @@ mod tests {
             probe: None,
             kalman: TEST_KALMAN,
             tow_debris_accel_mps2: None,
-            rel_update: true,
         });
         assert!(!h.nav_ok && !h.gnss_ok);
         for k in 1..=3000 {
@@ -445,7 +439,6 @@ mod tests {
                 probe: None,
                 kalman: TEST_KALMAN,
                 tow_debris_accel_mps2: None,
-            rel_update: true,
             });
             assert_eq!(h.nav_ok, k >= 50);
         }
@@ -474,7 +467,6 @@ mod tests {
             probe: None,
             kalman: TEST_KALMAN,
             tow_debris_accel_mps2: None,
-            rel_update: true,
         });
         nav.step(&NavInput {
             t_s: 0.02,
@@ -484,7 +476,6 @@ mod tests {
             probe: None,
             kalman: TEST_KALMAN,
             tow_debris_accel_mps2: None,
-            rel_update: true,
         });
         let v_before = v3(&nav.avum().vel_eci_mps);
         nav.step(&NavInput {
@@ -495,7 +486,6 @@ mod tests {
             probe: None,
             kalman: TEST_KALMAN,
             tow_debris_accel_mps2: None,
-            rel_update: true,
         });
         let dv = v3(&nav.avum().vel_eci_mps) - v_before;
         assert!((dv.y + 0.1).abs() < 1e-3, "{dv:?}");
@@ -531,7 +521,6 @@ mod tests {
                 probe: None,
                 kalman: TEST_KALMAN,
                 tow_debris_accel_mps2: None,
-            rel_update: true,
             });
         }
         let est = nav.filter().accel_bias_body_mps2();
