@@ -27,14 +27,14 @@
 //! | term | size | measured by |
 //! | --- | --- | --- |
 //! | ballistic arc (RK4 at 62 s, Hermite crossing) | 42-98 m at the entry point, mostly fitted out | `entry_point_matches_a_fine_numerical_propagation` |
-//! | correction fit, design samples (480) | rms 0.30 km, max 0.98 km | `plant iip-table` (header of the table file) |
-//! | correction fit, check set (120 samples not fitted) | max 0.71 km | `plant iip-table` |
-//! | the same over the sweep of `plant iip-check` (+-2 deg, +-5 %, +-20 %) | max 0.38 km | `plant iip-check config/nominal.toml` |
-//! | tail-off impulse and the tether's tension until the cut ([`tail_off_dv_mps`]) | 0.6 m/s predicted to about 0.01 m/s: 0.4 km (1 cm/s is 0.42 km at the impact) | nominal SIL runs: 0.41-0.43 km in all |
-//! | the one-cycle actuator delay (20 ms more thrust, and 20 ms more tension on the debris after its refresh; not predicted) | 0.005 m/s each: 0.2 km south | included in the SIL figures (AVUM 0.39-0.43, debris 0.24-0.37 km, ideal sensors) |
+//! | correction fit, design samples (480) | rms 0.30 km, max 1.07 km | `plant iip-table` (header of the table file) |
+//! | correction fit, check set (120 samples not fitted) | max 0.65 km | `plant iip-table` |
+//! | the same over the sweep of `plant iip-check` (+-2 deg, +-5 %, +-20 %) | max 0.37 km | `plant iip-check config/nominal.toml` |
+//! | tail-off impulse and the tether's tension until the cut ([`tail_off_dv_mps`]) | 0.6 m/s predicted to about 0.01 m/s: 0.4 km (1 cm/s is 0.42 km at the impact) | nominal SIL runs: 0.25-0.52 km in all |
+//! | the one-cycle actuator delay (20 ms more thrust, and 20 ms more tension on the debris after its refresh; not predicted) | 0.005 m/s each: 0.2 km south | included in the SIL figures (AVUM 0.25-0.52, debris 0.10-0.29 km, ideal sensors) |
 //! | navigation, ideal sensors | none | |
-//! | navigation, realistic sensors: AVUM (IRS + GNSS filter) | 0.1-0.5 km by seed | `config/nominal-sensors.toml`: 0.23, 0.29 km (seed 1), 0.34-0.71 km (seeds 2-6, paper) |
-//! | navigation, realistic sensors: debris (probe fixes, 0.05 m/s 1-sigma per axis: 2 km for one fix; smoothed relative velocity, [`crate::navigation::debris::RelativeVelocity`]) | about 0.25 km 1-sigma | `config/nominal-sensors.toml`: 0.57, 0.54 km (seed 1), 0.08-1.40 km (seeds 2-6, paper) |
+//! | navigation, realistic sensors: AVUM (IRS + GNSS filter) | 0.1-0.5 km by seed | `config/nominal-sensors.toml`: 0.27, 0.41 km (seed 1), 0.22-0.59 km (seeds 2-6, paper) |
+//! | navigation, realistic sensors: debris (probe fixes, 0.05 m/s 1-sigma per axis: 2 km for one fix; smoothed relative velocity, [`crate::navigation::debris::RelativeVelocity`]) | about 0.25 km 1-sigma | `config/nominal-sensors.toml`: 0.55, 0.67 km (seed 1), 0.18-1.10 km (seeds 2-6, paper) |
 //! | density (`reentry.density_scale`) or ballistic coefficient unknown to the flight | 10 % of either: about 20 km | not in the IIP: a dispersion |
 //!
 //! The sensitivity that sets the budget: 1 m/s of velocity at the cut-off moves the impact by

@@ -66,7 +66,7 @@ fn paper_law_aligns_the_tether_and_cuts_off_on_the_iip_where_the_baseline_drifts
         assert_eq!(s["impact"]["avum"]["in_window"], true, "{s}");
         assert_eq!(s["impact"]["debris"]["in_window"], true, "{s}");
         // The IIPs the flight program computed at cut-off (§5.4) predict both impacts, found
-        // by the bench's own re-entry propagation, within 1 km (issue 13; measured 0.24-0.43
+        // by the bench's own re-entry propagation, within 1 km (issue 13; measured 0.10-0.52
         // km, fsw::iip's error budget).
         for (key, body) in [
             ("iip_error_at_cutoff_km", "AVUM"),
