@@ -39,7 +39,7 @@ use interfaces::GnssFix;
 
 use crate::gravity;
 use crate::math::{Quat, Vec3, arr3, finite3, v3};
-use debris::DebrisTrack;
+use debris::{DebrisTrack, RelativeVelocity};
 use history::{DvHistory, Increment};
 use kalman::{FixOutcome, GnssKalman, KalmanConfig};
 
@@ -66,6 +66,10 @@ pub struct NavInput<'a> {
     pub probe: Option<&'a GnssFix>,
     /// Noise model of the hybridization filter.
     pub kalman: KalmanConfig,
+    /// While the engine tows the debris: the debris' acceleration under the full thrust,
+    /// `thrust / m_debris`, m/s^2 (for the relative increment of
+    /// [`debris::RelativeVelocity::add`]); `None` otherwise.
+    pub tow_debris_accel_mps2: Option<f64>,
 }
 
 /// Health of the navigation sources after a cycle.
@@ -114,6 +118,12 @@ pub struct Navigation {
     history: DvHistory,
     hybrid: GnssKalman,
     debris: DebrisTrack,
+    /// The debris' velocity relative to the AVUM, smoothed (for its IIP).
+    debris_rel_vel: RelativeVelocity,
+    /// The sensed axial sum at its last update, m/s.
+    debris_rel_axial_dv_mps: f64,
+    /// `[1 / line length (1/m), mu / r^3 (1/s^2)]` at its last update.
+    debris_rel_geometry: [f64; 2],
     /// Time of the estimate, s.
     t_s: f64,
     /// Time the last GNSS fix was accepted, s (meaningful when `gnss_seen`).
@@ -143,6 +153,9 @@ impl Navigation {
             history: DvHistory::new(),
             hybrid: GnssKalman::new(),
             debris: DebrisTrack::new(),
+            debris_rel_vel: RelativeVelocity::new(),
+            debris_rel_axial_dv_mps: 0.0,
+            debris_rel_geometry: [0.0; 2],
             t_s: 0.0,
             last_gnss_t_s: 0.0,
             gnss_seen: false,
@@ -246,7 +259,16 @@ impl Navigation {
         }
         if let Some(fix) = input.probe {
             let accel = if dt > 0.0 { dv_eci / dt } else { Vec3::zeros() };
-            self.debris.accept_fix(fix, input.t_s, &accel);
+            if self.debris.accept_fix(fix, input.t_s, &accel) && self.avum.valid {
+                if let Some(dv) = self.debris_rel_increment(input.tow_debris_accel_mps2, input.t_s)
+                {
+                    self.debris_rel_vel.add(&dv);
+                }
+                let rel = v3(&self.debris.vel_eci_mps) - v3(&self.avum.vel_eci_mps);
+                self.debris_rel_vel.update(&rel, input.t_s);
+                self.debris_rel_axial_dv_mps = self.axial_dv_total_mps;
+                self.debris_rel_geometry = self.debris_rel_geometry_now();
+            }
         }
         let mut h = self.health();
         h.gnss_rejected_now = gnss_rejected_now;
@@ -282,6 +304,61 @@ impl Navigation {
     /// The debris track.
     pub fn debris(&self) -> &DebrisTrack {
         &self.debris
+    }
+
+    /// The debris' velocity for its IIP while towed, ECI, m/s: the AVUM's navigated velocity
+    /// plus the smoothed relative velocity ([`debris::RelativeVelocity`]); `None` without a
+    /// recent smoothed estimate or a valid AVUM state.
+    pub fn debris_towed_vel_eci_mps(&self, tow_debris_accel_mps2: Option<f64>) -> Option<Vec3> {
+        if !self.avum.valid {
+            return None;
+        }
+        let mut v = v3(&self.avum.vel_eci_mps) + self.debris_rel_vel.at(self.t_s)?;
+        if let Some(dv) = self.debris_rel_increment(tow_debris_accel_mps2, self.t_s) {
+            v += dv;
+        }
+        finite3(&v).then_some(v)
+    }
+
+    /// The debris' velocity increment relative to the AVUM's since the smoother's last update
+    /// (at its time `t_u`) to `t_s`, ECI, m/s, from what the IRS saw, while towed
+    /// (`tow_debris_accel_mps2` = thrust / m_debris). With the stack mass `M = thrust / a` (a
+    /// low-passed), `m_a dv_a = F dt + J` and `m_d dv_d = -J` give `dv_d - dv_a = (M / m_d)
+    /// (a dt - dv_a)` along the line: zero on the steady tow, the tether's axial oscillation
+    /// otherwise (the sensed axial sum since `t_u` against `a (t_s - t_u)`). Plus the gravity
+    /// gradient over the line, `(mu / r^3) (3 (u . d) u - d)` (2e-3 m/s^2 over 1 km). Computed
+    /// once per probe fix and when read, not every cycle (the worst cycle's budget).
+    fn debris_rel_increment(&self, tow_debris_accel_mps2: Option<f64>, t_s: f64) -> Option<Vec3> {
+        let k = tow_debris_accel_mps2?;
+        let a = self.axial_accel_mps2;
+        let dt = t_s - self.debris_rel_vel.t_s;
+        if !(a >= crate::iip::TAIL_OFF_MIN_ACCEL_MPS2 && dt > 0.0) {
+            return None;
+        }
+        let ra = v3(&self.avum.pos_eci_m);
+        let d = v3(&self.debris.pos_eci_m) - ra;
+        // Soft double on the Cortex-M4F: one division here; the line's length and `mu / r^3`
+        // (they change by centimetres and 0.1 % between fixes) are the last update's.
+        let [inv_line_per_m, mu_over_r3_per_s2] = self.debris_rel_geometry;
+        // Along the line from the debris to the AVUM (the thrust axis, towed).
+        let axial = k * (dt - (self.axial_dv_total_mps - self.debris_rel_axial_dv_mps) / a);
+        let r2 = ra.norm_squared();
+        let tidal = (ra * (3.0 * ra.dot(&d) / r2) - d) * mu_over_r3_per_s2;
+        let dv = d * (-axial * inv_line_per_m) + tidal * dt;
+        finite3(&dv).then_some(dv)
+    }
+
+    /// `[1 / |d|, mu / r^3]` of the current line `d` (debris from AVUM) and AVUM radius `r`
+    /// (zeros if degenerate), for [`Self::debris_rel_increment`].
+    fn debris_rel_geometry_now(&self) -> [f64; 2] {
+        let ra = v3(&self.avum.pos_eci_m);
+        let d = v3(&self.debris.pos_eci_m) - ra;
+        let (l, r) = (libm::sqrt(d.norm_squared()), libm::sqrt(ra.norm_squared()));
+        if l > 0.0 && r > 0.0 {
+            [1.0 / l, gravity::MU_M3_S2 / (r * r * r)]
+        } else {
+            [0.0, 0.0]
+        }
     }
 
     /// Sensed increments along the body x (thrust) axis summed since start, m/s.
@@ -341,6 +418,7 @@ mod tests {
             gnss: None,
             probe: None,
             kalman: TEST_KALMAN,
+            tow_debris_accel_mps2: None,
         });
         assert!(!h.nav_ok && !h.gnss_ok);
         for k in 1..=3000 {
@@ -360,6 +438,7 @@ mod tests {
                 gnss: fix.as_ref(),
                 probe: None,
                 kalman: TEST_KALMAN,
+                tow_debris_accel_mps2: None,
             });
             assert_eq!(h.nav_ok, k >= 50);
         }
@@ -387,6 +466,7 @@ mod tests {
             gnss: None,
             probe: None,
             kalman: TEST_KALMAN,
+            tow_debris_accel_mps2: None,
         });
         nav.step(&NavInput {
             t_s: 0.02,
@@ -395,6 +475,7 @@ mod tests {
             gnss: Some(&fix),
             probe: None,
             kalman: TEST_KALMAN,
+            tow_debris_accel_mps2: None,
         });
         let v_before = v3(&nav.avum().vel_eci_mps);
         nav.step(&NavInput {
@@ -404,6 +485,7 @@ mod tests {
             gnss: None,
             probe: None,
             kalman: TEST_KALMAN,
+            tow_debris_accel_mps2: None,
         });
         let dv = v3(&nav.avum().vel_eci_mps) - v_before;
         assert!((dv.y + 0.1).abs() < 1e-3, "{dv:?}");
@@ -438,6 +520,7 @@ mod tests {
                 gnss: fix.as_ref(),
                 probe: None,
                 kalman: TEST_KALMAN,
+                tow_debris_accel_mps2: None,
             });
         }
         let est = nav.filter().accel_bias_body_mps2();

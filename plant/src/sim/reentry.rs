@@ -2,9 +2,13 @@
 //! [`crate::ground::iip_table`]; its file format is [`crate::scenario::iip_table_file`].
 //!
 //! After the tether cut each body flies as a point mass under gravity (central + J2) and drag
-//! `a = -rho |v_rel| v_rel / (2 B)`, `v_rel = v - w_E x r` (the atmosphere co-rotates), with
-//! its ballistic coefficient `B = m / (Cd A)` from the scenario, to altitude 0 above the
-//! WGS-84 ellipsoid. Fixed-step RK4; the crossings of the entry interface (for its
+//! `a = -s rho |v_rel| v_rel / (2 B)`, `v_rel = v - w_E x r` (the atmosphere co-rotates), with
+//! its ballistic coefficient `B = m / (Cd A)` from the scenario and the density scale `s`
+//! (`reentry.density_scale`, 1 nominally: a dispersion of the atmosphere), to altitude 0 above
+//! the WGS-84 ellipsoid. For validation term by term the drag can be switched off
+//! (`reentry.drag = false`: the body then falls on its conic, checked against the analytic
+//! Kepler ellipse in `plant/tests/physics_validation.rs`), and J2 too (not a scenario key:
+//! that check's own). Fixed-step RK4; the crossings of the entry interface (for its
 //! flight-path angle) and of the ground are found by re-integrating the crossing step with a
 //! bisected step length, so they land exactly. The step is chosen by a convergence test
 //! (`impact_point_converges_in_step`, validation 7(g)).
@@ -46,6 +50,42 @@ pub struct ReentryConfig {
     pub step_s: f64,
     /// Earth rotation angle at t = 0, rad.
     pub era_t0_rad: f64,
+    /// Drag on (`reentry.drag`); off, the body flies its vacuum arc to the ground.
+    pub drag: bool,
+    /// Factor on the atmosphere's density (`reentry.density_scale`).
+    pub density_scale: f64,
+    /// J2 in the gravity (the bench's always; off only for the analytic Kepler check).
+    pub j2: bool,
+}
+
+impl ReentryConfig {
+    /// The bench's model (drag, nominal atmosphere, J2) with ballistic coefficient `bc`,
+    /// step `step_s` and epoch `era_t0_rad`.
+    pub fn nominal(bc: f64, step_s: f64, era_t0_rad: f64) -> Self {
+        Self {
+            ballistic_coeff_kg_m2: bc,
+            step_s,
+            era_t0_rad,
+            drag: true,
+            density_scale: 1.0,
+            j2: true,
+        }
+    }
+}
+
+/// The last downward crossing of the entry interface (120 km above the ellipsoid).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EntryCrossing {
+    /// Sim time, s.
+    pub time_s: f64,
+    /// Geodetic latitude, deg.
+    pub lat_deg: f64,
+    /// Longitude, deg.
+    pub lon_deg: f64,
+    /// Inertial flight-path angle, deg.
+    pub flight_path_angle_deg: f64,
+    /// Inertial speed, m/s.
+    pub speed_mps: f64,
 }
 
 /// Where and how a body came down.
@@ -61,6 +101,8 @@ pub struct Impact {
     pub velocity_mps: f64,
     /// Inertial flight-path angle at the entry interface (120 km), deg.
     pub flight_path_angle_120km_deg: f64,
+    /// The last crossing of the entry interface (120 km) before the impact.
+    pub entry_120km: EntryCrossing,
     /// Inside the admissible window (latitude interval on the chosen pass).
     pub in_window: bool,
     /// The body moved southward at the impact.
@@ -94,16 +136,19 @@ impl std::fmt::Display for ReentryError {
     }
 }
 
-fn accel(r: &Vector3<f64>, v: &Vector3<f64>, bc: f64) -> Vector3<f64> {
-    let g = GravityModel { j2: true }.accel_eci_mps2(r);
+fn accel(r: &Vector3<f64>, v: &Vector3<f64>, cfg: &ReentryConfig) -> Vector3<f64> {
+    let g = GravityModel { j2: cfg.j2 }.accel_eci_mps2(r);
+    if !cfg.drag {
+        return g;
+    }
     let w = Vector3::new(0.0, 0.0, OMEGA_EARTH_RAD_S);
     let v_rel = v - w.cross(r);
-    let rho = density_kg_m3(altitude_m(r));
-    g - v_rel * (0.5 * rho * v_rel.norm() / bc)
+    let rho = cfg.density_scale * density_kg_m3(altitude_m(r));
+    g - v_rel * (0.5 * rho * v_rel.norm() / cfg.ballistic_coeff_kg_m2)
 }
 
-fn rk4(s: &PointMass, h: f64, bc: f64) -> PointMass {
-    let f = |r: &Vector3<f64>, v: &Vector3<f64>| (*v, accel(r, v, bc));
+fn rk4(s: &PointMass, h: f64, cfg: &ReentryConfig) -> PointMass {
+    let f = |r: &Vector3<f64>, v: &Vector3<f64>| (*v, accel(r, v, cfg));
     let (r, v) = (s.pos_eci_m, s.vel_eci_mps);
     let k1 = f(&r, &v);
     let k2 = f(&(r + k1.0 * (0.5 * h)), &(v + k1.1 * (0.5 * h)));
@@ -117,27 +162,26 @@ fn rk4(s: &PointMass, h: f64, bc: f64) -> PointMass {
 }
 
 /// The state where the step from `s` of length `h` crosses `alt` downward.
-fn crossing(s: &PointMass, h: f64, bc: f64, alt: f64) -> PointMass {
+fn crossing(s: &PointMass, h: f64, cfg: &ReentryConfig, alt: f64) -> PointMass {
     let (mut lo, mut hi) = (0.0, h);
     for _ in 0..CROSSING_BISECTIONS {
         let mid = 0.5 * (lo + hi);
-        if altitude_m(&rk4(s, mid, bc).pos_eci_m) >= alt {
+        if altitude_m(&rk4(s, mid, cfg).pos_eci_m) >= alt {
             lo = mid;
         } else {
             hi = mid;
         }
     }
-    rk4(s, 0.5 * (lo + hi), bc)
+    rk4(s, 0.5 * (lo + hi), cfg)
 }
 
 /// Propagates `start` to the ground.
 pub fn propagate(start: &PointMass, cfg: &ReentryConfig) -> Result<Trajectory, ReentryError> {
-    let bc = cfg.ballistic_coeff_kg_m2;
     let mut s = *start;
     let mut entry = None;
     let steps = (MAX_FLIGHT_S / cfg.step_s).ceil() as u64;
     for _ in 0..steps {
-        let n = rk4(&s, cfg.step_s, bc);
+        let n = rk4(&s, cfg.step_s, cfg);
         if !(n.pos_eci_m.iter().all(|x| x.is_finite())
             && n.vel_eci_mps.iter().all(|x| x.is_finite()))
         {
@@ -145,10 +189,10 @@ pub fn propagate(start: &PointMass, cfg: &ReentryConfig) -> Result<Trajectory, R
         }
         let (h0, h1) = (altitude_m(&s.pos_eci_m), altitude_m(&n.pos_eci_m));
         if h0 >= ENTRY_INTERFACE_M && h1 < ENTRY_INTERFACE_M {
-            entry = Some(crossing(&s, cfg.step_s, bc, ENTRY_INTERFACE_M));
+            entry = Some(crossing(&s, cfg.step_s, cfg, ENTRY_INTERFACE_M));
         }
         if h1 < 0.0 {
-            let impact = crossing(&s, cfg.step_s, bc, 0.0);
+            let impact = crossing(&s, cfg.step_s, cfg, 0.0);
             return Ok(Trajectory {
                 entry: entry.unwrap_or(*start),
                 impact,
@@ -184,12 +228,23 @@ pub fn impact_report(
         interfaces::IipPass::Ascending => !descending,
         interfaces::IipPass::Either => true,
     };
+    let ge = geodetic_from_ecef(&eci_to_ecef(
+        &tr.entry.pos_eci_m,
+        earth_rotation_angle_rad(cfg.era_t0_rad, tr.entry.t_s),
+    ));
     Impact {
         time_s: tr.impact.t_s,
         lat_deg,
         lon_deg: g.lon_rad.to_degrees(),
         velocity_mps: v_rel.norm(),
         flight_path_angle_120km_deg: flight_path_angle_rad(&tr.entry).to_degrees(),
+        entry_120km: EntryCrossing {
+            time_s: tr.entry.t_s,
+            lat_deg: ge.lat_rad.to_degrees(),
+            lon_deg: ge.lon_rad.to_degrees(),
+            flight_path_angle_deg: flight_path_angle_rad(&tr.entry).to_degrees(),
+            speed_mps: tr.entry.vel_eci_mps.norm(),
+        },
         in_window: on_pass && lat_deg >= window_deg.0 && lat_deg <= window_deg.1,
         descending,
     }
@@ -209,39 +264,49 @@ pub fn surface_distance_m(lat1_deg: f64, lon1_deg: f64, lat2_deg: f64, lon2_deg:
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::ground::iip_table::{TableGeometry, correction_of, entry_state};
+    use crate::ground::iip_table::correction_of;
+    use crate::sim::dynamics::gravity::MU_M3_S2;
 
-    pub(crate) fn geometry() -> TableGeometry {
-        TableGeometry {
-            apoapsis_radius_m: crate::sim::dynamics::gravity::RE_M + 800.0e3,
-            inclination_rad: 98.6_f64.to_radians(),
-            target_lat_rad: (-47.5_f64).to_radians(),
-            pass: interfaces::IipPass::Descending,
-            step_s: 1.0,
+    /// An entry-interface state on an orbit of inclination 98.6 deg at argument of latitude
+    /// `u` with inertial flight-path angle `fpa`, on the ellipse whose apoapsis is at 800 km.
+    pub(crate) fn entry_state(u: f64, fpa: f64) -> PointMass {
+        let inc = 98.6_f64.to_radians();
+        let n = Vector3::new(0.0, -inc.sin(), inc.cos());
+        let dir = Vector3::new(u.cos(), u.sin() * inc.cos(), u.sin() * inc.sin());
+        let mut r = crate::sim::earth::WGS84_A_M + ENTRY_INTERFACE_M;
+        for _ in 0..5 {
+            r += ENTRY_INTERFACE_M - altitude_m(&(dir * r));
+        }
+        let ra = crate::sim::dynamics::gravity::RE_M + 800.0e3;
+        let v2 = 2.0 * MU_M3_S2 * (1.0 / r - 1.0 / ra) / (1.0 - (r * fpa.cos() / ra).powi(2));
+        let along = n.cross(&dir);
+        PointMass {
+            t_s: 0.0,
+            pos_eci_m: dir * r,
+            vel_eci_mps: (along * fpa.cos() + dir * fpa.sin()) * v2.sqrt(),
         }
     }
 
     /// Validation (g) of the plant (DESIGN §5): a ballistic re-entry's impact point converged in step size to within
-    /// 1 km. The budget: the IIP has to be judged to 10 km (DESIGN §6, paper §5.4), so 1 km is a tenth of
-    /// it; the run's step (1 s) against a quarter of it.
+    /// 1 km. The budget: the IIP has to be judged to 1 km (issue 13), so the run's step (1 s)
+    /// is held to a tenth of it against a quarter of it.
     #[test]
     fn impact_point_converges_in_step() {
-        let geo = geometry();
-        let start = entry_state(3.5, (-3.0_f64).to_radians(), &geo);
+        let start = entry_state(3.5, (-3.0_f64).to_radians());
         // Start well above the entry interface: 600 s back along a vacuum arc.
+        let vacuum = ReentryConfig {
+            drag: false,
+            ..ReentryConfig::nominal(150.0, 1.0, 0.0)
+        };
         let back = {
             let mut s = start;
             for _ in 0..600 {
-                s = rk4(&s, -1.0, 1.0e12);
+                s = rk4(&s, -1.0, &vacuum);
             }
             PointMass { t_s: 0.0, ..s }
         };
         let impact = |h: f64| {
-            let cfg = ReentryConfig {
-                ballistic_coeff_kg_m2: 150.0,
-                step_s: h,
-                era_t0_rad: 0.3,
-            };
+            let cfg = ReentryConfig::nominal(150.0, h, 0.3);
             let tr = propagate(&back, &cfg).unwrap();
             impact_report(&tr, &cfg, (-90.0, 90.0), interfaces::IipPass::Either)
         };
@@ -251,7 +316,7 @@ pub(crate) mod tests {
         println!(
             "impact step convergence: 1 s vs 0.25 s {d_run:.1} m, 2 s vs 0.25 s {d_coarse:.1} m"
         );
-        assert!(d_run < 1000.0, "{d_run} m");
+        assert!(d_run < 100.0, "{d_run} m");
         assert!(d_coarse < 1000.0, "{d_coarse} m");
         assert!((b.time_s - c.time_s).abs() < 1.0);
         assert!(
@@ -264,45 +329,46 @@ pub(crate) mod tests {
             "{}",
             b.flight_path_angle_120km_deg
         );
+        // The 120 km crossing reported is the entry's.
+        assert!((b.entry_120km.flight_path_angle_deg + 3.0).abs() < 0.01);
+        assert!(
+            (b.entry_120km.time_s - 600.0).abs() < 0.5,
+            "{}",
+            b.entry_120km.time_s
+        );
+        assert!((b.entry_120km.speed_mps - start.vel_eci_mps.norm()).abs() < 1.0);
     }
 
     #[test]
-    fn drag_off_falls_on_the_kepler_arc_and_drag_shortens_the_range() {
-        let geo = geometry();
-        let e = entry_state(3.5, (-3.0_f64).to_radians(), &geo);
-        let heavy = propagate(
-            &e,
-            &ReentryConfig {
-                ballistic_coeff_kg_m2: 1.0e12,
-                step_s: 1.0,
-                era_t0_rad: 0.0,
-            },
-        )
-        .unwrap();
-        let light = propagate(
-            &e,
-            &ReentryConfig {
-                ballistic_coeff_kg_m2: 150.0,
-                step_s: 1.0,
-                era_t0_rad: 0.0,
-            },
-        )
-        .unwrap();
-        let (d_heavy, _, _) = correction_of(&e, &heavy.impact);
-        let (d_light, _, t_light) = correction_of(&e, &light.impact);
+    fn drag_off_flies_further_and_density_scale_shortens_the_range() {
+        let e = entry_state(3.5, (-3.0_f64).to_radians());
+        let range = |cfg: ReentryConfig| {
+            let tr = propagate(&e, &cfg).unwrap();
+            correction_of(&e.pos_eci_m, &e.vel_eci_mps, e.t_s, &tr.impact)
+        };
+        let nominal = ReentryConfig::nominal(150.0, 1.0, 0.0);
+        let (d_vacuum, _, _) = range(ReentryConfig {
+            drag: false,
+            ..nominal
+        });
+        let (d_light, _, t_light) = range(nominal);
+        let (d_dense, _, _) = range(ReentryConfig {
+            density_scale: 2.0,
+            ..nominal
+        });
         // Vacuum from 120 km at -3 deg and near-orbital speed: the conic meets the ground
         // some 27 deg on; drag stops the body short of that, yet 1000-4000 km from the entry
-        // interface (DESIGN §8: the Keplerian IIP at 120 km is that far off).
+        // interface (DESIGN §8: the Keplerian IIP at 120 km is that far off); a denser
+        // atmosphere stops it shorter.
         assert!(
-            d_light < d_heavy,
-            "{} {}",
-            d_light.to_degrees(),
-            d_heavy.to_degrees()
+            d_light < d_vacuum && d_dense < d_light,
+            "{d_vacuum} {d_light} {d_dense}"
         );
         let km = d_light * 6371.0;
         println!(
-            "-3 deg, 150 kg/m^2: drag range {km:.0} km, vacuum {:.0} km, {t_light:.0} s",
-            d_heavy * 6371.0
+            "-3 deg, 150 kg/m^2: drag range {km:.0} km, x2 density {:.0} km, vacuum {:.0} km, {t_light:.0} s",
+            d_dense * 6371.0,
+            d_vacuum * 6371.0
         );
         assert!(km > 1000.0 && km < 4000.0, "{km}");
     }
