@@ -1,9 +1,12 @@
 //! Input acceptance (DESIGN §3, §6): what the flight program uses in one minor cycle.
 //!
-//! A fresh frame is used if every float is finite, its time and cycle move forward, the gap
-//! since the last good frame is no more than `max_stale_cycles + 1` minor cycles, and (for the
-//! IRS part) the IRS reports valid with a unit quaternion. Otherwise the frame counts as
-//! rejected. When the frame is missing or rejected, or its IRS part unusable, the last good IRS
+//! A fresh frame is used if every float is finite, its time and cycle are newer than the last
+//! good frame's, its time is within `max_stale_cycles + 1` minor cycles of the time the inputs
+//! have been held to, and (for the IRS part) the IRS reports valid with a unit quaternion.
+//! Otherwise the frame counts as rejected. Held cycles do not raise the bar a frame must clear:
+//! in real time a late, lost or duplicated frame, or a stall of either process, may leave the
+//! held cycle ahead of the bench's next frame, and that frame is still taken (the inputs
+//! resynchronize on it, time and cycle its own), so nothing stays rejected after a hiccup. When the frame is missing or rejected, or its IRS part unusable, the last good IRS
 //! sample and equipment status are held (time advanced by one minor cycle, cycle index by one)
 //! for up to `max_stale_cycles` cycles; after that the inputs are *lost* and the flight
 //! manager goes Safe (engine off; RACS rate damping once rates return). GNSS and probe fixes
@@ -62,8 +65,12 @@ pub struct CycleInput {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InputMonitor {
     has_time: bool,
+    /// Time and cycle of the last cycle's inputs, fresh or held.
     last_t_s: f64,
     last_cycle: u32,
+    /// Time and cycle of the last good frame.
+    good_t_s: f64,
+    good_cycle: u32,
     cycles_seen: u32,
     last_irs: Option<IrsData>,
     last_equipment: EquipmentStatus,
@@ -91,6 +98,8 @@ impl InputMonitor {
             has_time: false,
             last_t_s: 0.0,
             last_cycle: 0,
+            good_t_s: 0.0,
+            good_cycle: 0,
             cycles_seen: 0,
             last_irs: None,
             last_equipment: NO_EQUIPMENT,
@@ -112,8 +121,10 @@ impl InputMonitor {
             return true;
         }
         let max_gap = (f64::from(max_stale) + 1.5) * minor_cycle_s;
-        let dt = f.t_s - self.last_t_s;
-        f.cycle > self.last_cycle && dt > 0.0 && dt <= max_gap
+        // Newer than the last good frame (a repeat or an older frame is refused), and near the
+        // held time on either side (a frame from far ahead or behind is implausible).
+        let newer = f.cycle > self.good_cycle && f.t_s > self.good_t_s;
+        newer && (f.t_s - self.last_t_s).abs() <= max_gap
     }
 
     /// The inputs of this cycle from what the port delivered.
@@ -129,7 +140,8 @@ impl InputMonitor {
             _ => None,
         };
         let (cycle, t_s, dt_s) = match (fresh, self.has_time) {
-            (Some(f), true) => (f.cycle, f.t_s, f.t_s - self.last_t_s),
+            // Held cycles may have run ahead of this frame: no time passed since then.
+            (Some(f), true) => (f.cycle, f.t_s, (f.t_s - self.last_t_s).max(0.0)),
             (Some(f), false) => (f.cycle, f.t_s, 0.0),
             (None, true) => (
                 self.last_cycle.wrapping_add(1),
@@ -155,6 +167,8 @@ impl InputMonitor {
             self.has_time = true;
             self.last_t_s = f.t_s;
             self.last_cycle = f.cycle;
+            self.good_t_s = f.t_s;
+            self.good_cycle = f.cycle;
             self.last_equipment = f.equipment;
             out.equipment = f.equipment;
             out.gnss = f.gnss;
@@ -230,6 +244,40 @@ mod tests {
         assert!(c.irs_fresh && !c.lost && (c.dt_s - 0.02).abs() < 1e-12);
     }
 
+    /// The hiccup of issue 14: one held cycle too many (the fsw woke before the bench's late
+    /// frame, or ran a cycle the bench did not) put the held cycle on the number of the bench's
+    /// next frame, and every later frame was refused as a repeat until the inputs were lost.
+    #[test]
+    fn a_held_cycle_ahead_of_the_bench_does_not_reject_its_later_frames() {
+        let mut m = InputMonitor::new();
+        for k in 0..=10 {
+            assert!(m.accept(&SensorInput::Fresh(frame(k)), 0.02, 25).irs_fresh);
+        }
+        // Two cycles without a frame: held to cycle 12.
+        for _ in 0..2 {
+            assert!(m.accept(&SensorInput::Missing, 0.02, 25).held);
+        }
+        // The bench's frames 11, 12 (late), then 13 onwards: taken, on their own time.
+        for k in 11..200 {
+            let c = m.accept(&SensorInput::Fresh(frame(k)), 0.02, 25);
+            assert!(c.irs_fresh && !c.stale && !c.lost, "frame {k}");
+            assert_eq!(c.cycle, k);
+            assert!(c.dt_s >= 0.0);
+        }
+        assert_eq!(m.frames_rejected(), 2);
+        // A duplicate and an older frame are still refused, and cost only their cycle.
+        assert!(m.accept(&SensorInput::Fresh(frame(199)), 0.02, 25).stale);
+        assert!(m.accept(&SensorInput::Fresh(frame(150)), 0.02, 25).stale);
+        assert!(
+            m.accept(&SensorInput::Fresh(frame(201)), 0.02, 25)
+                .irs_fresh
+        );
+        // A stall of 10 cycles (200 ms): the next frame is taken.
+        let c = m.accept(&SensorInput::Fresh(frame(211)), 0.02, 25);
+        assert!(c.irs_fresh && (c.dt_s - 0.2).abs() < 1e-9);
+        assert_eq!(m.frames_rejected(), 4);
+    }
+
     #[test]
     fn non_finite_and_repeated_frames_are_rejected() {
         let mut m = InputMonitor::new();
@@ -237,7 +285,10 @@ mod tests {
         let mut bad = frame(2);
         bad.irs.rate_body_rad_s[1] = f64::NAN;
         assert!(m.accept(&SensorInput::Fresh(bad), 0.02, 3).stale);
-        // Cycle 2 is now the held cycle: a repeat of it is refused, cycle 3 is fine.
+        // Cycle 2 is now the held cycle; a good frame of cycle 2 (late) is newer than the last
+        // good frame and is taken, no time having passed; a repeat of it is refused.
+        let c = m.accept(&SensorInput::Fresh(frame(2)), 0.02, 3);
+        assert!(c.irs_fresh && c.cycle == 2 && c.dt_s == 0.0);
         assert!(m.accept(&SensorInput::Fresh(frame(2)), 0.02, 3).stale);
         assert!(!m.accept(&SensorInput::Fresh(frame(4)), 0.02, 3).stale);
         let mut invalid = frame(5);

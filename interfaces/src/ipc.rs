@@ -10,6 +10,8 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
 use crate::frame::{self, Frame, WIRE_CAPACITY};
+use crate::host::doorbell::{Doorbell, cpus_allowed, yield_cpu};
+use crate::host::monotonic_ns;
 
 /// One frame's bytes as carried by iceoryx2 (zero-copy sample).
 #[derive(Debug, ZeroCopySend)]
@@ -48,6 +50,13 @@ pub enum Side {
     /// The flight program.
     Fsw,
 }
+
+/// How long a lockstep wait spins for the peer's frame before it blocks on the event, ns. The
+/// peer answers within a few µs (fsw compute p99 about 5 µs, the bench's cycle about 3 µs)
+/// while a blocked wait pays the halted-vCPU wake-up, about 80 µs (DESIGN §9): spinning up to
+/// that long first is never worse than twice the best choice made in hindsight, and catches
+/// nearly every frame. Guidance cycles and a busy machine end in the blocking wait.
+pub const SPIN_BEFORE_BLOCK_NS: u64 = 60_000;
 
 /// Frames a subscriber keeps before the oldest is overwritten.
 pub const SUBSCRIBER_BUFFER: usize = 64;
@@ -98,6 +107,9 @@ pub struct Link {
     scratch: [u8; WIRE_CAPACITY],
     last_len: usize,
     notify: bool,
+    doorbell: Option<Doorbell>,
+    spin_ns: u64,
+    yield_spin: bool,
 }
 
 impl Link {
@@ -110,6 +122,11 @@ impl Link {
             )));
         }
         quiet_logs();
+        if side == Side::Bench {
+            Doorbell::clean_stale();
+        }
+        // Without the page (no /dev/shm), every send rings the peer, as a plain event link does.
+        let doorbell = Doorbell::open(run_id, side).ok();
         let node = NodeBuilder::new()
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
@@ -185,6 +202,11 @@ impl Link {
             scratch: [0; WIRE_CAPACITY],
             last_len: 0,
             notify: true,
+            doorbell,
+            spin_ns: SPIN_BEFORE_BLOCK_NS,
+            // Pinned to one CPU (`--pin` lockstep puts both processes on CPU 0), a spin would
+            // only hold the CPU the peer needs: spin by yielding it instead.
+            yield_spin: std::env::var_os("TDSIL_YIELD").is_some() || cpus_allowed() <= 1,
         })
     }
 
@@ -192,7 +214,22 @@ impl Link {
     /// event is a wasted system call.
     pub fn without_wakeups(mut self) -> Self {
         self.notify = false;
+        self.doorbell = None;
         self
+    }
+
+    /// Waits block at once, without the spin phase (`--block`): no CPU is spent waiting.
+    pub fn blocking(mut self) -> Self {
+        self.spin_ns = 0;
+        self
+    }
+
+    /// The peer has opened its end: the doorbell page's name can go (the mappings stay), so a
+    /// run killed later leaves nothing behind.
+    pub fn peer_attached(&self) {
+        if let Some(d) = &self.doorbell {
+            d.unlink();
+        }
     }
 
     /// The bytes of the last frame sent (for recording a run).
@@ -227,7 +264,7 @@ impl Link {
         }
         sample.send().map_err(|e| err("send", e))?;
         self.last_len = len;
-        if self.notify {
+        if self.notify && self.doorbell.as_ref().is_none_or(Doorbell::peer_sleeping) {
             self.notifier.notify().map_err(|e| err("notify", e))?;
         }
         Ok(())
@@ -261,6 +298,39 @@ impl Link {
                 .map_err(|e| err("drain", e))?;
         }
         Ok(woken)
+    }
+
+    /// Waits until a frame is waiting (true), or the peer signals, or `timeout` passes: spins
+    /// for [`SPIN_BEFORE_BLOCK_NS`] (yielding the CPU when pinned to one), then tells the peer
+    /// through the doorbell that it sleeps and blocks on the event ([`Self::wait`]).
+    pub fn wait_frames(&self, timeout: Duration) -> Result<bool, IpcError> {
+        if self.spin_ns > 0 {
+            let start = monotonic_ns();
+            loop {
+                if self.has_frames()? {
+                    return Ok(true);
+                }
+                if monotonic_ns().saturating_sub(start) >= self.spin_ns {
+                    break;
+                }
+                if self.yield_spin {
+                    yield_cpu();
+                } else {
+                    core::hint::spin_loop();
+                }
+            }
+        }
+        let Some(doorbell) = &self.doorbell else {
+            return self.wait(timeout);
+        };
+        doorbell.going_to_sleep();
+        let woken = if self.has_frames()? {
+            Ok(true)
+        } else {
+            self.wait(timeout)
+        };
+        doorbell.awake();
+        woken
     }
 
     /// The iceoryx2 node of this end.

@@ -74,6 +74,10 @@ enum Command {
         /// Busy-poll the link (fastest lockstep; uses a core per process).
         #[arg(long)]
         spin: bool,
+        /// Lockstep waits block on the event at once (no CPU spent waiting; slower than the
+        /// default, which spins up to 60 us before it blocks).
+        #[arg(long)]
+        block: bool,
         /// Pin processes to CPUs (lockstep: both on CPU 0; real time: bench 0, fsw 1).
         #[arg(long)]
         pin: bool,
@@ -301,6 +305,7 @@ fn main() -> ExitCode {
             run_id,
             fsw,
             spin,
+            block,
             pin,
             record,
             guidance,
@@ -322,6 +327,7 @@ fn main() -> ExitCode {
                 run_id,
                 fsw_exe: fsw,
                 spin,
+                block,
                 pin,
                 record,
             };

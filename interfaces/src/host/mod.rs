@@ -4,6 +4,7 @@
 #![allow(unsafe_code)] // libc calls, each one a thin wrapper with its result checked.
 
 pub mod console;
+pub mod doorbell;
 pub mod signals;
 
 /// CLOCK_MONOTONIC now, ns.

@@ -78,10 +78,15 @@ fn decode_incoming(bytes: &[u8]) -> Result<(u32, Incoming), DecodeError> {
 }
 
 impl BenchLink {
-    /// Opens the bench side of run `run_id`.
-    pub fn open(run_id: &str, spin: bool) -> Result<Self, LinkFault> {
+    /// Opens the bench side of run `run_id`: `spin` busy-polls (no wake-ups), `block` waits on
+    /// the event at once, neither spins a bounded time first ([`Link::wait_frames`]).
+    pub fn open(run_id: &str, spin: bool, block: bool) -> Result<Self, LinkFault> {
         let link = Link::open(run_id, Side::Bench)?;
-        let link = if spin { link.without_wakeups() } else { link };
+        let link = match (spin, block) {
+            (true, _) => link.without_wakeups(),
+            (false, true) => link.blocking(),
+            (false, false) => link,
+        };
         Ok(Self {
             link,
             gate: SequenceGate::default(),
@@ -122,6 +127,11 @@ impl BenchLink {
                 .map_err(|e| LinkFault::Output(format!("writing the recording: {e}")))?;
         }
         Ok(())
+    }
+
+    /// The fsw has booted (its end is open): see [`Link::peer_attached`].
+    pub fn peer_attached(&self) {
+        self.link.peer_attached();
     }
 
     /// Flushes the recording, if any.
@@ -194,7 +204,7 @@ impl BenchLink {
             } else {
                 // A signal interrupts the wait (EINTR): that is a wake-up, and the loop above
                 // ends on the signal when interruptible.
-                if let Err(e) = self.link.wait(LIVENESS_POLL)
+                if let Err(e) = self.link.wait_frames(LIVENESS_POLL)
                     && interfaces::host::signals::pending().is_none()
                 {
                     return Err(e.into());

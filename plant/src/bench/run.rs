@@ -53,6 +53,8 @@ pub struct RunOptions {
     pub fsw_exe: Option<PathBuf>,
     /// Busy-poll the link instead of blocking (both processes).
     pub spin: bool,
+    /// Lockstep waits block at once, without the bounded spin first (both processes).
+    pub block: bool,
     /// Pin the bench to CPU 0 and the fsw to CPU 1 (real time) or both to CPU 0 (lockstep).
     pub pin: bool,
     /// Record every frame sent to the fsw into this file (replay input for the firmware).
@@ -416,6 +418,7 @@ impl Bench {
         if let FswProcess::Attached { pid } = &mut self.fsw {
             *pid = Some(booted);
         }
+        self.link.peer_attached();
         self.link.send(table, 0)?;
         let ack = self.link.await_frame(
             &mut self.fsw,
@@ -607,6 +610,11 @@ fn check_options(opts: &RunOptions) -> Result<(), RunError> {
             "--duration {d}: allowed a finite number of seconds > 0"
         )));
     }
+    if opts.spin && opts.block {
+        return Err(RunError::Usage(
+            "--spin and --block are opposite ways to wait: choose one".into(),
+        ));
+    }
     if opts.spin && opts.pin && !opts.realtime {
         return Err(RunError::Usage(
             "--spin with --pin would make both processes spin on one CPU: choose one".into(),
@@ -678,7 +686,7 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
             crate::tell!("plant: {w}");
         }
     }
-    let mut link = BenchLink::open(&run_id, opts.spin).map_err(RunError::from)?;
+    let mut link = BenchLink::open(&run_id, opts.spin, opts.block).map_err(RunError::from)?;
     if let Some(path) = &opts.record {
         link.record_to(path).map_err(RunError::from)?;
     }
@@ -686,6 +694,9 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         let mut extra = Vec::new();
         if opts.spin {
             extra.push("--spin".to_string());
+        }
+        if opts.block {
+            extra.push("--block".to_string());
         }
         if opts.pin {
             extra.push("--cpu".to_string());

@@ -194,6 +194,7 @@ pub fn run_campaign(
                         run_id: Some(format!("c{pid}-{run}-{a}")),
                         fsw_exe: opts.fsw_exe.clone(),
                         spin: false,
+                        block: false,
                         pin: false,
                         record: None,
                         guidance: None,

@@ -74,7 +74,7 @@ pub fn check_signal(program: &FlightProgram) -> Result<(), ServeError> {
 /// Waits for a wake-up of the bench; a signal interrupting the wait (EINTR) ends serving as
 /// [`ServeError::Interrupted`], not as a link fault.
 pub fn wait(link: &Link, program: &FlightProgram, timeout: Duration) -> Result<(), ServeError> {
-    match link.wait(timeout) {
+    match link.wait_frames(timeout) {
         Ok(_) => Ok(()),
         Err(e) => {
             check_signal(program)?;

@@ -23,8 +23,11 @@ pub struct Cli {
     #[arg(long, required_unless_present = "replay")]
     run_id: Option<String>,
     /// Busy-poll the link instead of blocking on events.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "block")]
     spin: bool,
+    /// Block on the bench's event at once, without spinning a bounded time first.
+    #[arg(long)]
+    block: bool,
     /// Pin this process to a CPU.
     #[arg(long)]
     cpu: Option<usize>,
@@ -91,6 +94,7 @@ fn main() -> ExitCode {
     }
     let link = match Link::open(run_id, Side::Fsw) {
         Ok(l) if cli.spin => l.without_wakeups(),
+        Ok(l) if cli.block => l.blocking(),
         Ok(l) => l,
         Err(e) => {
             interfaces::host::console::err_line(format_args!(

@@ -39,9 +39,24 @@ pub fn run(
     let period_ns = schedule.period_ns;
     let mut overruns = 0u32;
     let mut last_frame_ns = monotonic_ns();
-    for k in 0..schedule.cycles {
-        let deadline = schedule.epoch_ns + u64::from(k) * period_ns + schedule.offset_ns;
-        let lateness_ns = sleep_until_ns(deadline, SPIN_NS);
+    let deadline_of = |k: u32| schedule.epoch_ns + u64::from(k) * period_ns + schedule.offset_ns;
+    let mut k = 0u32;
+    while k < schedule.cycles {
+        let lateness_ns = sleep_until_ns(deadline_of(k), SPIN_NS);
+        // Woken a period or more late (this process was stopped, or the guest stalled): the
+        // cycles whose deadlines passed meanwhile are lost, counted as overruns, and this wake-up
+        // runs the current cycle on the newest frame instead of a burst of late cycles without
+        // frames (DESIGN §13: a stall costs the cycles it spans).
+        let missed = u32::try_from(lateness_ns / period_ns.max(1)).unwrap_or(u32::MAX);
+        if missed > 0 {
+            overruns = overruns.saturating_add(missed);
+            k = k.saturating_add(missed);
+            if k >= schedule.cycles {
+                break;
+            }
+        }
+        let deadline = deadline_of(k);
+        k += 1;
         check_signal(&program)?;
         let mut newest: Option<(SensorFrame, u64)> = None;
         let mut rejected = false;
