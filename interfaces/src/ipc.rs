@@ -10,7 +10,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
 use crate::frame::{self, Frame, WIRE_CAPACITY};
-use crate::host::doorbell::{Doorbell, cpus_allowed, yield_cpu};
+use crate::host::doorbell::{Doorbell, yield_cpu};
 use crate::host::monotonic_ns;
 
 /// One frame's bytes as carried by iceoryx2 (zero-copy sample).
@@ -109,7 +109,6 @@ pub struct Link {
     notify: bool,
     doorbell: Option<Doorbell>,
     spin_ns: u64,
-    yield_spin: bool,
 }
 
 impl Link {
@@ -204,9 +203,6 @@ impl Link {
             notify: true,
             doorbell,
             spin_ns: SPIN_BEFORE_BLOCK_NS,
-            // Pinned to one CPU (`--pin` lockstep puts both processes on CPU 0), a spin would
-            // only hold the CPU the peer needs: spin by yielding it instead.
-            yield_spin: std::env::var_os("TDSIL_YIELD").is_some() || cpus_allowed() <= 1,
         })
     }
 
@@ -300,9 +296,15 @@ impl Link {
         Ok(woken)
     }
 
-    /// Waits until a frame is waiting (true), or the peer signals, or `timeout` passes: spins
-    /// for [`SPIN_BEFORE_BLOCK_NS`] (yielding the CPU when pinned to one), then tells the peer
-    /// through the doorbell that it sleeps and blocks on the event ([`Self::wait`]).
+    /// Waits until a frame is waiting (true), or the peer signals, or `timeout` passes: polls
+    /// for [`SPIN_BEFORE_BLOCK_NS`], yielding the CPU between polls, then tells the peer through
+    /// the doorbell that it sleeps and blocks on the event ([`Self::wait`]).
+    ///
+    /// Yielding, not a bare spin: with nothing else to run, `sched_yield` returns at once and
+    /// the poll is as quick as a spin; when the machine is busy (other processes, parallel runs)
+    /// or both processes share one CPU (`--pin` lockstep), it hands the CPU to whoever can use it,
+    /// often the peer itself. Measured on the 2-core machine under load 5: a bare spin-then-block
+    /// fell to about 100x real time, below blocking at once (about 700x); yielding kept 1000-1600x.
     pub fn wait_frames(&self, timeout: Duration) -> Result<bool, IpcError> {
         if self.spin_ns > 0 {
             let start = monotonic_ns();
@@ -313,11 +315,7 @@ impl Link {
                 if monotonic_ns().saturating_sub(start) >= self.spin_ns {
                     break;
                 }
-                if self.yield_spin {
-                    yield_cpu();
-                } else {
-                    core::hint::spin_loop();
-                }
+                yield_cpu();
             }
         }
         let Some(doorbell) = &self.doorbell else {

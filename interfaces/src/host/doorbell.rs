@@ -192,18 +192,6 @@ impl Drop for Doorbell {
     }
 }
 
-/// The CPUs this process may run on (1 when pinned).
-pub fn cpus_allowed() -> usize {
-    // SAFETY: a zeroed cpu_set_t is valid; sched_getaffinity fills it.
-    unsafe {
-        let mut set: libc::cpu_set_t = core::mem::zeroed();
-        if libc::sched_getaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
-            return 1;
-        }
-        usize::try_from(libc::CPU_COUNT(&set)).unwrap_or(1)
-    }
-}
-
 /// Gives the CPU to another runnable thread, if any.
 pub fn yield_cpu() {
     // SAFETY: no arguments; always succeeds on Linux.
@@ -233,6 +221,5 @@ mod tests {
         assert!(fsw.peer_sleeping());
         drop(fsw);
         drop(bench);
-        assert!(cpus_allowed() >= 1);
     }
 }

@@ -365,6 +365,23 @@ impl Bench {
                 self.applied = f;
             }
         }
+        self.step_applied(cycle)
+    }
+
+    /// [`Self::integrate_cycle`] before this cycle's commands are known: with a transport
+    /// delay of one cycle or more they are not applied in this cycle, so the step can run while
+    /// the fsw computes. The same commands are applied as by `integrate_cycle`; push this
+    /// cycle's commands into `pending` once they come.
+    fn integrate_delayed(&mut self, cycle: u32) -> Result<(), RunError> {
+        while self.delay_cycles > 0 && self.pending.len() >= self.delay_cycles {
+            if let Some(f) = self.pending.pop_front() {
+                self.applied = f;
+            }
+        }
+        self.step_applied(cycle)
+    }
+
+    fn step_applied(&mut self, cycle: u32) -> Result<(), RunError> {
         let a = self.applied;
         self.world.tether_cut |= a.tether_cut;
         let held = HeldCommands {
@@ -378,24 +395,6 @@ impl Bench {
         // Sim time from the cycle count, so no rounding accumulates over a run.
         self.world.t_s = f64::from(cycle + 1) * self.minor_cycle_s;
         checked.map_err(|e| RunError::Physics(format!("{e} (in cycle {cycle})")))
-    }
-
-    fn log_cycle(
-        &mut self,
-        sensor: &SensorFrame,
-        tm: &FswTelemetry,
-        cmd: &ActuatorFrame,
-    ) -> Result<(), RunError> {
-        let tension = self.world.derived().tension_n;
-        let angle = tether_angle_rad(&self.world);
-        self.judge.cycle(&self.world, tm, tension, angle);
-        let alpha = self.judge.debris_alpha_rad(&self.world, tm.mode);
-        // Axial: what an accelerometer on the thrust axis integrates; tether surges cancel out.
-        let dv = sensor.irs.dv_body_mps[0];
-        self.judge.add_sensed_dv(dv, tm.mode);
-        self.log
-            .row(&self.world, tm, cmd, tension, alpha)
-            .map_err(|e| RunError::OutputIo(format!("writing telemetry.csv: {e}")))
     }
 
     #[allow(clippy::result_large_err)]
@@ -440,14 +439,50 @@ impl Bench {
     }
 
     /// Lockstep: one sensor frame out, that cycle's actuator and telemetry frames back, integrate.
+    ///
+    /// Pipelined, with the same outputs as doing it in turn: while the fsw computes cycle k, the
+    /// bench logs the row of cycle k-1 (from a copy of the state at its start) and, with a
+    /// transport delay of one cycle or more (the default), integrates cycle k, whose commands
+    /// are older than cycle k's. The row of the last cycle is logged however the loop ends.
     #[allow(clippy::result_large_err)]
     fn run_lockstep(&mut self, cycles: u32, coast_cycles: u32) -> Result<EndReason, RunError> {
+        let mut at_start = self.world.clone();
+        let mut row: Option<PendingRow> = None;
+        let flown = self.lockstep_cycles(cycles, coast_cycles, &mut at_start, &mut row);
+        let logged = match row {
+            Some((sensor, tm, cmd)) => log_cycle(
+                &mut self.judge,
+                &mut self.log,
+                &at_start,
+                &sensor,
+                &tm,
+                &cmd,
+            ),
+            None => Ok(()),
+        };
+        flown.and_then(|reason| logged.map(|()| reason))
+    }
+
+    #[allow(clippy::result_large_err)]
+    fn lockstep_cycles(
+        &mut self,
+        cycles: u32,
+        coast_cycles: u32,
+        at_start: &mut World,
+        row: &mut Option<PendingRow>,
+    ) -> Result<EndReason, RunError> {
         let mut end_countdown: Option<u32> = None;
         for k in 0..cycles {
             check_interrupt()?;
             let echo = self.echo();
             let sensor = self.sensors.sample(k, &mut self.world, echo);
             self.link.send(&sensor, sim_ns(self.world.t_s))?;
+            // While the fsw computes: the last cycle's row, then this cycle's step.
+            if let Some((s, tm, cmd)) = row.take() {
+                log_cycle(&mut self.judge, &mut self.log, at_start, &s, &tm, &cmd)?;
+            }
+            at_start.copy_state_from(&self.world);
+            let stepped = (self.delay_cycles > 0).then(|| self.integrate_delayed(k));
             let mut telemetry: Option<FswTelemetry> = None;
             let cmd = self.link.await_frame(
                 &mut self.fsw,
@@ -476,9 +511,15 @@ impl Bench {
                     },
                 )?,
             };
-            self.log_cycle(&sensor, &tm, &cmd)?;
+            *row = Some((sensor, tm, cmd));
             self.last_telemetry = tm;
-            self.integrate_cycle(k, cmd)?;
+            match stepped {
+                Some(result) => {
+                    self.pending.push_back(cmd);
+                    result?;
+                }
+                None => self.integrate_cycle(k, cmd)?,
+            }
             if let Some(reason) = self.check_end(&tm, coast_cycles, &mut end_countdown) {
                 return Ok(reason);
             }
@@ -561,7 +602,14 @@ impl Bench {
                 )));
             }
             let tm = latest_tm;
-            self.log_cycle(&sensor, &tm, &latest_cmd)?;
+            log_cycle(
+                &mut self.judge,
+                &mut self.log,
+                &self.world,
+                &sensor,
+                &tm,
+                &latest_cmd,
+            )?;
             self.integrate_cycle(k, latest_cmd)?;
             if let Some(reason) = self.check_end(&tm, coast_cycles, &mut end_countdown) {
                 return Ok(reason);
@@ -570,6 +618,29 @@ impl Bench {
         Ok(EndReason::Duration)
     }
 }
+/// Judges and logs one cycle: `world` at its start, its sensor frame, the fsw's telemetry and
+/// commands.
+fn log_cycle(
+    judge: &mut Judge,
+    log: &mut TelemetryLog,
+    world: &World,
+    sensor: &SensorFrame,
+    tm: &FswTelemetry,
+    cmd: &ActuatorFrame,
+) -> Result<(), RunError> {
+    let tension = world.derived().tension_n;
+    let angle = tether_angle_rad(world);
+    judge.cycle(world, tm, tension, angle);
+    let alpha = judge.debris_alpha_rad(world, tm.mode);
+    // Axial: what an accelerometer on the thrust axis integrates; tether surges cancel out.
+    let dv = sensor.irs.dv_body_mps[0];
+    judge.add_sensed_dv(dv, tm.mode);
+    log.row(world, tm, cmd, tension, alpha)
+        .map_err(|e| RunError::OutputIo(format!("writing telemetry.csv: {e}")))
+}
+
+/// A cycle's row waiting to be logged: its sensor frame, the fsw's telemetry and commands.
+type PendingRow = (SensorFrame, FswTelemetry, ActuatorFrame);
 
 /// Stops the loop at a cycle boundary when a signal came: every cycle before is complete.
 fn check_interrupt() -> Result<(), RunError> {

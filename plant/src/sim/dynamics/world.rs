@@ -597,6 +597,15 @@ pub const ABSURD_SPEED_MPS: f64 = 3.0e4;
 pub const ABSURD_TETHER_STRAIN: f64 = 1.0;
 
 impl World {
+    /// Takes `other`'s time, state vector and tether cut (same model, same parameters): a copy
+    /// of the state at a cycle's start without the integrator's workspace or an allocation.
+    pub fn copy_state_from(&mut self, other: &World) {
+        self.t_s = other.t_s;
+        self.y.clone_from(&other.y);
+        self.tether_cut = other.tether_cut;
+        self.max_step_s = other.max_step_s;
+    }
+
     /// Advances like [`World::advance`], then checks the state ([`World::check_state`]): the
     /// bench's step, once per minor cycle.
     pub fn advance_checked(
