@@ -9,8 +9,9 @@
 //! processes take turns and the frames cross between cores on top of it.
 //!
 //! `cargo run --release -p plant --example cycle_costs [-- CYCLES]` (default: the whole flight).
-//! The telemetry goes to a scratch file, deleted at the end. Ratios of one run are comparable;
-//! absolute figures move with the machine's load (say which when quoting them).
+//! The telemetry goes to a scratch file, deleted at the end (the row's time includes its share
+//! of the buffered writes). Ratios of one run are comparable; absolute figures move with the
+//! machine's load (say which when quoting them), the medians least.
 
 use std::path::Path;
 
@@ -136,16 +137,16 @@ fn main() {
         let tm: FswTelemetry = ports.telemetry.expect("telemetry");
         let cmd = clock.time(4, || round_trip(&cmd, k + 1, &mut buf));
         let tm = clock.time(5, || round_trip(&tm, k + 1, &mut buf));
-        let tension = world.derived().tension_n;
-        let alpha = clock.time(6, || {
+        let (derived, angle, alpha) = clock.time(6, || {
+            let derived = world.derived();
             let angle = tether_angle_rad(&world);
-            judge.cycle(&world, &tm, tension, angle);
+            judge.cycle(&world, &tm, derived.tension_n, angle);
             let alpha = judge.debris_alpha_rad(&world, tm.mode);
             judge.add_sensed_dv(sensor.irs.dv_body_mps[0], tm.mode);
-            alpha
+            (derived, angle, alpha)
         });
         clock
-            .time(7, || log.row(&world, &tm, &cmd, tension, alpha))
+            .time(7, || log.row(&world, &derived, angle, &tm, &cmd, alpha))
             .expect("telemetry written");
         clock
             .time(8, || {
@@ -194,6 +195,7 @@ fn main() {
         .map(|s| s.iter().sum::<f64>() / f64::from(flown.max(1)))
         .collect();
     let sum_us: f64 = per_cycle.iter().sum();
+    let mut p50_sum_us = 0.0;
     println!(
         "{flown} cycles ({:.1} s simulated) in {wall_s:.2} s; per cycle, µs (guidance: {} of the cycles):",
         f64::from(flown) * dt,
@@ -207,6 +209,8 @@ fn main() {
         let mut s = clock.samples[i].clone();
         let p = Percentiles::of(&mut s);
         let mean = clock.samples[i].iter().sum::<f64>() / clock.samples[i].len().max(1) as f64;
+        // Weighted by how often the piece runs (guidance: one cycle in 32).
+        p50_sum_us += p.p50 * clock.samples[i].len() as f64 / f64::from(flown.max(1));
         println!(
             "{name:<32} {mean:>8.3} {:>8.3} {:>8.3} {:>9.1} {:>6.1}%",
             p.p50,
@@ -216,8 +220,9 @@ fn main() {
         );
     }
     println!(
-        "{:<32} {sum_us:>8.3}   ({:.0}x real time for the whole cycle in one process)",
+        "{:<32} {sum_us:>8.3} {p50_sum_us:>8.3}   ({:.0}x real time from the means, {:.0}x from the medians, the whole cycle in one process)",
         "sum per cycle",
-        dt * 1e6 / sum_us
+        dt * 1e6 / sum_us,
+        dt * 1e6 / p50_sum_us
     );
 }

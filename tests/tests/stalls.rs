@@ -97,7 +97,7 @@ fn stalled_run(stop_fsw: bool) {
 
     let dir = scratch(&format!("stall-{who}"));
     let start = Instant::now();
-    let mut plant = Command::new(bin("plant"))
+    let plant = Command::new(bin("plant"))
         .arg("run")
         .arg(&scenario)
         .arg("--out")

@@ -628,14 +628,14 @@ fn log_cycle(
     tm: &FswTelemetry,
     cmd: &ActuatorFrame,
 ) -> Result<(), RunError> {
-    let tension = world.derived().tension_n;
+    let derived = world.derived();
     let angle = tether_angle_rad(world);
-    judge.cycle(world, tm, tension, angle);
+    judge.cycle(world, tm, derived.tension_n, angle);
     let alpha = judge.debris_alpha_rad(world, tm.mode);
     // Axial: what an accelerometer on the thrust axis integrates; tether surges cancel out.
     let dv = sensor.irs.dv_body_mps[0];
     judge.add_sensed_dv(dv, tm.mode);
-    log.row(world, tm, cmd, tension, alpha)
+    log.row(world, &derived, angle, tm, cmd, alpha)
         .map_err(|e| RunError::OutputIo(format!("writing telemetry.csv: {e}")))
 }
 

@@ -7,8 +7,8 @@ use std::path::Path;
 
 use interfaces::{ActuatorFrame, FswTelemetry};
 
-use crate::sim::dynamics::World;
 use crate::sim::dynamics::state::{self, AVUM, DEBRIS};
+use crate::sim::dynamics::{Derived, World};
 
 /// Column names, in row order.
 pub const COLUMNS: &[&str] = &[
@@ -90,12 +90,11 @@ pub fn tether_angle_rad(world: &World) -> f64 {
 /// (`1e16`, Żmij `1e+16`). `tests::same_bytes_as_ryu` holds the two to it.
 pub fn push_f64(line: &mut String, digits: &mut zmij::Buffer, v: f64) {
     let s = digits.format(v);
-    match s.bytes().position(|b| b == b'+') {
-        None => line.push_str(s),
-        Some(i) => {
-            line.push_str(s.get(..i).unwrap_or_default());
-            line.push_str(s.get(i + 1..).unwrap_or_default());
-        }
+    // Below 1e16 the notation is fixed or has a negative exponent: no '+' to drop.
+    if v.abs() < 1e16 {
+        line.push_str(s);
+    } else {
+        line.extend(s.chars().filter(|&c| c != '+'));
     }
 }
 
@@ -137,15 +136,17 @@ impl TelemetryLog {
         })
     }
 
-    /// Appends the row of one cycle: the plant state at the cycle start, the fsw's telemetry and
-    /// the commands it sent for that cycle, and the true debris attitude `alpha` per channel in
-    /// the bench's boost reference (rad, 0 outside the boost).
+    /// Appends the row of one cycle: the plant state at the cycle start with what is derived from
+    /// it (`derived`, [`tether_angle_rad`]: computed once by the caller, who judges with them
+    /// too), the fsw's telemetry and the commands it sent for that cycle, and the true debris
+    /// attitude `alpha` per channel in the bench's boost reference (rad, 0 outside the boost).
     pub fn row(
         &mut self,
         world: &World,
+        derived: &Derived,
+        tether_angle_rad: f64,
         tm: &FswTelemetry,
         cmd: &ActuatorFrame,
-        tension_n: f64,
         debris_alpha_rad: [f64; 2],
     ) -> std::io::Result<()> {
         let y = &world.y;
@@ -168,10 +169,10 @@ impl TelemetryLog {
             row.floats([q.w, q.i, q.j, q.k]);
             row.floats(b.rate_body_rad_s(y).iter().copied());
             if b == AVUM {
-                row.floats([y[state::MASS], world.derived().thrust_n]);
+                row.floats([y[state::MASS], derived.thrust_n]);
             }
         }
-        row.floats([tension_n, tether_angle_rad(world)]);
+        row.floats([derived.tension_n, tether_angle_rad]);
         row.floats(cmd.tvc_cmd_rad);
         row.floats([y[state::TVC_POS], y[state::TVC_POS + 1], tm.delta_v_mps]);
         row.floats(tm.drift_m.into_iter().chain(tm.drift_rate_mps));

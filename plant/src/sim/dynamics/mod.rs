@@ -6,4 +6,4 @@ pub mod state;
 pub mod tether;
 pub mod world;
 
-pub use world::{BodyInit, HeldCommands, PhysicsError, PlantParams, World};
+pub use world::{BodyInit, Derived, HeldCommands, PhysicsError, PlantParams, World};
