@@ -83,26 +83,11 @@ pub fn tether_angle_rad(world: &World) -> f64 {
     u.dot(&aft).clamp(-1.0, 1.0).acos()
 }
 
-/// Appends the shortest round-trip digits of `v`, byte for byte as Ryu writes them (the format
-/// of every `telemetry.csv` so far): Żmij's digits, which are the same shortest, correctly
-/// rounded digits at about a third of Ryu's cost, in the same notation (fixed for 1e-5 <= |v| <
-/// 1e16, `NaN`, `inf`, `-0.0`) except the exponent's sign, which Ryu writes only when negative
-/// (`1e16`, Żmij `1e+16`). `tests::same_bytes_as_ryu` holds the two to it.
-pub fn push_f64(line: &mut String, digits: &mut zmij::Buffer, v: f64) {
-    let s = digits.format(v);
-    // Below 1e16 the notation is fixed or has a negative exponent: no '+' to drop.
-    if v.abs() < 1e16 {
-        line.push_str(s);
-    } else {
-        line.extend(s.chars().filter(|&c| c != '+'));
-    }
-}
-
-/// One row being written: floats as shortest round-trip digits ([`push_f64`]), integers as
-/// integers (`itoa`).
+/// One row being written: floats as shortest round-trip digits (Ryu, a third of the cost of
+/// `{}`), integers as integers (`itoa`, not `write!`).
 struct Row<'a> {
     line: &'a mut String,
-    digits: zmij::Buffer,
+    digits: ryu::Buffer,
     ints: itoa::Buffer,
 }
 
@@ -110,7 +95,7 @@ impl Row<'_> {
     fn floats(&mut self, values: impl IntoIterator<Item = f64>) {
         for v in values {
             self.line.push(',');
-            push_f64(self.line, &mut self.digits, v);
+            self.line.push_str(self.digits.format(v));
         }
     }
     fn int(&mut self, v: impl itoa::Integer) {
@@ -152,11 +137,11 @@ impl TelemetryLog {
         let y = &world.y;
         let mut row = Row {
             line: &mut self.line,
-            digits: zmij::Buffer::new(),
+            digits: ryu::Buffer::new(),
             ints: itoa::Buffer::new(),
         };
         row.line.clear();
-        push_f64(row.line, &mut row.digits, world.t_s);
+        row.line.push_str(row.digits.format(world.t_s));
         row.int(tm.cycle);
         row.line.push(',');
         row.line.push_str(tm.mode.name());
@@ -198,76 +183,5 @@ impl TelemetryLog {
     /// Hands every row written so far to the kernel (on a fault, and at the end).
     pub fn flush(&mut self) -> std::io::Result<()> {
         self.out.flush()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::push_f64;
-
-    fn check(v: f64) {
-        let mut line = String::new();
-        push_f64(&mut line, &mut zmij::Buffer::new(), v);
-        assert_eq!(
-            line,
-            ryu::Buffer::new().format(v),
-            "{v:e} ({:#x})",
-            v.to_bits()
-        );
-    }
-
-    /// The fast formatter writes what Ryu writes: special values, every power of ten and its
-    /// neighbours (the notation's edges), and a million random bit patterns and values of the
-    /// telemetry's magnitudes.
-    #[test]
-    fn same_bytes_as_ryu() {
-        for v in [
-            0.0,
-            -0.0,
-            1.0,
-            -1.0,
-            f64::NAN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::MIN_POSITIVE,
-            f64::MAX,
-            f64::MIN,
-            f64::EPSILON,
-            5e-324,
-            0.1,
-            0.3,
-            2.0 / 3.0,
-            1e21,
-            123456789012345680.0,
-        ] {
-            check(v);
-        }
-        for e in -324..=308 {
-            let p: f64 = format!("1e{e}").parse().expect("power of ten");
-            for v in [
-                p,
-                -p,
-                f64::from_bits(p.to_bits() + 1),
-                f64::from_bits(p.to_bits() - 1),
-            ] {
-                check(v);
-                check(v * 1.5);
-            }
-        }
-        let mut x = 0x9E37_79B9_7F4A_7C15_u64;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
-        for _ in 0..1_000_000 {
-            let bits = next();
-            check(f64::from_bits(bits));
-            // Values like the telemetry's: 1e-9 to 1e8, either sign.
-            let mag = (bits >> 11) as f64 / (1u64 << 53) as f64;
-            let v = 10f64.powf(mag * 17.0 - 9.0);
-            check(if bits & 1 == 0 { v } else { -v });
-        }
     }
 }
