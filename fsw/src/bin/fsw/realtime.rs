@@ -14,6 +14,27 @@ use crate::lockstep::{PEER_TIMEOUT, Received, ServeError, check_signal, classify
 /// idle 2-core guest the halted vCPU wakes later (p99 72 µs measured with 0.5 ms): 1.5 ms covers it.
 const SPIN_NS: u64 = 1_500_000;
 
+/// Runs a dry cycle on a copy of the program with the last cycle's input (as the next frame)
+/// and throws it away:
+/// the code and data of the coming cycle are in the caches when it starts. After 18 ms asleep
+/// (other processes running meanwhile) a cycle computes 10-20x slower than back to back in
+/// lockstep (p99 19-27 µs against 2-4 µs measured): the cold caches of the host, not the
+/// algorithm (the Cortex-M4F target has no cache). The dry cycle takes the time of the final
+/// busy-wait, spent anyway; the real cycle runs on the program itself, untouched by it.
+fn warm_up(program: &FlightProgram, last_input: Option<SensorInput>, period_s: f64) {
+    if let Some(mut input) = last_input {
+        // As the next frame: the copy takes it as fresh and runs the cycle's usual path.
+        if let SensorInput::Fresh(s) = &mut input {
+            s.cycle = s.cycle.wrapping_add(1);
+            s.t_s += period_s;
+        }
+        let mut dry = *program;
+        let mut ports = fsw::CyclePorts::with_input(input);
+        dry.run_cycle(&mut ports);
+        std::hint::black_box((&dry, &ports));
+    }
+}
+
 /// The cycle schedule sent by the bench.
 pub struct Schedule {
     /// CLOCK_MONOTONIC of cycle 0, ns.
@@ -41,8 +62,12 @@ pub fn run(
     let mut last_frame_ns = monotonic_ns();
     let deadline_of = |k: u32| schedule.epoch_ns + u64::from(k) * period_ns + schedule.offset_ns;
     let mut k = 0u32;
+    let mut last_input: Option<SensorInput> = None;
     while k < schedule.cycles {
-        let lateness_ns = sleep_until_ns(deadline_of(k), SPIN_NS);
+        // Sleep to the final busy-wait, warm the caches there, then wait out the deadline.
+        let _ = sleep_until_ns(deadline_of(k).saturating_sub(SPIN_NS), 0);
+        warm_up(&program, last_input, period_ns as f64 * 1e-9);
+        let lateness_ns = sleep_until_ns(deadline_of(k), u64::MAX);
         // Woken a period or more late (this process was stopped, or the guest stalled): the
         // cycles whose deadlines passed meanwhile are lost, counted as overruns, and this wake-up
         // runs the current cycle on the newest frame instead of a burst of late cycles without
@@ -99,6 +124,7 @@ pub fn run(
                 program.cycle()
             )));
         }
+        last_input = Some(input);
         let next_deadline = deadline + period_ns;
         cycle_and_send(&mut program, &mut link, input, sim_ns, |tm| {
             if monotonic_ns() > next_deadline {
