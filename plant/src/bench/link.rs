@@ -36,6 +36,19 @@ impl Transport {
         }
     }
 
+    fn peer_attached(&self) {
+        if let Self::Ipc(l) = self {
+            l.peer_attached();
+        }
+    }
+
+    fn wait_frames(&self, timeout: Duration) -> Result<(), LinkFault> {
+        match self {
+            Self::Ipc(l) => l.wait_frames(timeout).map(|_| ()).map_err(LinkFault::from),
+            Self::Stream(s) => s.wait(timeout).map_err(LinkFault::Peer),
+        }
+    }
+
     fn last_sent(&self) -> &[u8] {
         match self {
             Self::Ipc(l) => l.last_sent(),
@@ -47,13 +60,6 @@ impl Transport {
         match self {
             Self::Ipc(l) => Ok(l.receive(f)?),
             Self::Stream(s) => s.receive(f).map_err(LinkFault::Peer),
-        }
-    }
-
-    fn wait(&self, timeout: Duration) -> Result<(), LinkFault> {
-        match self {
-            Self::Ipc(l) => l.wait(timeout).map(|_| ()).map_err(LinkFault::from),
-            Self::Stream(s) => s.wait(timeout).map_err(LinkFault::Peer),
         }
     }
 }
@@ -125,10 +131,15 @@ fn decode_incoming(bytes: &[u8]) -> Result<(u32, Incoming), DecodeError> {
 }
 
 impl BenchLink {
-    /// Opens the bench side of run `run_id`.
-    pub fn open(run_id: &str, spin: bool) -> Result<Self, LinkFault> {
+    /// Opens the bench side of run `run_id`: `spin` busy-polls (no wake-ups), `block` waits on
+    /// the event at once, neither spins a bounded time first ([`Link::wait_frames`]).
+    pub fn open(run_id: &str, spin: bool, block: bool) -> Result<Self, LinkFault> {
         let link = Link::open(run_id, Side::Bench)?;
-        let link = if spin { link.without_wakeups() } else { link };
+        let link = match (spin, block) {
+            (true, _) => link.without_wakeups(),
+            (false, true) => link.blocking(),
+            (false, false) => link,
+        };
         Ok(Self {
             link: Transport::Ipc(Box::new(link)),
             gate: SequenceGate::default(),
@@ -216,6 +227,11 @@ impl BenchLink {
         Ok(())
     }
 
+    /// The fsw has booted (its end is open): see [`Link::peer_attached`].
+    pub fn peer_attached(&self) {
+        self.link.peer_attached();
+    }
+
     /// Flushes the recording, if any.
     pub fn finish_recording(&mut self) -> Result<(), LinkFault> {
         if let Some(rec) = &mut self.recorder {
@@ -286,7 +302,7 @@ impl BenchLink {
             } else {
                 // A signal interrupts the wait (EINTR): that is a wake-up, and the loop above
                 // ends on the signal when interruptible.
-                if let Err(e) = self.link.wait(LIVENESS_POLL)
+                if let Err(e) = self.link.wait_frames(LIVENESS_POLL)
                     && interfaces::host::signals::pending().is_none()
                 {
                     return Err(e);

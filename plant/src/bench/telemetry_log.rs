@@ -7,8 +7,8 @@ use std::path::Path;
 
 use interfaces::{ActuatorFrame, FswTelemetry};
 
-use crate::sim::dynamics::World;
 use crate::sim::dynamics::state::{self, AVUM, DEBRIS};
+use crate::sim::dynamics::{Derived, World};
 
 /// Column names, in row order.
 pub const COLUMNS: &[&str] = &[
@@ -85,10 +85,11 @@ pub fn tether_angle_rad(world: &World) -> f64 {
 }
 
 /// One row being written: floats as shortest round-trip digits (Ryu, a third of the cost of
-/// `{}`), integers as integers.
+/// `{}`), integers as integers (`itoa`, not `write!`).
 struct Row<'a> {
     line: &'a mut String,
     digits: ryu::Buffer,
+    ints: itoa::Buffer,
 }
 
 impl Row<'_> {
@@ -98,9 +99,9 @@ impl Row<'_> {
             self.line.push_str(self.digits.format(v));
         }
     }
-    fn int(&mut self, v: impl std::fmt::Display) {
-        use std::fmt::Write as _;
-        let _ = write!(self.line, ",{v}");
+    fn int(&mut self, v: impl itoa::Integer) {
+        self.line.push(',');
+        self.line.push_str(self.ints.format(v));
     }
 }
 
@@ -121,21 +122,24 @@ impl TelemetryLog {
         })
     }
 
-    /// Appends the row of one cycle: the plant state at the cycle start, the fsw's telemetry and
-    /// the commands it sent for that cycle, and the true debris attitude `alpha` per channel in
-    /// the bench's boost reference (rad, 0 outside the boost).
+    /// Appends the row of one cycle: the plant state at the cycle start with what is derived from
+    /// it (`derived`, [`tether_angle_rad`]: computed once by the caller, who judges with them
+    /// too), the fsw's telemetry and the commands it sent for that cycle, and the true debris
+    /// attitude `alpha` per channel in the bench's boost reference (rad, 0 outside the boost).
     pub fn row(
         &mut self,
         world: &World,
+        derived: &Derived,
+        tether_angle_rad: f64,
         tm: &FswTelemetry,
         cmd: &ActuatorFrame,
-        tension_n: f64,
         debris_alpha_rad: [f64; 2],
     ) -> std::io::Result<()> {
         let y = &world.y;
         let mut row = Row {
             line: &mut self.line,
             digits: ryu::Buffer::new(),
+            ints: itoa::Buffer::new(),
         };
         row.line.clear();
         row.line.push_str(row.digits.format(world.t_s));
@@ -151,10 +155,10 @@ impl TelemetryLog {
             row.floats([q.w, q.i, q.j, q.k]);
             row.floats(b.rate_body_rad_s(y).iter().copied());
             if b == AVUM {
-                row.floats([y[state::MASS], world.derived().thrust_n]);
+                row.floats([y[state::MASS], derived.thrust_n]);
             }
         }
-        row.floats([tension_n, tether_angle_rad(world)]);
+        row.floats([derived.tension_n, tether_angle_rad]);
         row.floats(cmd.tvc_cmd_rad);
         row.floats([y[state::TVC_POS], y[state::TVC_POS + 1], tm.delta_v_mps]);
         row.floats(tm.drift_m.into_iter().chain(tm.drift_rate_mps));

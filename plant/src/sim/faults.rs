@@ -293,6 +293,16 @@ impl FaultInjector {
         out
     }
 
+    /// Whether any fault acts on the actuator bus (a dropped or delayed actuator frame).
+    pub fn touches_actuator_bus(&self) -> bool {
+        self.faults.iter().any(|f| {
+            matches!(
+                f.kind,
+                FaultKind::BusActuatorDrop | FaultKind::BusActuatorDelay
+            )
+        })
+    }
+
     /// Whether the actuator frame of the cycle at `t_s` is lost, and the extra transport
     /// delay, cycles.
     pub fn actuator_bus(&mut self, t_s: f64) -> (bool, usize) {
