@@ -364,7 +364,10 @@ mod tests {
         };
         f.irs.valid = true;
         f.irs.q_eci_from_body = [1.0, 0.0, 0.0, 0.0];
+        // A live IRS: its samples differ from cycle to cycle (bit-identical ones in a row are
+        // a frozen output).
         f.irs.dv_body_mps = [0.01, 0.0, 0.0];
+        f.irs.rate_body_rad_s = [1e-9 * f64::from(k), 0.0, 0.0];
         f
     }
 
@@ -397,29 +400,41 @@ mod tests {
     fn a_held_cycle_ahead_of_the_bench_does_not_reject_its_later_frames() {
         let mut m = InputMonitor::new();
         for k in 0..=10 {
-            assert!(m.accept(&SensorInput::Fresh(frame(k)), 0.02, 25).irs_fresh);
+            assert!(
+                m.accept(&SensorInput::Fresh(frame(k)), 0.02, 25, &IrsLimits::NONE)
+                    .irs_fresh
+            );
         }
         // Two cycles without a frame: held to cycle 12.
         for _ in 0..2 {
-            assert!(m.accept(&SensorInput::Missing, 0.02, 25).held);
+            assert!(
+                m.accept(&SensorInput::Missing, 0.02, 25, &IrsLimits::NONE)
+                    .held
+            );
         }
         // The bench's frames 11, 12 (late), then 13 onwards: taken, on their own time.
         for k in 11..200 {
-            let c = m.accept(&SensorInput::Fresh(frame(k)), 0.02, 25);
+            let c = m.accept(&SensorInput::Fresh(frame(k)), 0.02, 25, &IrsLimits::NONE);
             assert!(c.irs_fresh && !c.stale && !c.lost, "frame {k}");
             assert_eq!(c.cycle, k);
             assert!(c.dt_s >= 0.0);
         }
         assert_eq!(m.frames_rejected(), 2);
         // A duplicate and an older frame are still refused, and cost only their cycle.
-        assert!(m.accept(&SensorInput::Fresh(frame(199)), 0.02, 25).stale);
-        assert!(m.accept(&SensorInput::Fresh(frame(150)), 0.02, 25).stale);
         assert!(
-            m.accept(&SensorInput::Fresh(frame(201)), 0.02, 25)
+            m.accept(&SensorInput::Fresh(frame(199)), 0.02, 25, &IrsLimits::NONE)
+                .stale
+        );
+        assert!(
+            m.accept(&SensorInput::Fresh(frame(150)), 0.02, 25, &IrsLimits::NONE)
+                .stale
+        );
+        assert!(
+            m.accept(&SensorInput::Fresh(frame(201)), 0.02, 25, &IrsLimits::NONE)
                 .irs_fresh
         );
         // A stall of 10 cycles (200 ms): the next frame is taken.
-        let c = m.accept(&SensorInput::Fresh(frame(211)), 0.02, 25);
+        let c = m.accept(&SensorInput::Fresh(frame(211)), 0.02, 25, &IrsLimits::NONE);
         assert!(c.irs_fresh && (c.dt_s - 0.2).abs() < 1e-9);
         assert_eq!(m.frames_rejected(), 4);
     }
