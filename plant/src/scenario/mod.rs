@@ -485,16 +485,7 @@ impl Scenario {
     /// Parses and validates scenario text, as if read from `path` (named in errors; its `base`
     /// and its IIP table file are found relative to it).
     pub fn parse(text: &str, path: &Path) -> Result<Self, ScenarioError> {
-        let merged = load::merged(text, path)?;
-        let mut s: Scenario =
-            toml::Value::Table(merged.table)
-                .try_into()
-                .map_err(|e: toml::de::Error| ScenarioError {
-                    path: path.to_path_buf(),
-                    line: None,
-                    message: e.to_string().trim_end().replace('\n', "\n    "),
-                })?;
-        s.origins = merged.origins;
+        let mut s = Self::unchecked(text, path)?;
         if let Some(table_path) = s.iip_table_path() {
             let t = iip_table_file::IipTableFile::load(&table_path).map_err(|m| {
                 s.origins.error(
@@ -517,7 +508,13 @@ impl Scenario {
             line: None,
             message: format!("cannot read: {e}"),
         })?;
-        let merged = load::merged(&text, path)?;
+        Self::unchecked(&text, path)
+    }
+
+    /// The scenario of `text` (the file at `path`) and its `base` chain with the declared
+    /// defaults, before its IIP table and the checks between keys.
+    fn unchecked(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        let merged = load::merged(text, path)?;
         let mut s: Scenario =
             toml::Value::Table(merged.table)
                 .try_into()
