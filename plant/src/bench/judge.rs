@@ -11,8 +11,9 @@ use crate::sim::dynamics::state::{self, AVUM};
 use crate::sim::dynamics::world::G0_MPS2;
 use crate::sim::faults::{Fault, FaultKind};
 
-/// Percentiles in microseconds, as written to `summary.json`.
-#[derive(Debug, Clone, Copy, Serialize, Default)]
+/// Percentiles in microseconds, as written to `summary.json` (and read back by the timing
+/// suite).
+#[derive(Debug, Clone, Copy, Serialize, serde::Deserialize, Default, PartialEq)]
 pub struct PercentilesUs {
     /// Median, µs.
     pub p50: f64,

@@ -53,25 +53,20 @@ pub fn ensure_tools() -> Result<(), String> {
     if missing.is_empty() {
         return Ok(());
     }
-    let install = Command::new("apt-get")
-        .args(["install", "-y", "-q", "--no-install-recommends"])
-        .args(&missing)
-        .env("DEBIAN_FRONTEND", "noninteractive")
-        .stdout(Stdio::null())
-        .status();
-    let installed = matches!(install, Ok(s) if s.success())
-        || (Command::new("apt-get")
-            .args(["update", "-q"])
+    let apt = |args: &[&str]| {
+        Command::new("apt-get")
+            .args(args)
+            .env("DEBIAN_FRONTEND", "noninteractive")
             .stdout(Stdio::null())
             .status()
             .is_ok_and(|s| s.success())
-            && Command::new("apt-get")
-                .args(["install", "-y", "-q", "--no-install-recommends"])
-                .args(&missing)
-                .env("DEBIAN_FRONTEND", "noninteractive")
-                .stdout(Stdio::null())
-                .status()
-                .is_ok_and(|s| s.success()));
+    };
+    let install: Vec<&str> = ["install", "-y", "-q", "--no-install-recommends"]
+        .into_iter()
+        .chain(missing.iter().copied())
+        .collect();
+    // On a fresh machine the package lists may be missing or stale: tried, then after an update.
+    let installed = apt(&install) || (apt(&["update", "-q"]) && apt(&install));
     if installed && PACKAGES.iter().all(|(p, _)| on_path(p)) {
         Ok(())
     } else {

@@ -20,6 +20,8 @@ use serde_json::Value as Json;
 
 use load::{CyclictestResult, Load};
 
+use crate::bench::judge::PercentilesUs;
+
 /// One configuration of the suite.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct Config {
@@ -106,19 +108,6 @@ pub fn select(list: Option<&str>) -> Result<Vec<Config>, String> {
     Ok(out)
 }
 
-/// p50, p99, p99.9, max, µs (as `summary.json` `timing` gives them).
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct Spread {
-    /// Median.
-    pub p50: f64,
-    /// 99th percentile.
-    pub p99: f64,
-    /// 99.9th percentile.
-    pub p99_9: f64,
-    /// Largest.
-    pub max: f64,
-}
-
 /// The stalls a run saw, from its `timing.csv`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct Stalls {
@@ -141,12 +130,12 @@ pub struct ConfigResult {
     pub duration_s: f64,
     /// Minor cycles flown.
     pub cycles: u64,
-    /// fsw wake-up lateness after its deadline, µs.
-    pub wake_lateness_us: Spread,
+    /// fsw wake-up lateness after its deadline, µs (null when the run wrote none).
+    pub wake_lateness_us: Option<PercentilesUs>,
     /// fsw compute time of a minor cycle, µs.
-    pub compute_us: Spread,
+    pub compute_us: Option<PercentilesUs>,
     /// Age of the sensor frame the fsw used, µs.
-    pub frame_age_us: Spread,
+    pub frame_age_us: Option<PercentilesUs>,
     /// Deadlines the fsw skipped (it was late by more than a cycle).
     pub overruns: u64,
     /// Sensor frames the fsw found stale.
@@ -184,18 +173,9 @@ pub struct TimingReport {
     pub configs: Vec<ConfigResult>,
 }
 
-fn spread(v: Option<&Json>) -> Spread {
-    let g = |k: &str| {
-        v.and_then(|t| t.get(k))
-            .and_then(Json::as_f64)
-            .unwrap_or(f64::NAN)
-    };
-    Spread {
-        p50: g("p50"),
-        p99: g("p99"),
-        p99_9: g("p99_9"),
-        max: g("max"),
-    }
+/// `summary.json` `timing` percentiles, as the run wrote them.
+fn spread(v: Option<&Json>) -> Option<PercentilesUs> {
+    v.and_then(|t| serde_json::from_value(t.clone()).ok())
 }
 
 /// Stalls of a `timing.csv`: `cycle, t_s, fsw_cycle, wake_lateness_us, ...`.
@@ -383,11 +363,13 @@ pub fn markdown(r: &TimingReport) -> String {
          | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
         r.scenario, r.duration_s, r.machine, r.lockstep_outcome, r.lockstep_final_mode
     );
-    let sp = |x: &Spread| {
-        format!(
-            "{:.0} / {:.0} / {:.0} / {:.0}",
-            x.p50, x.p99, x.p99_9, x.max
-        )
+    let sp = |x: &Option<PercentilesUs>| {
+        x.map_or("-".to_string(), |x| {
+            format!(
+                "{:.0} / {:.0} / {:.0} / {:.0}",
+                x.p50, x.p99, x.p99_9, x.max
+            )
+        })
     };
     for c in &r.configs {
         let ct = c.cyclictest.as_ref().map_or("-".to_string(), |t| {
