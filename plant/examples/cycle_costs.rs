@@ -23,7 +23,7 @@ use interfaces::host::{Percentiles, monotonic_ns};
 use interfaces::ipc::{Link, Side};
 use interfaces::{ActuatorFrame, FlightMode, FswTelemetry, SequenceGate, WIRE_CAPACITY};
 use plant::bench::judge::Judge;
-use plant::bench::telemetry_log::{TelemetryLog, tether_angle_rad};
+use plant::bench::telemetry_log::{RowValues, TelemetryLog, tether_angle_rad};
 use plant::scenario::Scenario;
 use plant::sim::dynamics::HeldCommands;
 use plant::sim::initial::initial_world;
@@ -147,7 +147,9 @@ fn main() {
             (derived, angle, alpha)
         });
         clock
-            .time(7, || log.row(&world, &derived, angle, &tm, &cmd, alpha))
+            .time(7, || {
+                log.row(RowValues::of(&world, &derived, angle, &tm, &cmd, alpha))
+            })
             .expect("telemetry written");
         clock
             .time(8, || {

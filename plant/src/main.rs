@@ -81,6 +81,11 @@ enum Command {
         /// Pin processes to CPUs (lockstep: both on CPU 0; real time: bench 0, fsw 1).
         #[arg(long)]
         pin: bool,
+        /// Lockstep: let the OS place the bench and the fsw on any CPU each, instead of both
+        /// sharing the CPU the bench starts on (the default, with the telemetry written from
+        /// another CPU).
+        #[arg(long)]
+        spread: bool,
         /// Real time at normal priority (SCHED_OTHER, no memory lock) for both processes,
         /// instead of SCHED_FIFO (bench 50, fsw 60).
         #[arg(long)]
@@ -368,6 +373,7 @@ fn main() -> ExitCode {
             spin,
             block,
             pin,
+            spread,
             record,
             guidance,
             ignition,
@@ -397,6 +403,8 @@ fn main() -> ExitCode {
                 spin,
                 block,
                 pin,
+                spread,
+                cpu: None,
                 record,
                 quiet: false,
                 sched_other,

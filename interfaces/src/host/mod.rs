@@ -69,20 +69,53 @@ pub fn enter_realtime(priority: i32) -> Vec<String> {
     warnings
 }
 
-/// Pins the calling process to CPU `cpu`.
+/// Pins the calling thread (and the processes it starts from now on) to CPU `cpu`.
 pub fn pin_to_cpu(cpu: usize) -> Result<(), String> {
-    // SAFETY: a zeroed cpu_set_t is the empty set; CPU_SET writes within it.
+    set_affinity(&[cpu]).map_err(|e| format!("cannot pin to CPU {cpu}: {e}"))
+}
+
+/// Restricts the calling thread to `cpus` (and the processes it starts from now on).
+pub fn set_affinity(cpus: &[usize]) -> Result<(), String> {
+    // SAFETY: a zeroed cpu_set_t is the empty set; CPU_SET stays within it (indices checked).
     unsafe {
         let mut set: libc::cpu_set_t = core::mem::zeroed();
-        libc::CPU_SET(cpu, &mut set);
+        for &cpu in cpus {
+            if cpu >= libc::CPU_SETSIZE as usize {
+                return Err(format!(
+                    "CPU {cpu} is beyond the {} a set holds",
+                    libc::CPU_SETSIZE
+                ));
+            }
+            libc::CPU_SET(cpu, &mut set);
+        }
         if libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
-            return Err(format!(
-                "cannot pin to CPU {cpu}: {}",
-                std::io::Error::last_os_error()
-            ));
+            return Err(std::io::Error::last_os_error().to_string());
         }
     }
     Ok(())
+}
+
+/// The CPUs the process may run on (its main thread's set, whatever other threads were pinned
+/// to), in increasing order; empty if it cannot be read.
+pub fn allowed_cpus() -> Vec<usize> {
+    // SAFETY: a zeroed cpu_set_t is a valid out-buffer; CPU_ISSET reads within it; getpid
+    // cannot fail.
+    unsafe {
+        let mut set: libc::cpu_set_t = core::mem::zeroed();
+        let size = core::mem::size_of::<libc::cpu_set_t>();
+        if libc::sched_getaffinity(libc::getpid(), size, &mut set) != 0 {
+            return Vec::new();
+        }
+        (0..libc::CPU_SETSIZE as usize)
+            .filter(|&c| libc::CPU_ISSET(c, &set))
+            .collect()
+    }
+}
+
+/// The CPU the calling thread runs on now, if the kernel says.
+pub fn current_cpu() -> Option<usize> {
+    // SAFETY: no arguments; returns -1 on failure.
+    usize::try_from(unsafe { libc::sched_getcpu() }).ok()
 }
 
 /// Whether process `pid` exists.

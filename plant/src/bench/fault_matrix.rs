@@ -96,9 +96,11 @@ pub fn fly(
     let rows: Mutex<Vec<Option<MatrixRow>>> = Mutex::new(vec![None; REPRESENTATIVE.len()]);
     let next = AtomicUsize::new(0);
     let pid = std::process::id();
+    let job_seq = AtomicUsize::new(0);
     std::thread::scope(|s| {
         for _ in 0..jobs.max(1) {
             s.spawn(|| {
+                let cpu = super::run::job_cpu(job_seq.fetch_add(1, Ordering::SeqCst));
                 loop {
                     if interfaces::host::signals::pending().is_some() {
                         return;
@@ -115,6 +117,7 @@ pub fn fly(
                         run_id: Some(format!("f{pid}-{i}")),
                         fsw_exe: fsw_exe.clone(),
                         quiet: true,
+                        cpu,
                         ..RunOptions::default()
                     };
                     let result = run(&opts);

@@ -93,11 +93,17 @@ impl FswProcess {
     pub fn finish(&mut self, timeout: std::time::Duration) -> Option<String> {
         let Self::Child(c) = self else { return None };
         let start = std::time::Instant::now();
+        // The fsw exits within a millisecond or two of its goodbye: poll from 50 µs, doubling
+        // up to 5 ms, so a short run does not wait out a long sleep.
+        let mut nap = std::time::Duration::from_micros(50);
         while start.elapsed() < timeout {
             match c.try_wait() {
                 Ok(Some(status)) if status.success() => return None,
                 Ok(Some(status)) => return Some(describe_exit(status)),
-                Ok(None) => std::thread::sleep(std::time::Duration::from_millis(5)),
+                Ok(None) => {
+                    std::thread::sleep(nap);
+                    nap = (nap * 2).min(std::time::Duration::from_millis(5));
+                }
                 Err(e) => return Some(format!("cannot query: {e}")),
             }
         }

@@ -9,7 +9,9 @@ use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use interfaces::host::{enter_realtime, monotonic_ns, pin_to_cpu, sleep_until_ns};
+use interfaces::host::{
+    allowed_cpus, current_cpu, enter_realtime, monotonic_ns, pin_to_cpu, sleep_until_ns,
+};
 use interfaces::{
     ActuatorFrame, ControlMessage, FlightMode, FswTelemetry, ParamTable, SensorFrame,
 };
@@ -21,7 +23,7 @@ use super::link::{BenchLink, Incoming, LinkFault, PEER_TIMEOUT};
 use super::out_dir::OutDir;
 use super::stream_link::{StreamLink, StreamPaths};
 use super::target::{TargetReport, locate_firmware, parse_report, spawn_qemu};
-use super::telemetry_log::{TelemetryLog, tether_angle_rad};
+use super::telemetry_log::{RowValues, TelemetryLog, tether_angle_rad};
 use crate::scenario::{GuidanceName, IgnitionName, Scenario};
 use crate::sim::dynamics::state::{AVUM, DEBRIS};
 use crate::sim::dynamics::{HeldCommands, World};
@@ -67,6 +69,12 @@ pub struct RunOptions {
     pub block: bool,
     /// Pin the bench to CPU 0 and the fsw to CPU 1 (real time) or both to CPU 0 (lockstep).
     pub pin: bool,
+    /// Lockstep: let the OS place the bench and the fsw, each on any CPU, instead of both on
+    /// one CPU ([`lockstep_cpu`]).
+    pub spread: bool,
+    /// Lockstep: the CPU the bench and the fsw share (default: the one the bench runs on when
+    /// the run starts); a campaign gives each of its parallel runs its own.
+    pub cpu: Option<usize>,
     /// Real time at normal priority (SCHED_OTHER, no memory lock), both processes, instead of
     /// SCHED_FIFO.
     pub sched_other: bool,
@@ -715,7 +723,7 @@ fn log_cycle(
     // Axial: what an accelerometer on the thrust axis integrates; tether surges cancel out.
     let dv = sensor.irs.dv_body_mps[0];
     judge.add_sensed_dv(dv, tm.mode);
-    log.row(world, &derived, angle, tm, cmd, alpha)
+    log.row(RowValues::of(world, &derived, angle, tm, cmd, alpha))
         .map_err(|e| RunError::OutputIo(format!("writing telemetry.csv: {e}")))
 }
 
@@ -771,6 +779,12 @@ fn check_options(opts: &RunOptions) -> Result<(), RunError> {
             "--spin with --pin would make both processes spin on one CPU: choose one".into(),
         ));
     }
+    if opts.spread && (opts.realtime || opts.spin || opts.pin) {
+        return Err(RunError::Usage(
+            "--spread is a lockstep placement of its own: it has no use with --realtime, --spin or --pin"
+                .into(),
+        ));
+    }
     if opts.sched_other && !opts.realtime {
         return Err(RunError::Usage(
             "--sched-other has no use without --realtime (lockstep runs at normal priority)".into(),
@@ -798,12 +812,43 @@ fn check_options(opts: &RunOptions) -> Result<(), RunError> {
     Ok(())
 }
 
+/// The CPU the bench and the fsw share in a lockstep run, if they share one (DESIGN §9).
+///
+/// They take turns, so one CPU is enough for both: the waiting side's `sched_yield` hands the
+/// CPU to the other at once (about 0.5 µs), the other CPU is left to the telemetry writer and
+/// to the rest of the machine, and a process elsewhere on the machine cannot sit between them.
+/// On two CPUs each, a busy second CPU makes every hand-over wait for the other process's time
+/// slice. Not shared: real time, `--spin` (a core per process), `--spread` (the OS places
+/// them), an fsw started by hand, the QEMU target. `--pin` shares CPU 0; otherwise
+/// [`RunOptions::cpu`] or the CPU the bench runs on now (a new process starts on the idlest).
+fn lockstep_cpu(opts: &RunOptions, qemu_target: bool) -> Option<usize> {
+    if opts.realtime || opts.spin || opts.spread || opts.attach || qemu_target {
+        return None;
+    }
+    if opts.pin {
+        return Some(0);
+    }
+    let allowed = allowed_cpus();
+    opts.cpu
+        .or_else(current_cpu)
+        .filter(|c| allowed.contains(c))
+        .or_else(|| allowed.first().copied())
+}
+
+/// The CPU of parallel job `job` (a campaign's, the fault matrix's): the allowed CPUs in turn,
+/// so that each job's bench and fsw share a CPU of their own ([`lockstep_cpu`]).
+pub fn job_cpu(job: usize) -> Option<usize> {
+    let allowed = allowed_cpus();
+    allowed.get(job % allowed.len().max(1)).copied()
+}
+
 /// The host fsw for the run: started by the bench, or by hand (`--attach`).
 #[allow(clippy::result_large_err)]
 fn spawn_host_fsw(
     fsw_exe: Option<PathBuf>,
     opts: &RunOptions,
     run_id: &str,
+    fsw_cpu: Option<usize>,
 ) -> Result<FswProcess, RunError> {
     Ok(if let Some(exe) = fsw_exe {
         let mut extra = Vec::new();
@@ -813,9 +858,9 @@ fn spawn_host_fsw(
         if opts.block {
             extra.push("--block".to_string());
         }
-        if opts.pin {
+        if let Some(cpu) = fsw_cpu {
             extra.push("--cpu".to_string());
-            extra.push(if opts.realtime { "1" } else { "0" }.to_string());
+            extra.push(cpu.to_string());
         }
         if opts.sched_other {
             extra.push("--sched-other".to_string());
@@ -912,9 +957,21 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     } else {
         Some(locate_fsw(opts.fsw_exe.as_deref()).map_err(RunError::Usage)?)
     };
-    if opts.pin {
-        pin_to_cpu(0).map_err(RunError::Usage)?;
+    let shared_cpu = lockstep_cpu(opts, firmware.is_some());
+    // The telemetry writer's CPUs, read before the bench's thread is pinned.
+    let writer_cpus: Vec<usize> = shared_cpu
+        .map(|c| allowed_cpus().into_iter().filter(|&x| x != c).collect())
+        .unwrap_or_default();
+    match (opts.realtime && opts.pin, shared_cpu) {
+        (true, _) => pin_to_cpu(0).map_err(RunError::Usage)?,
+        (false, Some(cpu)) => pin_to_cpu(cpu).map_err(RunError::Usage)?,
+        (false, None) => {}
     }
+    let fsw_cpu = if opts.realtime && opts.pin {
+        Some(1)
+    } else {
+        shared_cpu
+    };
     let run_id = opts.run_id.clone().unwrap_or_else(default_run_id);
     let out = OutDir::claim(
         &opts.out_dir.clone().unwrap_or_else(default_out_dir),
@@ -922,7 +979,13 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         &run_id,
     )?;
     let out_dir = out.path().to_path_buf();
-    let log = TelemetryLog::create(&out_dir.join("telemetry.csv")).map_err(|e| {
+    let telemetry_path = out_dir.join("telemetry.csv");
+    let log = if writer_cpus.is_empty() {
+        TelemetryLog::create(&telemetry_path)
+    } else {
+        TelemetryLog::create_background(&telemetry_path, writer_cpus)
+    }
+    .map_err(|e| {
         RunError::OutputIo(format!(
             "cannot create telemetry.csv in {}: {e}",
             out_dir.display()
@@ -943,7 +1006,7 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         }
         None => (
             BenchLink::open(&run_id, opts.spin, opts.block).map_err(RunError::from)?,
-            spawn_host_fsw(fsw_exe, opts, &run_id)?,
+            spawn_host_fsw(fsw_exe, opts, &run_id, fsw_cpu)?,
         ),
     };
     if let Some(path) = &opts.record {
@@ -1296,5 +1359,82 @@ mod tests {
         .expect("refused");
         assert_eq!(code, 2);
         assert!(msg.contains("--run-id"), "{msg}");
+        for other in [
+            RunOptions {
+                realtime: true,
+                ..base()
+            },
+            RunOptions {
+                spin: true,
+                ..base()
+            },
+            RunOptions {
+                pin: true,
+                ..base()
+            },
+        ] {
+            let (code, msg) = bad(RunOptions {
+                spread: true,
+                ..other
+            })
+            .expect("refused");
+            assert_eq!(code, 2);
+            assert!(msg.contains("--spread"), "{msg}");
+        }
+    }
+
+    #[test]
+    fn lockstep_shares_one_allowed_cpu_unless_told_otherwise() {
+        let allowed = allowed_cpus();
+        let base = RunOptions::default;
+        let shared = lockstep_cpu(&base(), false).expect("a default lockstep run shares a CPU");
+        assert!(allowed.contains(&shared), "{shared} not in {allowed:?}");
+        assert_eq!(
+            lockstep_cpu(
+                &RunOptions {
+                    pin: true,
+                    ..base()
+                },
+                false
+            ),
+            Some(0)
+        );
+        let last = *allowed.last().expect("some CPU");
+        assert_eq!(
+            lockstep_cpu(
+                &RunOptions {
+                    cpu: Some(last),
+                    ..base()
+                },
+                false
+            ),
+            Some(last)
+        );
+        for apart in [
+            RunOptions {
+                spin: true,
+                ..base()
+            },
+            RunOptions {
+                spread: true,
+                ..base()
+            },
+            RunOptions {
+                realtime: true,
+                ..base()
+            },
+            RunOptions {
+                attach: true,
+                ..base()
+            },
+        ] {
+            assert_eq!(lockstep_cpu(&apart, false), None, "{apart:?}");
+        }
+        assert_eq!(lockstep_cpu(&base(), true), None, "the QEMU target");
+        assert_eq!(
+            job_cpu(allowed.len()),
+            allowed.first().copied(),
+            "jobs wrap"
+        );
     }
 }

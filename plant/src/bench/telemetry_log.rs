@@ -4,6 +4,8 @@
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::thread::JoinHandle;
 
 use interfaces::{ActuatorFrame, FswTelemetry};
 
@@ -84,92 +86,136 @@ pub fn tether_angle_rad(world: &World) -> f64 {
     u.dot(&aft).clamp(-1.0, 1.0).acos()
 }
 
-/// One row being written: floats as shortest round-trip digits (Ryu, a third of the cost of
-/// `{}`), integers as integers (`itoa`, not `write!`).
-struct Row<'a> {
-    line: &'a mut String,
-    digits: ryu::Buffer,
-    ints: itoa::Buffer,
+/// The longest row: every float at Ryu's longest (24 bytes), every integer at its longest, the
+/// longest mode name, the separators.
+const ROW_CAPACITY: usize = 4096;
+
+/// The values of one row, copied out of its cycle so that it can be formatted later and
+/// elsewhere (the background writer): the plant state at the cycle start and what is derived
+/// from it, the fsw's telemetry and the commands it sent for that cycle.
+#[derive(Debug, Clone, Copy)]
+pub struct RowValues {
+    t_s: f64,
+    y: [f64; state::N_CORE],
+    derived: Derived,
+    tether_angle_rad: f64,
+    tm: FswTelemetry,
+    cmd: ActuatorFrame,
+    debris_alpha_rad: [f64; 2],
 }
 
-impl Row<'_> {
-    fn floats(&mut self, values: impl IntoIterator<Item = f64>) {
-        for v in values {
-            self.line.push(',');
-            self.line.push_str(self.digits.format(v));
-        }
-    }
-    fn int(&mut self, v: impl itoa::Integer) {
-        self.line.push(',');
-        self.line.push_str(self.ints.format(v));
-    }
-}
-
-/// The CSV writer.
-pub struct TelemetryLog {
-    out: BufWriter<File>,
-    line: String,
-}
-
-impl TelemetryLog {
-    /// Creates `path` and writes the header.
-    pub fn create(path: &Path) -> std::io::Result<Self> {
-        let mut out = BufWriter::with_capacity(1 << 16, File::create(path)?);
-        writeln!(out, "{}", COLUMNS.join(","))?;
-        Ok(Self {
-            out,
-            line: String::with_capacity(1024),
-        })
-    }
-
-    /// Appends the row of one cycle: the plant state at the cycle start with what is derived from
-    /// it (`derived`, [`tether_angle_rad`]: computed once by the caller, who judges with them
-    /// too), the fsw's telemetry and the commands it sent for that cycle, and the true debris
-    /// attitude `alpha` per channel in the bench's boost reference (rad, 0 outside the boost).
-    pub fn row(
-        &mut self,
+impl RowValues {
+    /// The row of one cycle: `world` at its start with what is derived from it (`derived`,
+    /// [`tether_angle_rad`]: computed once by the caller, who judges with them too), the fsw's
+    /// telemetry and commands for that cycle, and the true debris attitude `alpha` per channel
+    /// in the bench's boost reference (rad, 0 outside the boost).
+    pub fn of(
         world: &World,
         derived: &Derived,
         tether_angle_rad: f64,
         tm: &FswTelemetry,
         cmd: &ActuatorFrame,
         debris_alpha_rad: [f64; 2],
-    ) -> std::io::Result<()> {
-        let y = &world.y;
-        let mut row = Row {
-            line: &mut self.line,
-            digits: ryu::Buffer::new(),
-            ints: itoa::Buffer::new(),
-        };
-        row.line.clear();
-        row.line.push_str(row.digits.format(world.t_s));
-        row.int(tm.cycle);
-        row.line.push(',');
-        row.line.push_str(tm.mode.name());
-        row.int(tm.events);
-        row.int(tm.health);
+    ) -> Self {
+        let mut y = [0.0; state::N_CORE];
+        for (d, s) in y.iter_mut().zip(&world.y) {
+            *d = *s;
+        }
+        Self {
+            t_s: world.t_s,
+            y,
+            derived: *derived,
+            tether_angle_rad,
+            tm: *tm,
+            cmd: *cmd,
+            debris_alpha_rad,
+        }
+    }
+}
+
+/// One line being built in a fixed buffer: floats as shortest round-trip digits (Ryu),
+/// integers with `itoa`, written in place (no intermediate string per number).
+struct Line {
+    bytes: Box<[u8; ROW_CAPACITY]>,
+    len: usize,
+}
+
+impl Line {
+    fn new() -> Self {
+        Self {
+            bytes: Box::new([0; ROW_CAPACITY]),
+            len: 0,
+        }
+    }
+
+    fn push(&mut self, text: &[u8]) {
+        let end = (self.len + text.len()).min(ROW_CAPACITY);
+        if let Some(dst) = self.bytes.get_mut(self.len..end) {
+            dst.copy_from_slice(&text[..end - self.len]);
+        }
+        self.len = end;
+    }
+
+    fn float(&mut self, v: f64) {
+        if self.len + 1 + 24 <= ROW_CAPACITY && v.is_finite() {
+            self.bytes[self.len] = b',';
+            // SAFETY: at least 24 writable bytes follow `len + 1` (checked above), the most
+            // `format64` writes; it is given a finite value, as it requires.
+            let n = unsafe { ryu::raw::format64(v, self.bytes.as_mut_ptr().add(self.len + 1)) };
+            self.len += 1 + n;
+        } else {
+            self.push(b",");
+            self.push(ryu::Buffer::new().format(v).as_bytes());
+        }
+    }
+
+    fn floats(&mut self, values: impl IntoIterator<Item = f64>) {
+        for v in values {
+            self.float(v);
+        }
+    }
+
+    fn int(&mut self, v: impl itoa::Integer) {
+        self.push(b",");
+        self.push(itoa::Buffer::new().format(v).as_bytes());
+    }
+
+    fn as_bytes(&self) -> &[u8] {
+        self.bytes.get(..self.len).unwrap_or(&[])
+    }
+
+    /// Lays out the row of `v`, in [`COLUMNS`] order, newline included.
+    fn format(&mut self, v: &RowValues) {
+        let (y, tm) = (&v.y[..], &v.tm);
+        self.len = 0;
+        self.push(ryu::Buffer::new().format(v.t_s).as_bytes());
+        self.int(tm.cycle);
+        self.push(b",");
+        self.push(tm.mode.name().as_bytes());
+        self.int(tm.events);
+        self.int(tm.health);
         for b in [AVUM, DEBRIS] {
-            row.floats(b.pos_eci_m(y).iter().copied());
-            row.floats(b.vel_eci_mps(y).iter().copied());
+            self.floats(b.pos_eci_m(y).iter().copied());
+            self.floats(b.vel_eci_mps(y).iter().copied());
             let q = b.q_eci_from_body(y);
-            row.floats([q.w, q.i, q.j, q.k]);
-            row.floats(b.rate_body_rad_s(y).iter().copied());
+            self.floats([q.w, q.i, q.j, q.k]);
+            self.floats(b.rate_body_rad_s(y).iter().copied());
             if b == AVUM {
-                row.floats([y[state::MASS], derived.thrust_n]);
+                self.floats([y[state::MASS], v.derived.thrust_n]);
             }
         }
-        row.floats([derived.tension_n, tether_angle_rad]);
-        row.floats(cmd.tvc_cmd_rad);
-        row.floats([y[state::TVC_POS], y[state::TVC_POS + 1], tm.delta_v_mps]);
-        row.floats(tm.drift_m.into_iter().chain(tm.drift_rate_mps));
-        row.floats(tm.attitude_angle_rad.into_iter().chain(tm.tether_angle_rad));
-        row.floats([tm.roll_error_rad]);
-        row.int(u8::from(tm.iip_valid));
-        row.floats([tm.iip_lat_rad, tm.iip_lon_rad]);
-        row.int(tm.frames_rejected);
-        row.floats(debris_alpha_rad);
-        row.int(u8::from(tm.iip_debris_valid));
-        row.floats([
+        self.floats([v.derived.tension_n, v.tether_angle_rad]);
+        self.floats(v.cmd.tvc_cmd_rad);
+        self.floats([y[state::TVC_POS], y[state::TVC_POS + 1], tm.delta_v_mps]);
+        self.floats(tm.drift_m.into_iter().chain(tm.drift_rate_mps));
+        self.floats(tm.attitude_angle_rad.into_iter().chain(tm.tether_angle_rad));
+        self.floats([tm.roll_error_rad]);
+        self.int(u8::from(tm.iip_valid));
+        self.floats([tm.iip_lat_rad, tm.iip_lon_rad]);
+        self.int(tm.frames_rejected);
+        self.floats(v.debris_alpha_rad);
+        self.int(u8::from(tm.iip_debris_valid));
+        self.floats([
             tm.iip_debris_lat_rad,
             tm.iip_debris_lon_rad,
             tm.iip_entry_fpa_rad,
@@ -177,13 +223,265 @@ impl TelemetryLog {
             tm.nav_pos_sigma_m,
             tm.nav_nis,
         ]);
-        let l = row.line;
-        l.push('\n');
-        self.out.write_all(l.as_bytes())
+        self.push(b"\n");
+    }
+}
+
+/// Formats rows into the file.
+struct RowWriter {
+    out: BufWriter<File>,
+    line: Line,
+}
+
+impl RowWriter {
+    fn create(path: &Path) -> std::io::Result<Self> {
+        let mut out = BufWriter::with_capacity(1 << 16, File::create(path)?);
+        writeln!(out, "{}", COLUMNS.join(","))?;
+        Ok(Self {
+            out,
+            line: Line::new(),
+        })
     }
 
-    /// Hands every row written so far to the kernel (on a fault, and at the end).
+    fn write(&mut self, v: &RowValues) -> std::io::Result<()> {
+        self.line.format(v);
+        self.out.write_all(self.line.as_bytes())
+    }
+}
+
+/// Rows handed to the background writer at once: one wake-up of its thread per batch.
+const BATCH_ROWS: usize = 128;
+/// Batches in flight before [`TelemetryLog::row`] waits for the writer (bounds the memory).
+const BATCHES_IN_FLIGHT: usize = 16;
+
+/// The writer thread of a background log: its input, the emptied batches it hands back, and
+/// its end (the writer, flushed, or the first write error).
+struct Background {
+    batch: Vec<RowValues>,
+    full: Option<SyncSender<Vec<RowValues>>>,
+    empty: Receiver<Vec<RowValues>>,
+    thread: Option<JoinHandle<std::io::Result<()>>>,
+}
+
+impl Background {
+    /// Hands the batch over; on a writer gone (a write failed), its error.
+    fn hand_over(&mut self) -> std::io::Result<()> {
+        let next = self
+            .empty
+            .try_recv()
+            .unwrap_or_else(|_| Vec::with_capacity(BATCH_ROWS));
+        let batch = std::mem::replace(&mut self.batch, next);
+        let sent = self.full.as_ref().map(|tx| tx.send(batch));
+        match sent {
+            Some(Ok(())) => Ok(()),
+            _ => Err(self
+                .join()
+                .err()
+                .unwrap_or_else(|| std::io::Error::other("the telemetry writer thread is gone"))),
+        }
+    }
+
+    /// Closes the input and waits for the writer to write and flush everything.
+    fn join(&mut self) -> std::io::Result<()> {
+        self.full = None;
+        match self.thread.take().map(JoinHandle::join) {
+            Some(Ok(result)) => result,
+            Some(Err(_)) => Err(std::io::Error::other(
+                "the telemetry writer thread panicked",
+            )),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Where the rows go.
+enum Sink {
+    /// Formatted and written in the caller's thread.
+    Inline(RowWriter),
+    /// Formatted and written by a thread of their own, in order.
+    Background(Background),
+}
+
+/// The CSV writer.
+pub struct TelemetryLog {
+    sink: Sink,
+}
+
+impl TelemetryLog {
+    /// Creates `path` and writes the header; rows are formatted and written by the caller.
+    pub fn create(path: &Path) -> std::io::Result<Self> {
+        Ok(Self {
+            sink: Sink::Inline(RowWriter::create(path)?),
+        })
+    }
+
+    /// Creates `path` and writes the header; rows are formatted and written, in order, by a
+    /// thread of their own restricted to `cpus` (all allowed CPUs when empty or refused), so
+    /// that a lockstep bench sharing its CPU with the fsw leaves the other to the writing.
+    pub fn create_background(path: &Path, cpus: Vec<usize>) -> std::io::Result<Self> {
+        let mut writer = RowWriter::create(path)?;
+        let (full, input) = sync_channel::<Vec<RowValues>>(BATCHES_IN_FLIGHT);
+        let (give_back, empty) = sync_channel::<Vec<RowValues>>(BATCHES_IN_FLIGHT + 2);
+        let thread = std::thread::Builder::new()
+            .name("telemetry".into())
+            .spawn(move || {
+                if !cpus.is_empty() {
+                    let _ = interfaces::host::set_affinity(&cpus);
+                }
+                for mut batch in input {
+                    for v in &batch {
+                        writer.write(v)?;
+                    }
+                    batch.clear();
+                    let _ = give_back.try_send(batch);
+                }
+                writer.out.flush()
+            })?;
+        Ok(Self {
+            sink: Sink::Background(Background {
+                batch: Vec::with_capacity(BATCH_ROWS),
+                full: Some(full),
+                empty,
+                thread: Some(thread),
+            }),
+        })
+    }
+
+    /// Appends the row of one cycle (see [`RowValues::of`]).
+    pub fn row(&mut self, values: RowValues) -> std::io::Result<()> {
+        match &mut self.sink {
+            Sink::Inline(w) => w.write(&values),
+            Sink::Background(b) if b.full.is_none() => Err(std::io::Error::other(
+                "a row after the end of the telemetry log",
+            )),
+            Sink::Background(b) => {
+                b.batch.push(values);
+                if b.batch.len() >= BATCH_ROWS {
+                    b.hand_over()?;
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Hands every row written so far to the kernel (at the end of a run, whatever ended it);
+    /// a background writer is stopped, and later rows are refused.
     pub fn flush(&mut self) -> std::io::Result<()> {
-        self.out.flush()
+        match &mut self.sink {
+            Sink::Inline(w) => w.out.flush(),
+            Sink::Background(b) => {
+                if b.full.is_some() && !b.batch.is_empty() {
+                    b.hand_over()?;
+                }
+                b.join()
+            }
+        }
+    }
+}
+
+impl Drop for TelemetryLog {
+    fn drop(&mut self) {
+        let _ = self.flush();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::dynamics::HeldCommands;
+    use crate::sim::initial::initial_world;
+
+    /// Rows of a short flight: the state moves, the telemetry's cycle counts up.
+    fn rows(n: u32) -> Vec<RowValues> {
+        let mut world = initial_world(&crate::scenario::load_nominal());
+        let held = HeldCommands {
+            tvc_cmd_rad: [0.001, -0.002],
+            engine_on: true,
+            racs_on: [false; 6],
+        };
+        (0..n)
+            .map(|k| {
+                let tm = FswTelemetry {
+                    cycle: k,
+                    nav_nis: f64::from(k) * 0.1,
+                    ..FswTelemetry::default()
+                };
+                let v = RowValues::of(
+                    &world,
+                    &world.derived(),
+                    tether_angle_rad(&world),
+                    &tm,
+                    &ActuatorFrame::default(),
+                    [1e-3, f64::from(k)],
+                );
+                world.advance(0.02, &held, &[0.0; 6]);
+                v
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_background_writer_writes_the_same_bytes_as_the_inline_one() {
+        let dir = std::env::temp_dir().join(format!("tlog-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("scratch dir");
+        let (inline, background) = (dir.join("inline.csv"), dir.join("background.csv"));
+        // Several batches and a partial one.
+        let values = rows(3 * BATCH_ROWS as u32 + 17);
+        let mut a = TelemetryLog::create(&inline).expect("inline log");
+        let mut b = TelemetryLog::create_background(&background, Vec::new()).expect("background");
+        for v in &values {
+            a.row(*v).expect("inline row");
+            b.row(*v).expect("background row");
+        }
+        a.flush().expect("inline flush");
+        b.flush().expect("background flush");
+        let (ta, tb) = (
+            std::fs::read_to_string(&inline).expect("inline file"),
+            std::fs::read_to_string(&background).expect("background file"),
+        );
+        assert_eq!(ta.lines().count(), values.len() + 1, "header and every row");
+        assert_eq!(ta, tb);
+        // Each row as many cells as the header, and the cycle column counting up.
+        for (k, line) in ta.lines().skip(1).enumerate() {
+            let cells: Vec<&str> = line.split(',').collect();
+            assert_eq!(cells.len(), COLUMNS.len(), "row {k}");
+            assert_eq!(cells[1], k.to_string());
+        }
+        // A flushed background log refuses later rows rather than losing them silently.
+        assert!(b.row(values[0]).is_err());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_write_error_of_the_background_writer_reaches_the_bench() {
+        // /dev/full: every write fails with "no space left on device".
+        let mut log =
+            TelemetryLog::create_background(Path::new("/dev/full"), Vec::new()).expect("opens");
+        let values = rows(2);
+        let mut first_error = None;
+        for _ in 0..(BATCHES_IN_FLIGHT + 4) * BATCH_ROWS {
+            if let Err(e) = log.row(values[1]) {
+                first_error = Some(e);
+                break;
+            }
+        }
+        let e = first_error
+            .or_else(|| log.flush().err())
+            .expect("the error comes back");
+        assert_eq!(e.kind(), std::io::ErrorKind::StorageFull, "{e}");
+    }
+
+    #[test]
+    fn floats_are_shortest_round_trip_and_non_finite_ones_are_spelled_out() {
+        let mut line = Line::new();
+        for v in [0.1, -2.5e-300, 1.0 / 3.0, f64::NAN, f64::INFINITY, 0.0] {
+            line.float(v);
+        }
+        let text = String::from_utf8(line.as_bytes().to_vec()).expect("ASCII");
+        assert_eq!(text, ",0.1,-2.5e-300,0.3333333333333333,NaN,inf,0.0");
+        for cell in text.split(',').skip(1).take(3) {
+            let back: f64 = cell.parse().expect("a number");
+            assert!([0.1, -2.5e-300, 1.0 / 3.0].contains(&back));
+        }
     }
 }

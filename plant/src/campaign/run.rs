@@ -216,9 +216,11 @@ pub fn run_campaign(
         indicatif::ProgressBar::hidden()
     };
     let pid = std::process::id();
+    let job_seq = AtomicUsize::new(0);
     std::thread::scope(|s| {
         for _ in 0..opts.jobs.max(1) {
             s.spawn(|| {
+                let cpu = crate::bench::run::job_cpu(job_seq.fetch_add(1, Ordering::SeqCst));
                 loop {
                     if interfaces::host::signals::pending().is_some() {
                         return;
@@ -244,6 +246,8 @@ pub fn run_campaign(
                         spin: false,
                         block: false,
                         pin: false,
+                        spread: false,
+                        cpu,
                         record: None,
                         guidance: None,
                         ignition: None,

@@ -247,8 +247,24 @@ impl World {
     /// The slow drift of the attachment relative to the moving centre of mass (0.2 mm/s
     /// nominal) is left out of its velocity.
     pub fn attachments(&self, y: &[f64]) -> [(Vector3<f64>, Vector3<f64>); 2] {
-        let point = |b: BodyBlock, r_body: Vector3<f64>| {
-            let q = b.q_eci_from_body(y);
+        self.attachments_at(
+            y,
+            &AVUM.q_eci_from_body(y),
+            &DEBRIS.q_eci_from_body(y),
+            self.pivot_arm_m(y),
+        )
+    }
+
+    /// [`Self::attachments`] with the attitudes `q_a`, `q_d` (body to ECI) and the pivot arm
+    /// `l1_m` already read from `y`.
+    fn attachments_at(
+        &self,
+        y: &[f64],
+        q_a: &UnitQuaternion<f64>,
+        q_d: &UnitQuaternion<f64>,
+        l1_m: f64,
+    ) -> [(Vector3<f64>, Vector3<f64>); 2] {
+        let point = |b: BodyBlock, q: &UnitQuaternion<f64>, r_body: Vector3<f64>| {
             let w = b.rate_body_rad_s(y);
             (
                 b.pos_eci_m(y) + q * r_body,
@@ -256,9 +272,10 @@ impl World {
             )
         };
         [
-            point(AVUM, Vector3::new(-self.pivot_arm_m(y), 0.0, 0.0)),
+            point(AVUM, q_a, Vector3::new(-l1_m, 0.0, 0.0)),
             point(
                 DEBRIS,
+                q_d,
                 Vector3::new(self.params.debris_attach_arm_m, 0.0, 0.0),
             ),
         ]
@@ -311,10 +328,16 @@ impl World {
         )
     }
 
-    /// Tether forces on both bodies (ECI, N) and the bead accelerations from the line, written
-    /// into `out` at the bead velocity slots (added to whatever is there).
-    fn tether_forces(&self, y: &[f64], out: &mut [f64]) -> (Vector3<f64>, Vector3<f64>) {
-        let ends = self.attachments(y);
+    /// Tether forces on both bodies (ECI, N), the line between the attachment points `ends`
+    /// ([`Self::attachments`]), and the bead accelerations from the line, written into `out` at
+    /// the bead velocity slots (added to whatever is there).
+    fn tether_forces(
+        &self,
+        y: &[f64],
+        ends: &[(Vector3<f64>, Vector3<f64>); 2],
+        out: &mut [f64],
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let ends = *ends;
         let n = self.beads();
         if n == 0 {
             if self.tether_cut {
@@ -470,7 +493,8 @@ impl World {
             set_vec3(d, at + 3, &p.gravity.accel_eci_mps2(&vec3(y, at)));
         }
         // Tether: forces along the line, applied at each attachment.
-        let (tether_on_avum, tether_on_debris) = self.tether_forces(y, d);
+        let ends = self.attachments_at(y, &q_a, &q_d, l1);
+        let (tether_on_avum, tether_on_debris) = self.tether_forces(y, &ends, d);
         let tether_body_a = q_a.inverse() * tether_on_avum;
         torque_a += pivot_body.cross(&tether_body_a);
         let attach_d = Vector3::new(p.debris_attach_arm_m, 0.0, 0.0);
