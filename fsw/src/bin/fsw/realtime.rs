@@ -6,7 +6,7 @@ use fsw::{FlightProgram, SensorInput};
 use interfaces::SequenceGate;
 use interfaces::host::{enter_realtime, monotonic_ns, sleep_until_ns};
 use interfaces::ipc::Link;
-use interfaces::{ControlMessage, SensorFrame};
+use interfaces::{ControlMessage, GnssFix, SensorFrame};
 
 use crate::lockstep::{PEER_TIMEOUT, Received, ServeError, check_signal, classify, cycle_and_send};
 
@@ -14,24 +14,75 @@ use crate::lockstep::{PEER_TIMEOUT, Received, ServeError, check_signal, classify
 /// idle 2-core guest the halted vCPU wakes later (p99 72 µs measured with 0.5 ms): 1.5 ms covers it.
 const SPIN_NS: u64 = 1_500_000;
 
-/// Runs a dry cycle on a copy of the program with the last cycle's input (as the next frame)
-/// and throws it away:
-/// the code and data of the coming cycle are in the caches when it starts. After 18 ms asleep
-/// (other processes running meanwhile) a cycle computes 10-20x slower than back to back in
-/// lockstep (p99 19-27 µs against 2-4 µs measured): the cold caches of the host, not the
-/// algorithm (the Cortex-M4F target has no cache). The dry cycle takes the time of the final
-/// busy-wait, spent anyway; the real cycle runs on the program itself, untouched by it.
-fn warm_up(program: &FlightProgram, last_input: Option<SensorInput>, period_s: f64) {
-    if let Some(mut input) = last_input {
-        // As the next frame: the copy takes it as fresh and runs the cycle's usual path.
-        if let SensorInput::Fresh(s) = &mut input {
-            s.cycle = s.cycle.wrapping_add(1);
-            s.t_s += period_s;
+/// How long before each deadline the dry cycles of [`warm_up`] run, ns: after them, so little
+/// time that nothing evicts what they brought into the caches, yet enough for both (about 5 µs
+/// cold) to end before the deadline.
+const WARM_UP_LEAD_NS: u64 = 50_000;
+
+/// Runs dry cycles on a copy of the program with the last cycle's input (as the next frame) and
+/// throws them away: the code and data of the coming cycle are in the caches when it starts.
+/// After 18 ms asleep (other processes running meanwhile) a cycle computes 10-20x slower than
+/// back to back in lockstep (p99 19-27 µs against 2-4 µs measured): the cold caches of the host,
+/// not the algorithm (the Cortex-M4F target has no cache). The dry cycles take the time of the
+/// final busy-wait, spent anyway; the real cycle runs on the program itself, untouched by them.
+///
+/// Two dry cycles: one as the last frame came, one with the newest GNSS and probe fixes carried
+/// to the coming cycle (dead-reckoned: as good as a new fix for the gates), so that the
+/// navigation update of a fix cycle (one in 50, a few µs of code of its own) is warm too.
+fn warm_up(program: &FlightProgram, last_input: Option<SensorInput>, fixes: &Fixes, period_s: f64) {
+    let Some(SensorInput::Fresh(mut frame)) = last_input else {
+        if let Some(input) = last_input {
+            dry_cycle(program, input);
         }
-        let mut dry = *program;
-        let mut ports = fsw::CyclePorts::with_input(input);
-        dry.run_cycle(&mut ports);
-        std::hint::black_box((&dry, &ports));
+        return;
+    };
+    frame.cycle = frame.cycle.wrapping_add(1);
+    frame.t_s += period_s;
+    frame.gnss = None;
+    frame.probe = None;
+    dry_cycle(program, SensorInput::Fresh(frame));
+    frame.gnss = fixes.gnss.map(|f| f.carried_to(frame.t_s));
+    frame.probe = fixes.probe.map(|f| f.carried_to(frame.t_s));
+    if frame.gnss.is_some() || frame.probe.is_some() {
+        dry_cycle(program, SensorInput::Fresh(frame));
+    }
+}
+
+fn dry_cycle(program: &FlightProgram, input: SensorInput) {
+    let mut dry = *program;
+    let mut ports = fsw::CyclePorts::with_input(input);
+    dry.run_cycle(&mut ports);
+    std::hint::black_box((&dry, &ports));
+}
+
+/// The newest GNSS and probe fixes received (for [`warm_up`]).
+#[derive(Default)]
+struct Fixes {
+    gnss: Option<GnssFix>,
+    probe: Option<GnssFix>,
+}
+
+impl Fixes {
+    fn note(&mut self, frame: &SensorFrame) {
+        self.gnss = frame.gnss.or(self.gnss);
+        self.probe = frame.probe.or(self.probe);
+    }
+}
+
+/// A fix moved along its velocity to time `t_s` (s): close to what a fix then would say.
+trait CarriedTo {
+    fn carried_to(self, t_s: f64) -> Self;
+}
+
+impl CarriedTo for GnssFix {
+    fn carried_to(self, t_s: f64) -> Self {
+        let dt_s = t_s - self.t_fix_s;
+        let mut f = self;
+        f.t_fix_s = t_s;
+        for (p, v) in f.pos_eci_m.iter_mut().zip(self.vel_eci_mps) {
+            *p += v * dt_s;
+        }
+        f
     }
 }
 
@@ -67,10 +118,11 @@ pub fn run(
     let deadline_of = |k: u32| schedule.epoch_ns + u64::from(k) * period_ns + schedule.offset_ns;
     let mut k = 0u32;
     let mut last_input: Option<SensorInput> = None;
+    let mut fixes = Fixes::default();
     while k < schedule.cycles {
         // Sleep to the final busy-wait, warm the caches there, then wait out the deadline.
-        let _ = sleep_until_ns(deadline_of(k).saturating_sub(SPIN_NS), 0);
-        warm_up(&program, last_input, period_ns as f64 * 1e-9);
+        let _ = sleep_until_ns(deadline_of(k).saturating_sub(WARM_UP_LEAD_NS), SPIN_NS);
+        warm_up(&program, last_input, &fixes, period_ns as f64 * 1e-9);
         let lateness_ns = sleep_until_ns(deadline_of(k), u64::MAX);
         // Woken a period or more late (this process was stopped, or the guest stalled): the
         // cycles whose deadlines passed meanwhile are lost, counted as overruns, and this wake-up
@@ -112,6 +164,7 @@ pub fn run(
         let (input, sim_ns, frame_age_ns) = match newest {
             Some((s, sim_ns)) => {
                 last_frame_ns = now;
+                fixes.note(&s);
                 (
                     SensorInput::Fresh(s),
                     sim_ns,
