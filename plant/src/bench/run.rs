@@ -815,10 +815,9 @@ fn check_options(opts: &RunOptions) -> Result<(), RunError> {
 /// The CPU the bench and the fsw share in a lockstep run, if they share one (DESIGN §9).
 ///
 /// They take turns, so one CPU is enough for both: the waiting side's `sched_yield` hands the
-/// CPU to the other at once (about 0.5 µs), the other CPU is left to the telemetry writer and
-/// to the rest of the machine, and a process elsewhere on the machine cannot sit between them.
-/// On two CPUs each, a busy second CPU makes every hand-over wait for the other process's time
-/// slice. Not shared: real time, `--spin` (a core per process), `--spread` (the OS places
+/// CPU to the other at once (about 0.5 µs), and the other CPU is left to the telemetry writer
+/// and to the rest of the machine (the scheduler moves other busy processes there). On a CPU
+/// each, a process busy on either CPU makes the hand-overs on it wait for its time slices. Not shared: real time, `--spin` (a core per process), `--spread` (the OS places
 /// them), an fsw started by hand, the QEMU target. `--pin` shares CPU 0; otherwise
 /// [`RunOptions::cpu`] or the CPU the bench runs on now (a new process starts on the idlest).
 fn lockstep_cpu(opts: &RunOptions, qemu_target: bool) -> Option<usize> {
