@@ -81,9 +81,9 @@ enum Command {
         /// Pin processes to CPUs (lockstep: both on CPU 0; real time: bench 0, fsw 1).
         #[arg(long)]
         pin: bool,
-        /// Lockstep: let the OS place the bench and the fsw on any CPU each, instead of both
-        /// sharing the CPU the bench starts on (the default, with the telemetry written from
-        /// another CPU).
+        /// Lockstep: the bench and the fsw on a CPU each even when another process is running
+        /// (by default they then share the CPU the bench starts on, the telemetry written from
+        /// the other; on an idle machine they have a CPU each).
         #[arg(long)]
         spread: bool,
         /// Real time at normal priority (SCHED_OTHER, no memory lock) for both processes,

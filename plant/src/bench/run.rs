@@ -69,11 +69,11 @@ pub struct RunOptions {
     pub block: bool,
     /// Pin the bench to CPU 0 and the fsw to CPU 1 (real time) or both to CPU 0 (lockstep).
     pub pin: bool,
-    /// Lockstep: let the OS place the bench and the fsw, each on any CPU, instead of both on
-    /// one CPU ([`lockstep_cpu`]).
+    /// Lockstep: the bench and the fsw on a CPU each, even on a busy machine
+    /// ([`lockstep_cpu`]).
     pub spread: bool,
-    /// Lockstep: the CPU the bench and the fsw share (default: the one the bench runs on when
-    /// the run starts); a campaign gives each of its parallel runs its own.
+    /// Lockstep: the CPU the bench and the fsw share (default: none on an idle machine, else
+    /// the one the bench runs on); a campaign gives each of its parallel runs its own.
     pub cpu: Option<usize>,
     /// Real time at normal priority (SCHED_OTHER, no memory lock), both processes, instead of
     /// SCHED_FIFO.
@@ -817,21 +817,53 @@ fn check_options(opts: &RunOptions) -> Result<(), RunError> {
 /// They take turns, so one CPU is enough for both: the waiting side's `sched_yield` hands the
 /// CPU to the other at once (about 0.5 µs), and the other CPU is left to the telemetry writer
 /// and to the rest of the machine (the scheduler moves other busy processes there). On a CPU
-/// each, a process busy on either CPU makes the hand-overs on it wait for its time slices. Not shared: real time, `--spin` (a core per process), `--spread` (the OS places
-/// them), an fsw started by hand, the QEMU target. `--pin` shares CPU 0; otherwise
-/// [`RunOptions::cpu`] or the CPU the bench runs on now (a new process starts on the idlest).
-fn lockstep_cpu(opts: &RunOptions, qemu_target: bool) -> Option<usize> {
+/// each, a process busy on either CPU makes the hand-overs on it wait for its time slices; on
+/// an idle machine a CPU each is faster (the bench's row and step overlap the fsw's cycle).
+/// So: shared when `busy()` says another process is running ([`machine_busy`]), when a CPU is
+/// given ([`RunOptions::cpu`]: a campaign's parallel jobs) or with `--pin` (CPU 0); the CPU is
+/// the given one or the one the bench runs on now (a new process starts on the idlest). Never
+/// shared: real time, `--spin` (a core per process), `--spread`, an fsw started by hand, the
+/// QEMU target.
+fn lockstep_cpu(
+    opts: &RunOptions,
+    qemu_target: bool,
+    busy: impl FnOnce() -> bool,
+) -> Option<usize> {
     if opts.realtime || opts.spin || opts.spread || opts.attach || qemu_target {
         return None;
     }
     if opts.pin {
         return Some(0);
     }
+    if opts.cpu.is_none() && !busy() {
+        return None;
+    }
     let allowed = allowed_cpus();
     opts.cpu
         .or_else(current_cpu)
         .filter(|c| allowed.contains(c))
         .or_else(|| allowed.first().copied())
+}
+
+/// Whether another process is running on the machine now: the kernel's count of runnable
+/// tasks (`/proc/loadavg`, fourth field, this thread included) sampled 8 times over about 4 ms,
+/// above 1.5 on average. Unreadable: taken as busy (sharing a CPU is the safe choice).
+fn machine_busy() -> bool {
+    let mut others = 0u32;
+    for i in 0..8 {
+        if i > 0 {
+            std::thread::sleep(Duration::from_micros(500));
+        }
+        let runnable = std::fs::read_to_string("/proc/loadavg").ok().and_then(|t| {
+            let field = t.split_whitespace().nth(3)?;
+            field.split('/').next()?.parse::<u32>().ok()
+        });
+        match runnable {
+            Some(n) => others += n.saturating_sub(1),
+            None => return true,
+        }
+    }
+    others >= 4
 }
 
 /// The CPU of parallel job `job` (a campaign's, the fault matrix's): the allowed CPUs in turn,
@@ -956,7 +988,7 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     } else {
         Some(locate_fsw(opts.fsw_exe.as_deref()).map_err(RunError::Usage)?)
     };
-    let shared_cpu = lockstep_cpu(opts, firmware.is_some());
+    let shared_cpu = lockstep_cpu(opts, firmware.is_some(), machine_busy);
     // The telemetry writer's CPUs, read before the bench's thread is pinned.
     let writer_cpus: Vec<usize> = shared_cpu
         .map(|c| allowed_cpus().into_iter().filter(|&x| x != c).collect())
@@ -1383,32 +1415,25 @@ mod tests {
     }
 
     #[test]
-    fn lockstep_shares_one_allowed_cpu_unless_told_otherwise() {
+    fn lockstep_shares_one_allowed_cpu_when_busy_or_told() {
         let allowed = allowed_cpus();
         let base = RunOptions::default;
-        let shared = lockstep_cpu(&base(), false).expect("a default lockstep run shares a CPU");
+        let busy = || true;
+        let idle = || false;
+        let shared = lockstep_cpu(&base(), false, busy).expect("busy: one CPU shared");
         assert!(allowed.contains(&shared), "{shared} not in {allowed:?}");
-        assert_eq!(
-            lockstep_cpu(
-                &RunOptions {
-                    pin: true,
-                    ..base()
-                },
-                false
-            ),
-            Some(0)
-        );
+        assert_eq!(lockstep_cpu(&base(), false, idle), None, "idle: a CPU each");
+        let pinned = RunOptions {
+            pin: true,
+            ..base()
+        };
+        assert_eq!(lockstep_cpu(&pinned, false, idle), Some(0));
         let last = *allowed.last().expect("some CPU");
-        assert_eq!(
-            lockstep_cpu(
-                &RunOptions {
-                    cpu: Some(last),
-                    ..base()
-                },
-                false
-            ),
-            Some(last)
-        );
+        let given = RunOptions {
+            cpu: Some(last),
+            ..base()
+        };
+        assert_eq!(lockstep_cpu(&given, false, idle), Some(last));
         for apart in [
             RunOptions {
                 spin: true,
@@ -1427,9 +1452,9 @@ mod tests {
                 ..base()
             },
         ] {
-            assert_eq!(lockstep_cpu(&apart, false), None, "{apart:?}");
+            assert_eq!(lockstep_cpu(&apart, false, busy), None, "{apart:?}");
         }
-        assert_eq!(lockstep_cpu(&base(), true), None, "the QEMU target");
+        assert_eq!(lockstep_cpu(&base(), true, busy), None, "the QEMU target");
         assert_eq!(
             job_cpu(allowed.len()),
             allowed.first().copied(),
