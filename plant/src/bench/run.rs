@@ -819,8 +819,9 @@ fn check_options(opts: &RunOptions) -> Result<(), RunError> {
 /// and to the rest of the machine (the scheduler moves other busy processes there). On a CPU
 /// each, a process busy on either CPU makes the hand-overs on it wait for its time slices; on
 /// an idle machine a CPU each is faster (the bench's row and step overlap the fsw's cycle).
-/// So: shared when `busy()` says another process is running ([`machine_busy`]), when a CPU is
-/// given ([`RunOptions::cpu`]: a campaign's parallel jobs) or with `--pin` (CPU 0); the CPU is
+/// So: shared when `busy()` says another process is running ([`machine_busy`]), with `--block`,
+/// when a CPU is given ([`RunOptions::cpu`]: a campaign's parallel jobs) or with `--pin` (CPU
+/// 0); the CPU is
 /// the given one or the one the bench runs on now (a new process starts on the idlest). Never
 /// shared: real time, `--spin` (a core per process), `--spread`, an fsw started by hand, the
 /// QEMU target.
@@ -835,7 +836,8 @@ fn lockstep_cpu(
     if opts.pin {
         return Some(0);
     }
-    if opts.cpu.is_none() && !busy() {
+    // Blocking waits always share: the wake-up is then a local one (DESIGN §9).
+    if opts.cpu.is_none() && !opts.block && !busy() {
         return None;
     }
     let allowed = allowed_cpus();
@@ -1434,6 +1436,14 @@ mod tests {
             ..base()
         };
         assert_eq!(lockstep_cpu(&given, false, idle), Some(last));
+        let blocking = RunOptions {
+            block: true,
+            ..base()
+        };
+        assert!(
+            lockstep_cpu(&blocking, false, idle).is_some(),
+            "--block shares"
+        );
         for apart in [
             RunOptions {
                 spin: true,
