@@ -1,5 +1,8 @@
 //! `telemetry.csv`: one row per minor cycle, SI units in the column names, written as it goes so
-//! that a run cut short by a fault keeps every cycle up to the fault.
+//! that a run cut short by a fault keeps every cycle up to the fault (the run ends through
+//! [`TelemetryLog::flush`]); a bench killed outright loses the rows not yet written: its buffer's
+//! 64 KiB and, with the background writer, up to 16 batches of 128 (`BATCHES_IN_FLIGHT`,
+//! `BATCH_ROWS`).
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
