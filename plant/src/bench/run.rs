@@ -995,16 +995,15 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     let writer_cpus: Vec<usize> = shared_cpu
         .map(|c| allowed_cpus().into_iter().filter(|&x| x != c).collect())
         .unwrap_or_default();
-    match (opts.realtime && opts.pin, shared_cpu) {
-        (true, _) => pin_to_cpu(0).map_err(RunError::Usage)?,
-        (false, Some(cpu)) => pin_to_cpu(cpu).map_err(RunError::Usage)?,
-        (false, None) => {}
-    }
-    let fsw_cpu = if opts.realtime && opts.pin {
-        Some(1)
+    // Real time with --pin: the bench on CPU 0, the fsw on CPU 1; lockstep: the shared CPU.
+    let (bench_cpu, fsw_cpu) = if opts.realtime && opts.pin {
+        (Some(0), Some(1))
     } else {
-        shared_cpu
+        (shared_cpu, shared_cpu)
     };
+    if let Some(cpu) = bench_cpu {
+        pin_to_cpu(cpu).map_err(RunError::Usage)?;
+    }
     let run_id = opts.run_id.clone().unwrap_or_else(default_run_id);
     let out = OutDir::claim(
         &opts.out_dir.clone().unwrap_or_else(default_out_dir),

@@ -15,8 +15,8 @@ use crate::lockstep::{PEER_TIMEOUT, Received, ServeError, check_signal, classify
 const SPIN_NS: u64 = 1_500_000;
 
 /// How long before each deadline the dry cycles of [`warm_up`] run, ns: after them, so little
-/// time that nothing evicts what they brought into the caches, yet enough for both (about 5 µs
-/// cold) to end before the deadline.
+/// time that nothing evicts what they brought into the caches, yet enough for both to end
+/// before the deadline (a cold cycle took 5 µs at p50 here, and rarely more than 20 µs).
 const WARM_UP_LEAD_NS: u64 = 50_000;
 
 /// Runs dry cycles on a copy of the program with the last cycle's input (as the next frame) and
@@ -41,8 +41,8 @@ fn warm_up(program: &FlightProgram, last_input: Option<SensorInput>, fixes: &Fix
     frame.gnss = None;
     frame.probe = None;
     dry_cycle(program, SensorInput::Fresh(frame));
-    frame.gnss = fixes.gnss.map(|f| f.carried_to(frame.t_s));
-    frame.probe = fixes.probe.map(|f| f.carried_to(frame.t_s));
+    frame.gnss = fixes.gnss.map(|f| carried_to(f, frame.t_s));
+    frame.probe = fixes.probe.map(|f| carried_to(f, frame.t_s));
     if frame.gnss.is_some() || frame.probe.is_some() {
         dry_cycle(program, SensorInput::Fresh(frame));
     }
@@ -69,21 +69,15 @@ impl Fixes {
     }
 }
 
-/// A fix moved along its velocity to time `t_s` (s): close to what a fix then would say.
-trait CarriedTo {
-    fn carried_to(self, t_s: f64) -> Self;
-}
-
-impl CarriedTo for GnssFix {
-    fn carried_to(self, t_s: f64) -> Self {
-        let dt_s = t_s - self.t_fix_s;
-        let mut f = self;
-        f.t_fix_s = t_s;
-        for (p, v) in f.pos_eci_m.iter_mut().zip(self.vel_eci_mps) {
-            *p += v * dt_s;
-        }
-        f
+/// `fix` moved along its velocity to time `t_s` (s): close to what a fix then would say.
+fn carried_to(fix: GnssFix, t_s: f64) -> GnssFix {
+    let dt_s = t_s - fix.t_fix_s;
+    let mut f = fix;
+    f.t_fix_s = t_s;
+    for (p, v) in f.pos_eci_m.iter_mut().zip(fix.vel_eci_mps) {
+        *p += v * dt_s;
     }
+    f
 }
 
 /// The cycle schedule sent by the bench.
