@@ -1,6 +1,7 @@
 //! Host transport over iceoryx2 (DESIGN §2-§3): one byte-buffer publish-subscribe service and one
 //! wake-up event service per direction, all named under the run id so parallel runs never meet.
 
+use core::cell::Cell;
 use core::time::Duration;
 
 use iceoryx2::port::listener::Listener;
@@ -57,6 +58,66 @@ pub enum Side {
 /// that long first is never worse than twice the best choice made in hindsight, and catches
 /// nearly every frame. Guidance cycles and a busy machine end in the blocking wait.
 pub const SPIN_BEFORE_BLOCK_NS: u64 = 60_000;
+
+/// A `sched_yield` that returns later than this may have given the CPU to a process other
+/// than the peer for a time slice, ns: the peer's cycle takes microseconds, a CPU-bound
+/// neighbour's slice some milliseconds. One late yield proves little (the fsw's start-up, the
+/// bench's judging, a hypervisor pause: about 18 a run on the idle machine), many in a row do:
+/// every hand-over then hands the neighbour a slice (beside `stress-ng --cpu 2`, 2.9 runs/min
+/// against 131 idle, at `--jobs 2`).
+pub const YIELD_STOLEN_NS: u64 = 500_000;
+
+/// Spun waits that saw a late yield, within [`LATE_YIELD_WINDOW_WAITS`], that make the next
+/// waits block at once.
+pub const LATE_YIELDS_TO_BLOCK: u32 = 16;
+
+/// The window of spun waits over which late yields are counted (about 5 s of flight at 50 Hz).
+pub const LATE_YIELD_WINDOW_WAITS: u32 = 256;
+
+/// Waits that block at once, without the spin phase, after a stolen yield: a blocked waiter is
+/// woken as a sleeper, ahead of a CPU-bound neighbour, by the scheduler. About 20 s of flight
+/// at 50 Hz, so a neighbour that went is noticed soon and an idle machine goes back to the spin.
+pub const BLOCKING_WAITS_AFTER_STOLEN_YIELD: u32 = 1024;
+
+/// Whether the lockstep waits of one end should skip their spin phase: counts the spun waits
+/// that saw a late yield ([`YIELD_STOLEN_NS`]) over windows of [`LATE_YIELD_WINDOW_WAITS`].
+#[derive(Debug, Default)]
+struct YieldWatch {
+    /// Waits left that block at once ([`BLOCKING_WAITS_AFTER_STOLEN_YIELD`]).
+    blocking_left: Cell<u32>,
+    /// Spun waits so far in the current window.
+    spun: Cell<u32>,
+    /// Those of them that saw a late yield.
+    late: Cell<u32>,
+}
+
+impl YieldWatch {
+    /// True when this wait blocks at once (and counts it off).
+    fn block_at_once(&self) -> bool {
+        let left = self.blocking_left.get();
+        if left > 0 {
+            self.blocking_left.set(left - 1);
+        }
+        left > 0
+    }
+
+    /// Records a spun wait: [`LATE_YIELDS_TO_BLOCK`] of them with a late yield in one window
+    /// make the next [`BLOCKING_WAITS_AFTER_STOLEN_YIELD`] waits block at once.
+    fn spun_wait(&self, late_yield: bool) {
+        let late = self.late.get() + u32::from(late_yield);
+        let spun = self.spun.get() + 1;
+        if late >= LATE_YIELDS_TO_BLOCK {
+            self.blocking_left.set(BLOCKING_WAITS_AFTER_STOLEN_YIELD);
+        }
+        if late >= LATE_YIELDS_TO_BLOCK || spun >= LATE_YIELD_WINDOW_WAITS {
+            self.spun.set(0);
+            self.late.set(0);
+        } else {
+            self.spun.set(spun);
+            self.late.set(late);
+        }
+    }
+}
 
 /// Frames a subscriber keeps before the oldest is overwritten.
 pub const SUBSCRIBER_BUFFER: usize = 64;
@@ -132,6 +193,7 @@ pub struct Link {
     notify: bool,
     doorbell: Option<Doorbell>,
     spin_ns: u64,
+    yields: YieldWatch,
 }
 
 impl Link {
@@ -225,6 +287,7 @@ impl Link {
             notify: true,
             doorbell,
             spin_ns: SPIN_BEFORE_BLOCK_NS,
+            yields: YieldWatch::default(),
         })
     }
 
@@ -323,22 +386,34 @@ impl Link {
     /// the doorbell that it sleeps and blocks on the event ([`Self::wait`]).
     ///
     /// Yielding, not a bare spin: with nothing else to run, `sched_yield` returns at once and
-    /// the poll is as quick as a spin; when the machine is busy (other processes, parallel runs)
-    /// or both processes share one CPU (`--pin` lockstep), it hands the CPU to whoever can use it,
-    /// often the peer itself. Measured on the 2-core machine under load 5: a bare spin-then-block
-    /// fell to about 100x real time, below blocking at once (about 700x); yielding kept 1000-1600x.
+    /// the poll is as quick as a spin; when both processes share one CPU (`--pin` lockstep,
+    /// parallel runs) it hands the CPU to the peer. Measured on the 2-core machine under load
+    /// 5 of other lockstep runs: a bare spin-then-block fell to about 100x real time, below
+    /// blocking at once (about 700x); yielding kept 1000-1600x.
+    ///
+    /// A CPU-bound neighbour is the exception: each yield hands it a whole time slice. Yields
+    /// seen to do so often ([`YIELD_STOLEN_NS`], [`LATE_YIELDS_TO_BLOCK`]) make the next
+    /// [`BLOCKING_WAITS_AFTER_STOLEN_YIELD`] waits block at once. Measured beside `stress-ng --cpu 2`, two nominal runs at once:
+    /// 48 s yielding, 3.7 s blocking (1.0 s and 2.1 s on the idle machine).
     pub fn wait_frames(&self, timeout: Duration) -> Result<bool, IpcError> {
-        if self.spin_ns > 0 {
+        if self.spin_ns > 0 && !self.yields.block_at_once() {
+            let mut late_yield = false;
             let start = monotonic_ns();
             loop {
                 if self.has_frames()? {
                     return Ok(true);
                 }
-                if monotonic_ns().saturating_sub(start) >= self.spin_ns {
+                let before_yield = monotonic_ns();
+                if before_yield.saturating_sub(start) >= self.spin_ns {
                     break;
                 }
                 yield_cpu();
+                if monotonic_ns().saturating_sub(before_yield) >= YIELD_STOLEN_NS {
+                    late_yield = true;
+                    break;
+                }
             }
+            self.yields.spun_wait(late_yield);
         }
         let Some(doorbell) = &self.doorbell else {
             return self.wait(timeout);
@@ -393,4 +468,42 @@ fn retry<T, E: core::fmt::Debug>(mut f: impl FnMut() -> Result<T, E>) -> Result<
         last = f();
     }
     last
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn blocking_waits(watch: &YieldWatch, waits: u32) -> u32 {
+        (0..waits).filter(|_| watch.block_at_once()).count() as u32
+    }
+
+    #[test]
+    fn many_late_yields_in_a_window_switch_to_blocking_for_a_while() {
+        let watch = YieldWatch::default();
+        for _ in 0..LATE_YIELDS_TO_BLOCK - 1 {
+            assert!(!watch.block_at_once());
+            watch.spun_wait(true);
+        }
+        assert!(
+            !watch.block_at_once(),
+            "one short of the threshold still spins"
+        );
+        watch.spun_wait(true);
+        assert_eq!(
+            blocking_waits(&watch, BLOCKING_WAITS_AFTER_STOLEN_YIELD + 10),
+            BLOCKING_WAITS_AFTER_STOLEN_YIELD
+        );
+        assert!(!watch.block_at_once(), "then spins again");
+    }
+
+    #[test]
+    fn late_yields_spread_over_windows_never_switch() {
+        let watch = YieldWatch::default();
+        // One short of the threshold in every window, for 100 windows.
+        for wait in 0..100 * LATE_YIELD_WINDOW_WAITS {
+            assert!(!watch.block_at_once(), "wait {wait} blocked");
+            watch.spun_wait(wait % LATE_YIELD_WINDOW_WAITS < LATE_YIELDS_TO_BLOCK - 1);
+        }
+    }
 }

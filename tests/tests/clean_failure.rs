@@ -329,6 +329,55 @@ fn sigint_while_waiting_for_an_attached_fsw_ends_at_once() {
     assert_eq!(s["cycles"], 0);
 }
 
+/// A signal while the flight program is still starting (it does not read the link yet) is
+/// passed on to it: the run ends within the second signals are honoured in, not after the
+/// goodbye and exit waits meant for a flight program that answers (3.2 s before).
+#[test]
+fn sigint_while_the_fsw_starts_ends_within_a_second_and_stops_it() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = scratch("sigint-fsw-start");
+    let id = run_id("sigint-fsw-start");
+    let out = dir.join("run");
+    // A flight program that never gets as far as its boot message.
+    let stand_in = dir.join("slow-fsw");
+    std::fs::write(&stand_in, "#!/bin/sh\nexec sleep 60\n").expect("stand-in written");
+    std::fs::set_permissions(&stand_in, std::fs::Permissions::from_mode(0o755))
+        .expect("stand-in executable");
+    let fsw = stand_in.to_str().expect("path");
+    let mut plant = spawn_plant(&[nominal().to_str().expect("path"), "--fsw", fsw], &out, &id);
+    let start = Instant::now();
+    let mut kids = Vec::new();
+    while kids.is_empty() && start.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(10));
+        kids = children_of(plant.id());
+    }
+    assert!(!kids.is_empty(), "the stand-in flight program started");
+    std::thread::sleep(Duration::from_millis(100));
+    let sent = Instant::now();
+    signal(plant.id(), "INT");
+    let status = wait_with_deadline(&mut plant, Duration::from_secs(10));
+    let took = sent.elapsed();
+    let err = plant
+        .stderr
+        .take()
+        .map(|mut e| {
+            let mut t = String::new();
+            let _ = std::io::Read::read_to_string(&mut e, &mut t);
+            t
+        })
+        .unwrap_or_default();
+    assert_eq!(status.code(), Some(130), "stderr: {err}");
+    assert!(
+        took < Duration::from_secs(1),
+        "SIGINT during the fsw's start-up took {} ms",
+        took.as_millis()
+    );
+    for k in kids {
+        assert!(!process_exists(k), "the stand-in (pid {k}) is gone");
+    }
+    assert_eq!(summary(&out)["outcome"], "interrupted");
+}
+
 #[test]
 fn an_output_directory_holding_a_run_is_refused_unless_force() {
     let dir = scratch("out-held");

@@ -88,6 +88,18 @@ impl FswProcess {
         }
     }
 
+    /// Asks a child to stop (SIGTERM): for a flight program that does not read the link yet.
+    pub fn terminate(&mut self) {
+        if let Self::Child(c) = self
+            && let Ok(pid) = libc::pid_t::try_from(c.id())
+            && matches!(c.try_wait(), Ok(None))
+        {
+            // SAFETY: a plain signal to our own child, which has not been reaped (so its pid
+            // names no other process).
+            unsafe { libc::kill(pid, libc::SIGTERM) };
+        }
+    }
+
     /// Waits up to `timeout` for the process to exit; kills a child that does not.
     pub fn finish(&mut self, timeout: std::time::Duration) -> Option<String> {
         let Self::Child(c) = self else { return None };

@@ -1151,15 +1151,15 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     let cycles = (duration_s / minor_cycle_s).round() as u32;
     let coast_cycles = (scenario.run.coast_duration_s / minor_cycle_s).round() as u32;
 
-    let flown = bench
-        .boot(&table, &opts.scenario, boot_timeout)
-        .and_then(|()| {
-            if opts.realtime {
-                bench.run_realtime(cycles, coast_cycles)
-            } else {
-                bench.run_lockstep(cycles, coast_cycles)
-            }
-        });
+    let booted = bench.boot(&table, &opts.scenario, boot_timeout);
+    let fsw_booted = booted.is_ok();
+    let flown = booted.and_then(|()| {
+        if opts.realtime {
+            bench.run_realtime(cycles, coast_cycles)
+        } else {
+            bench.run_lockstep(cycles, coast_cycles)
+        }
+    });
     // Orderly shutdown whatever happened; a dead fsw simply does not answer. A signal does not
     // cut this exchange short (a second one ends the process at once, see `interrupt`).
     bench.link.interruptible = false;
@@ -1170,11 +1170,13 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     let fsw_answers = !nobody
         && match &flown {
             Ok(_) => true,
-            Err(e) => matches!(
-                e,
-                RunError::Interrupted { .. } | RunError::Physics(_) | RunError::OutputIo(_)
-            ),
+            Err(RunError::Interrupted { .. }) => fsw_booted,
+            Err(e) => matches!(e, RunError::Physics(_) | RunError::OutputIo(_)),
         };
+    if !fsw_booted && matches!(flown, Err(RunError::Interrupted { .. })) {
+        // Still starting, the fsw is not reading the link yet: the signal is passed on.
+        bench.fsw.terminate();
+    }
     if fsw_answers {
         let _ = bench.link.await_frame(
             &mut bench.fsw,
