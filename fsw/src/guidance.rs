@@ -8,13 +8,17 @@
 //! state, its ballistic coefficient) and, on the next minor cycle ([`crate::schedule`]: one
 //! ballistic arc per minor cycle), of the debris (probe track, its own ballistic
 //! coefficient), then predicts the cut-off instant of the paper's guidance: the first instant
-//! at which every IIP lies inside the admissible latitude window on the chosen pass. The
-//! instant is interpolated between guidance cycles (each IIP latitude extrapolated linearly
-//! from the last two cycles to the window edge it approaches) and handed to the flight
-//! manager, which executes it at the nearest minor cycle (DESIGN §2). The debris lands
-//! further downrange than the AVUM (higher ballistic coefficient), so requiring both inside
-//! is what puts both bodies in the window (DESIGN §8). Without a probe track the AVUM's IIP
-//! alone decides. The baseline's delta-v cut-off stays in the flight manager.
+//! at which every IIP lies inside the admissible latitude window (shrunk by its margin) on the
+//! chosen pass and, with `iip_cutoff = aim` (the nominal), the midpoint of both IIPs has
+//! reached the aim latitude designed on the ground (`plant aim-point`: the window's centre),
+//! so the footprint is centred where the window leaves it most room; `window_entry` cuts off
+//! at the edge the IIPs enter by. The instant is interpolated between guidance cycles (each
+//! latitude extrapolated linearly from the last two cycles) and handed to the flight manager,
+//! which executes it at the nearest minor cycle (DESIGN §2). The debris lands further
+//! downrange than the AVUM (higher ballistic coefficient), so requiring both inside is what
+//! puts both bodies in the window (DESIGN §8). Without a probe track the AVUM's IIP alone
+//! decides (aimed at the aim plus its designed offset from the midpoint). The baseline's
+//! delta-v cut-off stays in the flight manager (its delta-v designed for the same aim).
 //!
 //! With the IIP ignition (§5.4: "a condition for AVUM ignition ... based on IIP"), guidance
 //! also computes, while the flight manager waits in StandOff, the IIP of the planned boost
@@ -38,7 +42,7 @@
 //! s, entry flight-path angle rad), the predicted cut-off and ignition instants (sim time,
 //! s).
 
-use interfaces::{IipPass, ParamTable};
+use interfaces::{IipCutoffRule, IipPass, ParamTable};
 
 use crate::iip::{Iip, IipConfig, perigee_altitude_m, predict};
 use crate::math::Vec3;
@@ -144,6 +148,33 @@ impl IipTrack {
         self.now = iip.map(|i| IipSample::of(t_s, &i));
     }
 
+    /// Records a sample computed by the caller (the aim point's, [`Guidance::step_debris`]).
+    pub fn push_sample(&mut self, sample: Option<IipSample>) {
+        self.prev = self.now;
+        self.now = sample;
+    }
+
+    /// Predicted time at which this track's latitude reaches `lat_rad` in the direction it
+    /// moves (uprange during the boost: the IIP comes back along the track as the delta-v
+    /// grows): now if it is there or past it, the extrapolated crossing otherwise; `None`
+    /// without two samples on the pass of `w` or with the latitude standing still.
+    pub fn crossing_time_s(&self, lat_rad: f64, w: &IipWindow) -> Option<f64> {
+        let s1 = self.now?;
+        let rate = self.rate_rad_s(w)?;
+        let to_go_rad = if rate > 0.0 {
+            lat_rad - s1.lat_rad
+        } else if rate < 0.0 {
+            s1.lat_rad - lat_rad
+        } else {
+            return None;
+        };
+        if to_go_rad <= 0.0 {
+            return Some(s1.t_s);
+        }
+        let t = s1.t_s + to_go_rad / rate.abs();
+        t.is_finite().then_some(t)
+    }
+
     /// Latitude rate between the two samples, rad/s, if both are on the pass of `w`.
     fn rate_rad_s(&self, w: &IipWindow) -> Option<f64> {
         let (s0, s1) = (self.prev?, self.now?);
@@ -206,11 +237,13 @@ impl IipTrack {
     }
 }
 
-/// Cut-off instant: when every tracked IIP is inside the window, if that falls within
-/// `horizon_s` of `t_s` (beyond it the next guidance cycle predicts again, closer).
+/// Cut-off instant: when every tracked IIP is inside the window and, with an aim (`aim`: the
+/// aim point's track and its latitude), the aim point has reached its latitude; if that falls
+/// within `horizon_s` of `t_s` (beyond it the next guidance cycle predicts again, closer).
 pub fn predict_cutoff_s(
     avum: &IipTrack,
     debris: Option<&IipTrack>,
+    aim: Option<(&IipTrack, f64)>,
     w: &IipWindow,
     t_s: f64,
     horizon_s: f64,
@@ -219,7 +252,41 @@ pub fn predict_cutoff_s(
     if let Some(d) = debris {
         t = t.max(d.entry_time_s(w)?);
     }
+    if let Some((track, lat_rad)) = aim {
+        t = t.max(track.crossing_time_s(lat_rad, w)?);
+    }
     (t <= t_s + horizon_s).then_some(t)
+}
+
+/// The aim point's sample at `t_s` (`iip_cutoff = aim`): the midpoint of the AVUM's IIP
+/// (sampled a minor cycle earlier, carried to `t_s` at its latitude rate) and the debris'; the
+/// AVUM's alone, less its designed offset from the midpoint, without the debris' IIP (no probe
+/// track). `None` while an IIP it needs is not in its domain or the two are on different
+/// passes.
+fn aim_sample(
+    avum: &IipTrack,
+    debris: Option<&IipTrack>,
+    w: &IipWindow,
+    avum_offset_rad: f64,
+    t_s: f64,
+) -> Option<IipSample> {
+    let a = avum.now?;
+    let a_lat_rad = a.lat_rad + avum.rate_rad_s(w).unwrap_or(0.0) * (t_s - a.t_s);
+    let (lat_rad, descending) = match debris {
+        Some(track) => {
+            let d = track.now?;
+            if d.descending != a.descending {
+                return None;
+            }
+            (0.5 * (a_lat_rad + d.lat_rad), d.descending)
+        }
+        None => (a_lat_rad - avum_offset_rad, a.descending),
+    };
+    lat_rad.is_finite().then_some(IipSample {
+        t_s,
+        lat_rad,
+        descending,
+    })
 }
 
 /// Navigated states guidance works from.
@@ -270,6 +337,8 @@ pub struct Guidance {
     avum_track: IipTrack,
     debris_track: IipTrack,
     ignition_track: IipTrack,
+    /// The aim point's track (`iip_cutoff = aim`, [`aim_sample`]).
+    aim_track: IipTrack,
     debris_refresh_due: bool,
 }
 
@@ -304,6 +373,10 @@ impl Guidance {
                 prev: None,
             },
             ignition_track: IipTrack {
+                now: None,
+                prev: None,
+            },
+            aim_track: IipTrack {
                 now: None,
                 prev: None,
             },
@@ -362,13 +435,23 @@ impl Guidance {
         self.debris_track.push(t_s, iip_debris);
         let p = g.params;
         let horizon_s = p.minor_cycle_s * f64::from(p.guidance_divider);
-        self.output.cutoff_time_s = predict_cutoff_s(
-            &self.avum_track,
-            iip_debris.is_some().then_some(&self.debris_track),
-            &IipWindow::from_params(p).shrunk(p.iip_window_margin_rad),
-            t_s,
-            horizon_s,
-        );
+        let window = IipWindow::from_params(p).shrunk(p.iip_window_margin_rad);
+        let debris = iip_debris.is_some().then_some(&self.debris_track);
+        let aim = match p.iip_cutoff_rule {
+            IipCutoffRule::WindowEntry => None,
+            IipCutoffRule::Aim => {
+                self.aim_track.push_sample(aim_sample(
+                    &self.avum_track,
+                    debris,
+                    &window,
+                    p.iip_aim_avum_offset_rad,
+                    t_s,
+                ));
+                Some((&self.aim_track, p.iip_aim_lat_rad))
+            }
+        };
+        self.output.cutoff_time_s =
+            predict_cutoff_s(&self.avum_track, debris, aim, &window, t_s, horizon_s);
         self.output.iip_debris = iip_debris;
     }
 
@@ -506,28 +589,37 @@ mod tests {
         let mut a = IipTrack::default();
         a.push(100.0, Some(iip_at(-56.5, true)));
         a.push(101.28, Some(iip_at(-55.5, true)));
-        let t = predict_cutoff_s(&a, None, &WINDOW, 101.28, 1.28).unwrap();
+        let t = predict_cutoff_s(&a, None, None, &WINDOW, 101.28, 1.28).unwrap();
         assert!((t - (101.28 + 0.64)).abs() < 1e-9, "{t}");
         // Too far to decide this cycle.
         let mut far = IipTrack::default();
         far.push(100.0, Some(iip_at(-60.0, true)));
         far.push(101.28, Some(iip_at(-59.0, true)));
-        assert_eq!(predict_cutoff_s(&far, None, &WINDOW, 101.28, 1.28), None);
+        assert_eq!(
+            predict_cutoff_s(&far, None, None, &WINDOW, 101.28, 1.28),
+            None
+        );
         // Moving away: never.
         let mut away = IipTrack::default();
         away.push(100.0, Some(iip_at(-56.0, true)));
         away.push(101.28, Some(iip_at(-56.5, true)));
-        assert_eq!(predict_cutoff_s(&away, None, &WINDOW, 101.28, 1.28), None);
+        assert_eq!(
+            predict_cutoff_s(&away, None, None, &WINDOW, 101.28, 1.28),
+            None
+        );
         // Wrong pass: never.
         let mut asc = IipTrack::default();
         asc.push(100.0, Some(iip_at(-56.5, false)));
         asc.push(101.28, Some(iip_at(-47.0, false)));
-        assert_eq!(predict_cutoff_s(&asc, None, &WINDOW, 101.28, 1.28), None);
+        assert_eq!(
+            predict_cutoff_s(&asc, None, None, &WINDOW, 101.28, 1.28),
+            None
+        );
         // Inside already: now.
         let mut inside = IipTrack::default();
         inside.push(101.28, Some(iip_at(-47.0, true)));
         assert_eq!(
-            predict_cutoff_s(&inside, None, &WINDOW, 101.28, 1.28),
+            predict_cutoff_s(&inside, None, None, &WINDOW, 101.28, 1.28),
             Some(101.28)
         );
     }
@@ -542,20 +634,23 @@ mod tests {
         let mut a = IipTrack::default();
         a.push(100.0, Some(out(-47.0)));
         assert_eq!(a.now, None);
-        assert_eq!(predict_cutoff_s(&a, None, &WINDOW, 100.0, 1.28), None);
+        assert_eq!(predict_cutoff_s(&a, None, None, &WINDOW, 100.0, 1.28), None);
         // Nor does it seed the extrapolation: the first valid sample alone predicts nothing
         // short of the window.
         a.push(101.28, Some(iip_at(-56.0, true)));
-        assert_eq!(predict_cutoff_s(&a, None, &WINDOW, 101.28, 1.28), None);
+        assert_eq!(
+            predict_cutoff_s(&a, None, None, &WINDOW, 101.28, 1.28),
+            None
+        );
         a.push(102.56, Some(iip_at(-55.5, true)));
-        assert!(predict_cutoff_s(&a, None, &WINDOW, 102.56, 1.28).is_some());
+        assert!(predict_cutoff_s(&a, None, None, &WINDOW, 102.56, 1.28).is_some());
         // The debris' out of its domain holds the cut-off back too.
         let mut d = IipTrack::default();
         d.push(102.56, Some(out(-47.0)));
         let mut inside = IipTrack::default();
         inside.push(102.56, Some(iip_at(-47.0, true)));
         assert_eq!(
-            predict_cutoff_s(&inside, Some(&d), &WINDOW, 102.56, 1.28),
+            predict_cutoff_s(&inside, Some(&d), None, &WINDOW, 102.56, 1.28),
             None
         );
         // The ignition's marker keeps every sample (`push_marker`).
@@ -656,12 +751,100 @@ mod tests {
         let mut d = IipTrack::default();
         d.push(100.0, Some(iip_at(-56.0, true)));
         d.push(101.28, Some(iip_at(-55.2, true)));
-        let t = predict_cutoff_s(&a, Some(&d), &WINDOW, 101.28, 1.28).unwrap();
+        let t = predict_cutoff_s(&a, Some(&d), None, &WINDOW, 101.28, 1.28).unwrap();
         assert!((t - (101.28 + 0.2 * 1.28 / 0.8)).abs() < 1e-9, "{t}");
         assert_eq!(
-            predict_cutoff_s(&a, None, &WINDOW, 101.28, 1.28),
+            predict_cutoff_s(&a, None, None, &WINDOW, 101.28, 1.28),
             Some(101.28)
         );
+    }
+
+    #[test]
+    fn the_aim_cuts_off_when_the_midpoint_reaches_it_not_at_the_window_edge() {
+        // Both moving north at 1 deg per guidance cycle, the AVUM 1 deg uprange (north) of the
+        // debris; the midpoint at -48.5 (its latest AVUM sample carried to the debris' time).
+        let mut a = IipTrack::default();
+        a.push(100.0, Some(iip_at(-49.0, true)));
+        a.push(101.28, Some(iip_at(-48.0, true)));
+        let mut d = IipTrack::default();
+        d.push(100.02, Some(iip_at(-50.0 + 0.02 / 1.28, true)));
+        d.push(101.30, Some(iip_at(-49.0 + 0.02 / 1.28, true)));
+        let first = |t: &IipTrack| IipTrack {
+            now: t.prev,
+            prev: None,
+        };
+        let mut mid = IipTrack::default();
+        mid.push_sample(aim_sample(
+            &first(&a),
+            Some(&first(&d)),
+            &WINDOW,
+            0.0,
+            100.02,
+        ));
+        mid.push_sample(aim_sample(&a, Some(&d), &WINDOW, 0.0, 101.30));
+        let now = mid.now.unwrap();
+        assert!((now.lat_rad.to_degrees() - (-48.5 + 0.02 / 1.28)).abs() < 1e-9);
+        // Both are in the window now: the edge rule cuts off at once, the aim at -47.5 about
+        // a guidance cycle later (about 1 deg to go at about 1 deg per 1.28 s).
+        let aim = (-47.5_f64).to_radians();
+        assert_eq!(
+            predict_cutoff_s(&a, Some(&d), None, &WINDOW, 101.30, 1.28),
+            Some(101.30)
+        );
+        assert_eq!(
+            predict_cutoff_s(&a, Some(&d), Some((&mid, aim)), &WINDOW, 101.30, 1.0),
+            None,
+            "beyond this cycle's horizon"
+        );
+        let prev = mid.prev.unwrap();
+        let rate = (now.lat_rad - prev.lat_rad) / (now.t_s - prev.t_s);
+        let t = predict_cutoff_s(&a, Some(&d), Some((&mid, aim)), &WINDOW, 101.30, 1.28).unwrap();
+        assert!(
+            (t - (101.30 + (aim - now.lat_rad) / rate)).abs() < 1e-9,
+            "{t}"
+        );
+        assert!(t > 102.4 && t < 102.6, "{t}");
+        // Past the aim (a late first valid IIP): at once.
+        let past = (-49.0_f64).to_radians();
+        assert_eq!(
+            predict_cutoff_s(&a, Some(&d), Some((&mid, past)), &WINDOW, 101.30, 1.28),
+            Some(101.30)
+        );
+        // The aim never hurries a body that is not in the window yet.
+        let mut late = IipTrack::default();
+        late.push(100.02, Some(iip_at(-57.0, true)));
+        late.push(101.30, Some(iip_at(-56.0, true)));
+        assert_eq!(
+            predict_cutoff_s(&a, Some(&late), Some((&mid, past)), &WINDOW, 101.30, 1.28),
+            Some(101.30 + 1.28)
+        );
+    }
+
+    #[test]
+    fn the_aim_point_needs_every_iip_it_is_made_of() {
+        let mut a = IipTrack::default();
+        a.push(100.0, Some(iip_at(-49.0, true)));
+        // No probe track: the AVUM alone, less its offset from the midpoint.
+        let offset = 0.6_f64.to_radians();
+        let alone = aim_sample(&a, None, &WINDOW, offset, 100.02).unwrap();
+        assert!((alone.lat_rad.to_degrees() + 49.6).abs() < 1e-9);
+        // The debris' IIP outside its domain (recorded as none): not yet.
+        let mut d = IipTrack::default();
+        let mut grazing = iip_at(-45.0, true);
+        grazing.in_domain = false;
+        d.push(100.02, Some(grazing));
+        assert_eq!(aim_sample(&a, Some(&d), &WINDOW, offset, 100.02), None);
+        // On different passes: none.
+        d.push(100.02, Some(iip_at(-45.0, false)));
+        assert_eq!(aim_sample(&a, Some(&d), &WINDOW, offset, 100.02), None);
+        // A standing latitude never crosses.
+        let mut still = IipTrack::default();
+        still.push_sample(Some(alone));
+        still.push_sample(Some(IipSample {
+            t_s: 101.3,
+            ..alone
+        }));
+        assert_eq!(still.crossing_time_s(0.0, &WINDOW), None);
     }
 
     #[test]

@@ -37,7 +37,7 @@ pub use control::{ControlMessage, ParamAck};
 pub use frame::{DecodeError, EncodeError, Frame, FrameKind, Header, SequenceGate, WIRE_CAPACITY};
 pub use params::{
     GuidanceMode, IIP_POLY_EXPONENTS, IIP_POLY_TERMS, IIP_POLY_VARS, IgnitionMode,
-    IipCorrectionTable, IipPass, ParamError, ParamField, ParamTable, TVC_GAIN_LEN,
+    IipCorrectionTable, IipCutoffRule, IipPass, ParamError, ParamField, ParamTable, TVC_GAIN_LEN,
 };
 pub use sensor::{EquipmentStatus, GnssFix, IrsSample, SensorFrame};
 pub use telemetry::{FlightMode, FswTelemetry};

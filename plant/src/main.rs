@@ -167,6 +167,18 @@ enum Command {
         #[arg(long)]
         compare_all: bool,
     },
+    /// Design the aim point (§5.4, DESIGN §8): the window's centre for the midpoint of both
+    /// bodies' impacts, and the planned delta-v that lands it there (the baseline's cut-off;
+    /// the IIP table and the IIP ignition are designed around it: rerun `plant iip-table` and
+    /// `plant ignition-target --write` after writing it).
+    AimPoint {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Write it into the scenario's `fsw.cutoff_delta_v_mps`, `fsw.iip_aim_lat_deg` and
+        /// `fsw.iip_aim_avum_offset_deg`.
+        #[arg(long)]
+        write: bool,
+    },
     /// Design the IIP ignition (§5.4): the IIP latitude of the planned boost, as an impulse at
     /// the nominal ignition, computed with the bench's re-entry propagation.
     IgnitionTarget {
@@ -622,6 +634,13 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Command::AimPoint { scenario, write } => match aim_point(&scenario, write) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                tell!("plant aim-point: {e}");
+                ExitCode::from(2)
+            }
+        },
         Command::IgnitionTarget { scenario, write } => match ignition_target(&scenario, write) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
@@ -648,6 +667,34 @@ fn main() -> ExitCode {
             }
         },
     }
+}
+
+fn aim_point(scenario: &std::path::Path, write: bool) -> Result<(), String> {
+    // Read without its table and checks: the table is designed around what this writes.
+    let s = plant::scenario::Scenario::load_for_design(scenario).map_err(|e| e.to_string())?;
+    let a =
+        plant::ground::aim::aim_point(&s).map_err(|e| format!("{}: {e}", scenario.display()))?;
+    for (_, line) in plant::ground::aim::scenario_lines(&a) {
+        say!("{line}");
+    }
+    say!(
+        "# impacts at {:.3} m/s: AVUM {:.3} deg, debris {:.3} deg; {:.1} kg of propellant of {} kg",
+        a.delta_v_mps,
+        a.impacts_lat_deg.0,
+        a.impacts_lat_deg.1,
+        a.propellant_kg,
+        s.avum.propellant_kg
+    );
+    if write {
+        for written in plant::ground::aim::write_into_scenario(scenario, &a)? {
+            say!("plant: wrote the aim into {}", written.display());
+        }
+        say!(
+            "plant: now redesign what depends on the planned delta-v: `plant iip-table {0}`, then `plant ignition-target {0} --write`",
+            scenario.display()
+        );
+    }
+    Ok(())
 }
 
 fn ignition_target(scenario: &std::path::Path, write: bool) -> Result<(), String> {

@@ -1,6 +1,7 @@
 //! Every scenario in `config/` that sets a designed value carries the value its design gives
-//! today (DESIGN §10): the LQR gain (`plant analyze --write-gains`) and the IIP ignition
-//! latitude (`plant ignition-target --write`). A value inherited from a base is checked where
+//! today (DESIGN §10): the LQR gain (`plant analyze --write-gains`), the aim point and its
+//! planned delta-v (`plant aim-point --write`) and the IIP ignition latitude (`plant
+//! ignition-target --write`). A value inherited from a base is checked where
 //! it is set, and again through each overlay (an overlay that changes what the design depends
 //! on must carry its own). Every IIP correction table a scenario names (`plant iip-table`) is
 //! designed again and compared with the committed file, and `plant iip-check`'s sweep is held
@@ -30,7 +31,7 @@ fn config_scenarios() -> Vec<PathBuf> {
 }
 
 #[test]
-fn every_config_scenario_carries_its_designed_gain_and_ignition_latitude() {
+fn every_config_scenario_carries_its_designed_gain_aim_and_ignition_latitude() {
     let files = config_scenarios();
     assert!(files.len() >= 2, "{files:?}");
     let mut stale = Vec::new();
@@ -38,6 +39,17 @@ fn every_config_scenario_carries_its_designed_gain_and_ignition_latitude() {
         let s = Scenario::load(path).unwrap_or_else(|e| panic!("{e}"));
         if let Some(m) = plant::ground::design::gain_mismatch(&s) {
             stale.push(format!("{}: {m}", path.display()));
+        }
+        match plant::ground::aim::stale_values(&s) {
+            Ok(lines) => stale.extend(lines.into_iter().map(|l| {
+                format!(
+                    "{}: {l}: run `plant aim-point {} --write`, then `plant iip-table` and \
+                     `plant ignition-target --write`",
+                    path.display(),
+                    path.display()
+                )
+            })),
+            Err(e) => stale.push(format!("{}: the aim point: {e}", path.display())),
         }
         if let Some(written) = s.fsw.ignition_iip_lat_deg {
             let t = plant::ground::ignition::ignition_target(&s)

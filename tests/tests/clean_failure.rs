@@ -344,7 +344,11 @@ fn sigint_while_the_fsw_starts_ends_within_a_second_and_stops_it() {
     std::fs::set_permissions(&stand_in, std::fs::Permissions::from_mode(0o755))
         .expect("stand-in executable");
     let fsw = stand_in.to_str().expect("path");
-    let mut plant = spawn_plant(&[nominal().to_str().expect("path"), "--fsw", fsw], &out, &id);
+    let mut plant = spawn_plant(
+        &[nominal().to_str().expect("path"), "--fsw", fsw],
+        &out,
+        &id,
+    );
     let start = Instant::now();
     let mut kids = Vec::new();
     while kids.is_empty() && start.elapsed() < Duration::from_secs(10) {

@@ -47,6 +47,20 @@ pub enum IgnitionMode {
     Iip,
 }
 
+/// Where the IIP cut-off aims (§5.4, DESIGN §8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, MaxSize)]
+#[serde(rename_all = "snake_case")]
+pub enum IipCutoffRule {
+    /// At the first instant every IIP is inside the window shrunk by `iip_window_margin_rad`:
+    /// the footprint lands at the edge the IIPs enter by (the southern one, on the nominal).
+    #[default]
+    WindowEntry,
+    /// When the midpoint of both bodies' IIPs reaches `iip_aim_lat_rad` (designed on the
+    /// ground: `plant aim-point`, the window's centre), every IIP inside the shrunk window:
+    /// the footprint centred where the window leaves most room on both sides.
+    Aim,
+}
+
 /// Variables of the IIP atmospheric correction (§5.4, `fsw::iip`), in this order: `-1 / fpa`
 /// (inertial flight-path angle at the entry interface, 1/rad), the inertial entry speed
 /// squared (m^2/s^2: no square root),
@@ -322,7 +336,7 @@ macro_rules! no_range {
         }
     )*};
 }
-no_range!(GuidanceMode, IgnitionMode, IipPass);
+no_range!(GuidanceMode, IgnitionMode, IipPass, IipCutoffRule);
 
 impl crate::finite::AllFinite for u32 {
     fn all_finite(&self) -> bool {
@@ -349,6 +363,9 @@ impl Blank for GuidanceMode {
 impl Blank for IgnitionMode {
     const BLANK: Self = IgnitionMode::Time;
 }
+impl Blank for IipCutoffRule {
+    const BLANK: Self = IipCutoffRule::WindowEntry;
+}
 impl Blank for IipPass {
     const BLANK: Self = IipPass::Descending;
 }
@@ -358,7 +375,7 @@ impl Blank for IipCorrectionTable {
 
 impl Frame for ParamTable {
     const KIND: FrameKind = FrameKind::ParamUpload;
-    const VERSION: u8 = 6;
+    const VERSION: u8 = 7;
 }
 
 impl ParamTable {
@@ -430,6 +447,15 @@ impl ParamTable {
             0.0,
             MAX_IIP_MARGIN_FRACTION * (self.iip_lat_max_rad - self.iip_lat_min_rad),
         )?;
+        // An aim outside the shrunk window would be a cut-off outside it.
+        if self.iip_cutoff_rule == IipCutoffRule::Aim {
+            range_si(
+                P::IipAimLat,
+                self.iip_aim_lat_rad,
+                self.iip_lat_min_rad + self.iip_window_margin_rad,
+                self.iip_lat_max_rad - self.iip_window_margin_rad,
+            )?;
+        }
         // The debris attitude is not measured: a gain on it would be silently dropped.
         for (field, k) in [
             (P::TvcGainBaseline, &self.tvc_gain_baseline),

@@ -8,7 +8,10 @@ use postcard::experimental::max_size::MaxSize;
 use serde::{Deserialize, Serialize};
 
 use super::spec::{Bounds, DEG, ParamDefault as D, ParamKind as K, ParamSpec, Source};
-use super::{CheckRange, GuidanceMode, IgnitionMode, IipCorrectionTable, IipPass, TVC_GAIN_LEN};
+use super::{
+    CheckRange, GuidanceMode, IgnitionMode, IipCorrectionTable, IipCutoffRule, IipPass,
+    TVC_GAIN_LEN,
+};
 
 /// A `ParamSpec`'s key: the scenario key, or the field's own name for a derived field.
 const fn key_of(source: Source, field: &'static str) -> &'static str {
@@ -129,6 +132,7 @@ macro_rules! declare_table {
 const GUIDANCE: K = K::Choice(&["baseline", "paper"]);
 const IGNITION: K = K::Choice(&["time", "iip"]);
 const PASS: K = K::Choice(&["descending", "ascending", "either"]);
+const CUTOFF_RULE: K = K::Choice(&["window_entry", "aim"]);
 const GAINS: K = K::Reals(TVC_GAIN_LEN);
 const IIP_FILE: Source = Source::Derived("the file reentry.iip_table_file (`plant iip-table`)");
 
@@ -278,6 +282,24 @@ declare_table! {
     /// most a quarter of the window.
     iip_window_margin_rad: f64 => IipWindowMargin {
         Source::Key("fsw.iip_window_margin_deg"), K::Real, "deg", DEG, [0.0, 45.0], D::Real(0.0),
+    }
+    /// Where the IIP cut-off aims: `window_entry` (the first instant every IIP is inside the
+    /// shrunk window) or `aim` (the midpoint of both IIPs at `iip_aim_lat_rad`).
+    iip_cutoff_rule: IipCutoffRule => IipCutoff {
+        Source::Key("fsw.iip_cutoff"), CUTOFF_RULE, "", 1.0, [0.0, 0.0], D::Choice("window_entry"),
+    }
+    /// `aim`: geodetic latitude the midpoint of the AVUM's and the debris' IIPs reaches at the
+    /// cut-off, rad, inside the shrunk window (designed on the ground: `plant aim-point`); 0
+    /// when the scenario leaves it out.
+    iip_aim_lat_rad: f64 => IipAimLat {
+        Source::Key("fsw.iip_aim_lat_deg"), K::Real, "deg", DEG, [-90.0, 90.0], D::Absent,
+    }
+    /// `aim` without the debris' IIP (no probe track): the AVUM's IIP aims at `iip_aim_lat_rad`
+    /// plus this, rad: its offset from the midpoint at the designed cut-off (`plant
+    /// aim-point`; the AVUM lands uprange of the debris, its ballistic coefficient lower).
+    iip_aim_avum_offset_rad: f64 => IipAimAvumOffset {
+        Source::Key("fsw.iip_aim_avum_offset_deg"), K::Real, "deg", DEG, [-10.0, 10.0],
+        D::Real(0.0),
     }
     /// Rule of last resort: the lowest predicted perigee, m above the WGS-84 ellipsoid, at which
     /// stopping the boost keeps the stack in orbit (DESIGN §12): an orbit whose osculating

@@ -804,10 +804,11 @@ mod tests {
 
     #[test]
     fn the_planned_boost_is_the_rocket_equations() {
-        let b = boost_plan(&nominal());
+        let s = nominal();
+        let b = boost_plan(&s);
         let c = 315.0 * G0_MPS2;
         assert!((b.capacity_mps - c * (10_000.0_f64 / 9050.0).ln()).abs() < 1e-9);
-        let prop = 10_000.0 * (1.0 - (-270.0 / c).exp());
+        let prop = 10_000.0 * (1.0 - (-s.fsw.cutoff_delta_v_mps / c).exp());
         assert!((b.propellant_kg - prop).abs() < 1e-9);
         assert!((b.cutoff_s - (10.0 + prop * c / 2400.0 + 0.3)).abs() < 1e-9);
     }

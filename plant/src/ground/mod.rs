@@ -2,6 +2,7 @@
 //! the flight program's pure functions (the IIP of `plant ignition-target`); the simulator and
 //! the bench may not, which the test below checks in their sources.
 
+pub mod aim;
 pub mod analysis;
 pub mod check;
 pub mod deorbit;

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use interfaces::host::files::shown;
 use interfaces::params::Source;
-pub use interfaces::{GuidanceMode, IgnitionMode, IipPass};
+pub use interfaces::{GuidanceMode, IgnitionMode, IipCutoffRule, IipPass};
 use interfaces::{IipCorrectionTable, ParamTable, TVC_GAIN_LEN};
 use serde::Deserialize;
 
@@ -380,6 +380,14 @@ pub struct FswSection {
     pub max_stale_cycles: u32,
     /// Margin inside the IIP window edges for the cut-off, deg.
     pub iip_window_margin_deg: f64,
+    /// Where the IIP cut-off aims: `"window_entry"` or `"aim"`.
+    pub iip_cutoff: IipCutoffRule,
+    /// `aim`: latitude of the midpoint of both bodies' IIPs at the cut-off, deg (written by
+    /// `plant aim-point`).
+    pub iip_aim_lat_deg: Option<f64>,
+    /// `aim` without the debris' IIP: the AVUM's offset from the midpoint, deg (written by
+    /// `plant aim-point`).
+    pub iip_aim_avum_offset_deg: f64,
     /// Rule of last resort: lowest predicted perigee that keeps the stack in orbit, m.
     pub safe_perigee_altitude_m: f64,
     /// Navigation filter: GNSS position noise, 1 sigma per axis, m.
@@ -659,6 +667,9 @@ impl Scenario {
             max_stale_cycles: f.max_stale_cycles,
             iip_pass: self.reentry.iip_pass,
             iip_window_margin_rad: f.iip_window_margin_deg.to_radians(),
+            iip_cutoff_rule: f.iip_cutoff,
+            iip_aim_lat_rad: f.iip_aim_lat_deg.unwrap_or(0.0).to_radians(),
+            iip_aim_avum_offset_rad: f.iip_aim_avum_offset_deg.to_radians(),
             safe_perigee_alt_m: f.safe_perigee_altitude_m,
             iip_entry_altitude_m: self.reentry.entry_altitude_m,
             earth_rotation_angle_t0_rad: self.reentry.earth_rotation_angle_t0_deg.to_radians(),

@@ -7,7 +7,7 @@ use interfaces::params::{
 };
 
 use super::load::range_message;
-use super::{GuidanceMode, IgnitionMode, Scenario, ScenarioError, TetherModelName};
+use super::{GuidanceMode, IgnitionMode, IipCutoffRule, Scenario, ScenarioError, TetherModelName};
 
 /// The declared range of `key`, `[min, max]` in its unit.
 fn declared(key: &str) -> (f64, f64) {
@@ -149,6 +149,14 @@ pub fn check(s: &Scenario) -> Result<(), ScenarioError> {
             "fsw.ignition",
             "fsw.ignition = \"iip\" needs fsw.ignition_iip_lat_deg, the IIP latitude of the \
              planned boost at the nominal ignition (printed by `plant ignition-target`)"
+                .into(),
+        ));
+    }
+    if s.fsw.iip_cutoff == IipCutoffRule::Aim && s.fsw.iip_aim_lat_deg.is_none() {
+        return Err(s.origins.error(
+            "fsw.iip_cutoff",
+            "fsw.iip_cutoff = \"aim\" needs fsw.iip_aim_lat_deg, the latitude the midpoint of \
+             both bodies' IIPs is aimed at (written by `plant aim-point --write`)"
                 .into(),
         ));
     }

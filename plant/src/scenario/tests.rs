@@ -227,13 +227,46 @@ fn iip_ignition_needs_its_trigger_and_a_window() {
             .starts_with("fsw.ignition_window_s = 1: out of range, allowed [1.28, 3600] s"),
         "{e}"
     );
-    let e = parse_with("ignition_iip_lat_deg = -16", "ignition_iip_lat_deg = -96").unwrap_err();
+    let written = NOMINAL
+        .lines()
+        .find(|l| l.starts_with("ignition_iip_lat_deg = "))
+        .expect("written");
+    let e = parse_with(written, "ignition_iip_lat_deg = -96").unwrap_err();
     assert!(
         e.message.starts_with("fsw.ignition_iip_lat_deg = -96"),
         "{e}"
     );
     // Timed, the window may be 0.
     parse_with("ignition_window_s = 60.0", "ignition_window_s = 0.0").expect("timed");
+}
+
+#[test]
+fn the_aim_needs_its_latitude_inside_the_shrunk_window() {
+    let aim_line = NOMINAL
+        .lines()
+        .find(|l| l.starts_with("iip_aim_lat_deg = "))
+        .expect("the nominal aims");
+    let s = parse_with(aim_line, "iip_aim_lat_deg = -47.5").expect("the window's centre");
+    assert_eq!(s.param_table().iip_cutoff_rule, IipCutoffRule::Aim);
+    // On the shrunk window's edge (-55 + 0.5): accepted; past it: refused, naming the range.
+    parse_with(aim_line, "iip_aim_lat_deg = -54.5").expect("on the edge");
+    let e = parse_with(aim_line, "iip_aim_lat_deg = -54.6").unwrap_err();
+    assert!(
+        e.message
+            .starts_with("fsw.iip_aim_lat_deg = -54.6: out of range, allowed [-54.5, -40.5] deg"),
+        "{e}"
+    );
+    let none: String = NOMINAL
+        .lines()
+        .filter(|l| !l.starts_with("iip_aim_lat_deg"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let e = Scenario::parse(&none, &in_config("x.toml")).unwrap_err();
+    assert!(e.message.contains("needs fsw.iip_aim_lat_deg"), "{e}");
+    // The edge rule needs no aim.
+    let edge = none.replacen("iip_cutoff = \"aim\"", "iip_cutoff = \"window_entry\"", 1);
+    let s = Scenario::parse(&edge, &in_config("x.toml")).expect("window_entry");
+    assert_eq!(s.param_table().iip_cutoff_rule, IipCutoffRule::WindowEntry);
 }
 
 #[test]
@@ -289,6 +322,8 @@ fn set_field(p: &mut ParamTable, field: ParamField, value_si: f64) {
         F::IipLatMax => p.iip_lat_max_rad = value_si,
         F::MaxStaleCycles => p.max_stale_cycles = u,
         F::IipWindowMargin => p.iip_window_margin_rad = value_si,
+        F::IipAimLat => p.iip_aim_lat_rad = value_si,
+        F::IipAimAvumOffset => p.iip_aim_avum_offset_rad = value_si,
         F::SafePerigeeAltitude => p.safe_perigee_alt_m = value_si,
         F::IipEntryAltitude => p.iip_entry_altitude_m = value_si,
         F::EarthRotationAngle => p.earth_rotation_angle_t0_rad = value_si,
