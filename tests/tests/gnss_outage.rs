@@ -1,6 +1,6 @@
 //! GNSS outage through the cut-off (DESIGN §6, fault handling), flown as two processes with the
-//! realistic sensors: the AVUM GNSS is lost from 800 s to 1100 s, so the navigation flies the
-//! last 280 s of the boost and the IIP cut-off on the IRS alone. With the accelerometer bias
+//! realistic sensors: the AVUM GNSS is lost from 870 s to 1200 s, so the navigation flies the
+//! last 286 s of the boost (the cut-off near 1156 s) and the IIP cut-off on the IRS alone. With the accelerometer bias
 //! estimated before the outage (the 9-state filter) the IIP at cut-off stays inside its 10 km
 //! budget; the same filter with the bias states switched off (the former 6-state tuning,
 //! `nav_dv_sigma_mps` inflated to absorb the bias) lets the unestimated 50 micro-g bias
@@ -16,7 +16,7 @@ fn scenario(dir: &Path, name: &str, bias_states: bool) -> std::path::PathBuf {
     // An overlay of the realistic-sensor scenario (itself an overlay of the nominal).
     let base = workspace_root().join("config/nominal-sensors.toml");
     let mut text = format!(
-        "base = {:?}\n[[faults]]\nkind = \"gnss_outage\"\nat_s = 800.0\nduration_s = 300.0\n",
+        "base = {:?}\n[[faults]]\nkind = \"gnss_outage\"\nat_s = 870.0\nduration_s = 330.0\n",
         base.display().to_string()
     );
     if !bias_states {

@@ -124,6 +124,31 @@ fn links_inside_the_output_directory_are_never_followed() {
         std::fs::read_to_string(&victim).expect("victim"),
         "precious"
     );
+
+    // Nor `plant analyze --plot` through a Nichols chart's link, PNG or SVG.
+    for name in ["nichols_lqr.png", "nichols_baseline.svg"] {
+        let plots = dir.join(format!("analyze-link-{name}"));
+        std::fs::create_dir_all(&plots).expect("plot dir");
+        std::os::unix::fs::symlink(&victim, plots.join(name)).expect("link");
+        let o = Command::new(bin("plant"))
+            .arg("analyze")
+            .arg(nominal())
+            .arg("--plot")
+            .arg(&plots)
+            .output()
+            .expect("analyze");
+        let err = stderr(&o);
+        assert!(!o.status.success(), "{name}: {err}");
+        assert!(
+            err.contains(name) && err.contains("symbolic link"),
+            "{name}: {err}"
+        );
+        assert_eq!(
+            std::fs::read_to_string(&victim).expect("victim"),
+            "precious",
+            "{name}"
+        );
+    }
 }
 
 #[test]

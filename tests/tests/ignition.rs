@@ -11,8 +11,13 @@ use interfaces::telemetry::event::{IGNITION_COMMAND, IGNITION_IIP};
 use system_tests::{bin, num, plant_run, run_id, scenario_with, scratch, summary, telemetry};
 
 /// Planned: ignition at 100 s, where the nominal's 10 s ignition was (the orbit starts 90 s
-/// of mean motion earlier: 5.353 deg of argument of latitude at 0.05948 deg/s).
+/// of mean motion earlier: 5.353 deg of argument of latitude at 0.05948 deg/s). The footprint
+/// aimed at the window's southern edge, as before the aim point (270 m/s, the IIP cut-off on
+/// the window's entry): where an along-track error of 2 deg is a miss, so what the ignition
+/// corrects shows. (Aimed at the centre, the nominal leaves 6.9 deg of room to the edge.)
 const PLAN: &[(&str, &str)] = &[
+    ("cutoff_delta_v_mps = 288.018", "cutoff_delta_v_mps = 270.0"),
+    ("iip_cutoff = \"aim\"", "iip_cutoff = \"window_entry\""),
     ("arg_latitude_deg = 70.0", "arg_latitude_deg = 64.647"),
     ("ignition_time_s = 10.0", "ignition_time_s = 100.0"),
     ("max_duration_s = 1500.0", "max_duration_s = 1600.0"),

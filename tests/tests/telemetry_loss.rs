@@ -14,8 +14,8 @@ use system_tests::{
 
 /// The GNSS outage first (its fault index, hence its report, the same in both runs), then
 /// the telemetry drops: 9.5-11.5 s (the ignition command at 10 s, the thrust confirmed),
-/// 801-804 s (the outage detected about 2 s after 800 s), 1087.3-1087.7 s (the cut-off at
-/// 1087.52 s, the tether cut a cycle later).
+/// 801-804 s (the outage detected about 2 s after 800 s), 1155.8-1156.2 s (the cut-off at
+/// 1156.0 s, the tether cut a cycle later).
 fn scenario(dir: &Path, name: &str, drop_telemetry: bool) -> PathBuf {
     let base = workspace_root().join("config/nominal.toml");
     let mut text = format!(
@@ -23,7 +23,7 @@ fn scenario(dir: &Path, name: &str, drop_telemetry: bool) -> PathBuf {
         base.display().to_string()
     );
     if drop_telemetry {
-        for (at_s, duration_s) in [(9.5, 2.0), (801.0, 3.0), (1087.3, 0.4)] {
+        for (at_s, duration_s) in [(9.5, 2.0), (801.0, 3.0), (1155.8, 0.4)] {
             text.push_str(&format!(
                 "[[faults]]\nkind = \"bus_telemetry_drop\"\nat_s = {at_s:?}\n\
                  duration_s = {duration_s:?}\nvalue = 1.0\n"

@@ -1,14 +1,18 @@
-//! Figures drawn in memory and written as PNG through [`interfaces::host::files::write_output`]
-//! (so never through a symbolic link): the one way the bench writes a figure.
+//! Figures drawn in memory and written as PNG or SVG through
+//! [`interfaces::host::files::write_output`] (so never through a symbolic link): the one way
+//! the bench writes a figure.
 
 use std::path::Path;
 
 use image::ImageEncoder;
 use plotters::coord::Shift;
-use plotters::prelude::{BitMapBackend, DrawingArea, IntoDrawingArea};
+use plotters::prelude::{BitMapBackend, DrawingArea, IntoDrawingArea, SVGBackend};
 
 /// The drawing area of a figure in memory.
 pub type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+/// The drawing area of an SVG figure in memory.
+pub type SvgArea<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 
 /// Draws a figure of `size_px` (width, height) with `draw` and writes it to `path` as PNG.
 pub fn write_png(
@@ -28,4 +32,19 @@ pub fn write_png(
         .write_image(&rgb, width, height, image::ColorType::Rgb8)
         .map_err(|e| e.to_string())?;
     interfaces::host::files::write_output(path, png).map_err(|e| e.to_string())
+}
+
+/// Draws a figure of `size_px` (width, height) with `draw` and writes it to `path` as SVG.
+pub fn write_svg(
+    path: &Path,
+    size_px: (u32, u32),
+    draw: impl FnOnce(&SvgArea) -> Result<(), String>,
+) -> Result<(), String> {
+    let mut text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut text, size_px).into_drawing_area();
+        draw(&root)?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    interfaces::host::files::write_output(path, text).map_err(|e| e.to_string())
 }

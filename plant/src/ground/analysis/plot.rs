@@ -23,6 +23,7 @@ const PLOT_SIZE_PX: (u32, u32) = (1100, 800);
 /// Gain axis limits (dB): the curve is clipped to this band.
 const GAIN_AXIS_DB: (f64, f64) = (-60.0, 80.0);
 use crate::ground::fonts::{FONT, register_font};
+use crate::ground::png::{write_png, write_svg};
 /// Frequencies (rad/s) marked along the curve.
 const FREQ_MARKS_RAD_S: [f64; 6] = [1e-3, 1e-2, 0.1, 0.3, 3.0, 10.0];
 
@@ -282,14 +283,8 @@ pub fn write_nichols_plot(
     };
     let png = dir.join(format!("{file_stem}.png"));
     let svg = dir.join(format!("{file_stem}.svg"));
-    {
-        let root = BitMapBackend::new(&png, PLOT_SIZE_PX).into_drawing_area();
-        draw(&root, &data).map_err(|e| plot_error(&png, e))?;
-    }
-    {
-        let root = SVGBackend::new(&svg, PLOT_SIZE_PX).into_drawing_area();
-        draw(&root, &data).map_err(|e| plot_error(&svg, e))?;
-    }
+    write_png(&png, PLOT_SIZE_PX, |root| draw(root, &data)).map_err(|e| plot_error(&png, e))?;
+    write_svg(&svg, PLOT_SIZE_PX, |root| draw(root, &data)).map_err(|e| plot_error(&svg, e))?;
     Ok(vec![png, svg])
 }
 

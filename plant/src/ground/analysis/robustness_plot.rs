@@ -12,6 +12,7 @@ use super::robustness::{
     GAIN_MARGIN_FLOOR_DB, HealthMap, PHASE_MARGIN_FLOOR_DEG, RobustnessReport,
 };
 use crate::ground::fonts::{FONT, register_font};
+use crate::ground::png::{write_png, write_svg};
 
 /// Map size in pixels.
 const MAP_SIZE_PX: (u32, u32) = (900, 800);
@@ -178,14 +179,10 @@ pub fn write_robustness_maps(
             );
             let png = dir.join(format!("{file}.png"));
             let svg = dir.join(format!("{file}.svg"));
-            {
-                let root = BitMapBackend::new(&png, MAP_SIZE_PX).into_drawing_area();
-                draw(&root, map, &title).map_err(|e| err(&png, e))?;
-            }
-            {
-                let root = SVGBackend::new(&svg, MAP_SIZE_PX).into_drawing_area();
-                draw(&root, map, &title).map_err(|e| err(&svg, e))?;
-            }
+            write_png(&png, MAP_SIZE_PX, |root| draw(root, map, &title))
+                .map_err(|e| err(&png, e))?;
+            write_svg(&svg, MAP_SIZE_PX, |root| draw(root, map, &title))
+                .map_err(|e| err(&svg, e))?;
             out.push(png);
             out.push(svg);
         }
