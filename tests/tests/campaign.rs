@@ -314,6 +314,38 @@ fn two_shards_merged_equal_the_unsharded_campaign_byte_for_byte() {
     assert!(e.contains("shard 2/2 did not finish"), "{e}");
     std::fs::write(&m2, good).expect("restored");
     ok(&merge(&sharded), "merge again");
+
+    // A merge holds DIR and every shard as a campaign does: one held by a live process (here
+    // `flock` on the lock file, as a campaign flying that shard holds it) is refused, exit 2,
+    // and nothing is written.
+    for held in [sharded.clone(), sharded.join("shard-2-of-2")] {
+        let lock = held.join(".plant-run.lock");
+        let mut holder = Command::new("flock")
+            .arg(&lock)
+            .arg("sleep")
+            .arg("30")
+            .spawn()
+            .expect("flock starts");
+        let start = std::time::Instant::now();
+        while !lock.exists() && start.elapsed().as_secs() < 10 {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        let before = std::fs::metadata(sharded.join("runs.csv"))
+            .and_then(|m| m.modified())
+            .expect("runs.csv");
+        let o = merge(&sharded);
+        let _ = holder.kill();
+        let _ = holder.wait();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{}: {e}", held.display());
+        assert!(e.contains("in use by another run"), "{e}");
+        let after = std::fs::metadata(sharded.join("runs.csv"))
+            .and_then(|m| m.modified())
+            .expect("runs.csv");
+        assert_eq!(before, after, "runs.csv untouched");
+        let _ = std::fs::remove_file(&lock);
+    }
 }
 
 fn cmp_equal(a: &Path, b: &Path) {

@@ -295,22 +295,36 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                 }
             }
         }
-        CampaignCommand::Merge { dir } => match super::shard::merge(&dir) {
-            Ok(m) => {
-                say!(
-                    "plant campaign: {} shards merged, {} rows: {}, {}",
-                    m.shards,
-                    m.rows,
-                    m.csv.display(),
-                    m.json.display()
-                );
-                ExitCode::SUCCESS
+        CampaignCommand::Merge { dir } => {
+            if let Err(e) = interfaces::host::signals::install() {
+                tell!("plant: warning: {e}: SIGINT and SIGTERM will not stop the merge cleanly");
             }
-            Err(e) => {
-                tell!("plant campaign merge: {e}");
-                ExitCode::from(exit_code::USAGE)
+            merge(&dir)
+        }
+    }
+}
+
+/// `plant campaign merge DIR`: exit 0, 2 on a refusal, 128 + signal when interrupted (nothing
+/// written then).
+fn merge(dir: &std::path::Path) -> ExitCode {
+    match super::shard::merge(dir) {
+        Ok(m) => {
+            say!(
+                "plant campaign: {} shards merged, {} rows: {}, {}",
+                m.shards,
+                m.rows,
+                m.csv.display(),
+                m.json.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            tell!("plant campaign merge: {e}");
+            match interfaces::host::signals::pending() {
+                Some(sig) => ExitCode::from(u8::try_from(128 + sig).unwrap_or(130)),
+                None => ExitCode::from(exit_code::USAGE),
             }
-        },
+        }
     }
 }
 

@@ -172,6 +172,28 @@ fn err(path: &Path, message: String) -> CampaignError {
 
 /// Merges the shards in `dir` into `dir/runs.csv` and `dir/campaign.json`.
 pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
+    // Held as a campaign holds its directory: no second merge, and no merge of a shard a live
+    // campaign still flies (each shard's directory is held too, for the merge's length).
+    let holder = format!("plant campaign merge pid {}", std::process::id());
+    let lock = |d: &Path| {
+        crate::bench::out_dir::DirLock::take(d, &holder)
+            .map_err(|e| err(d, e.message().to_string()))
+    };
+    let interrupted = || {
+        interfaces::host::signals::pending().map_or(Ok(()), |sig| {
+            Err(err(
+                dir,
+                format!(
+                    "interrupted by {}: nothing written",
+                    interfaces::host::signals::name(sig)
+                ),
+            ))
+        })
+    };
+    if !dir.is_dir() {
+        return Err(err(dir, "not a directory".into()));
+    }
+    let _dir_lock = lock(dir)?;
     let entries = std::fs::read_dir(dir).map_err(|e| err(dir, format!("cannot read: {e}")))?;
     let mut found: Vec<(String, PathBuf)> = Vec::new();
     for e in entries {
@@ -191,7 +213,10 @@ pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
         ));
     }
     let mut manifests: Vec<(PathBuf, ShardManifest)> = Vec::new();
+    let mut _shard_locks = Vec::new();
     for (name, path) in &found {
+        interrupted()?;
+        _shard_locks.push(lock(path)?);
         let mpath = path.join(MANIFEST);
         let text = interfaces::host::files::read_input_text(
             &mpath,
@@ -298,6 +323,7 @@ pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
     let mut header: Option<(PathBuf, csv::StringRecord)> = None;
     let mut rows: BTreeMap<(u64, usize), csv::StringRecord> = BTreeMap::new();
     for (mpath, m) in &manifests {
+        interrupted()?;
         let csv_path = mpath.with_file_name("runs.csv");
         let mut r = csv::Reader::from_path(&csv_path)
             .map_err(|e| err(&csv_path, format!("cannot read: {e}")))?;
@@ -367,6 +393,7 @@ pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
     let bytes = w
         .into_inner()
         .map_err(|e| err(&csv_out, format!("cannot write: {}", e.error())))?;
+    interrupted()?;
     crate::bench::out_dir::write_atomically(&csv_out, &bytes)
         .map_err(|e| err(&csv_out, format!("cannot write: {e}")))?;
     let json = dir.join("campaign.json");
