@@ -154,24 +154,31 @@ impl IipTrack {
         self.now = sample;
     }
 
-    /// Predicted time at which this track's latitude reaches `lat_rad` in the direction it
-    /// moves (uprange during the boost: the IIP comes back along the track as the delta-v
-    /// grows): now if it is there or past it, the extrapolated crossing otherwise; `None`
-    /// without two samples on the pass of `w` or with the latitude standing still.
+    /// Predicted time at which this track's latitude reaches `lat_rad` moving uprange, the way
+    /// a boost moves an IIP (back along the ground track as the delta-v grows: northward on a
+    /// descending pass, southward on an ascending one, the way the latitude moves on `either`):
+    /// now if it is there or past it, the extrapolated crossing otherwise; `None` without two
+    /// samples on the pass of `w`, or moving the other way (navigation noise, a swing).
     pub fn crossing_time_s(&self, lat_rad: f64, w: &IipWindow) -> Option<f64> {
         let s1 = self.now?;
         let rate = self.rate_rad_s(w)?;
-        let to_go_rad = if rate > 0.0 {
-            lat_rad - s1.lat_rad
-        } else if rate < 0.0 {
-            s1.lat_rad - lat_rad
+        let northward = match w.pass {
+            IipPass::Descending => true,
+            IipPass::Ascending => false,
+            IipPass::Either => rate > 0.0,
+        };
+        let (to_go_rad, speed) = if northward {
+            (lat_rad - s1.lat_rad, rate)
         } else {
-            return None;
+            (s1.lat_rad - lat_rad, -rate)
         };
         if to_go_rad <= 0.0 {
             return Some(s1.t_s);
         }
-        let t = s1.t_s + to_go_rad / rate.abs();
+        if speed.is_nan() || speed <= 0.0 {
+            return None;
+        }
+        let t = s1.t_s + to_go_rad / speed;
         t.is_finite().then_some(t)
     }
 
@@ -837,6 +844,28 @@ mod tests {
         // On different passes: none.
         d.push(100.02, Some(iip_at(-45.0, false)));
         assert_eq!(aim_sample(&a, Some(&d), &WINDOW, offset, 100.02), None);
+        // Moving south for a cycle (navigation noise), south of the aim: not past it, not
+        // approaching (campaign run 935 once cut off there, 560 km short of the aim).
+        let mut back = IipTrack::default();
+        back.push_sample(Some(IipSample {
+            t_s: 100.0,
+            lat_rad: (-51.9_f64).to_radians(),
+            descending: true,
+        }));
+        back.push_sample(Some(IipSample {
+            t_s: 101.28,
+            lat_rad: (-52.0_f64).to_radians(),
+            descending: true,
+        }));
+        assert_eq!(
+            back.crossing_time_s((-47.5_f64).to_radians(), &WINDOW),
+            None
+        );
+        // North of it, moving south: past it.
+        assert_eq!(
+            back.crossing_time_s((-53.0_f64).to_radians(), &WINDOW),
+            Some(101.28)
+        );
         // A standing latitude never crosses.
         let mut still = IipTrack::default();
         still.push_sample(Some(alone));
