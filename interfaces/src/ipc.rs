@@ -367,12 +367,16 @@ impl Link {
     }
 
     /// Blocks until the peer signals a new frame or `timeout` passes; true when woken.
-    /// Drains all pending wake-ups so the next call waits for a new one.
+    /// Drains all pending wake-ups so the next call waits for a new one. A wait cut short by a
+    /// signal (EINTR: a SIGINT the caller looks for, or the SIGCONT after the process was
+    /// stopped) is a wake-up without an event, false: the caller loops and sees what came.
     pub fn wait(&self, timeout: Duration) -> Result<bool, IpcError> {
         let mut woken = false;
-        self.listener
-            .timed_wait(|_| woken = true, timeout)
-            .map_err(|e| err("wait", e))?;
+        match self.listener.timed_wait(|_| woken = true, timeout) {
+            Ok(_) => {}
+            Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => return Ok(false),
+            Err(e) => return Err(err("wait", e)),
+        }
         if woken {
             self.listener
                 .try_wait(|_| ())
