@@ -26,7 +26,11 @@ pub fn install() -> Result<(), String> {
                 let register = || -> std::io::Result<()> {
                     // Registration order is execution order: the immediate exit only fires when
                     // an earlier signal already set SEEN.
-                    signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, &SEEN)?;
+                    signal_hook::flag::register_conditional_shutdown(
+                        sig,
+                        i32::from(exit_code(sig)),
+                        &SEEN,
+                    )?;
                     signal_hook::flag::register_usize(sig, &SIGNAL, sig as usize)?;
                     signal_hook::flag::register(sig, &SEEN)?;
                     Ok(())
@@ -46,11 +50,34 @@ pub fn pending() -> Option<i32> {
     }
 }
 
+/// The exit status of a process stopped by `sig`: 128 + its number, as shells report a signal
+/// (130 SIGINT, 143 SIGTERM); 128 for a number outside 1..=127.
+pub fn exit_code(sig: i32) -> u8 {
+    u8::try_from(sig)
+        .ok()
+        .filter(|s| (1..=127).contains(s))
+        .map_or(128, |s| 128 + s)
+}
+
 /// `SIGINT`, `SIGTERM`, or `signal N`.
 pub fn name(sig: i32) -> String {
     match sig {
         SIGINT => "SIGINT".into(),
         SIGTERM => "SIGTERM".into(),
         other => format!("signal {other}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_signal_exits_with_128_plus_its_number() {
+        assert_eq!(exit_code(SIGINT), 130);
+        assert_eq!(exit_code(SIGTERM), 143);
+        assert_eq!(exit_code(0), 128);
+        assert_eq!(exit_code(200), 128);
+        assert_eq!(exit_code(-1), 128);
     }
 }

@@ -43,7 +43,7 @@ impl PercentilesUs {
 }
 
 /// Cycle timing of the fsw.
-#[derive(Debug, Clone, Serialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, Default)]
 pub struct Timing {
     /// Compute time of the fsw core per minor cycle.
     pub fsw_cycle_compute_us: PercentilesUs,
@@ -136,10 +136,10 @@ pub struct Judge {
 }
 
 /// One injected fault in `summary.json` (DESIGN §12).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct FaultReport {
     /// Kind.
-    pub kind: &'static str,
+    pub kind: String,
     /// Start, s.
     pub at_s: f64,
     /// Duration, s.
@@ -152,7 +152,7 @@ pub struct FaultReport {
     pub latency_s: Option<f64>,
     /// The response that detection stands for: `not_detected` if none was seen,
     /// `not_injected` if the run ended before the fault began.
-    pub response: &'static str,
+    pub response: String,
 }
 
 /// What shows that the flight program saw a fault of `kind`: (event bits, health bits,
@@ -328,7 +328,7 @@ impl Judge {
         self.faults
             .iter()
             .map(|(f, seen)| FaultReport {
-                kind: f.kind.name(),
+                kind: f.kind.name().to_string(),
                 at_s: f.at_s,
                 duration_s: f.duration_s,
                 value: f.value,
@@ -338,7 +338,8 @@ impl Judge {
                     Some(s) => s.1,
                     None if self.cycles == 0 || !f.started_by(last_cycle_s, dt_s) => "not_injected",
                     None => "not_detected",
-                },
+                }
+                .to_string(),
             })
             .collect()
     }
@@ -740,7 +741,8 @@ mod tests {
         judge.set_faults(&[fault(5.0), fault(19.98), fault(30.0)]);
         // 1000 cycles of 20 ms: the last starts at 19.98 s, the run ends at 20 s.
         judge.cycles = 1000;
-        let responses: Vec<&str> = judge.fault_reports().iter().map(|r| r.response).collect();
+        let reports = judge.fault_reports();
+        let responses: Vec<&str> = reports.iter().map(|r| r.response.as_str()).collect();
         assert_eq!(responses, ["not_detected", "not_detected", "not_injected"]);
         judge.cycles = 0;
         assert_eq!(judge.fault_reports()[0].response, "not_injected");

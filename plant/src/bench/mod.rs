@@ -8,8 +8,10 @@ pub mod link;
 pub mod out_dir;
 pub mod run;
 pub mod stream_link;
+pub mod summary;
 pub mod target;
 pub mod telemetry_csv;
 pub mod telemetry_log;
 
-pub use run::{BenchError, RunError, RunOptions, RunResult, exit_code, run};
+pub use run::{BenchError, RunError, RunOptions, exit_code, run};
+pub use summary::{RunResult, Summary};

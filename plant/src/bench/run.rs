@@ -15,16 +15,16 @@ use interfaces::host::{
 use interfaces::{
     ActuatorFrame, ControlMessage, FlightMode, FswTelemetry, ParamTable, SensorFrame,
 };
-use serde::Serialize;
 
 use super::fsw_process::{FswProcess, locate_fsw};
-use super::judge::{Judge, Timing};
+use super::judge::Judge;
 use super::link::{BenchLink, HUNG_PEER_TIMEOUT, Incoming, LinkFault};
 use super::out_dir::{
     LOCK_FILE, OutDir, RUN_OUTPUTS, RunIdLock, SUMMARY_FILE, TARGET_CONSOLE_FILE, TELEMETRY_FILE,
     TIMING_FILE,
 };
 use super::stream_link::{StreamLink, StreamPaths};
+use super::summary::{GncFigures, Impacts, Orbits, RunResult, Summary};
 use super::target::{TargetReport, locate_firmware, parse_report, spawn_qemu};
 use super::telemetry_log::{RowValues, TelemetryLog, tether_angle_rad};
 use crate::scenario::{GuidanceName, IgnitionName, Scenario};
@@ -33,8 +33,7 @@ use crate::sim::dynamics::{HeldCommands, World};
 use crate::sim::faults::{FaultInjector, SensorBus};
 use crate::sim::initial::initial_world;
 use crate::sim::reentry::{
-    Impact, OrbitFate, PointMass, ReentryConfig, impact_report, orbit_fate, propagate,
-    surface_distance_m,
+    OrbitFate, PointMass, ReentryConfig, impact_report, orbit_fate, propagate, surface_distance_m,
 };
 use crate::sim::sensors::{EquipmentEcho, Sensors};
 use interfaces::host::signals as interrupt;
@@ -96,46 +95,6 @@ pub struct RunOptions {
     pub quiet: bool,
 }
 
-/// Impact points of both bodies after the tether cut (DESIGN §5).
-#[derive(Debug, Clone, Serialize)]
-pub struct Impacts {
-    /// AVUM.
-    pub avum: Option<Impact>,
-    /// Debris.
-    pub debris: Option<Impact>,
-}
-
-/// What becomes of each body left in orbit (DESIGN §12): `null` for one that came down.
-#[derive(Debug, Clone, Serialize)]
-pub struct Orbits {
-    /// AVUM.
-    pub avum: Option<OrbitFate>,
-    /// Debris.
-    pub debris: Option<OrbitFate>,
-}
-
-/// The GNC figures the two guidance modes are compared on (DESIGN §6, paper §5).
-#[derive(Debug, Clone, Serialize)]
-pub struct GncFigures {
-    /// Largest |drift| per channel [in-plane, out-of-plane] during the boost, m.
-    pub max_drift_m: [f64; 2],
-    /// Largest |theta - psi| per channel over the last 100 s of the boost, deg.
-    pub late_theta_minus_psi_deg: [f64; 2],
-    /// RMS TVC deflection command per channel during the boost, deg.
-    pub tvc_rms_deg: [f64; 2],
-    /// The flight program's AVUM IIP at the cut-off cycle, [lat, lon] deg.
-    pub iip_at_cutoff_deg: Option<[f64; 2]>,
-    /// The flight program's debris IIP latitude at the cut-off (refreshed on the minor cycle
-    /// after it), deg.
-    pub iip_debris_lat_at_cutoff_deg: Option<f64>,
-    /// The same, [lat, lon] deg.
-    pub iip_debris_at_cutoff_deg: Option<[f64; 2]>,
-    /// Distance from the IIP at cut-off to the AVUM's propagated impact, km.
-    pub iip_error_at_cutoff_km: Option<f64>,
-    /// Distance from the debris' IIP at cut-off to its propagated impact, km.
-    pub iip_debris_error_at_cutoff_km: Option<f64>,
-}
-
 /// Exit codes of `plant run`, one per [`RunError`] variant (`plant --help` and the README list
 /// them).
 pub mod exit_code {
@@ -187,10 +146,7 @@ impl RunError {
             Self::TableRefused(_) => exit_code::TABLE_REFUSED,
             Self::OutputIo(_) => exit_code::OUTPUT_IO,
             Self::Physics(_) => exit_code::PHYSICS,
-            Self::Interrupted { signal, .. } => u8::try_from(*signal)
-                .ok()
-                .and_then(|s| exit_code::SIGNAL_BASE.checked_add(s))
-                .unwrap_or(exit_code::SIGNAL_BASE),
+            Self::Interrupted { signal, .. } => interrupt::exit_code(*signal),
         }
     }
 
@@ -250,116 +206,6 @@ impl From<LinkFault> for RunError {
             LinkFault::Output(m) => Self::OutputIo(m),
         }
     }
-}
-
-/// `summary.json`.
-#[derive(Debug, Serialize)]
-pub struct Summary {
-    /// `cut_off_and_tether_cut`, `safe`, `stopped_early`, `max_duration`, `fault`,
-    /// `diverged`, `output_error` or `interrupted`.
-    pub outcome: String,
-    /// What went wrong when `outcome` is `fault`, `diverged` or `output_error`.
-    pub fault: Option<String>,
-    /// The signal that stopped the run (`SIGINT`, `SIGTERM`) when `outcome` is `interrupted`.
-    pub interrupted_by: Option<String>,
-    /// Scenario file.
-    pub scenario: String,
-    /// `baseline` or `paper`.
-    pub guidance: String,
-    /// `time` or `iip`.
-    pub ignition: String,
-    /// `lockstep` or `realtime`.
-    pub pacing: String,
-    /// Run id (iceoryx2 service prefix).
-    pub run_id: String,
-    /// Seed.
-    pub seed: u64,
-    /// Simulated time at the end, s.
-    pub sim_time_s: f64,
-    /// Minor cycles run.
-    pub cycles: u32,
-    /// Ignition command time (the flight program's stamp), s.
-    pub ignition_time_s: Option<f64>,
-    /// Cut-off command time (the flight program's stamp), s.
-    pub cutoff_time_s: Option<f64>,
-    /// Tether cut command time (the flight program's stamp), s.
-    pub tether_cut_time_s: Option<f64>,
-    /// The plant's engine: start of the first cycle with thrust, s.
-    pub engine_ignition_time_s: Option<f64>,
-    /// The plant's engine: start of the first cycle its thrust fell after the ignition, s.
-    pub engine_shutoff_time_s: Option<f64>,
-    /// The plant's tether: start of the first cycle with the debris free (cut or broken), s.
-    pub tether_separation_time_s: Option<f64>,
-    /// True sensed delta-v from ignition to cut-off, m/s.
-    pub delta_v_mps: f64,
-    /// Propellant used, kg.
-    pub propellant_used_kg: f64,
-    /// Usable propellant left at cut-off, kg.
-    pub propellant_left_kg: f64,
-    /// Delta-v AVUM alone could still give with the propellant left at cut-off (the debris
-    /// cut away), m/s: the margin for a disposal of its own.
-    pub delta_v_margin_mps: f64,
-    /// Largest tether tension, N.
-    pub max_tether_tension_n: f64,
-    /// Slack time after the tether first took the load, s.
-    pub tether_slack_time_s: f64,
-    /// Largest tether angle to the AVUM aft axis during the boost, deg.
-    pub max_tether_angle_deg: f64,
-    /// Largest thrust-axis error from the boost reference during the boost, deg.
-    pub max_attitude_error_deg: f64,
-    /// Flight mode at the end.
-    pub final_mode: String,
-    /// Frames rejected, both sides.
-    pub frames_rejected: u32,
-    /// Frames the bench rejected.
-    pub frames_rejected_by_bench: u32,
-    /// Sensor frames the fsw found missing or rejected.
-    pub frames_rejected_by_fsw: u32,
-    /// Pid of the fsw process.
-    pub fsw_pid: Option<u32>,
-    /// Pid of this process.
-    pub plant_pid: u32,
-    /// Wall-clock duration of the run (boot to shutdown), s.
-    pub wall_time_s: f64,
-    /// Simulated time over wall time.
-    pub sim_to_wall_ratio: f64,
-    /// Whether `fsw.tvc_gain_paper` is the gain the scenario's analysis designs.
-    pub gains_match_analysis: bool,
-    /// Why not, when they do not match.
-    pub gain_mismatch: Option<String>,
-    /// Cycle timing (the target's compute time is not measured: see `target`).
-    pub timing: Timing,
-    /// The processor-in-the-loop target's report (`--fsw-target qemu`), else null.
-    pub target: Option<TargetReport>,
-    /// Admissible IIP window [south, north], geodetic latitude, deg (§5.4).
-    pub iip_window_deg: [f64; 2],
-    /// Pass of the window.
-    pub iip_pass: String,
-    /// Both bodies landed in the window (`None`: no re-entry propagated).
-    pub impact_in_window: Option<bool>,
-    /// Impact points after the tether cut.
-    pub impact: Option<Impacts>,
-    /// The bodies left in orbit (no impact within the re-entry propagation's 6 h): perigee
-    /// and lifetime under drag (null for a body that came down, or was not propagated).
-    pub orbit: Orbits,
-    /// Why an impact is missing, if it is.
-    pub reentry_error: Option<String>,
-    /// GNC comparison figures.
-    pub gnc: GncFigures,
-    /// What became of the stack (DESIGN §12): `both_in_window`, `avum_only_disposal`,
-    /// `safe_in_orbit`, `impact_outside_window`, or the outcome of a run that did not end
-    /// (`fault`, `diverged`, `max_duration`, ...).
-    pub classification: String,
-    /// Every injected fault with its detection by the flight program.
-    pub faults: Vec<super::judge::FaultReport>,
-}
-
-/// What a completed run produced.
-pub struct RunResult {
-    /// The summary written.
-    pub summary: Summary,
-    /// Output directory.
-    pub out_dir: PathBuf,
 }
 
 fn default_out_dir() -> PathBuf {

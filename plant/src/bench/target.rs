@@ -95,7 +95,7 @@ pub fn spawn_qemu(
 }
 
 /// What the target reported of its flight (`summary.json` `target`).
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, serde::Deserialize)]
 pub struct TargetReport {
     /// The machine.
     pub machine: String,

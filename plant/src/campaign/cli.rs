@@ -242,7 +242,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                         r.dir.join("runs.csv").display()
                     );
                     match r.interrupted_by {
-                        Some(sig) => ExitCode::from(u8::try_from(128 + sig).unwrap_or(130)),
+                        Some(sig) => ExitCode::from(interfaces::host::signals::exit_code(sig)),
                         None => ExitCode::SUCCESS,
                     }
                 }
@@ -321,7 +321,7 @@ fn merge(dir: &std::path::Path) -> ExitCode {
         Err(e) => {
             tell!("plant campaign merge: {e}");
             match interfaces::host::signals::pending() {
-                Some(sig) => ExitCode::from(u8::try_from(128 + sig).unwrap_or(130)),
+                Some(sig) => ExitCode::from(interfaces::host::signals::exit_code(sig)),
                 None => ExitCode::from(exit_code::USAGE),
             }
         }

@@ -45,8 +45,8 @@ use serde::Serialize;
 
 use super::CampaignError;
 
-/// Mean Earth radius (IUGG), km, of the tangent-plane projection.
-pub const EARTH_RADIUS_KM: f64 = 6371.0088;
+/// Mean Earth radius, km, of the tangent-plane projection.
+pub const EARTH_RADIUS_KM: f64 = crate::sim::earth::MEAN_RADIUS_M / 1000.0;
 
 /// The 0.975 quantile of the standard normal (95 % two-sided).
 pub const Z95: f64 = 1.959_963_984_540_054;

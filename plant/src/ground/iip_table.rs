@@ -291,7 +291,7 @@ pub fn table_file(s: &Scenario, source: &str) -> Option<(String, Design)> {
 /// samples of `s`: (downrange and crossrange together, m on the mean Earth radius; flight
 /// time, s).
 pub fn compare_tables(s: &Scenario, a: &IipCorrectionTable, b: &IipCorrectionTable) -> (f64, f64) {
-    const R_MEAN_M: f64 = 6_371_008.8;
+    use crate::sim::earth::MEAN_RADIUS_M as R_MEAN_M;
     let fit = samples(s, (1..=DESIGN_CASES).map(envelope_case));
     fit.iter().fold((0.0_f64, 0.0_f64), |(m, t), x| {
         let (da, ca, ta) = fsw::iip::correction(a, &x.vars);

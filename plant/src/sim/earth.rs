@@ -15,6 +15,9 @@ pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
 pub const WGS84_B_M: f64 = WGS84_A_M * (1.0 - WGS84_F);
 /// Earth rotation rate (WGS-84), rad/s.
 pub const OMEGA_EARTH_RAD_S: f64 = 7.292_115e-5;
+/// Mean Earth radius (IUGG, R1 = (2a + b) / 3), m: the sphere on which the bench measures
+/// great-circle distances and projects footprints.
+pub const MEAN_RADIUS_M: f64 = 6_371_008.8;
 
 /// Geodetic coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]

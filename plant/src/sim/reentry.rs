@@ -74,7 +74,7 @@ impl ReentryConfig {
 }
 
 /// The last downward crossing of the entry interface (120 km above the ellipsoid).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct EntryCrossing {
     /// Sim time, s.
     pub time_s: f64,
@@ -89,7 +89,7 @@ pub struct EntryCrossing {
 }
 
 /// Where and how a body came down.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct Impact {
     /// Sim time of the impact, s.
     pub time_s: f64,
@@ -218,7 +218,7 @@ pub const LIFETIME_STEPS_S: (f64, f64) = (60.0, 10.0);
 pub const LIFETIME_FINE_BELOW_M: f64 = 250.0e3;
 
 /// What becomes of a body left in orbit: its perigee and its lifetime under drag.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct OrbitFate {
     /// Osculating perigee of the state at the start, km above the WGS-84 ellipsoid (`None`
     /// if the state is not on a closed orbit).
@@ -346,7 +346,7 @@ pub fn impact_report(
 /// Great-circle distance between two geodetic points on a sphere of the mean radius, m
 /// (for judging IIP errors of kilometres; the ellipsoid changes it by under 0.5 %).
 pub fn surface_distance_m(lat1_deg: f64, lon1_deg: f64, lat2_deg: f64, lon2_deg: f64) -> f64 {
-    const R_MEAN_M: f64 = 6_371_008.8;
+    use crate::sim::earth::MEAN_RADIUS_M as R_MEAN_M;
     let (p1, p2) = (lat1_deg.to_radians(), lat2_deg.to_radians());
     let dp = p2 - p1;
     let dl = (lon2_deg - lon1_deg).to_radians();

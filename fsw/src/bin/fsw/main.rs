@@ -118,7 +118,7 @@ fn main() -> ExitCode {
                 "fsw: interrupted by {} after cycle {cycle}",
                 interfaces::host::signals::name(signal)
             ));
-            ExitCode::from(u8::try_from(128 + signal).unwrap_or(128))
+            ExitCode::from(interfaces::host::signals::exit_code(signal))
         }
     }
 }

@@ -4,12 +4,10 @@ use nalgebra::{Matrix3, Vector3};
 
 /// Earth's gravitational parameter, m^3/s^2 (WGS-84).
 pub const MU_M3_S2: f64 = 3.986_004_418e14;
-/// Earth's equatorial radius, m (WGS-84).
-pub const RE_M: f64 = 6_378_137.0;
+/// Earth's equatorial radius, m (WGS-84): the J2 term's reference radius.
+pub use crate::sim::earth::WGS84_A_M as RE_M;
 /// Second zonal harmonic (EGM-96, unnormalized).
 pub const J2: f64 = 1.082_626_68e-3;
-/// Earth's rotation rate, rad/s (WGS-84).
-pub const OMEGA_EARTH_RAD_S: f64 = 7.292_115e-5;
 
 /// Gravity model switches.
 #[derive(Debug, Clone, Copy, PartialEq)]

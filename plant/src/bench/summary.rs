@@ -1,0 +1,167 @@
+//! `summary.json`: what one run produced, written by the bench and read back (typed) by the
+//! campaigns, the timing suite, the fault matrix and the plots.
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use super::judge::{FaultReport, Timing};
+use super::target::TargetReport;
+use crate::sim::reentry::{Impact, OrbitFate};
+
+/// The summary's file name in a run directory.
+pub const SUMMARY_FILE: &str = "summary.json";
+/// The telemetry's file name in a run directory.
+pub const TELEMETRY_FILE: &str = "telemetry.csv";
+/// The real-time cycle timing's file name in a run directory.
+pub const TIMING_FILE: &str = "timing.csv";
+
+/// Impact points of both bodies after the tether cut (DESIGN §5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Impacts {
+    /// AVUM.
+    pub avum: Option<Impact>,
+    /// Debris.
+    pub debris: Option<Impact>,
+}
+
+/// What becomes of each body left in orbit (DESIGN §12): `null` for one that came down.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Orbits {
+    /// AVUM.
+    pub avum: Option<OrbitFate>,
+    /// Debris.
+    pub debris: Option<OrbitFate>,
+}
+
+/// The GNC figures the two guidance modes are compared on (DESIGN §6, paper §5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GncFigures {
+    /// Largest |drift| per channel [in-plane, out-of-plane] during the boost, m.
+    pub max_drift_m: [f64; 2],
+    /// Largest |theta - psi| per channel over the last 100 s of the boost, deg.
+    pub late_theta_minus_psi_deg: [f64; 2],
+    /// RMS TVC deflection command per channel during the boost, deg.
+    pub tvc_rms_deg: [f64; 2],
+    /// The flight program's AVUM IIP at the cut-off cycle, [lat, lon] deg.
+    pub iip_at_cutoff_deg: Option<[f64; 2]>,
+    /// The flight program's debris IIP latitude at the cut-off (refreshed on the minor cycle
+    /// after it), deg.
+    pub iip_debris_lat_at_cutoff_deg: Option<f64>,
+    /// The same, [lat, lon] deg.
+    pub iip_debris_at_cutoff_deg: Option<[f64; 2]>,
+    /// Distance from the IIP at cut-off to the AVUM's propagated impact, km.
+    pub iip_error_at_cutoff_km: Option<f64>,
+    /// Distance from the debris' IIP at cut-off to its propagated impact, km.
+    pub iip_debris_error_at_cutoff_km: Option<f64>,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// `cut_off_and_tether_cut`, `safe`, `stopped_early`, `max_duration`, `fault`,
+    /// `diverged`, `output_error` or `interrupted`.
+    pub outcome: String,
+    /// What went wrong when `outcome` is `fault`, `diverged` or `output_error`.
+    pub fault: Option<String>,
+    /// The signal that stopped the run (`SIGINT`, `SIGTERM`) when `outcome` is `interrupted`.
+    pub interrupted_by: Option<String>,
+    /// Scenario file.
+    pub scenario: String,
+    /// `baseline` or `paper`.
+    pub guidance: String,
+    /// `time` or `iip`.
+    pub ignition: String,
+    /// `lockstep` or `realtime`.
+    pub pacing: String,
+    /// Run id (iceoryx2 service prefix).
+    pub run_id: String,
+    /// Seed.
+    pub seed: u64,
+    /// Simulated time at the end, s.
+    pub sim_time_s: f64,
+    /// Minor cycles run.
+    pub cycles: u32,
+    /// Ignition command time (the flight program's stamp), s.
+    pub ignition_time_s: Option<f64>,
+    /// Cut-off command time (the flight program's stamp), s.
+    pub cutoff_time_s: Option<f64>,
+    /// Tether cut command time (the flight program's stamp), s.
+    pub tether_cut_time_s: Option<f64>,
+    /// The plant's engine: start of the first cycle with thrust, s.
+    pub engine_ignition_time_s: Option<f64>,
+    /// The plant's engine: start of the first cycle its thrust fell after the ignition, s.
+    pub engine_shutoff_time_s: Option<f64>,
+    /// The plant's tether: start of the first cycle with the debris free (cut or broken), s.
+    pub tether_separation_time_s: Option<f64>,
+    /// True sensed delta-v from ignition to cut-off, m/s.
+    pub delta_v_mps: f64,
+    /// Propellant used, kg.
+    pub propellant_used_kg: f64,
+    /// Usable propellant left at cut-off, kg.
+    pub propellant_left_kg: f64,
+    /// Delta-v AVUM alone could still give with the propellant left at cut-off (the debris
+    /// cut away), m/s: the margin for a disposal of its own.
+    pub delta_v_margin_mps: f64,
+    /// Largest tether tension, N.
+    pub max_tether_tension_n: f64,
+    /// Slack time after the tether first took the load, s.
+    pub tether_slack_time_s: f64,
+    /// Largest tether angle to the AVUM aft axis during the boost, deg.
+    pub max_tether_angle_deg: f64,
+    /// Largest thrust-axis error from the boost reference during the boost, deg.
+    pub max_attitude_error_deg: f64,
+    /// Flight mode at the end.
+    pub final_mode: String,
+    /// Frames rejected, both sides.
+    pub frames_rejected: u32,
+    /// Frames the bench rejected.
+    pub frames_rejected_by_bench: u32,
+    /// Sensor frames the fsw found missing or rejected.
+    pub frames_rejected_by_fsw: u32,
+    /// Pid of the fsw process.
+    pub fsw_pid: Option<u32>,
+    /// Pid of this process.
+    pub plant_pid: u32,
+    /// Wall-clock duration of the run (boot to shutdown), s.
+    pub wall_time_s: f64,
+    /// Simulated time over wall time.
+    pub sim_to_wall_ratio: f64,
+    /// Whether `fsw.tvc_gain_paper` is the gain the scenario's analysis designs.
+    pub gains_match_analysis: bool,
+    /// Why not, when they do not match.
+    pub gain_mismatch: Option<String>,
+    /// Cycle timing (the target's compute time is not measured: see `target`).
+    pub timing: Timing,
+    /// The processor-in-the-loop target's report (`--fsw-target qemu`), else null.
+    pub target: Option<TargetReport>,
+    /// Admissible IIP window [south, north], geodetic latitude, deg (§5.4).
+    pub iip_window_deg: [f64; 2],
+    /// Pass of the window.
+    pub iip_pass: String,
+    /// Both bodies landed in the window (`None`: no re-entry propagated).
+    pub impact_in_window: Option<bool>,
+    /// Impact points after the tether cut.
+    pub impact: Option<Impacts>,
+    /// The bodies left in orbit (no impact within the re-entry propagation's 6 h): perigee
+    /// and lifetime under drag (null for a body that came down, or was not propagated).
+    pub orbit: Orbits,
+    /// Why an impact is missing, if it is.
+    pub reentry_error: Option<String>,
+    /// GNC comparison figures.
+    pub gnc: GncFigures,
+    /// What became of the stack (DESIGN §12): `both_in_window`, `avum_only_disposal`,
+    /// `safe_in_orbit`, `impact_outside_window`, or the outcome of a run that did not end
+    /// (`fault`, `diverged`, `max_duration`, ...).
+    pub classification: String,
+    /// Every injected fault with its detection by the flight program.
+    pub faults: Vec<FaultReport>,
+}
+
+/// What a completed run produced.
+pub struct RunResult {
+    /// The summary written.
+    pub summary: Summary,
+    /// Output directory.
+    pub out_dir: PathBuf,
+}
