@@ -5,7 +5,8 @@
 //! Edges are the module paths a file names (`use crate::a::b`, `crate::a::b::f()`,
 //! `super::c`, grouped `use` lists expanded), resolved to the deepest module file that exists.
 //! A module and its own ancestors are not a cycle: a `mod.rs` declares and re-exports its
-//! children by construction.
+//! children by construction. Unit-test modules (`#[cfg(test)] mod ... { }`) are not edges: a
+//! test may check one module against another, independent, one.
 //!
 //! Run alone: `cargo test --release -p system-tests --test architecture`; it reads sources
 //! only and starts no process.
@@ -164,6 +165,51 @@ fn code_only(src: &str) -> String {
     out
 }
 
+/// `code` without its inline `#[cfg(test)] mod name { ... }` blocks.
+fn without_test_modules(code: &str) -> String {
+    let mut out = String::with_capacity(code.len());
+    let mut rest = code;
+    while let Some(k) = rest.find("#[cfg(test)]") {
+        let after = &rest[k + "#[cfg(test)]".len()..];
+        let trimmed = after.trim_start();
+        let unqualified = ["pub(crate) ", "pub(super) ", "pub "]
+            .iter()
+            .find_map(|v| trimmed.strip_prefix(v))
+            .unwrap_or(trimmed);
+        let is_inline_mod = unqualified.starts_with("mod ")
+            && trimmed
+                .find(['{', ';'])
+                .is_some_and(|e| trimmed.as_bytes()[e] == b'{');
+        if !is_inline_mod {
+            out.push_str(&rest[..k + 1]);
+            rest = &rest[k + 1..];
+            continue;
+        }
+        out.push_str(&rest[..k]);
+        let open = k + (rest.len() - k - trimmed.len()) + trimmed.find('{').unwrap_or(0);
+        let mut depth = 0usize;
+        let mut end = rest.len();
+        for (j, c) in rest.bytes().enumerate().skip(open) {
+            match c {
+                b'{' => depth += 1,
+                b'}' => {
+                    depth -= 1;
+                    if depth == 0 {
+                        end = j + 1;
+                        break;
+                    }
+                }
+                _ => {}
+            }
+        }
+        // Keep the line count.
+        out.extend(rest[k..end].bytes().filter(|&c| c == b'\n').map(|_| '\n'));
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
 /// `use` trees expanded to plain paths: `a::{b::c, d}` -> `a::b::c`, `a::d`.
 fn expand_use(tree: &str) -> Vec<String> {
     let tree: String = tree.chars().filter(|c| !c.is_whitespace()).collect();
@@ -217,7 +263,8 @@ fn named_paths(code: &str) -> Vec<String> {
         while let Some(k) = code[from..].find(start) {
             let at = from + k;
             from = at + start.len();
-            if at > 0 && (b[at - 1].is_ascii_alphanumeric() || b[at - 1] == b'_' || b[at - 1] == b':')
+            if at > 0
+                && (b[at - 1].is_ascii_alphanumeric() || b[at - 1] == b'_' || b[at - 1] == b':')
             {
                 continue;
             }
@@ -272,7 +319,7 @@ fn two_file_cycles(krate: &CrateRoot, files: &[PathBuf]) -> Vec<(PathBuf, PathBu
     let mut edges: BTreeSet<(PathBuf, PathBuf)> = BTreeSet::new();
     for (module, file) in &modules {
         let code = code_only(&std::fs::read_to_string(file).expect("source readable"));
-        for p in named_paths(&code) {
+        for p in named_paths(&without_test_modules(&code)) {
             if let Some(target) = resolve(&p, module, &modules)
                 && &target != file
             {
@@ -353,7 +400,11 @@ fn no_two_files_of_a_crate_use_each_other() {
             )
         })
         .collect();
-    assert!(listed.is_empty(), "two-file import cycles:\n{}", listed.join("\n"));
+    assert!(
+        listed.is_empty(),
+        "two-file import cycles:\n{}",
+        listed.join("\n")
+    );
 }
 
 #[test]
@@ -364,7 +415,15 @@ fn no_file_of_the_plant_is_over_800_lines() {
     assert!(files.len() > 20, "plant/src has {} files", files.len());
     let long: Vec<String> = files
         .iter()
-        .map(|f| (f, std::fs::read_to_string(f).expect("source readable").lines().count()))
+        .map(|f| {
+            (
+                f,
+                std::fs::read_to_string(f)
+                    .expect("source readable")
+                    .lines()
+                    .count(),
+            )
+        })
         .filter(|(_, n)| *n > MAX_PLANT_FILE_LINES)
         .map(|(f, n)| format!("{}: {n} lines", f.strip_prefix(&ws).unwrap_or(f).display()))
         .collect();
@@ -475,8 +534,12 @@ fn the_checks_see_what_they_claim() {
     rust_files(&src, &mut files);
     let cycles = two_file_cycles(&krate, &files);
     assert_eq!(cycles, vec![(src.join("a/b.rs"), src.join("a/c.rs"))]);
-    // Without the expression path, no cycle (the comment and the string do not count).
-    write("a/c.rs", "// crate::a::b\npub struct C;\nfn f() { let _ = \"super::b\"; }\n");
+    // Without the expression path, no cycle (the comment, the string and the unit tests do not
+    // count).
+    write(
+        "a/c.rs",
+        "// crate::a::b\npub struct C;\nfn f() { let _ = \"super::b\"; }\n#[cfg(test)]\npub(crate) mod tests {\n    use crate::a::b::B;\n}\n",
+    );
     assert!(two_file_cycles(&krate, &files).is_empty());
     std::fs::remove_dir_all(&dir).ok();
 
