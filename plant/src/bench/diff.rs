@@ -337,62 +337,10 @@ fn diff_telemetry(
                 break;
             }
         };
-        let t = t_col
-            .and_then(|i| x.values.get(i).copied())
-            .unwrap_or(f64::NAN);
-        let mut differing = Vec::new();
-        for (i, s) in stats.iter_mut().enumerate() {
-            let beyond = if Some(i) == mode_col {
-                x.mode != y.mode
-            } else {
-                let (va, vb) = (
-                    x.values.get(i).copied().unwrap_or(f64::NAN),
-                    y.values.get(i).copied().unwrap_or(f64::NAN),
-                );
-                let d = if va.is_nan() && vb.is_nan() {
-                    0.0
-                } else if va.is_nan() || vb.is_nan() {
-                    f64::INFINITY
-                } else {
-                    (va - vb).abs()
-                };
-                if d > s.max_abs || (d.is_nan() && !s.max_abs.is_nan()) {
-                    s.max_abs = d;
-                    s.at_t_s = t;
-                }
-                !opts.within(va, vb)
-            };
-            if beyond {
-                s.rows_beyond += 1;
-                differing.push(i);
-            }
-        }
+        let differing = compare_row(&x, &y, t_col, mode_col, opts, &mut stats);
         if first.is_none() && !differing.is_empty() {
-            let shown: Vec<String> = differing
-                .iter()
-                .take(FIRST_ROW_COLUMNS_SHOWN)
-                .map(|&i| {
-                    format!(
-                        "{} (A {} | B {})",
-                        header.get(i).map_or("?", String::as_str),
-                        fmt_value(&x, i, mode_col),
-                        fmt_value(&y, i, mode_col)
-                    )
-                })
-                .collect();
-            let more = differing.len().saturating_sub(FIRST_ROW_COLUMNS_SHOWN);
-            first = Some(format!(
-                "row {rows_a} (line {}){}: {} column{} differ: {}{}",
-                x.line,
-                where_of(&x, t_col, cycle_col),
-                differing.len(),
-                if differing.len() == 1 { "" } else { "s" },
-                shown.join(", "),
-                if more > 0 {
-                    format!(", and {more} more")
-                } else {
-                    String::new()
-                }
+            first = Some(first_difference(
+                &header, &x, &y, rows_a, &differing, t_col, cycle_col, mode_col,
             ));
         }
     }
@@ -423,6 +371,89 @@ fn diff_telemetry(
         }
     }
     Ok(false)
+}
+
+/// Compares one row pair column by column, updating each column's largest difference
+/// (`stats`); returns the columns beyond the tolerance.
+fn compare_row(
+    x: &Row,
+    y: &Row,
+    t_col: Option<usize>,
+    mode_col: Option<usize>,
+    opts: &DiffOptions,
+    stats: &mut [ColumnStat],
+) -> Vec<usize> {
+    let t = t_col
+        .and_then(|i| x.values.get(i).copied())
+        .unwrap_or(f64::NAN);
+    let mut differing = Vec::new();
+    for (i, s) in stats.iter_mut().enumerate() {
+        let beyond = if Some(i) == mode_col {
+            x.mode != y.mode
+        } else {
+            let (va, vb) = (
+                x.values.get(i).copied().unwrap_or(f64::NAN),
+                y.values.get(i).copied().unwrap_or(f64::NAN),
+            );
+            let d = if va.is_nan() && vb.is_nan() {
+                0.0
+            } else if va.is_nan() || vb.is_nan() {
+                f64::INFINITY
+            } else {
+                (va - vb).abs()
+            };
+            if d > s.max_abs || (d.is_nan() && !s.max_abs.is_nan()) {
+                s.max_abs = d;
+                s.at_t_s = t;
+            }
+            !opts.within(va, vb)
+        };
+        if beyond {
+            s.rows_beyond += 1;
+            differing.push(i);
+        }
+    }
+    differing
+}
+
+/// The report of the first row pair that differs: where it is and its first columns.
+#[allow(clippy::too_many_arguments)]
+fn first_difference(
+    header: &[String],
+    x: &Row,
+    y: &Row,
+    row: u64,
+    differing: &[usize],
+    t_col: Option<usize>,
+    cycle_col: Option<usize>,
+    mode_col: Option<usize>,
+) -> String {
+    let shown: Vec<String> = differing
+        .iter()
+        .take(FIRST_ROW_COLUMNS_SHOWN)
+        .map(|&i| {
+            format!(
+                "{} (A {} | B {})",
+                header.get(i).map_or("?", String::as_str),
+                fmt_value(x, i, mode_col),
+                fmt_value(y, i, mode_col)
+            )
+        })
+        .collect();
+    let more = differing.len().saturating_sub(FIRST_ROW_COLUMNS_SHOWN);
+    format!(
+        "row {row} (line {}){}: {} column{} differ: {}{}",
+        x.line,
+        where_of(x, t_col, cycle_col),
+        differing.len(),
+        if differing.len() == 1 { "" } else { "s" },
+        shown.join(", "),
+        if more > 0 {
+            format!(", and {more} more")
+        } else {
+            String::new()
+        }
+    )
 }
 
 fn where_of(row: &Row, t_col: Option<usize>, cycle_col: Option<usize>) -> String {
