@@ -945,7 +945,7 @@ fn a_diverging_integration_is_a_physics_error_naming_the_state() {
     s.tether.length_m = 10.0;
     s.tether.axial_stiffness_n = 1e9;
     assert!(
-        plant::ground::check::stability(&s).is_err(),
+        plant::scenario::step_rule::stability(&s).is_err(),
         "check refuses it"
     );
     let mut w = initial_world(&s);

@@ -7,6 +7,7 @@ use interfaces::params::{ParamKind, Source};
 use interfaces::{ParamField, ParamTable};
 
 use super::*;
+use crate::sim::dynamics::state::AVUM;
 use crate::sim::sensors::SensorModel;
 
 const NOMINAL: &str = include_str!("../../../config/nominal.toml");
