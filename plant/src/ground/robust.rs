@@ -2,8 +2,9 @@
 //! parameters, the slosh pendulums of its tanks, the TVC actuator and the command delay) and the
 //! laws as it flies them.
 
+use crate::ground::analysis::robust_model::STRUCTURAL_DAMPING_RATIO;
 use crate::ground::analysis::robust_model::{RobustModel, SloshPendulum};
-use crate::ground::analysis::robustness::{Law, STRUCTURAL_DAMPING_RATIO};
+use crate::ground::analysis::robustness::Law;
 use crate::ground::design::{flight_gain, planar_params};
 use crate::scenario::Scenario;
 use crate::sim::slosh::SloshTank;

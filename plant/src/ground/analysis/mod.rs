@@ -19,6 +19,7 @@
 
 pub mod eigen;
 pub mod linear_model;
+pub mod loop_health;
 pub mod lyapunov;
 pub mod nichols;
 pub mod params;

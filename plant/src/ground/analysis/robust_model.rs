@@ -25,6 +25,11 @@ use super::eigen::eigenvalues;
 use super::linear_model::hinge_damping_matrix;
 use super::params::{COORD_DIM, GainVector, PlanarModelParams, STATE_DIM};
 
+/// Structural damping ratio of the pendulum hinges in the robustness model: the usual 0.5 % of a
+/// structure, so that the debris pendulum, which neither law controls (its closed-loop real part
+/// is 1e-6 1/s on the undamped model), does not sit on the imaginary axis.
+pub const STRUCTURAL_DAMPING_RATIO: f64 = 0.005;
+
 /// A slosh pendulum of the linear model.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SloshPendulum {

@@ -8,9 +8,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::AnalysisError;
-use super::robustness::{
-    GAIN_MARGIN_FLOOR_DB, HealthMap, PHASE_MARGIN_FLOOR_DEG, RobustnessReport,
-};
+use super::loop_health::{GAIN_MARGIN_FLOOR_DB, PHASE_MARGIN_FLOOR_DEG};
+use super::robustness::{HealthMap, RobustnessReport};
 use crate::ground::fonts::{FONT, register_font};
 use crate::ground::png::{write_png, write_svg};
 
