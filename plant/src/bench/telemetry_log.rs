@@ -16,71 +16,103 @@ use interfaces::{ActuatorFrame, FswTelemetry};
 use crate::sim::dynamics::state::{self, AVUM, DEBRIS};
 use crate::sim::dynamics::{Derived, World};
 
-/// Column names, in row order.
-pub const COLUMNS: &[&str] = &[
-    "t_s",
-    "cycle",
-    "mode",
-    "events",
-    "health",
-    "avum_pos_eci_x_m",
-    "avum_pos_eci_y_m",
-    "avum_pos_eci_z_m",
-    "avum_vel_eci_x_mps",
-    "avum_vel_eci_y_mps",
-    "avum_vel_eci_z_mps",
-    "avum_q_w",
-    "avum_q_x",
-    "avum_q_y",
-    "avum_q_z",
-    "avum_rate_body_x_rad_s",
-    "avum_rate_body_y_rad_s",
-    "avum_rate_body_z_rad_s",
-    "avum_mass_kg",
-    "thrust_n",
-    "debris_pos_eci_x_m",
-    "debris_pos_eci_y_m",
-    "debris_pos_eci_z_m",
-    "debris_vel_eci_x_mps",
-    "debris_vel_eci_y_mps",
-    "debris_vel_eci_z_mps",
-    "debris_q_w",
-    "debris_q_x",
-    "debris_q_y",
-    "debris_q_z",
-    "debris_rate_body_x_rad_s",
-    "debris_rate_body_y_rad_s",
-    "debris_rate_body_z_rad_s",
-    "tether_tension_n",
-    "tether_angle_rad",
-    "tvc_cmd_y_rad",
-    "tvc_cmd_z_rad",
-    "tvc_pos_y_rad",
-    "tvc_pos_z_rad",
-    "nav_delta_v_mps",
-    "drift_y_m",
-    "drift_z_m",
-    "drift_rate_y_mps",
-    "drift_rate_z_mps",
-    "psi_y_rad",
-    "psi_z_rad",
-    "theta_y_rad",
-    "theta_z_rad",
-    "roll_error_rad",
-    "iip_valid",
-    "iip_lat_rad",
-    "iip_lon_rad",
-    "frames_rejected",
-    "debris_alpha_y_rad",
-    "debris_alpha_z_rad",
-    "iip_debris_valid",
-    "iip_debris_lat_rad",
-    "iip_debris_lon_rad",
-    "iip_entry_fpa_rad",
-    "iip_impact_time_s",
-    "nav_pos_sigma_m",
-    "nav_nis",
-];
+/// The columns of `telemetry.csv` and the row writer, generated from one list so that the
+/// header and every row name and fill the same cells in the same order.
+///
+/// `setup` binds what several cells read (each body's state is read once per row); then each
+/// `"name" => kind(value)` is one cell: `lead_float` (the first cell, no separator before it),
+/// `float`, `int` or `text`. It makes [`COLUMNS`] and `Line::format`.
+macro_rules! telemetry_columns {
+    (
+        setup($v:ident) { $($setup:tt)* }
+        $( $name:literal => $kind:ident($value:expr) ),+ $(,)?
+    ) => {
+        /// Column names, in row order.
+        pub const COLUMNS: &[&str] = &[$($name),+];
+
+        impl Line {
+            /// Lays out the row of `v`, in [`COLUMNS`] order, newline included.
+            fn format(&mut self, $v: &RowValues) {
+                $($setup)*
+                self.len = 0;
+                $( self.$kind($value); )+
+                self.push(b"\n");
+            }
+        }
+    };
+}
+
+telemetry_columns! {
+    setup(v) {
+        let (y, tm) = (&v.y[..], &v.tm);
+        let (avum_pos, avum_vel) = (AVUM.pos_eci_m(y), AVUM.vel_eci_mps(y));
+        let (avum_q, avum_rate) = (AVUM.q_eci_from_body(y), AVUM.rate_body_rad_s(y));
+        let (debris_pos, debris_vel) = (DEBRIS.pos_eci_m(y), DEBRIS.vel_eci_mps(y));
+        let (debris_q, debris_rate) = (DEBRIS.q_eci_from_body(y), DEBRIS.rate_body_rad_s(y));
+    }
+    "t_s" => lead_float(v.t_s),
+    "cycle" => int(tm.cycle),
+    "mode" => text(tm.mode.name()),
+    "events" => int(tm.events),
+    "health" => int(tm.health),
+    "avum_pos_eci_x_m" => float(avum_pos.x),
+    "avum_pos_eci_y_m" => float(avum_pos.y),
+    "avum_pos_eci_z_m" => float(avum_pos.z),
+    "avum_vel_eci_x_mps" => float(avum_vel.x),
+    "avum_vel_eci_y_mps" => float(avum_vel.y),
+    "avum_vel_eci_z_mps" => float(avum_vel.z),
+    "avum_q_w" => float(avum_q.w),
+    "avum_q_x" => float(avum_q.i),
+    "avum_q_y" => float(avum_q.j),
+    "avum_q_z" => float(avum_q.k),
+    "avum_rate_body_x_rad_s" => float(avum_rate.x),
+    "avum_rate_body_y_rad_s" => float(avum_rate.y),
+    "avum_rate_body_z_rad_s" => float(avum_rate.z),
+    "avum_mass_kg" => float(y[state::MASS]),
+    "thrust_n" => float(v.derived.thrust_n),
+    "debris_pos_eci_x_m" => float(debris_pos.x),
+    "debris_pos_eci_y_m" => float(debris_pos.y),
+    "debris_pos_eci_z_m" => float(debris_pos.z),
+    "debris_vel_eci_x_mps" => float(debris_vel.x),
+    "debris_vel_eci_y_mps" => float(debris_vel.y),
+    "debris_vel_eci_z_mps" => float(debris_vel.z),
+    "debris_q_w" => float(debris_q.w),
+    "debris_q_x" => float(debris_q.i),
+    "debris_q_y" => float(debris_q.j),
+    "debris_q_z" => float(debris_q.k),
+    "debris_rate_body_x_rad_s" => float(debris_rate.x),
+    "debris_rate_body_y_rad_s" => float(debris_rate.y),
+    "debris_rate_body_z_rad_s" => float(debris_rate.z),
+    "tether_tension_n" => float(v.derived.tension_n),
+    "tether_angle_rad" => float(v.tether_angle_rad),
+    "tvc_cmd_y_rad" => float(v.cmd.tvc_cmd_rad[0]),
+    "tvc_cmd_z_rad" => float(v.cmd.tvc_cmd_rad[1]),
+    "tvc_pos_y_rad" => float(y[state::TVC_POS]),
+    "tvc_pos_z_rad" => float(y[state::TVC_POS + 1]),
+    "nav_delta_v_mps" => float(tm.delta_v_mps),
+    "drift_y_m" => float(tm.drift_m[0]),
+    "drift_z_m" => float(tm.drift_m[1]),
+    "drift_rate_y_mps" => float(tm.drift_rate_mps[0]),
+    "drift_rate_z_mps" => float(tm.drift_rate_mps[1]),
+    "psi_y_rad" => float(tm.attitude_angle_rad[0]),
+    "psi_z_rad" => float(tm.attitude_angle_rad[1]),
+    "theta_y_rad" => float(tm.tether_angle_rad[0]),
+    "theta_z_rad" => float(tm.tether_angle_rad[1]),
+    "roll_error_rad" => float(tm.roll_error_rad),
+    "iip_valid" => int(u8::from(tm.iip_valid)),
+    "iip_lat_rad" => float(tm.iip_lat_rad),
+    "iip_lon_rad" => float(tm.iip_lon_rad),
+    "frames_rejected" => int(tm.frames_rejected),
+    "debris_alpha_y_rad" => float(v.debris_alpha_rad[0]),
+    "debris_alpha_z_rad" => float(v.debris_alpha_rad[1]),
+    "iip_debris_valid" => int(u8::from(tm.iip_debris_valid)),
+    "iip_debris_lat_rad" => float(tm.iip_debris_lat_rad),
+    "iip_debris_lon_rad" => float(tm.iip_debris_lon_rad),
+    "iip_entry_fpa_rad" => float(tm.iip_entry_fpa_rad),
+    "iip_impact_time_s" => float(tm.iip_impact_time_s),
+    "nav_pos_sigma_m" => float(tm.nav_pos_sigma_m),
+    "nav_nis" => float(tm.nav_nis),
+}
 
 /// Angle between the tether line and the AVUM's aft axis (-x body), rad.
 pub fn tether_angle_rad(world: &World) -> f64 {
@@ -173,10 +205,14 @@ impl Line {
         }
     }
 
-    fn floats(&mut self, values: impl IntoIterator<Item = f64>) {
-        for v in values {
-            self.float(v);
-        }
+    /// The first cell of a line: a float with no separator before it.
+    fn lead_float(&mut self, v: f64) {
+        self.push(ryu::Buffer::new().format(v).as_bytes());
+    }
+
+    fn text(&mut self, v: &str) {
+        self.push(b",");
+        self.push(v.as_bytes());
     }
 
     fn int(&mut self, v: impl itoa::Integer) {
@@ -186,48 +222,6 @@ impl Line {
 
     fn as_bytes(&self) -> &[u8] {
         self.bytes.get(..self.len).unwrap_or(&[])
-    }
-
-    /// Lays out the row of `v`, in [`COLUMNS`] order, newline included.
-    fn format(&mut self, v: &RowValues) {
-        let (y, tm) = (&v.y[..], &v.tm);
-        self.len = 0;
-        self.push(ryu::Buffer::new().format(v.t_s).as_bytes());
-        self.int(tm.cycle);
-        self.push(b",");
-        self.push(tm.mode.name().as_bytes());
-        self.int(tm.events);
-        self.int(tm.health);
-        for b in [AVUM, DEBRIS] {
-            self.floats(b.pos_eci_m(y).iter().copied());
-            self.floats(b.vel_eci_mps(y).iter().copied());
-            let q = b.q_eci_from_body(y);
-            self.floats([q.w, q.i, q.j, q.k]);
-            self.floats(b.rate_body_rad_s(y).iter().copied());
-            if b == AVUM {
-                self.floats([y[state::MASS], v.derived.thrust_n]);
-            }
-        }
-        self.floats([v.derived.tension_n, v.tether_angle_rad]);
-        self.floats(v.cmd.tvc_cmd_rad);
-        self.floats([y[state::TVC_POS], y[state::TVC_POS + 1], tm.delta_v_mps]);
-        self.floats(tm.drift_m.into_iter().chain(tm.drift_rate_mps));
-        self.floats(tm.attitude_angle_rad.into_iter().chain(tm.tether_angle_rad));
-        self.floats([tm.roll_error_rad]);
-        self.int(u8::from(tm.iip_valid));
-        self.floats([tm.iip_lat_rad, tm.iip_lon_rad]);
-        self.int(tm.frames_rejected);
-        self.floats(v.debris_alpha_rad);
-        self.int(u8::from(tm.iip_debris_valid));
-        self.floats([
-            tm.iip_debris_lat_rad,
-            tm.iip_debris_lon_rad,
-            tm.iip_entry_fpa_rad,
-            tm.iip_impact_time_s,
-            tm.nav_pos_sigma_m,
-            tm.nav_nis,
-        ]);
-        self.push(b"\n");
     }
 }
 
@@ -466,6 +460,33 @@ mod tests {
         // A flushed background log refuses later rows rather than losing them silently.
         assert!(b.row(values[0]).is_err());
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn each_column_holds_the_value_it_names() {
+        let values = rows(3);
+        let mut line = Line::new();
+        line.format(&values[2]);
+        let text = String::from_utf8(line.as_bytes().to_vec()).expect("ASCII");
+        let cells: Vec<&str> = text.trim_end().split(',').collect();
+        assert_eq!(cells.len(), COLUMNS.len());
+        let cell = |name: &str| {
+            let at = COLUMNS.iter().position(|c| *c == name);
+            cells[at.unwrap_or_else(|| panic!("no column {name}"))]
+        };
+        let v = &values[2];
+        assert_eq!(cell("t_s"), ryu::Buffer::new().format(v.t_s));
+        assert_eq!(cell("cycle"), "2");
+        assert_eq!(cell("mode"), v.tm.mode.name());
+        assert_eq!(
+            cell("avum_mass_kg"),
+            ryu::Buffer::new().format(v.y[state::MASS])
+        );
+        assert_eq!(cell("debris_alpha_y_rad"), "0.001");
+        assert_eq!(cell("debris_alpha_z_rad"), "2.0");
+        assert_eq!(cell("nav_nis"), "0.2");
+        let names: std::collections::HashSet<&str> = COLUMNS.iter().copied().collect();
+        assert_eq!(names.len(), COLUMNS.len(), "column names are unique");
     }
 
     #[test]
