@@ -16,8 +16,8 @@ use plotters::prelude::*;
 
 use super::stats::{CampaignStats, EARTH_RADIUS_KM, Footprint, StatRow, parse_rows, statistics};
 use super::{Campaign, CampaignError};
-use crate::ground::fonts::{FONT, register_font};
-use crate::ground::png::write_png;
+use crate::ground::fonts::FONT;
+use crate::ground::plot_out::{DrawError, write_png};
 
 /// Colours of the arms, in file order (then repeated).
 const ARM_COLORS: [RGBColor; 6] = [
@@ -138,7 +138,7 @@ fn draw_over_window<DB: DrawingBackend>(
     rows: &[StatRow],
     stats: &CampaignStats,
     windows: &[[f64; 2]],
-) -> Result<(), String>
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -181,16 +181,14 @@ where
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(x0..x1, y0..y1)?;
     chart
         .configure_mesh()
         .x_desc("geodetic longitude (deg)")
         .y_desc("geodetic latitude (deg)")
         .label_style((FONT, 14))
         .axis_desc_style((FONT, 15))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     for (k, w) in windows.iter().enumerate() {
         let label = if windows.len() == 1 {
             "window edges".to_string()
@@ -206,9 +204,8 @@ where
             arm_color(k)
         };
         for (j, &lat) in w.iter().enumerate() {
-            let s = chart
-                .draw_series(LineSeries::new([(x0, lat), (x1, lat)], c.stroke_width(2)))
-                .map_err(|e| e.to_string())?;
+            let s =
+                chart.draw_series(LineSeries::new([(x0, lat), (x1, lat)], c.stroke_width(2)))?;
             if j == 0 {
                 s.label(label.clone())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
@@ -226,24 +223,21 @@ where
                 .collect();
             let label = format!("{} {body} ({})", arm.name, pts.len());
             chart
-                .draw_series(pts.iter().map(|&p| marker(b, p, c.mix(0.6).filled())))
-                .map_err(|e| e.to_string())?
+                .draw_series(pts.iter().map(|&p| marker(b, p, c.mix(0.6).filled())))?
                 .label(label)
                 .legend(move |(x, y)| marker(b, (x + 10, y), c.filled()));
         }
     }
     for (a, ring) in rings {
-        chart
-            .draw_series(LineSeries::new(ring, arm_color(a).stroke_width(2)))
-            .map_err(|e| e.to_string())?;
+        chart.draw_series(LineSeries::new(ring, arm_color(a).stroke_width(2)))?;
     }
     chart
         .configure_series_labels()
         .label_font((FONT, 14))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())
+        .draw()?;
+    Ok(())
 }
 
 /// Draws the impacts of one body in one arm zoomed: km east and north of their mean, with
@@ -254,7 +248,7 @@ fn draw_zoom<DB: DrawingBackend>(
     stats: &CampaignStats,
     arm: usize,
     body: usize,
-) -> Result<(), String>
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -262,10 +256,8 @@ where
     let arm_name = stats.arms.get(arm).map_or("", |a| a.name.as_str());
     let c = arm_color(arm);
     let Some(fp) = fp_of(stats, arm, body) else {
-        return area
-            .titled(&format!("{arm_name} {name}: no impact"), (FONT, 20))
-            .map(|_| ())
-            .map_err(|e| e.to_string());
+        area.titled(&format!("{arm_name} {name}: no impact"), (FONT, 20))?;
+        return Ok(());
     };
     let (lat0, lon0) = (fp.mean_lat_deg, fp.mean_lon_deg);
     let pts: Vec<(f64, f64)> = rows
@@ -291,19 +283,15 @@ where
         .margin(10)
         .x_label_area_size(36)
         .y_label_area_size(56)
-        .build_cartesian_2d(cx - half..cx + half, cy - half..cy + half)
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(cx - half..cx + half, cy - half..cy + half)?;
     chart
         .configure_mesh()
         .x_desc("east (km)")
         .y_desc("north (km)")
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 14))
-        .draw()
-        .map_err(|e| e.to_string())?;
-    chart
-        .draw_series(pts.iter().map(|&p| marker(body, p, c.mix(0.6).filled())))
-        .map_err(|e| e.to_string())?;
+        .draw()?;
+    chart.draw_series(pts.iter().map(|&p| marker(body, p, c.mix(0.6).filled())))?;
     if let Some(r) = ring {
         let label = match (fp.along_3sigma_km, fp.cross_3sigma_km) {
             (Some(al), Some(cr)) => {
@@ -315,8 +303,7 @@ where
             _ => format!("{} impacts", pts.len()),
         };
         chart
-            .draw_series(LineSeries::new(r, c.stroke_width(2)))
-            .map_err(|e| e.to_string())?
+            .draw_series(LineSeries::new(r, c.stroke_width(2)))?
             .label(label)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         chart
@@ -325,8 +312,7 @@ where
             .label_font((FONT, 13))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .draw()
-            .map_err(|e| e.to_string())?;
+            .draw()?;
     }
     Ok(())
 }
@@ -350,7 +336,7 @@ fn draw_histogram<DB: DrawingBackend>(
     title: &str,
     unit: &str,
     per_arm: &[(String, Vec<f64>)],
-) -> Result<(), String>
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -375,16 +361,14 @@ where
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(60)
-        .build_cartesian_2d(lo..hi, 0.0..f64::from(top) * 1.1)
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(lo..hi, 0.0..f64::from(top) * 1.1)?;
     chart
         .configure_mesh()
         .x_desc(unit)
         .y_desc("runs")
         .label_style((FONT, 14))
         .axis_desc_style((FONT, 15))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     for (a, ((name, values), counts)) in per_arm.iter().zip(&counts).enumerate() {
         let c = arm_color(a);
         chart
@@ -394,8 +378,7 @@ where
                     [(x0, 0.0), (x0 + width, f64::from(n))],
                     c.mix(0.45).filled(),
                 )
-            }))
-            .map_err(|e| e.to_string())?
+            }))?
             .label(format!("{name} ({} runs)", values.len()))
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 18, y + 5)], c.filled()));
     }
@@ -404,8 +387,8 @@ where
         .label_font((FONT, 14))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())
+        .draw()?;
+    Ok(())
 }
 
 /// Draws `DIR/footprint.png` and `DIR/histograms.png` of the campaign whose `runs.csv` is in
@@ -424,13 +407,11 @@ pub fn plot_campaign(campaign: &Campaign, dir: &Path) -> Result<Vec<PathBuf>, Ca
     if windows.windows(2).all(|w| w[0] == w[1]) {
         windows.truncate(1);
     }
-    register_font();
     let footprint = dir.join("footprint.png");
     // Left the window; right a grid of zooms, a column per arm, AVUM above debris.
     let arms = stats.arms.len().max(1);
     let width = 1000 + 600 * u32::try_from(arms).unwrap_or(1);
     let drawn = write_png(&footprint, (width, 1100), |root| {
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
         let (left, right) = root.split_horizontally(1000);
         draw_over_window(&left, &rows, &stats, &windows)?;
         let cells = right.split_evenly((2, arms));
@@ -456,7 +437,6 @@ pub fn plot_campaign(campaign: &Campaign, dir: &Path) -> Result<Vec<PathBuf>, Ca
             .collect()
     };
     let drawn = write_png(&histograms, (1800, 700), |root| {
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
         let (left, right) = root.split_horizontally(900);
         draw_histogram(
             &left,

@@ -12,7 +12,7 @@ pub mod ignition;
 pub mod iip_check;
 pub mod iip_table;
 pub mod plot;
-pub mod png;
+pub mod plot_out;
 pub mod robust;
 
 #[cfg(test)]

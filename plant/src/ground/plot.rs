@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use crate::bench::telemetry_csv::{CsvError, TelemetryReader};
-use crate::ground::fonts::{FONT, register_font};
-use crate::ground::png::write_png;
+use crate::ground::fonts::FONT;
+use crate::ground::plot_out::{DrawError, write_png};
 use interfaces::host::files::shown;
 
 /// Size of the figure, pixels.
@@ -137,7 +137,7 @@ fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     p: &Panel,
     t_range: (f64, f64),
-) -> Result<(), String>
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -147,21 +147,18 @@ where
         .margin(12)
         .x_label_area_size(36)
         .y_label_area_size(80)
-        .build_cartesian_2d(t_range.0..t_range.1, lo..hi)
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(t_range.0..t_range.1, lo..hi)?;
     chart
         .configure_mesh()
         .x_desc("t (s)")
         .y_desc(p.unit)
         .label_style((FONT, 14))
         .axis_desc_style((FONT, 15))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     for (name, s, color) in &p.series {
         let c = *color;
         chart
-            .draw_series(LineSeries::new(s.iter().copied(), c.stroke_width(2)))
-            .map_err(|e| e.to_string())?
+            .draw_series(LineSeries::new(s.iter().copied(), c.stroke_width(2)))?
             .label(name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
     }
@@ -171,8 +168,7 @@ where
             .draw_series(LineSeries::new(
                 [(t_range.0, y), (t_range.1, y)],
                 BLACK.stroke_width(1),
-            ))
-            .map_err(|e| e.to_string())?
+            ))?
             .label(label.clone())
             .legend(move |(x, yy)| PathElement::new(vec![(x, yy), (x + 20, yy)], BLACK));
     }
@@ -181,8 +177,8 @@ where
         .label_font((FONT, 14))
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())
+        .draw()?;
+    Ok(())
 }
 
 fn zip_t(t: &[f64], y: impl Iterator<Item = f64>, keep: &[bool]) -> Vec<(f64, f64)> {
@@ -203,7 +199,6 @@ pub fn plot_run(run_dir: &Path) -> Result<PathBuf, PlotError> {
         )));
     }
     let csv = Csv::read(&run_dir.join("telemetry.csv"))?;
-    register_font();
     let t = csv.col("t_s")?;
     let deg = |v: Vec<f64>| v.into_iter().map(f64::to_degrees).collect::<Vec<_>>();
     let mode_boost: Vec<bool> = {
@@ -353,9 +348,8 @@ pub fn plot_run(run_dir: &Path) -> Result<PathBuf, PlotError> {
     );
     let out = run_dir.join(crate::bench::out_dir::FIG3_FILE);
     write_png(&out, FIGURE_PX, |root| {
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
         for (area, p) in root.split_evenly((3, 2)).iter().zip(&panels) {
-            draw_panel(area, p, t_range).map_err(|e| e.to_string())?;
+            draw_panel(area, p, t_range)?;
         }
         Ok(())
     })

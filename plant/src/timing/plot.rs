@@ -8,8 +8,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::TimingReport;
-use crate::ground::fonts::{FONT, register_font};
-use crate::ground::png::write_png;
+use crate::ground::fonts::FONT;
+use crate::ground::plot_out::{DrawError, write_png};
 use interfaces::host::files::shown;
 
 /// (t s, wake lateness µs) of a run's `timing.csv`.
@@ -38,7 +38,7 @@ fn histogram_panel<DB: DrawingBackend>(
     title: &str,
     fsw: &[(f64, u64)],
     cyclictest: &[(f64, u64)],
-) -> Result<(), String>
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -60,34 +60,29 @@ where
         .x_label_area_size(34)
         .y_label_area_size(56)
         // A little room left of 0, where an on-time wake-up's bin stands.
-        .build_cartesian_2d(-0.03 * xmax..xmax, (0.8..ymax).log_scale())
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(-0.03 * xmax..xmax, (0.8..ymax).log_scale())?;
     chart
         .configure_mesh()
         .x_desc("latency (us)")
         .y_desc("samples")
         .label_style((FONT, 12))
         .axis_desc_style((FONT, 13))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     let blue = RGBColor(31, 119, 180);
     let grey = RGBColor(120, 120, 120);
     for (name, pts, c) in [
         ("fsw wake-up lateness", fsw, blue),
         ("cyclictest (both CPUs)", cyclictest, grey),
     ] {
-        chart
-            .draw_series(
-                pts.iter()
-                    .map(|&(x, n)| Circle::new((x, n as f64), 3, c.filled())),
-            )
-            .map_err(|e| e.to_string())?;
+        chart.draw_series(
+            pts.iter()
+                .map(|&(x, n)| Circle::new((x, n as f64), 3, c.filled())),
+        )?;
         chart
             .draw_series(LineSeries::new(
                 pts.iter().map(|&(x, n)| (x, n as f64)),
                 c.stroke_width(1),
-            ))
-            .map_err(|e| e.to_string())?
+            ))?
             .label(name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
     }
@@ -96,15 +91,15 @@ where
         .label_font((FONT, 12))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())
+        .draw()?;
+    Ok(())
 }
 
 fn series_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
     pts: &[(f64, f64)],
-) -> Result<(), String>
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -115,29 +110,24 @@ where
         .margin(8)
         .x_label_area_size(34)
         .y_label_area_size(56)
-        .build_cartesian_2d(0.0..tmax, (0.1..ymax).log_scale())
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(0.0..tmax, (0.1..ymax).log_scale())?;
     chart
         .configure_mesh()
         .x_desc("t (s)")
         .y_desc("wake-up lateness (us)")
         .label_style((FONT, 12))
         .axis_desc_style((FONT, 13))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     let blue = RGBColor(31, 119, 180);
-    chart
-        .draw_series(
-            pts.iter()
-                .map(|&(t, y)| Circle::new((t, y.max(0.1)), 1, blue.filled())),
-        )
-        .map_err(|e| e.to_string())?;
+    chart.draw_series(
+        pts.iter()
+            .map(|&(t, y)| Circle::new((t, y.max(0.1)), 1, blue.filled())),
+    )?;
     Ok(())
 }
 
 /// Draws both figures into `out`; returns their paths.
 pub fn draw(r: &TimingReport, out: &Path) -> Result<Vec<PathBuf>, String> {
-    register_font();
     let n = r.configs.len().max(1);
     let cols = n.min(3);
     let rows = n.div_ceil(cols);
@@ -148,7 +138,6 @@ pub fn draw(r: &TimingReport, out: &Path) -> Result<Vec<PathBuf>, String> {
     let hist = out.join("latency-histograms.png");
     let series = out.join("lateness-series.png");
     write_png(&hist, size, |root| {
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
         for (cell, c) in root.split_evenly((rows, cols)).iter().zip(&r.configs) {
             let fsw = bins(
                 lateness_series(&out.join(c.config.name))
@@ -174,7 +163,6 @@ pub fn draw(r: &TimingReport, out: &Path) -> Result<Vec<PathBuf>, String> {
     })
     .map_err(|e| format!("{}: {e}", shown(&hist)))?;
     write_png(&series, size, |root| {
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
         for (cell, c) in root.split_evenly((rows, cols)).iter().zip(&r.configs) {
             series_panel(
                 cell,

@@ -6,8 +6,9 @@
 //! Self-contained: depends on nalgebra (`std`), serde (derive), serde_json (tests), plotters
 //! (`bitmap_backend`, `bitmap_encoder`, `svg_backend`, `line_series`, `point_series`, `ab_glyph`) and
 //! dejavu (the TTF embedded for the plot labels, so no system font is needed), and in the crate only
-//! on the plot font ([`crate::ground::fonts`]) and, for the robustness analysis' slosh, nothing: its
-//! pendulums come in as numbers (`crate::ground::robust` builds them from a scenario).
+//! on the plot font and figure writer ([`crate::ground::fonts`], [`crate::ground::plot_out`]) and,
+//! for the robustness analysis' slosh, nothing: its pendulums come in as numbers
+//! (`crate::ground::robust` builds them from a scenario).
 //!
 //! Entry points: [`analyze`] / [`analyze_with`] build an [`AnalysisReport`] (serde `Serialize`; its
 //! JSON starts with `open_loop`, `baseline`, `lqr`, `lqr_gain`, `riccati_residual`), [`format_report`]

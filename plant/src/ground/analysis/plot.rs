@@ -17,13 +17,13 @@ use super::linear_model::{StateSpace, state_space};
 use super::nichols::{LoopMargins, NicholsPoint, frequency_grid, loop_transfer, nichols_curve};
 use super::params::{GainVector, PlanarModelParams};
 use super::report::{AnalysisReport, fmt_sig};
+use crate::ground::fonts::FONT;
+use crate::ground::plot_out::{DrawError, write_png, write_svg};
 
 /// Plot size in pixels.
 const PLOT_SIZE_PX: (u32, u32) = (1100, 800);
 /// Gain axis limits (dB): the curve is clipped to this band.
 const GAIN_AXIS_DB: (f64, f64) = (-60.0, 80.0);
-use crate::ground::fonts::{FONT, register_font};
-use crate::ground::png::{write_png, write_svg};
 /// Frequencies (rad/s) marked along the curve.
 const FREQ_MARKS_RAD_S: [f64; 6] = [1e-3, 1e-2, 0.1, 0.3, 3.0, 10.0];
 
@@ -52,11 +52,10 @@ fn fmt_opt(x: Option<f64>, unit: &str) -> String {
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     chart_data: &NicholsChart<'_>,
-) -> Result<(), String>
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
     let visible: Vec<&NicholsPoint> = chart_data
         .curve
         .iter()
@@ -82,8 +81,7 @@ where
         .margin(20)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, GAIN_AXIS_DB.0..GAIN_AXIS_DB.1)
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(x0..x1, GAIN_AXIS_DB.0..GAIN_AXIS_DB.1)?;
     chart
         .configure_mesh()
         .x_desc("phase of L(jw) (deg)")
@@ -92,12 +90,9 @@ where
         .axis_desc_style((FONT, 18))
         .x_labels(12)
         .y_labels(15)
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     // 0 dB line.
-    chart
-        .draw_series(LineSeries::new([(x0, 0.0), (x1, 0.0)], BLACK.mix(0.4)))
-        .map_err(|e| e.to_string())?;
+    chart.draw_series(LineSeries::new([(x0, 0.0), (x1, 0.0)], BLACK.mix(0.4)))?;
     // Critical points (2k+1) 180 deg, 0 dB.
     let k_lo = ((x0 - 180.0) / 360.0).ceil() as i64;
     let k_hi = ((x1 - 180.0) / 360.0).floor() as i64;
@@ -105,8 +100,7 @@ where
         .map(|k| (360.0 * k as f64 + 180.0, 0.0))
         .collect();
     chart
-        .draw_series(crit.iter().map(|&c| Cross::new(c, 9, RED.stroke_width(3))))
-        .map_err(|e| e.to_string())?
+        .draw_series(crit.iter().map(|&c| Cross::new(c, 9, RED.stroke_width(3))))?
         .label("critical point (2k+1)·180°, 0 dB")
         .legend(|(x, y)| Cross::new((x + 10, y), 6, RED.stroke_width(3)));
     // The curve, split where it leaves the gain band so that clipped parts do not draw chords.
@@ -131,9 +125,7 @@ where
         segments.push(segment);
     }
     for (i, seg) in segments.into_iter().enumerate() {
-        let series = chart
-            .draw_series(LineSeries::new(seg, BLUE.stroke_width(2)))
-            .map_err(|e| e.to_string())?;
+        let series = chart.draw_series(LineSeries::new(seg, BLUE.stroke_width(2)))?;
         if i == 0 {
             series
                 .label("L(jw) = K (jwI - A)^-1 B, w = 1e-4..1e2 rad/s")
@@ -145,23 +137,17 @@ where
         if p.gain_db < GAIN_AXIS_DB.0 || p.gain_db > GAIN_AXIS_DB.1 {
             continue;
         }
-        chart
-            .draw_series([Circle::new((p.phase_deg, p.gain_db), 3, BLACK.filled())])
-            .map_err(|e| e.to_string())?;
-        chart
-            .draw_series([Text::new(
-                format!("{} rad/s", p.freq_rad_s),
-                (p.phase_deg + 4.0, p.gain_db + 1.5),
-                (FONT, 14),
-            )])
-            .map_err(|e| e.to_string())?;
+        chart.draw_series([Circle::new((p.phase_deg, p.gain_db), 3, BLACK.filled())])?;
+        chart.draw_series([Text::new(
+            format!("{} rad/s", p.freq_rad_s),
+            (p.phase_deg + 4.0, p.gain_db + 1.5),
+            (FONT, 14),
+        )])?;
     }
     // Open-loop pendulum poles (circles of Fig. 2).
     for (p, label) in &chart_data.mode_points {
         let y = p.gain_db.clamp(GAIN_AXIS_DB.0, GAIN_AXIS_DB.1);
-        chart
-            .draw_series([Circle::new((p.phase_deg, y), 8, GREEN.stroke_width(3))])
-            .map_err(|e| e.to_string())?;
+        chart.draw_series([Circle::new((p.phase_deg, y), 8, GREEN.stroke_width(3))])?;
         let near_right = p.phase_deg > x1 - 0.3 * (x1 - x0);
         let (dx, hpos) = if near_right {
             (-6.0, HPos::Right)
@@ -169,9 +155,7 @@ where
             (6.0, HPos::Left)
         };
         let style = TextStyle::from((FONT, 15).into_font()).pos(Pos::new(hpos, VPos::Top));
-        chart
-            .draw_series([Text::new(label.clone(), (p.phase_deg + dx, y - 2.0), style)])
-            .map_err(|e| e.to_string())?;
+        chart.draw_series([Text::new(label.clone(), (p.phase_deg + dx, y - 2.0), style)])?;
     }
     let m = chart_data.margins;
     let summary = [
@@ -197,16 +181,14 @@ where
         },
     ];
     for (i, line) in summary.iter().enumerate() {
-        chart
-            .draw_series([Text::new(
-                line.clone(),
-                (
-                    x0 + 0.64 * (x1 - x0),
-                    GAIN_AXIS_DB.0 + 26.0 - 4.5 * i as f64,
-                ),
-                (FONT, 15),
-            )])
-            .map_err(|e| e.to_string())?;
+        chart.draw_series([Text::new(
+            line.clone(),
+            (
+                x0 + 0.64 * (x1 - x0),
+                GAIN_AXIS_DB.0 + 26.0 - 4.5 * i as f64,
+            ),
+            (FONT, 15),
+        )])?;
     }
     chart
         .configure_series_labels()
@@ -214,9 +196,7 @@ where
         .border_style(BLACK)
         .label_font((FONT, 15))
         .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())?;
+        .draw()?;
     Ok(())
 }
 
@@ -235,7 +215,6 @@ pub fn write_nichols_plot(
     dir: &Path,
     file_stem: &str,
 ) -> Result<Vec<PathBuf>, AnalysisError> {
-    register_font();
     std::fs::create_dir_all(dir).map_err(|e| plot_error(dir, e))?;
     let StateSpace { a, b } = state_space(params, damping_ratio)?;
     let ol_undamped = eigenvalues(&state_space(params, 0.0)?.a)?;

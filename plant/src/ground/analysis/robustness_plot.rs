@@ -10,8 +10,8 @@ use plotters::prelude::*;
 use super::AnalysisError;
 use super::loop_health::{GAIN_MARGIN_FLOOR_DB, PHASE_MARGIN_FLOOR_DEG};
 use super::robustness::{HealthMap, RobustnessReport};
-use crate::ground::fonts::{FONT, register_font};
-use crate::ground::png::{write_png, write_svg};
+use crate::ground::fonts::FONT;
+use crate::ground::plot_out::{DrawError, write_png, write_svg};
 
 /// Map size in pixels.
 const MAP_SIZE_PX: (u32, u32) = (900, 800);
@@ -41,11 +41,10 @@ fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     map: &HealthMap,
     title: &str,
-) -> Result<(), String>
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (ex, ey) = (edges(&map.x_factors), edges(&map.y_factors));
     let (x0, x1) = (ex[0], ex[ex.len() - 1]);
     let (y0, y1) = (ey[0], ey[ey.len() - 1]);
@@ -54,24 +53,20 @@ where
         .margin(15)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
     chart
         .configure_mesh()
         .x_desc(format!("{} (factor on the nominal)", map.x.name()))
         .y_desc(format!("{} (factor on the nominal)", map.y.name()))
         .label_style((FONT, 15))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     for (j, row) in map.cells.iter().enumerate() {
         for (i, &c) in row.iter().enumerate() {
             let colour = COLOURS[usize::from(c.min(2))];
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(ex[i], ey[j]), (ex[i + 1], ey[j + 1])],
-                    colour.filled(),
-                )))
-                .map_err(|e| e.to_string())?;
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(ex[i], ey[j]), (ex[i + 1], ey[j + 1])],
+                colour.filled(),
+            )))?;
         }
     }
     let (kx0, kx1) = map.x.knowledge();
@@ -80,8 +75,7 @@ where
         .draw_series(std::iter::once(Rectangle::new(
             [(kx0, ky0), (kx1, ky1)],
             BLACK.stroke_width(2),
-        )))
-        .map_err(|e| e.to_string())?
+        )))?
         .label("declared knowledge (campaign's dispersion box)")
         .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], BLACK.stroke_width(2)));
     chart
@@ -89,8 +83,7 @@ where
             (1.0, 1.0),
             6,
             BLACK.stroke_width(2),
-        )))
-        .map_err(|e| e.to_string())?
+        )))?
         .label("nominal")
         .legend(|(x, y)| Cross::new((x + 7, y), 5, BLACK));
     for (c, label) in [
@@ -105,8 +98,7 @@ where
         ),
     ] {
         chart
-            .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
-            .map_err(|e| e.to_string())?
+            .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())?
             .label(label)
             .legend(move |(x, y)| {
                 Rectangle::new([(x, y - 5), (x + 15, y + 5)], COLOURS[c].filled())
@@ -118,9 +110,8 @@ where
         .border_style(BLACK)
         .label_font((FONT, 14))
         .position(SeriesLabelPosition::LowerLeft)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+        .draw()?;
+    Ok(())
 }
 
 /// File stem of a law's name: lower case, alphanumerics and underscores.
@@ -150,7 +141,6 @@ pub fn write_robustness_maps(
     dir: &Path,
     suffix: &str,
 ) -> Result<Vec<PathBuf>, AnalysisError> {
-    register_font();
     let err = |p: &Path, e: String| AnalysisError::Plot {
         path: p.to_path_buf(),
         message: e,
@@ -179,9 +169,9 @@ pub fn write_robustness_maps(
             let png = dir.join(format!("{file}.png"));
             let svg = dir.join(format!("{file}.svg"));
             write_png(&png, MAP_SIZE_PX, |root| draw(root, map, &title))
-                .map_err(|e| err(&png, e))?;
+                .map_err(|e| err(&png, e.0))?;
             write_svg(&svg, MAP_SIZE_PX, |root| draw(root, map, &title))
-                .map_err(|e| err(&svg, e))?;
+                .map_err(|e| err(&svg, e.0))?;
             out.push(png);
             out.push(svg);
         }
