@@ -10,7 +10,7 @@
 //! ([`fsw::iip::entry_point`]) and correction variables ([`fsw::iip::correction_variables`]),
 //! and the bench's impact of the same cut-off state; the target is the impact's downrange
 //! and crossrange central angles in the frame of the flight's entry point and the flight time
-//! from it ([`correction_of`]), so that whatever the arc leaves out (the drag above the
+//! from it ([`impact_from_entry`]), so that whatever the arc leaves out (the drag above the
 //! entry interface, the arc's own 60 s step) is fitted too. The design box is the samples'
 //! range of each variable; the terms are [`interfaces::IIP_POLY_EXPONENTS`], evaluated by
 //! the flight's own [`fsw::iip::correction_terms`]; the fit is an SVD least squares.
@@ -22,7 +22,9 @@ use nalgebra::{DMatrix, DVector};
 use crate::ground::deorbit::{Case, Cutoff, cutoff};
 use crate::scenario::Scenario;
 use crate::scenario::iip_table_file::{IipTableFile, table_file_text};
-use crate::sim::reentry::{PointMass, ReentryConfig, impact_report, propagate, surface_distance_m};
+use crate::sim::reentry::{
+    PointMass, ReentryConfig, impact_from_entry, impact_report, propagate, surface_distance_m,
+};
 
 /// Half-widths of the design envelope about the scenario's nominal: wider than the sweep it
 /// is accepted on (`plant iip-check`: +-2 deg, +-5 %, +-20 %) so that no accepted case sits
@@ -67,24 +69,6 @@ pub struct Design {
     pub check_margin_km: f64,
     /// Check samples inside the domain, and how many of them lie beyond the box.
     pub check_in_domain: (usize, usize),
-}
-
-/// Downrange, crossrange and flight time of an impact from an entry state (the frame of
-/// [`fsw::iip::predict`]: the entry's radial unit vector, its orbit normal and the
-/// along-track direction between them).
-pub(crate) fn correction_of(
-    entry_pos_eci_m: &nalgebra::Vector3<f64>,
-    entry_vel_eci_mps: &nalgebra::Vector3<f64>,
-    entry_t_s: f64,
-    impact: &PointMass,
-) -> (f64, f64, f64) {
-    let u = entry_pos_eci_m.normalize();
-    let n = entry_pos_eci_m.cross(entry_vel_eci_mps).normalize();
-    let along = n.cross(&u);
-    let ri = impact.pos_eci_m.normalize();
-    let down = ri.dot(&along).atan2(ri.dot(&u));
-    let cross = ri.dot(&n).clamp(-1.0, 1.0).asin();
-    (down, cross, impact.t_s - entry_t_s)
 }
 
 /// The radical inverse of `i` in base `b` (Halton).
@@ -155,7 +139,7 @@ fn samples(s: &Scenario, cases: impl Iterator<Item = Case>) -> Vec<Sample> {
             let imp = impact_report(&tr, &cfg, (-90.0, 90.0), interfaces::IipPass::Either);
             out.push(Sample {
                 vars,
-                target: correction_of(
+                target: impact_from_entry(
                     &ei.pos_eci_m,
                     &ei.vel_eci_mps,
                     state.t_s + ei.time_of_flight_s,

@@ -343,6 +343,24 @@ pub fn impact_report(
     }
 }
 
+/// Downrange and crossrange angles (rad) and flight time (s) of an impact from an entry state,
+/// in the frame of the flight program's IIP (`fsw::iip::predict`): the entry's radial unit
+/// vector, its orbit normal and the along-track direction between them.
+pub fn impact_from_entry(
+    entry_pos_eci_m: &Vector3<f64>,
+    entry_vel_eci_mps: &Vector3<f64>,
+    entry_t_s: f64,
+    impact: &PointMass,
+) -> (f64, f64, f64) {
+    let u = entry_pos_eci_m.normalize();
+    let n = entry_pos_eci_m.cross(entry_vel_eci_mps).normalize();
+    let along = n.cross(&u);
+    let ri = impact.pos_eci_m.normalize();
+    let down = ri.dot(&along).atan2(ri.dot(&u));
+    let cross = ri.dot(&n).clamp(-1.0, 1.0).asin();
+    (down, cross, impact.t_s - entry_t_s)
+}
+
 /// Great-circle distance between two geodetic points on a sphere of the mean radius, m
 /// (for judging IIP errors of kilometres; the ellipsoid changes it by under 0.5 %).
 pub fn surface_distance_m(lat1_deg: f64, lon1_deg: f64, lat2_deg: f64, lon2_deg: f64) -> f64 {
@@ -357,7 +375,6 @@ pub fn surface_distance_m(lat1_deg: f64, lon1_deg: f64, lat2_deg: f64, lon2_deg:
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::ground::iip_table::correction_of;
 
     /// An entry-interface state on an orbit of inclination 98.6 deg at argument of latitude
     /// `u` with inertial flight-path angle `fpa`, on the ellipse whose apoapsis is at 800 km.
@@ -512,7 +529,7 @@ pub(crate) mod tests {
         let e = entry_state(3.5, (-3.0_f64).to_radians());
         let range = |cfg: ReentryConfig| {
             let tr = propagate(&e, &cfg).unwrap();
-            correction_of(&e.pos_eci_m, &e.vel_eci_mps, e.t_s, &tr.impact)
+            impact_from_entry(&e.pos_eci_m, &e.vel_eci_mps, e.t_s, &tr.impact)
         };
         let nominal = ReentryConfig::nominal(150.0, 1.0, 0.0);
         let (d_vacuum, _, _) = range(ReentryConfig {
@@ -532,11 +549,12 @@ pub(crate) mod tests {
             d_light < d_vacuum && d_dense < d_light,
             "{d_vacuum} {d_light} {d_dense}"
         );
-        let km = d_light * 6371.0;
+        let radius_km = crate::sim::earth::MEAN_RADIUS_M / 1000.0;
+        let km = d_light * radius_km;
         println!(
             "-3 deg, 150 kg/m^2: drag range {km:.0} km, x2 density {:.0} km, vacuum {:.0} km, {t_light:.0} s",
-            d_dense * 6371.0,
-            d_vacuum * 6371.0
+            d_dense * radius_km,
+            d_vacuum * radius_km
         );
         assert!(km > 1000.0 && km < 4000.0, "{km}");
     }
