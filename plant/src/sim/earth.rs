@@ -18,6 +18,8 @@ pub const OMEGA_EARTH_RAD_S: f64 = 7.292_115e-5;
 /// Mean Earth radius (IUGG, R1 = (2a + b) / 3), m: the sphere on which the bench measures
 /// great-circle distances and projects footprints.
 pub const MEAN_RADIUS_M: f64 = 6_371_008.8;
+/// Standard gravity, m/s^2: the `g0` of a specific impulse and of the US standard atmosphere.
+pub const G0_MPS2: f64 = 9.806_65;
 
 /// Geodetic coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,7 +109,7 @@ const USSA76_LAYERS: [(f64, f64, f64, f64); 7] = [
 ];
 /// USSA76 constants: g0 (m/s^2), effective Earth radius for geopotential height (m),
 /// M0 R* ratio `g0 M0 / R*` (K/m'), and `M0 / R*` (kg K / J).
-const USSA76_G0: f64 = 9.806_65;
+const USSA76_G0: f64 = G0_MPS2;
 const USSA76_R0_M: f64 = 6_356_766.0;
 const USSA76_M0_KG_MOL: f64 = 0.028_964_4;
 const USSA76_R_STAR: f64 = 8.314_32;

@@ -19,8 +19,8 @@ pub use super::engine::{EngineLag, racs_delivered_on_time_s};
 pub use health::{ABSURD_RATE_RAD_S, ABSURD_SPEED_MPS, ABSURD_TETHER_STRAIN, PhysicsError};
 pub use init::BodyInit;
 
-/// Standard gravity for Isp, m/s^2.
-pub const G0_MPS2: f64 = 9.806_65;
+/// Standard gravity for Isp, m/s^2 ([`crate::sim::earth::G0_MPS2`]).
+pub use crate::sim::earth::G0_MPS2;
 
 /// Physical parameters of the plant.
 #[derive(Debug, Clone, Copy, PartialEq)]
