@@ -259,9 +259,8 @@ const BATCH_ROWS: usize = 128;
 /// priority) or because its `write` sleeps in the kernel's page-cache writeback throttling
 /// (`balance_dirty_pages`: a process dirtying pages faster than the disk takes them waits,
 /// for seconds when other builds and runs write too). The bench then sends no sensor frame
-/// for as long: three campaign runs at load 3-4 died after cycles 2304, 34816 and 37120
-/// when the fsw's silence timeout was 1.5 s. A held bench is slow, not dead: the fsw now judges
-/// the bench dead by its process and waits for a live one up to its `HUNG_PEER_TIMEOUT`.
+/// for as long. A held bench is slow, not dead: the fsw judges the bench dead by its process
+/// and waits for a live one up to its `HUNG_PEER_TIMEOUT`, so the wait does not end the run.
 const BATCHES_IN_FLIGHT: usize = 16;
 
 /// The writer thread of a background log: its input, the emptied batches it hands back, and

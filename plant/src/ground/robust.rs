@@ -1,4 +1,4 @@
-//! The robustness analysis of a scenario (issue 26): its model ([`RobustModel`]: the §6.2
+//! The robustness analysis of a scenario: its model ([`RobustModel`]: the §6.2
 //! parameters, the slosh pendulums of its tanks, the TVC actuator and the command delay) and the
 //! laws as it flies them.
 

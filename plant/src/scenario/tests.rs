@@ -601,7 +601,7 @@ fn faults_are_read_with_their_kind_and_each_bad_entry_is_refused_at_its_line() {
     assert_eq!(f.len(), 2);
     assert_eq!(f[0].kind, crate::sim::faults::FaultKind::IrsDvSpike);
     assert_eq!((f[0].at_s, f[0].duration_s, f[0].value), (20.0, 0.0, 300.0));
-    // f64::MAX is a value like any other (the hostile case of issue 12).
+    // f64::MAX is a value like any other (a hostile input).
     assert!(
         with_faults(
             "[[faults]]\nkind = \"irs_dv_spike\"\nat_s = 20.0\nvalue = 1.7976931348623157e308\n"
@@ -657,7 +657,7 @@ fn faults_are_read_with_their_kind_and_each_bad_entry_is_refused_at_its_line() {
         assert_eq!(e.line, Some(n + 1 + line), "{body}: {e}");
         assert!(e.path.ends_with("x.toml"), "{e}");
     }
-    // The outage keys are gone: they are faults now.
+    // Outages are faults (`[[faults]]`), not sensor keys.
     let e = parse_with("probe_dropout_probability = 0.02", "gnss_outages_s = []").unwrap_err();
     assert!(
         e.message.contains("unknown key `sensors.gnss_outages_s`"),

@@ -396,9 +396,9 @@ pub(crate) mod tests {
         }
     }
 
-    /// Validation (g) of the plant (DESIGN §5): a ballistic re-entry's impact point converged in step size to within
-    /// 1 km. The budget: the IIP has to be judged to 1 km (issue 13), so the run's step (1 s)
-    /// is held to a tenth of it against a quarter of it.
+    /// Validation (g) of the plant (DESIGN §5): a ballistic re-entry's impact point converged
+    /// in step size to within 1 km. The budget: the IIP has to be judged to 1 km, so the run's
+    /// step (1 s) is held to a tenth of it against a quarter of it.
     #[test]
     fn impact_point_converges_in_step() {
         let start = entry_state(3.5, (-3.0_f64).to_radians());
@@ -465,7 +465,7 @@ pub(crate) mod tests {
 
     /// The lifetime figures behind the judge's classes and the flight program's safe perigee
     /// (`fsw.safe_perigee_altitude_m`, default 250 km): a stack left with an 86 km perigee
-    /// (run 89 of the footprint campaign before issue 22) comes down within a day; one left
+    /// comes down within a day; one left
     /// at 250 km outlasts the 30-day horizon, the AVUM's lower ballistic coefficient with the
     /// campaign's -20 % and a 30 % denser atmosphere included; one at 150 km does not.
     #[test]

@@ -1,4 +1,4 @@
-//! The planar model of §6.2 extended with what the robustness analysis varies (issue 26): the
+//! The planar model of §6.2 extended with what the robustness analysis varies: the
 //! propellant slosh pendulums of both bodies, a structural damping of the pendulum hinges, the TVC
 //! actuator (second order) and a pure delay on the command (the bus delay and the zero-order hold),
 //! around a fixed flight gain.

@@ -1,4 +1,4 @@
-//! Robustness of the TVC laws as flown to what is not known (issue 26; the paper's §6.2: "the
+//! Robustness of the TVC laws as flown to what is not known (the paper's §6.2: "the
 //! robustness of the law is not analysed"): each unknown is swept over a declared range with the
 //! flight gain fixed (not redesigned at each point), on the model of [`super::robust_model`]
 //! (slosh, hinge damping, TVC actuator, delay). At each point: the closed-loop poles (largest real

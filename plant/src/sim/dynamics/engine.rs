@@ -37,9 +37,9 @@ pub fn racs_delivered_on_time_s(on_s: f64, min_s: f64, dt_s: f64) -> f64 {
 ///
 /// Evaluating `f(s)` at the stage times instead would be exact for slow lags but integrates a
 /// fast one (`tau` well below `h`) by Simpson's rule, missing `F h / 6` of impulse per switch.
-/// An explicit RK4 of `df/dt = (g - f)/tau`, what the plant did before, is unstable for
-/// `h > 2.8 tau`: a 2 ms build-up at a 10 ms step applied half the thrust while the state,
-/// clamped to [0, 1], logged none.
+/// An explicit RK4 of `df/dt = (g - f)/tau` would be unstable for `h > 2.8 tau`: a 2 ms
+/// build-up at a 10 ms step would apply half the thrust while the state, clamped to [0, 1],
+/// logged none.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EngineLag {
     /// Thrust fraction at the step's end.
