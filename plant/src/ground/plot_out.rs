@@ -10,7 +10,9 @@ use std::path::Path;
 use image::ImageEncoder;
 use plotters::coord::Shift;
 use plotters::drawing::DrawingAreaErrorKind;
-use plotters::prelude::{BitMapBackend, DrawingArea, IntoDrawingArea, SVGBackend, WHITE};
+use plotters::prelude::{
+    BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, SVGBackend, WHITE,
+};
 
 use crate::ground::fonts::register_font;
 
@@ -51,6 +53,19 @@ impl From<interfaces::host::files::FileError> for DrawError {
     }
 }
 
+/// The set-up of every figure: the plot font registered, `root` filled white, drawn by `draw`,
+/// presented (the backend's buffer complete).
+fn draw_on<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    draw: impl FnOnce(&DrawingArea<DB, Shift>) -> Result<(), DrawError>,
+) -> Result<(), DrawError> {
+    register_font();
+    root.fill(&WHITE)?;
+    draw(&root)?;
+    root.present()?;
+    Ok(())
+}
+
 /// Draws a figure of `size_px` (width, height) on a white background with `draw` and writes it
 /// to `path` as PNG.
 pub fn write_png(
@@ -58,15 +73,12 @@ pub fn write_png(
     size_px: (u32, u32),
     draw: impl FnOnce(&Area) -> Result<(), DrawError>,
 ) -> Result<(), DrawError> {
-    register_font();
     let (width, height) = size_px;
     let mut rgb = vec![0u8; width as usize * height as usize * 3];
-    {
-        let root = BitMapBackend::with_buffer(&mut rgb, size_px).into_drawing_area();
-        root.fill(&WHITE)?;
-        draw(&root)?;
-        root.present()?;
-    }
+    draw_on(
+        BitMapBackend::with_buffer(&mut rgb, size_px).into_drawing_area(),
+        draw,
+    )?;
     let mut png = Vec::new();
     image::codecs::png::PngEncoder::new(&mut png).write_image(
         &rgb,
@@ -84,13 +96,10 @@ pub fn write_svg(
     size_px: (u32, u32),
     draw: impl FnOnce(&SvgArea) -> Result<(), DrawError>,
 ) -> Result<(), DrawError> {
-    register_font();
     let mut text = String::new();
-    {
-        let root = SVGBackend::with_string(&mut text, size_px).into_drawing_area();
-        root.fill(&WHITE)?;
-        draw(&root)?;
-        root.present()?;
-    }
+    draw_on(
+        SVGBackend::with_string(&mut text, size_px).into_drawing_area(),
+        draw,
+    )?;
     Ok(interfaces::host::files::write_output(path, text)?)
 }
