@@ -1,4 +1,4 @@
-//! The planar model of §6.2 extended with what the robustness analysis varies (issue 26): the
+//! The planar model of §6.2 extended with what the robustness analysis varies: the
 //! propellant slosh pendulums of both bodies, a structural damping of the pendulum hinges, the TVC
 //! actuator (second order) and a pure delay on the command (the bus delay and the zero-order hold),
 //! around a fixed flight gain.
@@ -24,6 +24,11 @@ use super::AnalysisError;
 use super::eigen::eigenvalues;
 use super::linear_model::hinge_damping_matrix;
 use super::params::{COORD_DIM, GainVector, PlanarModelParams, STATE_DIM};
+
+/// Structural damping ratio of the pendulum hinges in the robustness model: the usual 0.5 % of a
+/// structure, so that the debris pendulum, which neither law controls (its closed-loop real part
+/// is 1e-6 1/s on the undamped model), does not sit on the imaginary axis.
+pub const STRUCTURAL_DAMPING_RATIO: f64 = 0.005;
 
 /// A slosh pendulum of the linear model.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
