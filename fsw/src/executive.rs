@@ -1,7 +1,8 @@
 //! The executive: [`FlightProgram`], one minor cycle per [`FlightProgram::run_cycle`]
 //! (DESIGN §2, §6). It owns every piece of state (no statics) and wires the pure functions:
-//! input acceptance, navigation, guidance (on the [`Schedule`]), flight management, control,
-//! commands and telemetry. Time comes only from the sensor frames and the parameter table.
+//! input acceptance, navigation, guidance, flight management, control, commands and
+//! telemetry, each task when [`Schedule`] says; the events and health it reports are
+//! [`EventDetector`]'s. Time comes only from the sensor frames and the parameter table.
 //!
 //! Rate: [`FlightProgram::run_cycle`] is one minor cycle (20 ms, `minor_cycle_s`); what runs
 //! in which cycle (guidance every 1.28 s) is [`crate::schedule`]'s alone. Inputs: the sensor
@@ -11,11 +12,13 @@
 //! RACS on-times s, engine and cutter commands) and one [`FswTelemetry`] (SI units, ECI) per
 //! cycle through [`Ports`].
 
-use interfaces::telemetry::{EventCycles, event, health};
+use interfaces::telemetry::event;
 use interfaces::{ActuatorFrame, FlightMode, FswTelemetry, IgnitionMode, ParamError, ParamTable};
 
+use crate::SensorInput;
 use crate::control::law::{self, Available, ControlInputs, ControlOutput};
 use crate::control::tvc::TvcLaw;
+use crate::events::{EventDetector, HealthInputs};
 use crate::fdir::{Fdir, FdirInputs, probe_range_ok};
 use crate::flight_manager::{FlightManager, FmInputs, IipState};
 use crate::guidance::{Guidance, GuidanceInputs, IipWindow};
@@ -30,12 +33,20 @@ use crate::navigation::{NavHealth, NavInput, Navigation};
 use crate::params::IN_FLIGHT_REFUSAL;
 use crate::ports::Ports;
 use crate::reference::{BoostReference, initial_thrust_axis};
-use crate::schedule::Schedule;
+use crate::schedule::{CycleTasks, Schedule};
 
 /// The flight program.
 #[derive(Debug, Clone, Copy)]
 pub struct FlightProgram {
+    /// The parameter table in force; `None` while unarmed.
     params: Option<ParamTable>,
+    /// Everything else, kept apart so that a cycle borrows the table while it steps the rest.
+    state: FlightState,
+}
+
+/// What the flight program keeps from one minor cycle to the next besides its parameter table.
+#[derive(Debug, Clone, Copy)]
+struct FlightState {
     schedule: Schedule,
     inputs: InputMonitor,
     nav: Navigation,
@@ -44,21 +55,23 @@ pub struct FlightProgram {
     drift: Drift,
     tvc: TvcLaw,
     cycle: u32,
-    /// Events raised between cycles (parameter upload), reported by the next cycle.
-    pending_events: u32,
-    /// Cycle of each event's latest occurrence, sent in every telemetry frame.
-    event_cycles: EventCycles,
-    /// Navigation health of the previous cycle (to raise loss events once).
-    prev_nav: NavHealth,
+    /// The events of the changes from cycle to cycle, and the cycle of each event's latest
+    /// occurrence.
+    events: EventDetector,
     /// The equipment monitors (DESIGN §12).
     fdir: Fdir,
     /// TVC command of the previous cycle, rad (the TVC monitor's reference).
     last_tvc_cmd_rad: [f64; 2],
-    /// The previous cycle's IRS sample was rejected (to raise `IRS_REJECTED` once a run).
-    prev_irs_rejected: bool,
-    irs_failed_reported: bool,
-    /// A GNSS fix was gated or navigation restarted since arming (latched).
-    nav_anomaly: bool,
+}
+
+/// One cycle's inputs after the acceptance and the probe's range gate.
+struct Accepted {
+    input: CycleInput,
+    /// Range from the navigated AVUM to the probe fix, m, before the gate (the tether monitor's
+    /// input).
+    probe_range_m: Option<f64>,
+    /// The probe fix was beyond the tether's reach and is dropped from this cycle's input.
+    probe_rejected: bool,
 }
 
 impl Default for FlightProgram {
@@ -72,6 +85,65 @@ impl FlightProgram {
     pub const fn new() -> Self {
         Self {
             params: None,
+            state: FlightState::new(),
+        }
+    }
+
+    /// Checks the table ([`ParamTable::check`]) and, if it
+    /// passes, applies it from the next cycle and arms (Unarmed to StandOff). A table is
+    /// accepted only in Unarmed or StandOff (re-arming keeps StandOff); later it is refused
+    /// with [`IN_FLIGHT_REFUSAL`]. A refused table changes nothing: the flight program stays in
+    /// its mode on its previous table (Unarmed if none) and the next telemetry reports
+    /// `PARAMS_REFUSED`.
+    pub fn load_params(&mut self, table: &ParamTable) -> Result<(), ParamError> {
+        let s = &mut self.state;
+        let result = match s.fm.mode() {
+            FlightMode::Unarmed | FlightMode::StandOff => table.check(),
+            _ => Err(IN_FLIGHT_REFUSAL),
+        };
+        match result {
+            Ok(()) => {
+                self.params = Some(*table);
+                s.schedule = Schedule::new(table.guidance_divider);
+                s.fm.arm();
+                s.events.raise_between_cycles(event::ARMED);
+            }
+            Err(_) => s.events.raise_between_cycles(event::PARAMS_REFUSED),
+        }
+        result
+    }
+
+    /// Current flight mode.
+    pub fn mode(&self) -> FlightMode {
+        self.state.fm.mode()
+    }
+
+    /// Index of the last minor cycle run (the sensor frame's, or the held one's).
+    pub fn cycle(&self) -> u32 {
+        self.state.cycle
+    }
+
+    /// Guidance cycles run so far.
+    pub fn guidance_runs(&self) -> u32 {
+        self.state.guidance.runs()
+    }
+
+    /// Exactly one minor cycle: read, navigate, guidance (on the schedule), flight management,
+    /// control, command, telemetry.
+    pub fn run_cycle<P: Ports>(&mut self, ports: &mut P) {
+        let raw = ports.read_sensors();
+        let events = self.state.events.take_pending();
+        // By reference: a copy would put the 1 KB table on the stack every cycle.
+        match self.params.as_ref() {
+            None => self.state.run_unarmed(ports, &raw, events),
+            Some(p) => self.state.run_armed(p, ports, &raw, events),
+        }
+    }
+}
+
+impl FlightState {
+    const fn new() -> Self {
+        Self {
             schedule: Schedule::new(crate::schedule::DEFAULT_GUIDANCE_DIVIDER),
             inputs: InputMonitor::new(),
             nav: Navigation::new(),
@@ -80,22 +152,258 @@ impl FlightProgram {
             drift: Drift::new(),
             tvc: TvcLaw::new(),
             cycle: 0,
-            pending_events: 0,
-            event_cycles: EventCycles::NONE,
-            prev_nav: NavHealth {
-                nav_ok: false,
-                gnss_ok: false,
-                probe_ok: false,
-                gnss_gated: false,
-                gnss_rejected_now: false,
-                reset_now: false,
-            },
+            events: EventDetector::new(),
             fdir: Fdir::new(),
             last_tvc_cmd_rad: [0.0; 2],
-            prev_irs_rejected: false,
-            irs_failed_reported: false,
-            nav_anomaly: false,
         }
+    }
+
+    /// An unarmed cycle: nothing to fly; everything off, inputs still counted. `events`: those
+    /// raised since the last cycle.
+    fn run_unarmed<P: Ports>(&mut self, ports: &mut P, raw: &SensorInput, events: u32) {
+        let input = self.inputs.accept(
+            raw,
+            DEFAULT_MINOR_CYCLE_S,
+            UNARMED_MAX_STALE_CYCLES,
+            &IrsLimits::NONE,
+        );
+        self.cycle = input.cycle;
+        let events = events | EventDetector::stale(&input);
+        let cmd = ActuatorFrame {
+            cycle: input.cycle,
+            ..ActuatorFrame::default()
+        };
+        ports.command(&cmd);
+        let tm = self.telemetry(
+            &input,
+            events,
+            0,
+            &ControlOutput::default(),
+            &NavHealth::default(),
+        );
+        ports.telemetry(&tm);
+    }
+
+    /// An armed cycle on table `p`, in the order of the [`crate::schedule`] table. `events`:
+    /// those raised since the last cycle.
+    fn run_armed<P: Ports>(
+        &mut self,
+        p: &ParamTable,
+        ports: &mut P,
+        raw: &SensorInput,
+        mut events: u32,
+    ) {
+        let (accepted, input_events) = self.accept(p, raw);
+        let input = &accepted.input;
+        let (nav, nav_events) = self.navigate(p, input);
+        let tasks = self.schedule.tasks(input.cycle);
+        self.guide(p, &nav, input, &tasks);
+        events |= input_events | nav_events | self.manage_flight(p, &nav, &accepted, &tasks);
+        let (ctl, baseline_fallback) = self.control(p, &nav, input);
+        let cmd = ActuatorFrame {
+            cycle: input.cycle,
+            tvc_cmd_rad: ctl.tvc_cmd_rad,
+            racs_on_time_s: ctl.racs_on_time_s,
+            engine_on: self.fm.engine_on(),
+            tether_cut: self.fm.tether_cut(),
+        };
+        ports.command(&cmd);
+        self.last_tvc_cmd_rad = ctl.tvc_cmd_rad;
+        let health = HealthInputs {
+            nav,
+            probe_rejected: accepted.probe_rejected,
+            tvc_saturated: ctl.tvc_saturated,
+            baseline_fallback,
+            iip_in_window: self
+                .guidance
+                .output()
+                .iip_avum
+                .is_some_and(|i| IipWindow::from_params(p).contains(&i)),
+            last_resort: self.fm.last_resort(),
+            ..HealthInputs::of_input(input)
+        };
+        let tm = self.telemetry(
+            input,
+            events,
+            health.bits() | self.fdir.health(),
+            &ctl,
+            &nav,
+        );
+        ports.telemetry(&tm);
+    }
+
+    /// Input acceptance on table `p`, its events, and the probe range gate: a debris beyond
+    /// the tether's reach is a corrupt fix (or a rupture, for the tether monitor when it
+    /// persists), dropped.
+    fn accept(&mut self, p: &ParamTable, raw: &SensorInput) -> (Accepted, u32) {
+        let mut input = self.inputs.accept(
+            raw,
+            p.minor_cycle_s,
+            p.max_stale_cycles,
+            &IrsLimits::from_params(p),
+        );
+        self.cycle = input.cycle;
+        let mut events = self.events.inputs(&input);
+        let probe_range_m = input
+            .probe
+            .as_ref()
+            .and_then(|f| self.probe_range_m(f, input.t_s - input.dt_s));
+        let probe_rejected = probe_range_m.is_some_and(|r| !probe_range_ok(p, r));
+        if probe_rejected {
+            input.probe = None;
+            events |= event::PROBE_REJECTED;
+        }
+        let accepted = Accepted {
+            input,
+            probe_range_m,
+            probe_rejected,
+        };
+        (accepted, events)
+    }
+
+    /// Navigation (every cycle) and its events, then the boost's drift.
+    fn navigate(&mut self, p: &ParamTable, input: &CycleInput) -> (NavHealth, u32) {
+        let nav = self.nav.step(&NavInput {
+            t_s: input.t_s,
+            dt_s: input.dt_s,
+            irs: input.irs.map(|i| (i.q_eci_from_body, i.dv_body_mps)),
+            gnss: input.gnss.as_ref(),
+            probe: input.probe.as_ref(),
+            kalman: Self::kalman_config(p),
+            tow_debris_accel_mps2: Self::tow_debris_accel(p, self.fm.mode()),
+        });
+        let events = self.events.navigation(&nav, self.fm.mode());
+        if self.fm.mode() == FlightMode::Boost
+            && let Some(f) = self.guidance.reference_at(input.t_s)
+        {
+            self.drift
+                .step(&self.nav.last_dv_eci_mps(), &f.lateral(), input.dt_s);
+        }
+        (nav, events)
+    }
+
+    /// Guidance, as `tasks` say: the AVUM's stage, the debris' (the cycle after), and the
+    /// debris' IIP refreshed the cycle after a cut-off.
+    fn guide(&mut self, p: &ParamTable, nav: &NavHealth, input: &CycleInput, tasks: &CycleTasks) {
+        if !tasks.any_guidance() {
+            return;
+        }
+        let thrusting = self.fm.mode() == FlightMode::Boost;
+        let g = self.guidance_inputs(p, nav, input, thrusting, tasks.debris_iip());
+        if tasks.guidance {
+            self.guidance.step(input.t_s, input.cycle, &g);
+        }
+        if tasks.guidance_debris {
+            self.guidance.step_debris(input.t_s, &g);
+        } else if tasks.debris_refresh {
+            self.guidance.refresh_debris(input.t_s, &g);
+        }
+    }
+
+    /// The equipment monitors (fdir.rs), then flight management (both every cycle), and what
+    /// the start and the end of the boost hand to guidance and control. Returns their events.
+    fn manage_flight(
+        &mut self,
+        p: &ParamTable,
+        nav: &NavHealth,
+        accepted: &Accepted,
+        tasks: &CycleTasks,
+    ) -> u32 {
+        let input = &accepted.input;
+        let axial_accel = match input.irs {
+            Some(i) if input.irs_fresh && input.dt_s > 0.0 => i.dv_body_mps.x / input.dt_s,
+            _ => 0.0,
+        };
+        let mode_before = self.fm.mode();
+        let mut events = self.fdir.step(
+            p,
+            &FdirInputs {
+                mode: mode_before,
+                equipment: input.equipment,
+                axial_accel_mps2: axial_accel,
+                irs_fresh: input.irs_fresh,
+                tvc_cmd_rad: self.last_tvc_cmd_rad,
+                probe_range_m: accepted.probe_range_m,
+            },
+        );
+        let iip = self.iip_state(p);
+        let out = self.fm.step(
+            p,
+            &FmInputs {
+                t_s: input.t_s,
+                nav_ok: nav.nav_ok,
+                inputs_lost: input.lost,
+                thrust_fraction: input.equipment.engine_thrust_fraction,
+                axial_accel_mps2: axial_accel,
+                axial_dv_total_mps: self.nav.axial_dv_total_mps(),
+                iip_cutoff_time_s: self.guidance.output().cutoff_time_s,
+                iip_ignition_time_s: self.guidance.output().ignition_time_s,
+                iip,
+                perigee_safe: self.perigee_safe(p, nav.nav_ok),
+                stop_requested: self.fdir.stop_requested(),
+                give_up: self.fdir.engine_given_up(),
+                ruptured: self.fdir.ruptured(),
+                fault_declared: self.fdir.health() != 0
+                    || input.irs_failed
+                    || self.events.nav_anomaly(),
+            },
+        );
+        events |= out.events;
+        if mode_before == FlightMode::Ignition && out.events & event::SAFE != 0 {
+            events |= self.fdir.no_ignition();
+        }
+        if out.boost_ended {
+            self.guidance.end_boost();
+            // Report the IIP at the cut-off instant itself (§5.4), not the last cycle's, with
+            // the tail-off the engine is about to give; the debris' on the next cycle.
+            if self.schedule.boost_ended(tasks) {
+                let g = self.guidance_inputs(p, nav, input, true, false);
+                self.guidance.refresh_avum(input.t_s, &g);
+            }
+        }
+        if out.boost_started {
+            events |= self.start_boost(input.t_s, input.cycle);
+        }
+        events
+    }
+
+    /// Control on the laws the control module's rule selects (control::law). Returns the
+    /// output and whether the paper's law fell back on the baseline.
+    fn control(
+        &mut self,
+        p: &ParamTable,
+        nav: &NavHealth,
+        input: &CycleInput,
+    ) -> (ControlOutput, bool) {
+        let reference = self.guidance.reference_at(input.t_s);
+        let laws = law::select(
+            self.fm.mode(),
+            p.guidance_mode,
+            Available {
+                irs: input.irs.is_some(),
+                nav: nav.nav_ok,
+                // After a rupture the probe tracks a debris that is no longer towed.
+                probe: nav.probe_ok && !self.fdir.ruptured(),
+                reference: reference.is_some(),
+            },
+        );
+        let (a, d) = (self.nav.avum(), self.nav.debris());
+        let ctl = law::step(
+            &mut self.tvc,
+            p,
+            &laws,
+            &ControlInputs {
+                irs: input
+                    .irs
+                    .as_ref()
+                    .map(|i| (&i.q_eci_from_body, &i.rate_body_rad_s)),
+                avum: nav.nav_ok.then(|| (v3(&a.pos_eci_m), v3(&a.vel_eci_mps))),
+                debris: nav.probe_ok.then(|| (v3(&d.pos_eci_m), v3(&d.vel_eci_mps))),
+                reference,
+                drift: &self.drift,
+            },
+        );
+        (ctl, laws.baseline_fallback)
     }
 
     /// Where the IIPs lie against the window shrunk by its margin (the cut-off's target, as
@@ -107,7 +415,7 @@ impl FlightProgram {
             return IipState::None;
         };
         let w = IipWindow::from_params(p).shrunk(p.iip_window_margin_rad);
-        let of = |iip: &crate::iip::Iip| {
+        let against_window = |iip: &crate::iip::Iip| {
             if !iip.in_domain {
                 return IipState::NotYet;
             }
@@ -130,8 +438,8 @@ impl FlightProgram {
             .output()
             .iip_debris
             .filter(|_| !self.fdir.ruptured())
-            .map_or(IipState::InWindow, |d| of(&d));
-        match (of(&avum), debris) {
+            .map_or(IipState::InWindow, |d| against_window(&d));
+        match (against_window(&avum), debris) {
             (IipState::Short, _) | (_, IipState::Short) => IipState::Short,
             (IipState::NotYet, _) | (_, IipState::NotYet) => IipState::NotYet,
             (IipState::InWindow, IipState::InWindow) => IipState::InWindow,
@@ -149,9 +457,10 @@ impl FlightProgram {
         }
     }
 
-    /// Range from the navigated AVUM (propagated linearly to the fix epoch) to a probe fix, m.
+    /// Range from the navigated AVUM (propagated linearly to the fix epoch) to a probe fix, m;
+    /// `None` unless the previous cycle's navigation was usable.
     fn probe_range_m(&self, fix: &interfaces::GnssFix, t_nav_s: f64) -> Option<f64> {
-        if !self.prev_nav.nav_ok {
+        if !self.events.prev_nav().nav_ok {
             return None;
         }
         let a = self.nav.avum();
@@ -242,344 +551,23 @@ impl FlightProgram {
             .map(|e1| e1 * p.cutoff_delta_v_mps)
     }
 
-    /// Checks the table ([`ParamTable::check`]) and, if it
-    /// passes, applies it from the next cycle and arms (Unarmed to StandOff). A table is
-    /// accepted only in Unarmed or StandOff (re-arming keeps StandOff); later it is refused
-    /// with [`IN_FLIGHT_REFUSAL`]. A refused table changes nothing: the flight program stays in
-    /// its mode on its previous table (Unarmed if none) and the next telemetry reports
-    /// `PARAMS_REFUSED`.
-    pub fn load_params(&mut self, table: &ParamTable) -> Result<(), ParamError> {
-        let result = match self.fm.mode() {
-            FlightMode::Unarmed | FlightMode::StandOff => table.check(),
-            _ => Err(IN_FLIGHT_REFUSAL),
-        };
-        match result {
-            Ok(()) => {
-                self.params = Some(*table);
-                self.schedule = Schedule::new(table.guidance_divider);
-                self.fm.arm();
-                self.pending_events |= event::ARMED;
-            }
-            Err(_) => self.pending_events |= event::PARAMS_REFUSED,
-        }
-        result
-    }
-
-    /// Current flight mode.
-    pub fn mode(&self) -> FlightMode {
-        self.fm.mode()
-    }
-
-    /// Index of the last minor cycle run (the sensor frame's, or the held one's).
-    pub fn cycle(&self) -> u32 {
-        self.cycle
-    }
-
-    /// Guidance cycles run so far.
-    pub fn guidance_runs(&self) -> u32 {
-        self.guidance.runs()
-    }
-
-    /// Exactly one minor cycle: read, navigate, guidance (on its divider), flight management,
-    /// control, command, telemetry.
-    pub fn run_cycle<P: Ports>(&mut self, ports: &mut P) {
-        let raw = ports.read_sensors();
-        let mut events = core::mem::take(&mut self.pending_events);
-        // By reference: a copy would put the 1 KB table on the stack every cycle.
-        let Some(p) = self.params.as_ref() else {
-            // Unarmed: nothing to fly; everything off, inputs still counted.
-            let input = self.inputs.accept(
-                &raw,
-                DEFAULT_MINOR_CYCLE_S,
-                UNARMED_MAX_STALE_CYCLES,
-                &IrsLimits::NONE,
-            );
-            self.cycle = input.cycle;
-            if input.stale {
-                events |= event::INPUT_STALE;
-            }
-            let cmd = ActuatorFrame {
-                cycle: input.cycle,
-                ..ActuatorFrame::default()
-            };
-            ports.command(&cmd);
-            let tm = self.telemetry(
-                &input,
-                events,
-                0,
-                &ControlOutput::default(),
-                &NavHealth::default(),
-            );
-            ports.telemetry(&tm);
-            return;
-        };
-        let mut input = self.inputs.accept(
-            &raw,
-            p.minor_cycle_s,
-            p.max_stale_cycles,
-            &IrsLimits::from_params(p),
-        );
-        self.cycle = input.cycle;
-        if input.stale {
-            events |= event::INPUT_STALE;
-        }
-        // FDIR input gates (inputs.rs): an event on the first rejection of a run, once on
-        // failure.
-        if input.irs_rejected && !self.prev_irs_rejected {
-            events |= event::IRS_REJECTED;
-        }
-        self.prev_irs_rejected = input.irs_rejected;
-        if input.irs_failed && !self.irs_failed_reported {
-            self.irs_failed_reported = true;
-            events |= event::IRS_FAILED;
-        }
-        if input.fix_frozen {
-            events |= event::FIX_FROZEN;
-        }
-        // Probe range gate: a debris beyond the tether's reach is a corrupt fix (or a rupture,
-        // for the tether monitor when it persists).
-        let probe_range_m = input
-            .probe
-            .as_ref()
-            .and_then(|f| self.probe_range_m(f, input.t_s - input.dt_s));
-        let probe_rejected = probe_range_m.is_some_and(|r| !probe_range_ok(p, r));
-        if probe_rejected {
-            input.probe = None;
-            events |= event::PROBE_REJECTED;
-        }
-
-        // Navigation, every cycle.
-        let nav_health = self.nav.step(&NavInput {
-            t_s: input.t_s,
-            dt_s: input.dt_s,
-            irs: input.irs.map(|i| (i.q_eci_from_body, i.dv_body_mps)),
-            gnss: input.gnss.as_ref(),
-            probe: input.probe.as_ref(),
-            kalman: Self::kalman_config(p),
-            tow_debris_accel_mps2: Self::tow_debris_accel(p, self.fm.mode()),
-        });
-        if nav_health.gnss_rejected_now {
-            events |= event::GNSS_REJECTED;
-        }
-        if nav_health.reset_now {
-            events |= event::NAV_RESET;
-        }
-        // A gated fix or a restart says the IRS and the GNSS disagree: the delta-v the
-        // baseline cuts off on may be wrong, so its cut-off comes under the last resort.
-        self.nav_anomaly |= nav_health.gnss_rejected_now || nav_health.reset_now;
-        if self.prev_nav.gnss_ok && !nav_health.gnss_ok {
-            events |= event::GNSS_LOST;
-        }
-        if self.prev_nav.probe_ok && !nav_health.probe_ok && self.fm.mode() == FlightMode::Boost {
-            events |= event::PROBE_LOST;
-        }
-        self.prev_nav = nav_health;
-        if self.fm.mode() == FlightMode::Boost
-            && let Some(f) = self.guidance.reference_at(input.t_s)
-        {
-            self.drift
-                .step(&self.nav.last_dv_eci_mps(), &f.lateral(), input.dt_s);
-        }
-
-        // Guidance, on its divider: the AVUM's stage, then the debris' on the next cycle.
-        let tasks = self.schedule.tasks(input.cycle);
-        // On a guidance cycle of the boost the AVUM's IIP is computed from the state the
-        // cut-off would use: a cut-off on this cycle reuses it rather than running the arc a
-        // second time in the cycle (firmware/README.md: the worst cycle).
-        let avum_iip_current = tasks.guidance && self.fm.mode() == FlightMode::Boost;
-        if tasks.guidance || tasks.guidance_debris || self.guidance.debris_refresh_due() {
-            let thrusting = self.fm.mode() == FlightMode::Boost;
-            let debris_stage = tasks.guidance_debris || self.guidance.debris_refresh_due();
-            let g = self.guidance_inputs(p, &nav_health, &input, thrusting, debris_stage);
-            if tasks.guidance {
-                self.guidance.step(input.t_s, input.cycle, &g);
-            }
-            if tasks.guidance_debris {
-                self.guidance.step_debris(input.t_s, &g);
-            } else {
-                self.guidance.refresh_debris(input.t_s, &g);
-            }
-        }
-
-        // Equipment monitors, every cycle (fdir.rs), then flight management.
-        let axial_accel = match input.irs {
-            Some(i) if input.irs_fresh && input.dt_s > 0.0 => i.dv_body_mps.x / input.dt_s,
-            _ => 0.0,
-        };
-        let mode_before = self.fm.mode();
-        events |= self.fdir.step(
-            p,
-            &FdirInputs {
-                mode: mode_before,
-                equipment: input.equipment,
-                axial_accel_mps2: axial_accel,
-                irs_fresh: input.irs_fresh,
-                tvc_cmd_rad: self.last_tvc_cmd_rad,
-                probe_range_m,
-            },
-        );
-        if tasks.flight_management {
-            let iip = self.iip_state(p);
-            let out = self.fm.step(
-                p,
-                &FmInputs {
-                    t_s: input.t_s,
-                    nav_ok: nav_health.nav_ok,
-                    inputs_lost: input.lost,
-                    thrust_fraction: input.equipment.engine_thrust_fraction,
-                    axial_accel_mps2: axial_accel,
-                    axial_dv_total_mps: self.nav.axial_dv_total_mps(),
-                    iip_cutoff_time_s: self.guidance.output().cutoff_time_s,
-                    iip_ignition_time_s: self.guidance.output().ignition_time_s,
-                    iip,
-                    perigee_safe: self.perigee_safe(p, nav_health.nav_ok),
-                    stop_requested: self.fdir.stop_requested(),
-                    give_up: self.fdir.engine_given_up(),
-                    ruptured: self.fdir.ruptured(),
-                    fault_declared: self.fdir.health() != 0 || input.irs_failed || self.nav_anomaly,
-                },
-            );
-            events |= out.events;
-            if mode_before == FlightMode::Ignition && out.events & event::SAFE != 0 {
-                events |= self.fdir.no_ignition();
-            }
-            if out.boost_ended {
-                self.guidance.end_boost();
-                // Report the IIP at the cut-off instant itself (§5.4), not the last cycle's,
-                // with the tail-off the engine is about to give; the debris' next cycle.
-                if avum_iip_current {
-                    self.guidance.request_debris_refresh();
-                } else {
-                    let g = self.guidance_inputs(p, &nav_health, &input, true, false);
-                    self.guidance.refresh_avum(input.t_s, &g);
-                }
-            }
-            if out.boost_started {
-                events |= Self::start_boost(
-                    &self.nav,
-                    &mut self.guidance,
-                    &mut self.drift,
-                    &mut self.tvc,
-                    &mut self.fm,
-                    input.t_s,
-                    input.cycle,
-                );
-            }
-        }
-
-        // Control: which laws fly is the control module's rule (control::law); wired here.
-        let reference = self.guidance.reference_at(input.t_s);
-        let laws = law::select(
-            self.fm.mode(),
-            p.guidance_mode,
-            Available {
-                irs: input.irs.is_some(),
-                nav: nav_health.nav_ok,
-                // After a rupture the probe tracks a debris that is no longer towed.
-                probe: nav_health.probe_ok && !self.fdir.ruptured(),
-                reference: reference.is_some(),
-            },
-        );
-        let ctl = if tasks.control {
-            let (a, d) = (self.nav.avum(), self.nav.debris());
-            law::step(
-                &mut self.tvc,
-                p,
-                &laws,
-                &ControlInputs {
-                    irs: input
-                        .irs
-                        .as_ref()
-                        .map(|i| (&i.q_eci_from_body, &i.rate_body_rad_s)),
-                    avum: nav_health
-                        .nav_ok
-                        .then(|| (v3(&a.pos_eci_m), v3(&a.vel_eci_mps))),
-                    debris: nav_health
-                        .probe_ok
-                        .then(|| (v3(&d.pos_eci_m), v3(&d.vel_eci_mps))),
-                    reference,
-                    drift: &self.drift,
-                },
-            )
-        } else {
-            ControlOutput::default()
-        };
-        let cmd = ActuatorFrame {
-            cycle: input.cycle,
-            tvc_cmd_rad: ctl.tvc_cmd_rad,
-            racs_on_time_s: ctl.racs_on_time_s,
-            engine_on: self.fm.engine_on(),
-            tether_cut: self.fm.tether_cut(),
-        };
-        ports.command(&cmd);
-        self.last_tvc_cmd_rad = ctl.tvc_cmd_rad;
-        let mut h = Self::health_bits(&input, &nav_health, ctl.tvc_saturated) | self.fdir.health();
-        let in_window = self
-            .guidance
-            .output()
-            .iip_avum
-            .is_some_and(|i| IipWindow::from_params(p).contains(&i));
-        for (on, bit) in [
-            (nav_health.nav_ok && !nav_health.gnss_ok, health::IRS_ONLY),
-            (laws.baseline_fallback, health::BASELINE_FALLBACK),
-            (nav_health.gnss_gated, health::GNSS_GATED),
-            (in_window, health::IIP_IN_WINDOW),
-            (input.irs_rejected, health::IRS_REJECTED),
-            (input.irs_failed, health::IRS_FAILED),
-            (probe_rejected, health::PROBE_REJECTED),
-            (self.fm.last_resort(), health::LAST_RESORT),
-            (input.fix_frozen, health::FIX_FROZEN),
-        ] {
-            if on {
-                h |= bit;
-            }
-        }
-        let tm = self.telemetry(&input, events, h, &ctl, &nav_health);
-        ports.telemetry(&tm);
-    }
-
-    /// Captures the boost reference; Safe if navigation cannot give one.
-    fn start_boost(
-        nav: &Navigation,
-        guidance: &mut Guidance,
-        drift: &mut Drift,
-        tvc: &mut TvcLaw,
-        fm: &mut FlightManager,
-        t_s: f64,
-        cycle: u32,
-    ) -> u32 {
-        let a = nav.avum();
-        let law = if nav.health().nav_ok {
+    /// Captures the boost reference; Safe if navigation cannot give one. Returns the events.
+    fn start_boost(&mut self, t_s: f64, cycle: u32) -> u32 {
+        let a = self.nav.avum();
+        let law = if self.nav.health().nav_ok {
             BoostReference::capture(&v3(&a.pos_eci_m), &v3(&a.vel_eci_mps), t_s).ok()
         } else {
             None
         };
         match law {
             Some(law) => {
-                guidance.start_boost(law, t_s, cycle);
-                *drift = Drift::new();
-                tvc.reset();
+                self.guidance.start_boost(law, t_s, cycle);
+                self.drift = Drift::new();
+                self.tvc.reset();
                 0
             }
-            None => fm.force_safe(t_s).events,
+            None => self.fm.force_safe(t_s).events,
         }
-    }
-
-    fn health_bits(input: &CycleInput, nav: &NavHealth, tvc_saturated: bool) -> u32 {
-        let mut h = 0;
-        for (on, bit) in [
-            (input.irs_fresh, health::IRS_OK),
-            (nav.gnss_ok, health::GNSS_OK),
-            (nav.probe_ok, health::PROBE_OK),
-            (nav.nav_ok, health::NAV_OK),
-            (tvc_saturated, health::TVC_SATURATED),
-            (input.held, health::INPUTS_HELD),
-        ] {
-            if on {
-                h |= bit;
-            }
-        }
-        h
     }
 
     /// This cycle's telemetry; stamps `events` with the cycle first.
@@ -591,7 +579,7 @@ impl FlightProgram {
         ctl: &ControlOutput,
         nav: &NavHealth,
     ) -> FswTelemetry {
-        self.event_cycles.record(input.cycle, events);
+        let event_cycles = self.events.stamp(input.cycle, events);
         let a = self.nav.avum();
         let (pos, vel) = if nav.nav_ok {
             (a.pos_eci_m, a.vel_eci_mps)
@@ -600,12 +588,14 @@ impl FlightProgram {
         };
         let z = &ctl.planar.z;
         use crate::reference::state::{PSI, THETA, THETA_DOT};
-        let boost_like = matches!(self.fm.mode(), FlightMode::Boost);
+        // The planar state (attitude and tether angles) is the boost reference's: zero outside
+        // the boost.
+        let in_boost = self.fm.mode() == FlightMode::Boost;
         let finite = |i: &crate::iip::Iip| i.lat_rad.is_finite() && i.t_impact_s.is_finite();
         let iip = self.guidance.output().iip_avum.filter(finite);
         let iip_d = self.guidance.output().iip_debris.filter(finite);
         let pick = |i: usize| {
-            if boost_like {
+            if in_boost {
                 z.map(|zc| zc.get(i).copied().unwrap_or(0.0))
             } else {
                 [0.0; 2]
@@ -615,7 +605,7 @@ impl FlightProgram {
             cycle: input.cycle,
             mode: self.fm.mode(),
             events,
-            event_cycles: self.event_cycles,
+            event_cycles,
             health,
             pos_eci_m: pos,
             vel_eci_mps: vel,
@@ -655,6 +645,7 @@ mod tests {
     use super::*;
     use crate::test_support::{Fault, SimPorts, nominal_params};
     use interfaces::GuidanceMode;
+    use interfaces::telemetry::health;
     use std::format;
     use std::vec::Vec;
 
@@ -866,7 +857,7 @@ mod tests {
         assert_eq!(fp.guidance_runs(), 11);
         sim.run(&mut fp, 63);
         assert_eq!(fp.guidance_runs(), 11);
-        assert_eq!(fp.guidance.output().cycle, 640);
+        assert_eq!(fp.state.guidance.output().cycle, 640);
     }
 
     #[test]

@@ -346,7 +346,6 @@ pub struct Guidance {
     ignition_track: IipTrack,
     /// The aim point's track (`iip_cutoff = aim`, [`aim_sample`]).
     aim_track: IipTrack,
-    debris_refresh_due: bool,
 }
 
 impl Default for Guidance {
@@ -387,7 +386,6 @@ impl Guidance {
                 now: None,
                 prev: None,
             },
-            debris_refresh_due: false,
         }
     }
 
@@ -437,7 +435,6 @@ impl Guidance {
     /// Second stage, the minor cycle after the first: the debris' IIP at `t_s` and the
     /// cut-off prediction from both tracks.
     pub fn step_debris(&mut self, t_s: f64, g: &GuidanceInputs<'_>) {
-        self.debris_refresh_due = false;
         let iip_debris = Self::debris_iip(t_s, g);
         self.debris_track.push(t_s, iip_debris);
         let p = g.params;
@@ -493,32 +490,18 @@ impl Guidance {
     }
 
     /// The cut-off cycle: replaces the AVUM's IIP reported with the one at `t_s` (the IIP at
-    /// the cut-off instant, not the guidance cycle's) and marks the debris' for the next minor
-    /// cycle ([`Self::refresh_debris`]), leaving the prediction tracks alone.
+    /// the cut-off instant, not the guidance cycle's), leaving the prediction tracks alone.
+    /// When it runs is the schedule's ([`crate::schedule::Schedule::boost_ended`]).
     pub fn refresh_avum(&mut self, t_s: f64, g: &GuidanceInputs<'_>) {
         self.output.iip_avum = Self::avum_iip(t_s, g);
-        self.debris_refresh_due = true;
     }
 
-    /// The cut-off cycle when this cycle's AVUM IIP is already the cut-off instant's (the
-    /// guidance stage ran on it from the same state): marks the debris' for the next minor
-    /// cycle only.
-    pub fn request_debris_refresh(&mut self) {
-        self.debris_refresh_due = true;
-    }
-
-    /// The debris' IIP reported, refreshed at `t_s` if [`Self::refresh_avum`] asked for it.
-    /// The tether is cut at the cut-off (§5.4): from then on the debris' arc is ballistic, so
-    /// one minor cycle later it is the same arc.
+    /// The minor cycle after the cut-off: replaces the debris' IIP reported with the one at
+    /// `t_s`, leaving the prediction tracks alone. The tether is cut at the cut-off (§5.4): from
+    /// then on the debris' arc is ballistic, so one minor cycle later it is the same arc. When
+    /// it runs is the schedule's ([`crate::schedule::CycleTasks::debris_refresh`]).
     pub fn refresh_debris(&mut self, t_s: f64, g: &GuidanceInputs<'_>) {
-        if core::mem::take(&mut self.debris_refresh_due) {
-            self.output.iip_debris = Self::debris_iip(t_s, g);
-        }
-    }
-
-    /// A debris refresh is waiting for this minor cycle.
-    pub fn debris_refresh_due(&self) -> bool {
-        self.debris_refresh_due
+        self.output.iip_debris = Self::debris_iip(t_s, g);
     }
 
     /// The latest output.

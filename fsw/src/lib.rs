@@ -9,6 +9,7 @@
 //! Layout, one function per module:
 //! - [`schedule`]: which task runs at which divider (the only place that decides it);
 //! - [`executive`]: [`FlightProgram`], one minor cycle at a time;
+//! - [`events`]: the events that mark a change from cycle to cycle, and the health word;
 //! - [`inputs`]: frame acceptance, hold and loss of the sensor inputs;
 //! - [`params`]: the flight program's own consistency checks of the parameter table;
 //! - [`navigation`]: IRS propagation with [`gravity`], GNSS Kalman filter, debris track, drift;
@@ -37,6 +38,7 @@
 )]
 
 pub mod control;
+pub mod events;
 pub mod executive;
 pub mod fdir;
 pub mod flight_manager;

@@ -1,152 +1,21 @@
 //! The serving loop: boot, parameter upload, then one core cycle per sensor frame of the bench
-//! (lockstep), until shutdown; a real-time start hands over to [`crate::realtime`].
+//! (lockstep), until shutdown; a real-time start hands over to [`crate::realtime`]. What both
+//! loops share is [`crate::session`]'s.
 
 use std::time::{Duration, Instant};
 
-pub use fsw::uplink::{Received, classify};
-use fsw::{FlightProgram, SensorInput};
-use interfaces::host::monotonic_ns;
-use interfaces::host::peer::PeerProcess;
-use interfaces::ipc::{Link, PeerNode};
+use fsw::FlightProgram;
+use interfaces::ipc::Link;
 use interfaces::{ControlMessage, ParamAck, ParamTable, SequenceGate};
 
 use crate::Cli;
+use crate::session::{
+    BenchWatch, PEER_CHECK_AFTER, Received, ServeError, check_hung, check_signal, cycle_and_send,
+    receive, say_goodbye, wait,
+};
 
-/// Longest silence of a bench whose process is alive, once in contact, before the fsw gives up:
-/// a hung bench. Long, because a silent bench is nearly always a slow one: a lockstep run is
-/// deterministic and a busy host must make it slower, never end it. A bench held at a
-/// telemetry batch boundary (`plant/src/bench/telemetry_log.rs`, its writer thread 16 batches
-/// behind on a loaded machine) was silent for over 1.5 s, the old timeout, and three campaign
-/// runs died of it. A bench that has died is seen at once instead ([`BenchWatch`]).
-pub const HUNG_PEER_TIMEOUT: Duration = Duration::from_secs(60);
-/// Silence of the bench after which each wait asks the kernel whether its process still
-/// exists ([`BenchWatch::check`]): a dead bench ends the fsw this long after its last frame, plus
-/// one wait (50 ms) at most, well within the 2 s of README "Process faults".
-pub const PEER_CHECK_AFTER: Duration = Duration::from_millis(100);
 /// Period of the boot message until the bench answers.
 const BOOT_REPEAT: Duration = Duration::from_millis(300);
-
-/// Runs one core cycle on `input` and sends its commands and telemetry, stamped with timing.
-pub fn cycle_and_send(
-    program: &mut FlightProgram,
-    link: &mut Link,
-    input: SensorInput,
-    sim_time_ns: u64,
-    stamp: impl FnOnce(&mut interfaces::FswTelemetry),
-) -> Result<(), String> {
-    let mut ports = fsw::CyclePorts::with_input(input);
-    let t0 = monotonic_ns();
-    program.run_cycle(&mut ports);
-    let compute_ns = monotonic_ns().saturating_sub(t0);
-    if let Some(cmd) = ports.command {
-        link.send(&cmd, sim_time_ns).map_err(|e| e.to_string())?;
-    }
-    if let Some(mut tm) = ports.telemetry {
-        tm.compute_time_ns = u32::try_from(compute_ns).unwrap_or(u32::MAX);
-        stamp(&mut tm);
-        link.send(&tm, sim_time_ns).map_err(|e| e.to_string())?;
-    }
-    Ok(())
-}
-
-/// Why serving ended before the bench's shutdown.
-#[derive(Debug)]
-pub enum ServeError {
-    /// The bench died or went silent, or the link failed (exit 3).
-    Fault(String),
-    /// SIGINT or SIGTERM to this process (exit 128 + signal).
-    Interrupted {
-        /// Signal number.
-        signal: i32,
-        /// Last cycle run.
-        cycle: u32,
-    },
-}
-
-impl From<String> for ServeError {
-    fn from(e: String) -> Self {
-        Self::Fault(e)
-    }
-}
-
-/// The bench's process, watched by the fsw: found through the link once the bench has sent a
-/// frame (the other node of the run's services, [`Link::peer_node`]), then watched through a
-/// pidfd ([`PeerProcess`]). Works alike for an fsw the bench started and one started by hand.
-#[derive(Default)]
-pub struct BenchWatch {
-    bench: Option<PeerProcess>,
-}
-
-impl BenchWatch {
-    /// Finds the bench's process, if not known yet (call once the bench has been heard).
-    /// Returns whether the bench's node is alive on the run's services (true when the listing
-    /// fails: that says nothing of the bench).
-    pub fn learn(&mut self, link: &Link) -> bool {
-        if self.bench.is_some() {
-            return true;
-        }
-        match link.peer_node() {
-            Ok(PeerNode::Alive { pid }) => {
-                self.bench = pid.and_then(PeerProcess::watch);
-                true
-            }
-            Ok(PeerNode::Absent) => false,
-            Err(_) => true,
-        }
-    }
-
-    /// `Err` when the bench has ended: its process is gone, or (its pid unknown) its node is
-    /// no longer alive on the run's services.
-    pub fn check(&mut self, link: &Link, program: &FlightProgram) -> Result<(), ServeError> {
-        let node_alive = self.learn(link);
-        let who = match &self.bench {
-            Some(p) if p.ended() => format!("bench (plant, pid {})", p.pid()),
-            None if !node_alive => "bench (plant)".to_string(),
-            _ => return Ok(()),
-        };
-        Err(ServeError::Fault(format!(
-            "{who} ended after cycle {}",
-            program.cycle()
-        )))
-    }
-}
-
-/// `Err` for a bench silent for `silent` while its process lives on: longer than
-/// [`HUNG_PEER_TIMEOUT`]. `what` names what did not come.
-pub fn check_hung(silent: Duration, what: &str, program: &FlightProgram) -> Result<(), ServeError> {
-    if silent <= HUNG_PEER_TIMEOUT {
-        return Ok(());
-    }
-    Err(ServeError::Fault(format!(
-        "bench (plant) stopped answering: no {what} for {:.0} s after cycle {} (its process is alive)",
-        HUNG_PEER_TIMEOUT.as_secs_f64(),
-        program.cycle()
-    )))
-}
-
-/// `Err` when a signal came (started by hand; a bench's child has its own process group and is
-/// stopped by the bench's shutdown instead).
-pub fn check_signal(program: &FlightProgram) -> Result<(), ServeError> {
-    match interfaces::host::signals::pending() {
-        None => Ok(()),
-        Some(signal) => Err(ServeError::Interrupted {
-            signal,
-            cycle: program.cycle(),
-        }),
-    }
-}
-
-/// Waits for a wake-up of the bench; a signal interrupting the wait (EINTR) ends serving as
-/// [`ServeError::Interrupted`], not as a link fault.
-pub fn wait(link: &Link, program: &FlightProgram, timeout: Duration) -> Result<(), ServeError> {
-    match link.wait_frames(timeout) {
-        Ok(_) => Ok(()),
-        Err(e) => {
-            check_signal(program)?;
-            Err(ServeError::Fault(e.to_string()))
-        }
-    }
-}
 
 /// Serves the bench until shutdown.
 pub fn serve(mut link: Link, cli: &Cli, run_id: &str) -> Result<(), ServeError> {
@@ -166,10 +35,7 @@ pub fn serve(mut link: Link, cli: &Cli, run_id: &str) -> Result<(), ServeError> 
             last_boot = Some(Instant::now());
         }
         let mut got_any = false;
-        while let Some(received) = link
-            .receive(|b| classify(b, &mut gate))
-            .map_err(|e| e.to_string())?
-        {
+        while let Some(received) = receive(&mut link, &mut gate)? {
             if last_heard.is_none() {
                 watch.learn(&link);
             }
@@ -191,12 +57,7 @@ pub fn serve(mut link: Link, cli: &Cli, run_id: &str) -> Result<(), ServeError> 
                     cycle_and_send(&mut program, &mut link, input, sim_ns, |_| ())?
                 }
                 Received::Control(ControlMessage::Shutdown) => {
-                    let _ = link.send(
-                        &ControlMessage::Goodbye {
-                            last_cycle: program.cycle(),
-                        },
-                        0,
-                    );
+                    say_goodbye(&mut link, &program);
                     return Ok(());
                 }
                 Received::Control(ControlMessage::StartRealtime {

@@ -5,6 +5,7 @@
 mod lockstep;
 mod realtime;
 mod replay;
+mod session;
 
 use std::process::ExitCode;
 
@@ -109,11 +110,11 @@ fn main() -> ExitCode {
     };
     match lockstep::serve(link, &cli, run_id) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(lockstep::ServeError::Fault(e)) => {
+        Err(session::ServeError::Fault(e)) => {
             interfaces::host::console::err_line(format_args!("fsw: {e}"));
             ExitCode::from(3)
         }
-        Err(lockstep::ServeError::Interrupted { signal, cycle }) => {
+        Err(session::ServeError::Interrupted { signal, cycle }) => {
             interfaces::host::console::err_line(format_args!(
                 "fsw: interrupted by {} after cycle {cycle}",
                 interfaces::host::signals::name(signal)

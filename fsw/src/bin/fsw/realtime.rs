@@ -8,9 +8,9 @@ use interfaces::host::{enter_realtime, monotonic_ns, sleep_until_ns};
 use interfaces::ipc::Link;
 use interfaces::{ControlMessage, GnssFix, SensorFrame};
 
-use crate::lockstep::{
-    BenchWatch, PEER_CHECK_AFTER, Received, ServeError, check_hung, check_signal, classify,
-    cycle_and_send,
+use crate::session::{
+    BenchWatch, PEER_CHECK_AFTER, Received, ServeError, check_hung, check_signal, cycle_and_send,
+    receive, say_goodbye, wait,
 };
 
 /// How long the fsw waits for the bench's shutdown after its last cycle, ns (the bench sends it
@@ -143,20 +143,12 @@ pub fn run(
         check_signal(&program)?;
         let mut newest: Option<(SensorFrame, u64)> = None;
         let mut rejected = false;
-        while let Some(received) = link
-            .receive(|b| classify(b, &mut gate))
-            .map_err(|e| e.to_string())?
-        {
+        while let Some(received) = receive(&mut link, &mut gate)? {
             match received {
                 Received::Sensor(SensorInput::Fresh(s), sim_ns) => newest = Some((s, sim_ns)),
                 Received::Sensor(_, _) => rejected = true,
                 Received::Control(ControlMessage::Shutdown) => {
-                    let _ = link.send(
-                        &ControlMessage::Goodbye {
-                            last_cycle: program.cycle(),
-                        },
-                        0,
-                    );
+                    say_goodbye(&mut link, &program);
                     return Ok(());
                 }
                 _ => {}
@@ -198,21 +190,13 @@ pub fn run(
     // Wait for the bench's shutdown.
     let until = monotonic_ns() + SHUTDOWN_WAIT_NS;
     while monotonic_ns() < until {
-        while let Some(received) = link
-            .receive(|b| classify(b, &mut gate))
-            .map_err(|e| e.to_string())?
-        {
+        while let Some(received) = receive(&mut link, &mut gate)? {
             if let Received::Control(ControlMessage::Shutdown) = received {
-                let _ = link.send(
-                    &ControlMessage::Goodbye {
-                        last_cycle: program.cycle(),
-                    },
-                    0,
-                );
+                say_goodbye(&mut link, &program);
                 return Ok(());
             }
         }
-        crate::lockstep::wait(&link, &program, std::time::Duration::from_millis(20))?;
+        wait(&link, &program, std::time::Duration::from_millis(20))?;
     }
     Ok(())
 }
