@@ -13,6 +13,7 @@ use iceoryx2::prelude::*;
 use crate::frame::{self, Frame, WIRE_CAPACITY};
 use crate::host::doorbell::{Doorbell, yield_cpu};
 use crate::host::monotonic_ns;
+pub use crate::host::side::Side;
 
 /// One frame's bytes as carried by iceoryx2 (zero-copy sample).
 #[derive(Debug, ZeroCopySend)]
@@ -41,15 +42,6 @@ impl WireFrame {
             .min(WIRE_CAPACITY);
         self.bytes.get(..len).unwrap_or(&[])
     }
-}
-
-/// Which end of the link this process is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Side {
-    /// The simulator and test bench (time master in lockstep).
-    Bench,
-    /// The flight program.
-    Fsw,
 }
 
 /// How long a lockstep wait spins for the peer's frame before it blocks on the event, ns. The

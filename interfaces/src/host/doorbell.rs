@@ -16,7 +16,7 @@
 use core::sync::atomic::{AtomicU32, Ordering, fence};
 use std::ffi::CString;
 
-use crate::ipc::Side;
+use super::side::Side;
 
 /// One side's flag, alone on its cache line.
 #[repr(C, align(64))]

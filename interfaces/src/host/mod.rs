@@ -1,8 +1,8 @@
 //! Host-side runtime shared by both processes (DESIGN §2, §9): the monotonic clock, sleeping to
 //! absolute deadlines, real-time scheduling where permitted, CPU pinning, percentiles, SIGINT and
 //! SIGTERM ([`signals`]), whether two paths are one file ([`paths`]), files read and written
-//! safely ([`files`]), lines for the user that never panic ([`console`]) and the peer process's
-//! liveness ([`peer`]).
+//! safely ([`files`]), lines for the user that never panic ([`console`]), the peer process's
+//! liveness ([`peer`]) and which end of the link a process is ([`side`]).
 #![allow(unsafe_code)] // libc calls, each one a thin wrapper with its result checked.
 
 pub mod console;
@@ -10,6 +10,7 @@ pub mod doorbell;
 pub mod files;
 pub mod paths;
 pub mod peer;
+pub mod side;
 pub mod signals;
 
 /// CLOCK_MONOTONIC now, ns.
