@@ -17,9 +17,8 @@
 //! sample the flight's own arc against the bench's propagation of the same cut-off state; the
 //! variables are held in the design box, but `-1 / fpa` goes on linearly beyond it, so a
 //! shallower arc early in the boost still lands further downrange (never inside the window
-//! before its time). 28 terms x 3 plus the box: 752 B of the parameter table (the 8 x 3
-//! table it replaces was 664 B); about 150 double multiplies and adds and one logarithm per
-//! evaluation (the table it replaces took four logarithms and nine divisions).
+//! before its time). 28 terms x 3 plus the box: 752 B of the parameter table; about 150 double
+//! multiplies and adds and one logarithm per evaluation.
 //!
 //! Error budget of the IIP at the cut-off against the bench's impact (measured; the
 //! acceptance is 1 km on the nominal runs, 2 km over `plant iip-check`'s sweep):

@@ -388,8 +388,8 @@ mod tests {
     /// A LEO position and velocity, ECI (m, m/s), for the gate and bias tests.
     const LEO_STATE: (Vec3, Vec3) = (Vec3::new(7.0e6, 0.0, 0.0), Vec3::new(0.0, 7.5e3, 0.0));
 
-    /// The 6-state behaviour of before: no bias state, the bias absorbed by an inflated
-    /// increment noise (the former nominal-sensors value).
+    /// A 6-state filter: no bias state, the bias absorbed by an inflated increment noise
+    /// (2e-4 m/s per increment), against which the bias state is compared.
     const CFG_6: KalmanConfig = KalmanConfig {
         dv_sigma_mps: 2.0e-4,
         accel_bias_sigma_mps2: 0.0,
@@ -615,7 +615,7 @@ mod tests {
     /// Without fixes, the position error grows from its value at the outage start as
     /// `e_r0 + e_v0 t + 0.5 C (b - b_hat) t^2` plus the integrated white noise (3 sigma 4 m,
     /// `sqrt(3) sigma_dv sqrt(t^3 / (3 dt))`; the gravity gradient's share is 0.1 m): with the
-    /// 6-state behaviour (`b_hat = 0`, the former inflated noise) `0.5 |C b| t^2` is 22.7 m and
+    /// 6-state filter ([`CFG_6`]: `b_hat = 0`, the inflated noise) `0.5 |C b| t^2` is 22.7 m and
     /// its velocity lags by 0.04 m/s at the outage start, 30 m in all; with the bias estimated
     /// the residual is some 5e-5 m/s^2 and the error 2 to 4 m. Three seeds, each checked.
     #[test]

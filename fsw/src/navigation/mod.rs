@@ -5,16 +5,15 @@
 //! the sensed delta-v; health flags.
 //!
 //! The bias-corrected ECI increment is the navigation's one: the mechanization, the history
-//! that brings a latent fix to the present, the debris track and the drift all use it (the
-//! drift of the baseline law no longer integrates the lateral bias: 0.5 b t^2 = 290 m over the
-//! boost at 5e-4 m/s^2). The axial sums (the delta-v of the baseline cut-off, the low-passed
+//! that brings a latent fix to the present, the debris track and the drift all use it (so the
+//! drift of the baseline law does not integrate the lateral bias, `0.5 b t^2` over the boost).
+//! The axial sums (the delta-v of the baseline cut-off, the low-passed
 //! acceleration of the tail-off estimate) stay the instrument's own, by choice: the delta-v
 //! cut-off is the VEGA baseline's inertial criterion, the one the paper's scheme is compared
 //! with, and the fallback of that scheme when navigation is lost, so it is kept independent of
-//! the GNSS-driven filter. What it leaves is known: on the realistic nominal run (seed 1) the
-//! thrust-axis bias, 7.9e-4 m/s^2 with the scale factor, brings the sensed 270 m/s 0.79 m/s
-//! early, the cut-off 3.2 s before the ideal-sensor run and the impact 33 km up-track, 280 km
-//! inside the window; with the estimate subtracted it would be 0.16 s and 3 km.
+//! the GNSS-driven filter. What it leaves is known: the thrust-axis bias (with the scale factor)
+//! brings the baseline's cut-off early and its impact up-track (README "The IIP and its
+//! atmospheric correction": the baseline on `nominal-sensors.toml` against `nominal.toml`).
 //!
 //! Degraded modes (DESIGN §6): without GNSS fixes the estimate flies on the IRS alone (its
 //! covariance growing, `gnss_ok` false); a fix failing the innovation gate is not used

@@ -17,21 +17,22 @@ use crate::session::{
 /// right after its own last cycle); then it exits as if it had come.
 const SHUTDOWN_WAIT_NS: u64 = 3_000_000_000;
 
-/// Final busy-wait before each deadline, ns. DESIGN §9 found 0.5 ms enough for a µs-range p99; on an
-/// idle 2-core guest the halted vCPU wakes later (p99 72 µs measured with 0.5 ms): 1.5 ms covers it.
+/// Final busy-wait before each deadline, ns: longer than the wake-up of a halted vCPU on the
+/// 2-core guest, so that the deadline itself is met spinning (README "Real time: stalls").
 const SPIN_NS: u64 = 1_500_000;
 
 /// How long before each deadline the dry cycles of [`warm_up`] run, ns: after them, so little
-/// time that nothing evicts what they brought into the caches, yet enough for both to end
-/// before the deadline (a cold cycle took 5 µs at p50 here, and rarely more than 20 µs).
+/// time that nothing evicts what they brought into the caches, yet enough for both cold cycles
+/// to end before the deadline (their compute times: README "Real time: stalls").
 const WARM_UP_LEAD_NS: u64 = 50_000;
 
 /// Runs dry cycles on a copy of the program with the last cycle's input (as the next frame) and
 /// throws them away: the code and data of the coming cycle are in the caches when it starts.
-/// After 18 ms asleep (other processes running meanwhile) a cycle computes 10-20x slower than
-/// back to back in lockstep (p99 19-27 µs against 2-4 µs measured): the cold caches of the host,
-/// not the algorithm (the Cortex-M4F target has no cache). The dry cycles take the time of the
-/// final busy-wait, spent anyway; the real cycle runs on the program itself, untouched by them.
+/// After most of a period asleep (other processes running meanwhile) a cycle computes many
+/// times slower than back to back in lockstep: the cold caches of the host, not the algorithm
+/// (the Cortex-M4F target has no cache; the figures: README "Real time: stalls"). The dry
+/// cycles take the time of the final busy-wait, spent anyway; the real cycle runs on the
+/// program itself, untouched by them.
 ///
 /// Two dry cycles: one as the last frame came, one with the newest GNSS and probe fixes carried
 /// to the coming cycle (dead-reckoned: as good as a new fix for the gates), so that the

@@ -14,10 +14,10 @@ use interfaces::{ControlMessage, SequenceGate};
 
 /// Longest silence of a bench whose process is alive, once in contact, before the fsw gives up:
 /// a hung bench. Long, because a silent bench is nearly always a slow one: a lockstep run is
-/// deterministic and a busy host must make it slower, never end it. A bench held at a
-/// telemetry batch boundary (`plant/src/bench/telemetry_log.rs`, its writer thread 16 batches
-/// behind on a loaded machine) was silent for over 1.5 s, the old timeout, and three campaign
-/// runs died of it. A bench that has died is seen at once instead ([`BenchWatch`]).
+/// deterministic and a busy host must make it slower, never end it: a bench held at a
+/// telemetry batch boundary (`plant/src/bench/telemetry_log.rs`, its writer thread batches
+/// behind on a loaded machine) is silent for seconds. A bench that has died is seen at once
+/// instead ([`BenchWatch`]).
 pub const HUNG_PEER_TIMEOUT: Duration = Duration::from_secs(60);
 /// Silence of the bench after which each wait asks the kernel whether its process still
 /// exists ([`BenchWatch::check`]): a dead bench ends the fsw this long after its last frame, plus
