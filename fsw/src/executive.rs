@@ -196,7 +196,7 @@ impl FlightState {
         let (accepted, input_events) = self.accept(p, raw);
         let input = &accepted.input;
         let (nav, nav_events) = self.navigate(p, input);
-        let tasks = self.schedule.tasks(input.cycle);
+        let tasks = self.schedule.start_cycle(input.cycle);
         self.guide(p, &nav, input, &tasks);
         events |= input_events | nav_events | self.manage_flight(p, &nav, &accepted, &tasks);
         let (ctl, baseline_fallback) = self.control(p, &nav, input);

@@ -93,17 +93,24 @@ impl Schedule {
         self.guidance_divider
     }
 
-    /// The tasks due in minor cycle `cycle` (the sensor frame's index). Called once per minor
-    /// cycle, in order: it hands over the debris refresh a cut-off left for this cycle.
-    pub fn tasks(&mut self, cycle: u32) -> CycleTasks {
+    /// The tasks due in minor cycle `cycle` (the sensor frame's index), the cut-off's debris
+    /// refresh included if one is pending; changes nothing ([`Self::start_cycle`] does).
+    pub const fn tasks(&self, cycle: u32) -> CycleTasks {
         let guidance_debris = cycle % self.guidance_divider == 1 % self.guidance_divider;
-        let debris_refresh = self.debris_refresh_pending && !guidance_debris;
-        self.debris_refresh_pending = false;
         CycleTasks {
             guidance: cycle.is_multiple_of(self.guidance_divider),
             guidance_debris,
-            debris_refresh,
+            debris_refresh: self.debris_refresh_pending && !guidance_debris,
         }
+    }
+
+    /// The tasks of minor cycle `cycle`, which starts now ([`Self::tasks`]): a debris refresh
+    /// the cut-off left pending is handed over to this cycle alone. Called once per minor
+    /// cycle, in order.
+    pub fn start_cycle(&mut self, cycle: u32) -> CycleTasks {
+        let tasks = self.tasks(cycle);
+        self.debris_refresh_pending = false;
+        tasks
     }
 
     /// The boost ended in this minor cycle (whose tasks are `now`): the debris' IIP at the
@@ -122,7 +129,7 @@ mod tests {
 
     #[test]
     fn guidance_every_64th_cycle() {
-        let mut s = Schedule::new(64);
+        let s = Schedule::new(64);
         let due: u32 = (0..640).map(|k| u32::from(s.tasks(k).guidance)).sum();
         assert_eq!(due, 10);
         assert!(s.tasks(0).guidance && s.tasks(64).guidance && s.tasks(128).guidance);
@@ -139,13 +146,13 @@ mod tests {
         assert!(s.tasks(1).guidance_debris && s.tasks(65).guidance_debris);
         assert!(!s.tasks(0).guidance_debris && !s.tasks(64).guidance_debris);
         // Divider 1: both stages every cycle.
-        let mut every = Schedule::new(1);
+        let every = Schedule::new(1);
         assert!((0..8).all(|k| every.tasks(k).guidance && every.tasks(k).guidance_debris));
     }
 
     #[test]
     fn zero_divider_is_every_cycle() {
-        let mut s = Schedule::new(0);
+        let s = Schedule::new(0);
         assert_eq!(s.guidance_divider(), 1);
         assert!(s.tasks(7).guidance);
     }
@@ -154,19 +161,23 @@ mod tests {
     fn cut_off_refreshes_the_avum_now_and_the_debris_next_cycle() {
         let mut s = Schedule::new(64);
         // Cut-off on a minor cycle without guidance: the AVUM's IIP now, the debris' next.
-        let now = s.tasks(30);
+        let now = s.start_cycle(30);
         assert!(!now.any_guidance());
         assert!(s.boost_ended(&now));
-        let next = s.tasks(31);
+        assert!(
+            s.tasks(31).debris_refresh && s.tasks(31).debris_refresh,
+            "a look-up only"
+        );
+        let next = s.start_cycle(31);
         assert!(next.debris_refresh && next.debris_iip() && next.any_guidance());
         assert!(!next.guidance && !next.guidance_debris);
-        assert!(!s.tasks(32).debris_refresh, "once");
+        assert!(!s.start_cycle(32).debris_refresh, "once");
         // On a guidance cycle the first stage's AVUM IIP is the cut-off's; stage 2 follows
         // and computes the debris' IIP itself.
-        let now = s.tasks(64);
+        let now = s.start_cycle(64);
         assert!(!s.boost_ended(&now));
-        let next = s.tasks(65);
+        let next = s.start_cycle(65);
         assert!(next.guidance_debris && !next.debris_refresh && next.debris_iip());
-        assert!(!s.tasks(66).any_guidance());
+        assert!(!s.start_cycle(66).any_guidance());
     }
 }
