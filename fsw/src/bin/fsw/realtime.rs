@@ -8,30 +8,31 @@ use interfaces::host::{enter_realtime, monotonic_ns, sleep_until_ns};
 use interfaces::ipc::Link;
 use interfaces::{ControlMessage, GnssFix, SensorFrame};
 
-use crate::lockstep::{
-    BenchWatch, PEER_CHECK_AFTER, Received, ServeError, check_hung, check_signal, classify,
-    cycle_and_send,
+use crate::session::{
+    BenchWatch, PEER_CHECK_AFTER, Received, ServeError, check_hung, check_signal, cycle_and_send,
+    receive, say_goodbye, wait,
 };
 
 /// How long the fsw waits for the bench's shutdown after its last cycle, ns (the bench sends it
 /// right after its own last cycle); then it exits as if it had come.
 const SHUTDOWN_WAIT_NS: u64 = 3_000_000_000;
 
-/// Final busy-wait before each deadline, ns. DESIGN §9 found 0.5 ms enough for a µs-range p99; on an
-/// idle 2-core guest the halted vCPU wakes later (p99 72 µs measured with 0.5 ms): 1.5 ms covers it.
+/// Final busy-wait before each deadline, ns: longer than the wake-up of a halted vCPU on the
+/// 2-core guest, so that the deadline itself is met spinning (README "Real time: stalls").
 const SPIN_NS: u64 = 1_500_000;
 
 /// How long before each deadline the dry cycles of [`warm_up`] run, ns: after them, so little
-/// time that nothing evicts what they brought into the caches, yet enough for both to end
-/// before the deadline (a cold cycle took 5 µs at p50 here, and rarely more than 20 µs).
+/// time that nothing evicts what they brought into the caches, yet enough for both cold cycles
+/// to end before the deadline (their compute times: README "Real time: stalls").
 const WARM_UP_LEAD_NS: u64 = 50_000;
 
 /// Runs dry cycles on a copy of the program with the last cycle's input (as the next frame) and
 /// throws them away: the code and data of the coming cycle are in the caches when it starts.
-/// After 18 ms asleep (other processes running meanwhile) a cycle computes 10-20x slower than
-/// back to back in lockstep (p99 19-27 µs against 2-4 µs measured): the cold caches of the host,
-/// not the algorithm (the Cortex-M4F target has no cache). The dry cycles take the time of the
-/// final busy-wait, spent anyway; the real cycle runs on the program itself, untouched by them.
+/// After most of a period asleep (other processes running meanwhile) a cycle computes many
+/// times slower than back to back in lockstep: the cold caches of the host, not the algorithm
+/// (the Cortex-M4F target has no cache; the figures: README "Real time: stalls"). The dry
+/// cycles take the time of the final busy-wait, spent anyway; the real cycle runs on the
+/// program itself, untouched by them.
 ///
 /// Two dry cycles: one as the last frame came, one with the newest GNSS and probe fixes carried
 /// to the coming cycle (dead-reckoned: as good as a new fix for the gates), so that the
@@ -143,20 +144,12 @@ pub fn run(
         check_signal(&program)?;
         let mut newest: Option<(SensorFrame, u64)> = None;
         let mut rejected = false;
-        while let Some(received) = link
-            .receive(|b| classify(b, &mut gate))
-            .map_err(|e| e.to_string())?
-        {
+        while let Some(received) = receive(&mut link, &mut gate)? {
             match received {
                 Received::Sensor(SensorInput::Fresh(s), sim_ns) => newest = Some((s, sim_ns)),
                 Received::Sensor(_, _) => rejected = true,
                 Received::Control(ControlMessage::Shutdown) => {
-                    let _ = link.send(
-                        &ControlMessage::Goodbye {
-                            last_cycle: program.cycle(),
-                        },
-                        0,
-                    );
+                    say_goodbye(&mut link, &program);
                     return Ok(());
                 }
                 _ => {}
@@ -198,21 +191,13 @@ pub fn run(
     // Wait for the bench's shutdown.
     let until = monotonic_ns() + SHUTDOWN_WAIT_NS;
     while monotonic_ns() < until {
-        while let Some(received) = link
-            .receive(|b| classify(b, &mut gate))
-            .map_err(|e| e.to_string())?
-        {
+        while let Some(received) = receive(&mut link, &mut gate)? {
             if let Received::Control(ControlMessage::Shutdown) = received {
-                let _ = link.send(
-                    &ControlMessage::Goodbye {
-                        last_cycle: program.cycle(),
-                    },
-                    0,
-                );
+                say_goodbye(&mut link, &program);
                 return Ok(());
             }
         }
-        crate::lockstep::wait(&link, &program, std::time::Duration::from_millis(20))?;
+        wait(&link, &program, std::time::Duration::from_millis(20))?;
     }
     Ok(())
 }
