@@ -1,7 +1,7 @@
 //! `summary.json`: what one run produced, written by the bench and read back (typed) by the
 //! campaigns, the timing suite, the fault matrix and the plots.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
@@ -158,10 +158,79 @@ pub struct Summary {
     pub faults: Vec<FaultReport>,
 }
 
+impl Summary {
+    /// `summary.json`'s text: pretty-printed JSON and a final newline.
+    pub fn to_json(&self) -> Result<String, serde_json::Error> {
+        serde_json::to_string_pretty(self).map(|json| json + "\n")
+    }
+
+    /// The summary of the run in `run_dir` (its [`SUMMARY_FILE`], a regular file of at most
+    /// [`interfaces::host::files::DATA_MAX_BYTES`]); the error names the file.
+    pub fn read(run_dir: &Path) -> Result<Self, String> {
+        let path = run_dir.join(SUMMARY_FILE);
+        let text =
+            interfaces::host::files::read_input_text(&path, interfaces::host::files::DATA_MAX_BYTES)
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+}
+
 /// What a completed run produced.
 pub struct RunResult {
     /// The summary written.
     pub summary: Summary,
     /// Output directory.
     pub out_dir: PathBuf,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `summary.json` of main's nominal run and of its faults-mix run (every field filled in
+    /// one or the other: impacts, orbits, faults).
+    const FIXTURES: [(&str, &str); 2] = [
+        ("nominal", include_str!("testdata/summary-nominal.json")),
+        ("faults-mix", include_str!("testdata/summary-faults-mix.json")),
+    ];
+
+    #[test]
+    fn a_summary_written_reads_back_equal() {
+        for (name, text) in FIXTURES {
+            let dir = std::env::temp_dir()
+                .join(format!("summary-round-trip-{name}-{}", std::process::id()));
+            std::fs::create_dir_all(&dir).expect("scratch directory");
+            std::fs::write(dir.join(SUMMARY_FILE), text).expect("write the fixture");
+            let summary = Summary::read(&dir).expect(name);
+            let json = summary.to_json().expect(name);
+            std::fs::write(dir.join(SUMMARY_FILE), &json).expect("write");
+            let read = Summary::read(&dir);
+            let _ = std::fs::remove_dir_all(&dir);
+            assert_eq!(read.as_ref(), Ok(&summary), "{name}");
+            // Same fields in the same order, with the same names and values apart from the
+            // last digit of a float (serde_json's parse of a float is not always the nearest).
+            let shape = |t: &str| -> Vec<String> {
+                t.lines()
+                    .map(|l| {
+                        let l = l.strip_suffix(',').unwrap_or(l);
+                        l.trim_end_matches(|c: char| c.is_ascii_digit()).to_string()
+                    })
+                    .collect()
+            };
+            assert_eq!(shape(&json), shape(text), "{name}: written as main writes it");
+        }
+    }
+
+    #[test]
+    fn a_missing_or_bad_summary_is_an_error_naming_the_file() {
+        let dir = std::env::temp_dir().join(format!("summary-bad-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("scratch directory");
+        let missing = Summary::read(&dir).expect_err("no summary.json");
+        std::fs::write(dir.join(SUMMARY_FILE), "{\"outcome\": 3}").expect("write");
+        let bad = Summary::read(&dir).expect_err("not a summary");
+        let _ = std::fs::remove_dir_all(&dir);
+        for e in [missing, bad] {
+            assert!(e.contains(SUMMARY_FILE), "{e}");
+        }
+    }
 }
