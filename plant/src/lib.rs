@@ -19,12 +19,12 @@ pub mod timing;
 
 /// `println!` that stops quietly on a closed stdout ([`interfaces::host::console`]).
 #[macro_export]
-macro_rules! say {
+macro_rules! stdout_line {
     ($($arg:tt)*) => { interfaces::host::console::out_line(format_args!($($arg)*)) };
 }
 
 /// `eprintln!` that stops quietly on a closed stderr ([`interfaces::host::console`]).
 #[macro_export]
-macro_rules! tell {
+macro_rules! stderr_line {
     ($($arg:tt)*) => { interfaces::host::console::err_line(format_args!($($arg)*)) };
 }

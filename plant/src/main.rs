@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use plant::bench::diff::{DEFAULT_IGNORED, DiffOptions, diff_runs};
 use plant::bench::{RunOptions, exit_code, run};
-use plant::{say, tell};
+use plant::{stderr_line, stdout_line};
 
 /// Exit codes, for `plant --help` (the values are [`exit_code`]'s; a test checks them).
 const EXIT_CODES_HELP: &str = "\
@@ -46,71 +46,8 @@ enum Command {
     /// exits at once.
     #[command(after_help = EXIT_CODES_HELP)]
     Run {
-        /// Scenario file (TOML).
-        scenario: PathBuf,
-        /// Output directory (default runs/<timestamp>-<pid>). Refused when it already holds a
-        /// run (summary.json or telemetry.csv) unless --force, or when another run holds it.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Overwrite the run already in --out.
-        #[arg(long)]
-        force: bool,
-        /// Pace both processes on the wall clock instead of lockstep.
-        #[arg(long)]
-        realtime: bool,
-        /// Stop after this much simulated time, s (finite, at least one minor cycle; at most the
-        /// scenario's run.max_duration_s, which caps it).
-        #[arg(long, value_name = "S", value_parser = parse_duration_s, allow_hyphen_values = true)]
-        duration: Option<f64>,
-        /// Random seed (sensor noise); default from the scenario.
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Wait for an fsw started by hand (`fsw --run-id ID`).
-        #[arg(long)]
-        attach: bool,
-        /// Run id used in the iceoryx2 service names (1-32 characters of A-Z a-z 0-9 _ -).
-        #[arg(long)]
-        run_id: Option<String>,
-        /// Path of the fsw binary (default: next to plant).
-        #[arg(long)]
-        fsw: Option<PathBuf>,
-        /// Busy-poll the link (fastest lockstep; uses a core per process).
-        #[arg(long)]
-        spin: bool,
-        /// Lockstep waits block on the event at once (no CPU spent waiting; slower than the
-        /// default, which spins up to 60 us before it blocks).
-        #[arg(long)]
-        block: bool,
-        /// Pin processes to CPUs (lockstep: both on CPU 0; real time: bench 0, fsw 1).
-        #[arg(long)]
-        pin: bool,
-        /// Lockstep: the bench and the fsw on a CPU each even when another process is running
-        /// (by default they then share the CPU the bench starts on, the telemetry written from
-        /// the other; on an idle machine they have a CPU each).
-        #[arg(long)]
-        spread: bool,
-        /// Real time at normal priority (SCHED_OTHER, no memory lock) for both processes,
-        /// instead of SCHED_FIFO (bench 50, fsw 60).
-        #[arg(long)]
-        sched_other: bool,
-        /// Record the frames sent to the fsw (parameter table, sensor frames) into FILE.
-        #[arg(long, value_name = "FILE")]
-        record: Option<PathBuf>,
-        /// Fly this guidance instead of the scenario's (`baseline` or `paper`).
-        #[arg(long, value_parser = parse_guidance)]
-        guidance: Option<plant::scenario::GuidanceName>,
-        /// Fly this ignition instead of the scenario's (`time` or `iip`).
-        #[arg(long, value_parser = parse_ignition)]
-        ignition: Option<plant::scenario::IgnitionName>,
-        /// What flies the scenario: `host` (the fsw process over iceoryx2) or `qemu` (processor
-        /// in the loop: the Cortex-M4F firmware under qemu-system-arm -M mps2-an386, over a
-        /// byte stream, in lockstep; summary.json `target` has its instruction counts).
-        #[arg(long, value_name = "host|qemu", default_value = "host", value_parser = ["host", "qemu"])]
-        fsw_target: String,
-        /// Firmware image for --fsw-target qemu (default:
-        /// firmware/target/thumbv7em-none-eabihf/release/fsw-firmware of this workspace).
-        #[arg(long, value_name = "ELF")]
-        firmware: Option<PathBuf>,
+        #[command(flatten)]
+        options: RunOptions,
     },
     /// Validate a scenario without running it and print its masses, modes (Eq. 6-7), the
     /// integration step against the fastest mode and every lag, the planned boost and the IIP
@@ -263,37 +200,11 @@ fn diff_help() -> String {
     )
 }
 
-/// `--duration`: a finite number of seconds > 0 (the run checks it against the minor cycle).
-fn parse_duration_s(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!(
-            "{s}: allowed a finite number of seconds > 0 (at least one minor cycle)"
-        )),
-    }
-}
-
 /// `--tol`, `--rel-tol`: a finite number >= 0.
 fn parse_tolerance(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
         Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
         _ => Err(format!("{s}: allowed a finite number >= 0")),
-    }
-}
-
-fn parse_guidance(s: &str) -> Result<plant::scenario::GuidanceName, String> {
-    match s {
-        "baseline" => Ok(plant::scenario::GuidanceName::Baseline),
-        "paper" => Ok(plant::scenario::GuidanceName::Paper),
-        other => Err(format!("{other}: expected baseline or paper")),
-    }
-}
-
-fn parse_ignition(s: &str) -> Result<plant::scenario::IgnitionName, String> {
-    match s {
-        "time" => Ok(plant::scenario::IgnitionName::Time),
-        "iip" => Ok(plant::scenario::IgnitionName::Iip),
-        other => Err(format!("{other}: expected time or iip")),
     }
 }
 
@@ -310,42 +221,42 @@ fn analyze(
         let report =
             plant::ground::analysis::analyze(&params, &weights, scenario.baseline_gain_vector())
                 .map_err(|e| format!("{}: {e}", path.display()))?;
-        say!(
+        stdout_line!(
             "{}",
             plant::ground::analysis::format_report(&report).trim_end()
         );
         let flight = plant::ground::design::flight_gain(&report.lqr_gain);
-        say!("flight gain (alpha entries zeroed, not measured): {flight:?}");
+        stdout_line!("flight gain (alpha entries zeroed, not measured): {flight:?}");
         if let Some(file) = json {
             let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
             interfaces::host::files::write_output(&file, text + "\n")
                 .map_err(|e| format!("{}: {e}", file.display()))?;
-            say!("report written to {}", file.display());
+            stdout_line!("report written to {}", file.display());
         }
         if let Some(dir) = plot {
             std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
             for p in
                 plant::ground::analysis::write_plots(&report, &dir).map_err(|e| e.to_string())?
             {
-                say!("plot written to {}", p.display());
+                stdout_line!("plot written to {}", p.display());
             }
         }
         if write_gains {
             let written = plant::ground::design::write_gain_into_scenario(path, &flight)?;
-            say!(
+            stdout_line!(
                 "fsw.tvc_gain_paper of {} now holds the designed gain",
                 written.display()
             );
         } else if let Some(m) = plant::ground::design::gain_mismatch(&scenario) {
-            say!("note: {m}");
+            stdout_line!("note: {m}");
         }
         Ok(())
     })();
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            tell!("plant analyze: {e}");
-            ExitCode::from(2)
+            stderr_line!("plant analyze: {e}");
+            ExitCode::from(exit_code::USAGE)
         }
     }
 }
@@ -358,14 +269,14 @@ fn analyze_robustness(path: &Path, json: Option<PathBuf>, plot: Option<PathBuf>)
         let laws = plant::ground::robust::flown_laws(&scenario);
         let report = plant::ground::analysis::robustness::robustness(&model, &laws, plot.is_some())
             .map_err(|e| format!("{}: {e}", path.display()))?;
-        say!(
+        stdout_line!(
             "{}",
             plant::ground::analysis::robustness::format_robustness(&report).trim_end()
         );
         if let Some(file) = json {
             let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
             std::fs::write(&file, text + "\n").map_err(|e| format!("{}: {e}", file.display()))?;
-            say!("report written to {}", file.display());
+            stdout_line!("report written to {}", file.display());
         }
         if let Some(dir) = plot {
             let suffix = if model.avum_slosh.is_some() || model.debris_slosh.is_some() {
@@ -378,7 +289,7 @@ fn analyze_robustness(path: &Path, json: Option<PathBuf>, plot: Option<PathBuf>)
             )
             .map_err(|e| e.to_string())?
             {
-                say!("map written to {}", p.display());
+                stdout_line!("map written to {}", p.display());
             }
         }
         Ok(())
@@ -386,8 +297,8 @@ fn analyze_robustness(path: &Path, json: Option<PathBuf>, plot: Option<PathBuf>)
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            tell!("plant analyze: {e}");
-            ExitCode::from(2)
+            stderr_line!("plant analyze: {e}");
+            ExitCode::from(exit_code::USAGE)
         }
     }
 }
@@ -402,12 +313,12 @@ fn check(path: &std::path::Path) -> ExitCode {
         });
     match result {
         Ok(text) => {
-            say!("{}", text.trim_end());
+            stdout_line!("{}", text.trim_end());
             ExitCode::SUCCESS
         }
         Err(e) => {
-            tell!("plant check: {e}");
-            ExitCode::from(2)
+            stderr_line!("plant check: {e}");
+            ExitCode::from(exit_code::USAGE)
         }
     }
 }
@@ -429,61 +340,18 @@ fn main() -> ExitCode {
                 analyze(&scenario, json, plot, write_gains)
             }
         }
-        Command::Run {
-            scenario,
-            out,
-            force,
-            realtime,
-            duration,
-            seed,
-            attach,
-            run_id,
-            fsw,
-            spin,
-            block,
-            pin,
-            spread,
-            record,
-            guidance,
-            ignition,
-            fsw_target,
-            firmware,
-            sched_other,
-        } => {
+        Command::Run { options: opts } => {
             if let Err(e) = interfaces::host::signals::install() {
-                tell!("plant: warning: {e}: SIGINT and SIGTERM will not stop the run cleanly");
+                stderr_line!("plant: warning: {e}: SIGINT and SIGTERM will not stop the run cleanly");
             }
-            if firmware.is_some() && fsw_target != "qemu" {
-                tell!("plant run: --firmware has no use without --fsw-target qemu");
-                return ExitCode::from(plant::bench::exit_code::USAGE);
+            if opts.target.firmware.is_some() && !opts.target.is_qemu() {
+                stderr_line!("plant run: --firmware has no use without --fsw-target qemu");
+                return ExitCode::from(exit_code::USAGE);
             }
-            let opts = RunOptions {
-                guidance,
-                ignition,
-                scenario,
-                out_dir: out,
-                force,
-                realtime,
-                duration_s: duration,
-                seed,
-                attach,
-                run_id,
-                fsw_exe: fsw,
-                spin,
-                block,
-                pin,
-                spread,
-                cpu: None,
-                record,
-                quiet: false,
-                sched_other,
-                target: (fsw_target == "qemu")
-                    .then_some(plant::bench::run::TargetChoice { firmware }),
-            };
             match run(&opts) {
                 Ok(result) => {
                     let s = &result.summary;
-                    say!(
+                    stdout_line!(
                         "plant: {} ({}, {} ignition, {}) in {}",
                         s.outcome,
                         s.guidance,
@@ -491,7 +359,7 @@ fn main() -> ExitCode {
                         s.pacing,
                         result.out_dir.display()
                     );
-                    say!(
+                    stdout_line!(
                         "  sim {:.1} s in {:.2} s wall ({:.0}x), {} cycles, ignition at {}, cut-off at {}, tether cut at {}",
                         s.sim_time_s,
                         s.wall_time_s,
@@ -501,28 +369,28 @@ fn main() -> ExitCode {
                         opt_s(s.cutoff_time_s),
                         opt_s(s.tether_cut_time_s)
                     );
-                    say!(
+                    stdout_line!(
                         "  delta-v {:.2} m/s, propellant {:.1} kg, max tension {:.0} N, slack {:.2} s",
                         s.delta_v_mps,
                         s.propellant_used_kg,
                         s.max_tether_tension_n,
                         s.tether_slack_time_s
                     );
-                    say!(
+                    stdout_line!(
                         "  max tether angle {:.2} deg, max attitude error {:.2} deg, frames rejected {}",
                         s.max_tether_angle_deg,
                         s.max_attitude_error_deg,
                         s.frames_rejected
                     );
                     let t = &s.timing;
-                    say!(
+                    stdout_line!(
                         "  fsw cycle compute p50 {:.1} us, p99 {:.1} us, max {:.1} us",
                         t.fsw_cycle_compute_us.p50,
                         t.fsw_cycle_compute_us.p99,
                         t.fsw_cycle_compute_us.max
                     );
                     if let (Some(l), Some(a)) = (&t.wake_lateness_us, &t.frame_age_us) {
-                        say!(
+                        stdout_line!(
                             "  wake-up lateness p50 {:.1} / p99 {:.1} / p99.9 {:.1} / max {:.1} us; frame age p99 {:.1} us; overruns {}",
                             l.p50,
                             l.p99,
@@ -535,7 +403,7 @@ fn main() -> ExitCode {
                     if let Some(i) = &s.impact {
                         for (name, imp) in [("avum", &i.avum), ("debris", &i.debris)] {
                             if let Some(m) = imp {
-                                say!(
+                                stdout_line!(
                                     "  {name} impact {:.2} deg, {:.2} deg at {:.0} s, {:.0} m/s, fpa(120 km) {:.2} deg, in window: {}",
                                     m.lat_deg,
                                     m.lon_deg,
@@ -548,15 +416,15 @@ fn main() -> ExitCode {
                         }
                     }
                     if let Some(e) = s.gnc.iip_error_at_cutoff_km {
-                        say!("  IIP at cut-off to the AVUM impact: {e:.2} km");
+                        stdout_line!("  IIP at cut-off to the AVUM impact: {e:.2} km");
                     }
                     if let Some(e) = s.gnc.iip_debris_error_at_cutoff_km {
-                        say!("  debris IIP at cut-off to the debris impact: {e:.2} km");
+                        stdout_line!("  debris IIP at cut-off to the debris impact: {e:.2} km");
                     }
                     ExitCode::SUCCESS
                 }
                 Err(e) => {
-                    tell!("plant: {}", e.message());
+                    stderr_line!("plant: {}", e.message());
                     ExitCode::from(e.code())
                 }
             }
@@ -574,8 +442,8 @@ fn main() -> ExitCode {
             jobs,
         } => match plant::bench::fault_matrix::fly(&scenario, &out, jobs, None) {
             Ok(rows) => {
-                say!("{}", plant::bench::fault_matrix::table(&rows).trim_end());
-                say!("written to {}", out.join("faults.md").display());
+                stdout_line!("{}", plant::bench::fault_matrix::table(&rows).trim_end());
+                stdout_line!("written to {}", out.join("faults.md").display());
                 let bad = rows
                     .iter()
                     .any(|r| !r.ok || r.outcome == "impact_outside_window");
@@ -586,21 +454,21 @@ fn main() -> ExitCode {
                 }
             }
             Err(e) => {
-                tell!("plant faults: {e}");
-                ExitCode::from(2)
+                stderr_line!("plant faults: {e}");
+                ExitCode::from(exit_code::USAGE)
             }
         },
         Command::Keys => {
-            say!("{}", plant::scenario::keys_reference().trim_end());
+            stdout_line!("{}", plant::scenario::keys_reference().trim_end());
             ExitCode::SUCCESS
         }
         Command::Plot { run_dir } => match plant::ground::plot::plot_run(&run_dir) {
             Ok(path) => {
-                say!("plant: wrote {}", path.display());
+                stdout_line!("plant: wrote {}", path.display());
                 ExitCode::SUCCESS
             }
             Err(e) => {
-                tell!("plant plot: {e}");
+                stderr_line!("plant plot: {e}");
                 ExitCode::from(e.code())
             }
         },
@@ -624,12 +492,12 @@ fn main() -> ExitCode {
             match diff_runs(&run_a, &run_b, &opts) {
                 Ok(report) => {
                     for l in &report.lines {
-                        say!("{l}");
+                        stdout_line!("{l}");
                     }
                     ExitCode::from(if report.equal { 0 } else { 1 })
                 }
                 Err(e) => {
-                    tell!("plant diff: {e}");
+                    stderr_line!("plant diff: {e}");
                     ExitCode::from(exit_code::USAGE)
                 }
             }
@@ -637,33 +505,33 @@ fn main() -> ExitCode {
         Command::AimPoint { scenario, write } => match aim_point(&scenario, write) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
-                tell!("plant aim-point: {e}");
-                ExitCode::from(2)
+                stderr_line!("plant aim-point: {e}");
+                ExitCode::from(exit_code::USAGE)
             }
         },
         Command::IgnitionTarget { scenario, write } => match ignition_target(&scenario, write) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
-                tell!("plant ignition-target: {e}");
-                ExitCode::from(2)
+                stderr_line!("plant ignition-target: {e}");
+                ExitCode::from(exit_code::USAGE)
             }
         },
         Command::IipCheck { scenario, limit_km } => match iip_check(&scenario, limit_km) {
             Ok(true) => ExitCode::SUCCESS,
             Ok(false) => ExitCode::from(1),
             Err(e) => {
-                tell!("plant iip-check: {e}");
-                ExitCode::from(2)
+                stderr_line!("plant iip-check: {e}");
+                ExitCode::from(exit_code::USAGE)
             }
         },
         Command::IipTable { scenario, out } => match iip_table(&scenario, out) {
             Ok(path) => {
-                say!("plant: wrote {}", path.display());
+                stdout_line!("plant: wrote {}", path.display());
                 ExitCode::SUCCESS
             }
             Err(e) => {
-                tell!("plant iip-table: {e}");
-                ExitCode::from(2)
+                stderr_line!("plant iip-table: {e}");
+                ExitCode::from(exit_code::USAGE)
             }
         },
     }
@@ -675,9 +543,9 @@ fn aim_point(scenario: &std::path::Path, write: bool) -> Result<(), String> {
     let a =
         plant::ground::aim::aim_point(&s).map_err(|e| format!("{}: {e}", scenario.display()))?;
     for (_, line) in plant::ground::aim::scenario_lines(&a) {
-        say!("{line}");
+        stdout_line!("{line}");
     }
-    say!(
+    stdout_line!(
         "# impacts at {:.3} m/s: AVUM {:.3} deg, debris {:.3} deg; {:.1} kg of propellant of {} kg",
         a.delta_v_mps,
         a.impacts_lat_deg.0,
@@ -687,9 +555,9 @@ fn aim_point(scenario: &std::path::Path, write: bool) -> Result<(), String> {
     );
     if write {
         for written in plant::ground::aim::write_into_scenario(scenario, &a)? {
-            say!("plant: wrote the aim into {}", written.display());
+            stdout_line!("plant: wrote the aim into {}", written.display());
         }
-        say!(
+        stdout_line!(
             "plant: now redesign what depends on the planned delta-v: `plant iip-table {0}`, then `plant ignition-target {0} --write`",
             scenario.display()
         );
@@ -701,7 +569,7 @@ fn ignition_target(scenario: &std::path::Path, write: bool) -> Result<(), String
     let s = plant::scenario::Scenario::load(scenario).map_err(|e| e.to_string())?;
     let t = plant::ground::ignition::ignition_target(&s)
         .map_err(|e| format!("{}: {e}", scenario.display()))?;
-    say!(
+    stdout_line!(
         "ignition_iip_lat_deg = {:.6}   # flight IIP of {} m/s as an impulse at t = {} s: {:.3} deg, {:.3} deg (re-entry propagation: {:.3} deg, {:.3} deg)",
         t.iip_lat_deg,
         s.fsw.cutoff_delta_v_mps,
@@ -713,7 +581,7 @@ fn ignition_target(scenario: &std::path::Path, write: bool) -> Result<(), String
     );
     if write {
         let written = plant::ground::ignition::write_target_into_scenario(scenario, t.iip_lat_deg)?;
-        say!(
+        stdout_line!(
             "plant: wrote fsw.ignition_iip_lat_deg into {}",
             written.display()
         );
@@ -737,7 +605,7 @@ fn iip_table(scenario: &std::path::Path, out: Option<PathBuf>) -> Result<PathBuf
                 scenario.display()
             )
         })?;
-    say!(
+    stdout_line!(
         "plant iip-table: {} samples; IIP vs propagated impact: fit max {:.3} km, rms {:.3} km; check set max {:.3} km in the box, {:.3} km in the domain's margin",
         d.samples,
         d.fit_max_km,
@@ -754,7 +622,7 @@ fn iip_check(scenario: &std::path::Path, limit_km: Option<f64>) -> Result<bool, 
     let s = plant::scenario::Scenario::load(scenario).map_err(|e| e.to_string())?;
     let rows = plant::ground::iip_check::sweep(&s);
     let km = |e: Option<f64>| e.map_or("-".to_string(), |e| format!("{e:.3}"));
-    say!(
+    stdout_line!(
         "phase_deg  dv_scale  bc_scale  avum_impact_lat_deg  avum_impact_lon_deg  avum_iip_error_km  debris_iip_error_km"
     );
     for r in &rows {
@@ -763,7 +631,7 @@ fn iip_check(scenario: &std::path::Path, limit_km: Option<f64>) -> Result<bool, 
             .map_or(("-".to_string(), "-".to_string()), |(a, b)| {
                 (format!("{a:.3}"), format!("{b:.3}"))
             });
-        say!(
+        stdout_line!(
             "{:9.1}  {:8.2}  {:8.2}  {lat:>19}  {lon:>19}  {:>17}  {:>19}",
             r.case.phase_deg,
             r.case.dv_scale,
@@ -773,7 +641,7 @@ fn iip_check(scenario: &std::path::Path, limit_km: Option<f64>) -> Result<bool, 
         );
     }
     let worst = plant::ground::iip_check::worst_km(&rows);
-    say!("worst IIP error over {} cases: {worst:.3} km", rows.len());
+    stdout_line!("worst IIP error over {} cases: {worst:.3} km", rows.len());
     Ok(limit_km.is_none_or(|l| worst <= l))
 }
 
@@ -794,34 +662,34 @@ fn timing(scenario: &Path, duration_s: f64, configs: Option<&str>, out: &Path) -
     let configs = match plant::timing::select(configs) {
         Ok(c) => c,
         Err(e) => {
-            tell!("plant timing: {e}");
-            return ExitCode::from(plant::bench::exit_code::USAGE);
+            stderr_line!("plant timing: {e}");
+            return ExitCode::from(exit_code::USAGE);
         }
     };
     if let Err(e) = plant::scenario::Scenario::load(scenario) {
-        tell!("plant timing: {e}");
-        return ExitCode::from(plant::bench::exit_code::USAGE);
+        stderr_line!("plant timing: {e}");
+        return ExitCode::from(exit_code::USAGE);
     }
     let report = plant::timing::run_suite(scenario, &configs, duration_s, out, |m| {
-        say!("plant timing: {m}")
+        stdout_line!("plant timing: {m}")
     });
     let report = match report {
         Ok(r) => r,
         Err(e) => {
-            tell!("plant timing: {e}");
-            return ExitCode::from(plant::bench::exit_code::OUTPUT_IO);
+            stderr_line!("plant timing: {e}");
+            return ExitCode::from(exit_code::OUTPUT_IO);
         }
     };
     match plant::timing::write_report(&report, out) {
         Ok(paths) => {
-            say!("{}", plant::timing::markdown(&report).trim_end());
+            stdout_line!("{}", plant::timing::markdown(&report).trim_end());
             for p in paths {
-                say!("plant timing: {}", p.display());
+                stdout_line!("plant timing: {}", p.display());
             }
         }
         Err(e) => {
-            tell!("plant timing: {e}");
-            return ExitCode::from(plant::bench::exit_code::OUTPUT_IO);
+            stderr_line!("plant timing: {e}");
+            return ExitCode::from(exit_code::OUTPUT_IO);
         }
     }
     if report.configs.iter().all(|c| c.same_as_lockstep) {

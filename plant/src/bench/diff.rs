@@ -131,7 +131,7 @@ pub fn diff_runs(a: &Path, b: &Path, opts: &DiffOptions) -> Result<DiffReport, D
 }
 
 fn read_summary(dir: &Path) -> Result<Value, DiffError> {
-    let path = dir.join("summary.json");
+    let path = dir.join(super::summary::SUMMARY_FILE);
     let text =
         interfaces::host::files::read_input_text(&path, interfaces::host::files::DATA_MAX_BYTES)
             .map_err(|e| DiffError(format!("{}: {e}", interfaces::host::files::shown(&path))))?;
@@ -294,8 +294,8 @@ fn diff_telemetry(
     opts: &DiffOptions,
     lines: &mut Vec<String>,
 ) -> Result<bool, DiffError> {
-    let mut ra = TelemetryReader::open(&a.join("telemetry.csv"), false)?;
-    let mut rb = TelemetryReader::open(&b.join("telemetry.csv"), false)?;
+    let mut ra = TelemetryReader::open(&a.join(super::summary::TELEMETRY_FILE), false)?;
+    let mut rb = TelemetryReader::open(&b.join(super::summary::TELEMETRY_FILE), false)?;
     if ra.header() != rb.header() {
         return Err(DiffError(format!(
             "{} and {}: the telemetry headers differ: {}",

@@ -122,7 +122,7 @@ pub fn fly(
                         ..RunOptions::default()
                     };
                     let result = run(&opts);
-                    let summary = std::fs::read_to_string(dir.join("summary.json"))
+                    let summary = std::fs::read_to_string(dir.join(super::summary::SUMMARY_FILE))
                         .ok()
                         .and_then(|t| serde_json::from_str::<Json>(&t).ok());
                     let fault = summary
@@ -139,12 +139,12 @@ pub fn fly(
                         detected_after_s: fault["latency_s"].as_f64(),
                         response: fault["response"].as_str().unwrap_or("-").to_string(),
                         outcome: match &result {
-                            Ok(r) => r.summary.classification.clone(),
+                            Ok(r) => r.summary.classification.to_string(),
                             Err(e) => format!("error: {e}"),
                         },
                         ok: result.is_ok(),
                     };
-                    let _ = std::fs::remove_file(dir.join("telemetry.csv"));
+                    let _ = std::fs::remove_file(dir.join(super::summary::TELEMETRY_FILE));
                     if let Ok(mut rows) = rows.lock()
                         && let Some(slot) = rows.get_mut(i)
                     {

@@ -10,7 +10,6 @@ use crate::sim::dynamics::World;
 use crate::sim::dynamics::state::{self, AVUM};
 use crate::sim::dynamics::world::G0_MPS2;
 use crate::sim::faults::{Fault, FaultKind};
-use crate::sim::reentry::OrbitFate;
 
 /// Percentiles in microseconds, as written to `summary.json` (and read back by the timing
 /// suite).
@@ -226,30 +225,6 @@ fn detections(kind: FaultKind) -> &'static [(u32, u32, u32, &'static str)] {
         ],
         K::TetherRupture => &[(event::TETHER_RUPTURE, 0, 0, "avum_only_disposal")],
         K::CutterFailure => &[(event::CUTTER_FAILED, 0, 0, "cutter_refired")],
-    }
-}
-
-/// The fate of the stack (DESIGN §12) from each body's impact in the window (`None`: no
-/// impact computed) and, for a body left in orbit, what becomes of it ([AVUM, debris]:
-/// `None` for a body that came down or was not propagated). A body that comes down within the
-/// lifetime horizon anywhere under its track, after the run's 6 h, is an
-/// `uncontrolled_reentry`, whatever the other did; the stack is `safe_in_orbit` only when both
-/// bodies outlast the horizon.
-pub fn classify(
-    avum: Option<bool>,
-    debris: Option<bool>,
-    orbit: [Option<OrbitFate>; 2],
-) -> &'static str {
-    let decays = orbit.iter().flatten().any(|f| f.lifetime_days.is_some());
-    let stays = orbit.map(|f| f.is_some_and(|f| f.lifetime_days.is_none()));
-    match (avum, debris) {
-        (Some(false), _) | (_, Some(false)) => "impact_outside_window",
-        _ if decays => "uncontrolled_reentry",
-        (Some(true), Some(true)) => "both_in_window",
-        (Some(true), None) if stays[1] => "avum_only_disposal",
-        (None, None) if stays == [true, true] => "safe_in_orbit",
-        (None, Some(true)) if stays[0] => "debris_only_disposal",
-        _ => "impact_unknown",
     }
 }
 

@@ -12,17 +12,11 @@ use std::path::{Path, PathBuf};
 
 use interfaces::host::files::shown;
 
-use super::run::RunError;
+use super::error::RunError;
+pub use super::summary::{SUMMARY_FILE, TELEMETRY_FILE, TIMING_FILE};
 
 /// Name of the lock file inside the output directory (of a run or a campaign).
 pub const LOCK_FILE: &str = ".plant-run.lock";
-
-/// The run's summary.
-pub const SUMMARY_FILE: &str = "summary.json";
-/// The run's telemetry, a row per minor cycle.
-pub const TELEMETRY_FILE: &str = "telemetry.csv";
-/// The cycle timing of a real-time run.
-pub const TIMING_FILE: &str = "timing.csv";
 /// `plant plot`'s figure of the run.
 pub const FIG3_FILE: &str = "fig3.png";
 /// The console of the QEMU target (`--fsw-target qemu`).

@@ -16,6 +16,77 @@ pub const TELEMETRY_FILE: &str = "telemetry.csv";
 /// The real-time cycle timing's file name in a run directory.
 pub const TIMING_FILE: &str = "timing.csv";
 
+/// How a run ended (`summary.json` `outcome`, a campaign's `runs.csv` `outcome`): the first four
+/// are runs that ended (exit 0), the others name the [`super::error::RunError`] that stopped it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The flight program cut the engine off and the tether (the coast after it flown).
+    CutOffAndTetherCut,
+    /// The flight program went safe (the coast after it flown).
+    Safe,
+    /// `--duration` reached first.
+    StoppedEarly,
+    /// The scenario's `run.max_duration_s` reached first.
+    MaxDuration,
+    /// Bad command line, scenario, run id or output directory.
+    Refused,
+    /// The flight program died, stopped answering, or the link failed.
+    Fault,
+    /// The flight program refused the parameter table.
+    TableRefused,
+    /// An output could not be written.
+    OutputError,
+    /// The simulation diverged.
+    Diverged,
+    /// Stopped by SIGINT or SIGTERM.
+    Interrupted,
+}
+
+/// What became of the stack (`summary.json` `classification`, DESIGN §12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Classification {
+    /// Both bodies came down in the IIP window.
+    BothInWindow,
+    /// The AVUM came down in the window, the debris stays in orbit past the lifetime horizon.
+    AvumOnlyDisposal,
+    /// The debris came down in the window, the AVUM stays in orbit past the horizon.
+    DebrisOnlyDisposal,
+    /// Both bodies stay in orbit past the lifetime horizon.
+    SafeInOrbit,
+    /// A body came down outside the window.
+    ImpactOutsideWindow,
+    /// A body left in orbit comes down within the lifetime horizon, anywhere under its track.
+    UncontrolledReentry,
+    /// No rule above applies (an impact or a fate is missing).
+    ImpactUnknown,
+    /// No fate judged: the run's outcome (a cut with the re-entry propagation off, or a run
+    /// that did not end: `fault`, `diverged`, `max_duration`, ...).
+    #[serde(untagged)]
+    Ended(Outcome),
+}
+
+/// The snake_case name serde writes for a unit variant.
+fn serde_name<T: Serialize>(value: &T) -> String {
+    match serde_json::to_value(value) {
+        Ok(serde_json::Value::String(s)) => s,
+        other => format!("{other:?}"),
+    }
+}
+
+impl std::fmt::Display for Outcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&serde_name(self))
+    }
+}
+
+impl std::fmt::Display for Classification {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&serde_name(self))
+    }
+}
+
 /// Impact points of both bodies after the tether cut (DESIGN §5).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Impacts {
@@ -59,10 +130,10 @@ pub struct GncFigures {
 /// `summary.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
-    /// `cut_off_and_tether_cut`, `safe`, `stopped_early`, `max_duration`, `fault`,
-    /// `diverged`, `output_error` or `interrupted`.
-    pub outcome: String,
-    /// What went wrong when `outcome` is `fault`, `diverged` or `output_error`.
+    /// How the run ended.
+    pub outcome: Outcome,
+    /// What went wrong when `outcome` names an error (`fault`, `table_refused`, `diverged`,
+    /// `output_error`).
     pub fault: Option<String>,
     /// The signal that stopped the run (`SIGINT`, `SIGTERM`) when `outcome` is `interrupted`.
     pub interrupted_by: Option<String>,
@@ -150,10 +221,8 @@ pub struct Summary {
     pub reentry_error: Option<String>,
     /// GNC comparison figures.
     pub gnc: GncFigures,
-    /// What became of the stack (DESIGN §12): `both_in_window`, `avum_only_disposal`,
-    /// `safe_in_orbit`, `impact_outside_window`, or the outcome of a run that did not end
-    /// (`fault`, `diverged`, `max_duration`, ...).
-    pub classification: String,
+    /// What became of the stack (DESIGN §12).
+    pub classification: Classification,
     /// Every injected fault with its detection by the flight program.
     pub faults: Vec<FaultReport>,
 }
@@ -219,6 +288,32 @@ mod tests {
             };
             assert_eq!(shape(&json), shape(text), "{name}: written as main writes it");
         }
+    }
+
+    #[test]
+    fn outcomes_and_classifications_are_written_by_their_snake_case_names() {
+        assert_eq!(
+            serde_json::to_string(&Outcome::CutOffAndTetherCut).unwrap(),
+            "\"cut_off_and_tether_cut\""
+        );
+        assert_eq!(Outcome::TableRefused.to_string(), "table_refused");
+        assert_eq!(Classification::BothInWindow.to_string(), "both_in_window");
+        assert_eq!(
+            Classification::Ended(Outcome::MaxDuration).to_string(),
+            "max_duration"
+        );
+        for (text, class) in [
+            ("\"uncontrolled_reentry\"", Classification::UncontrolledReentry),
+            ("\"diverged\"", Classification::Ended(Outcome::Diverged)),
+            (
+                "\"cut_off_and_tether_cut\"",
+                Classification::Ended(Outcome::CutOffAndTetherCut),
+            ),
+        ] {
+            assert_eq!(serde_json::from_str::<Classification>(text).unwrap(), class);
+            assert_eq!(serde_json::to_string(&class).unwrap(), text);
+        }
+        assert!(serde_json::from_str::<Outcome>("\"landed\"").is_err());
     }
 
     #[test]

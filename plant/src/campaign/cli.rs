@@ -8,7 +8,7 @@ use clap::Subcommand;
 use super::Campaign;
 use super::run::{CampaignRunOptions, run_campaign};
 use crate::bench::exit_code;
-use crate::{say, tell};
+use crate::{stderr_line, stdout_line};
 
 /// `plant campaign` subcommands.
 #[derive(Debug, Subcommand)]
@@ -122,7 +122,7 @@ fn default_out(file: &std::path::Path) -> PathBuf {
 
 fn load(file: &std::path::Path) -> Result<Campaign, ExitCode> {
     Campaign::load(file).map_err(|e| {
-        tell!("plant campaign: {e}");
+        stderr_line!("plant campaign: {e}");
         ExitCode::from(exit_code::USAGE)
     })
 }
@@ -132,7 +132,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
     match command {
         CampaignCommand::Check { file } => match load(&file) {
             Ok(c) => {
-                say!(
+                stdout_line!(
                     "{}: {} runs x {} arms ({}), seed {}, {} dispersed keys, scenario {}",
                     file.display(),
                     c.runs,
@@ -163,25 +163,25 @@ pub fn main(command: CampaignCommand) -> ExitCode {
             let text = match c.scenario_text(run, &arm) {
                 Ok(t) => t,
                 Err(e) => {
-                    tell!("plant campaign: {e}");
+                    stderr_line!("plant campaign: {e}");
                     return ExitCode::from(exit_code::USAGE);
                 }
             };
             match out {
                 None => {
-                    say!("{}", text.trim_end());
+                    stdout_line!("{}", text.trim_end());
                     ExitCode::SUCCESS
                 }
                 Some(path) => match c
                     .refuse_overlaps(&[("--out", path.as_path())])
                     .map_err(|e| {
-                        tell!("plant campaign: {e}");
+                        stderr_line!("plant campaign: {e}");
                         ExitCode::from(exit_code::USAGE)
                     })
                     .and_then(|()| {
                         crate::bench::out_dir::write_atomically(&path, text.as_bytes()).map_err(
                             |e| {
-                                tell!("plant campaign: {}: cannot write: {e}", path.display());
+                                stderr_line!("plant campaign: {}: cannot write: {e}", path.display());
                                 ExitCode::from(exit_code::OUTPUT_IO)
                             },
                         )
@@ -206,7 +206,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                 Err(code) => return code,
             };
             if let Err(e) = interfaces::host::signals::install() {
-                tell!("plant: warning: {e}: SIGINT and SIGTERM will not stop the campaign cleanly");
+                stderr_line!("plant: warning: {e}: SIGINT and SIGTERM will not stop the campaign cleanly");
             }
             let opts = CampaignRunOptions {
                 out_dir: out.unwrap_or_else(|| default_out(&file)),
@@ -222,7 +222,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                 Ok(r) => {
                     let failed = r.rows.iter().filter(|row| !row.ok).count();
                     let flown = r.rows.len() - r.resumed;
-                    say!(
+                    stdout_line!(
                         "plant campaign: {} runs flown{} ({} failed{}) in {:.1} s ({:.1} runs/min, --jobs {}): {}",
                         flown,
                         if r.resumed > 0 {
@@ -247,7 +247,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                     }
                 }
                 Err(e) => {
-                    tell!("plant campaign: {e}");
+                    stderr_line!("plant campaign: {e}");
                     ExitCode::from(e.code())
                 }
             }
@@ -267,12 +267,12 @@ pub fn main(command: CampaignCommand) -> ExitCode {
             match super::plot::plot_campaign(&c, &dir) {
                 Ok(paths) => {
                     for p in paths {
-                        say!("plant campaign plot: {}", p.display());
+                        stdout_line!("plant campaign plot: {}", p.display());
                     }
                     ExitCode::SUCCESS
                 }
                 Err(e) => {
-                    tell!("plant campaign plot: {e}");
+                    stderr_line!("plant campaign plot: {e}");
                     ExitCode::from(exit_code::USAGE)
                 }
             }
@@ -290,14 +290,14 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                     ExitCode::SUCCESS
                 }
                 Err(e) => {
-                    tell!("plant campaign stats: {e}");
+                    stderr_line!("plant campaign stats: {e}");
                     ExitCode::from(exit_code::USAGE)
                 }
             }
         }
         CampaignCommand::Merge { dir } => {
             if let Err(e) = interfaces::host::signals::install() {
-                tell!("plant: warning: {e}: SIGINT and SIGTERM will not stop the merge cleanly");
+                stderr_line!("plant: warning: {e}: SIGINT and SIGTERM will not stop the merge cleanly");
             }
             merge(&dir)
         }
@@ -309,7 +309,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
 fn merge(dir: &std::path::Path) -> ExitCode {
     match super::shard::merge(dir) {
         Ok(m) => {
-            say!(
+            stdout_line!(
                 "plant campaign: {} shards merged, {} rows: {}, {}",
                 m.shards,
                 m.rows,
@@ -319,7 +319,7 @@ fn merge(dir: &std::path::Path) -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            tell!("plant campaign merge: {e}");
+            stderr_line!("plant campaign merge: {e}");
             match interfaces::host::signals::pending() {
                 Some(sig) => ExitCode::from(interfaces::host::signals::exit_code(sig)),
                 None => ExitCode::from(exit_code::USAGE),
@@ -334,7 +334,7 @@ fn slurm(file: &std::path::Path, shards: u64, out: &std::path::Path, jobs: u16) 
         Err(code) => return code,
     };
     if shards > c.runs {
-        tell!(
+        stderr_line!(
             "plant campaign slurm: {}: --shards {shards} is more than the {} runs: at most {}",
             file.display(),
             c.runs,
@@ -352,12 +352,12 @@ fn slurm(file: &std::path::Path, shards: u64, out: &std::path::Path, jobs: u16) 
     let (plant, file_abs, dir) = match paths {
         Ok(p) => p,
         Err(e) => {
-            tell!("plant campaign slurm: {e}");
+            stderr_line!("plant campaign slurm: {e}");
             return ExitCode::from(exit_code::USAGE);
         }
     };
     if dir.display().to_string().contains(char::is_whitespace) {
-        tell!(
+        stderr_line!(
             "plant campaign slurm: --out {}: a path with white space cannot be an #SBATCH --output",
             dir.display()
         );
@@ -389,7 +389,7 @@ fn slurm(file: &std::path::Path, shards: u64, out: &std::path::Path, jobs: u16) 
     };
     match write() {
         Ok(()) => {
-            say!(
+            stdout_line!(
                 "plant campaign slurm: {} shards of {} runs x {} arms: submit with {}",
                 shards,
                 c.runs,
@@ -399,7 +399,7 @@ fn slurm(file: &std::path::Path, shards: u64, out: &std::path::Path, jobs: u16) 
             ExitCode::SUCCESS
         }
         Err(e) => {
-            tell!(
+            stderr_line!(
                 "plant campaign slurm: {}: cannot write: {e}",
                 logs.display()
             );

@@ -88,15 +88,9 @@ pub fn run_name(run: u64, arm: &str) -> String {
     format!("r{run:04}-{arm}")
 }
 
-fn outcome_of_error(e: &RunError) -> &'static str {
-    match e {
-        RunError::Usage(_) => "refused",
-        RunError::PeerFault(_) => "fault",
-        RunError::TableRefused(_) => "table_refused",
-        RunError::OutputIo(_) => "output_error",
-        RunError::Physics(_) => "diverged",
-        RunError::Interrupted { .. } => "interrupted",
-    }
+/// The outcome of a run that stopped on `e` and wrote no summary.
+fn outcome_of_error(e: &RunError) -> crate::bench::summary::Outcome {
+    e.outcome()
 }
 
 fn io_error(path: &Path, what: &str, e: std::io::Error) -> CampaignError {
@@ -337,23 +331,11 @@ pub fn run_campaign(
                         scenario,
                         out_dir: Some(dir.clone()),
                         force: true,
-                        realtime: false,
-                        duration_s: None,
-                        seed: None,
-                        attach: false,
                         run_id: Some(format!("c{pid}-{run}-{a}")),
                         fsw_exe: opts.fsw_exe.clone(),
-                        spin: false,
-                        block: false,
-                        pin: false,
-                        spread: false,
                         cpu,
-                        record: None,
-                        guidance: None,
-                        ignition: None,
                         quiet: true,
-                        target: None,
-                        sched_other: false,
+                        ..RunOptions::default()
                     };
                     let result = crate::bench::run(&run_opts);
                     if let Err(RunError::OutputIo(m)) = &result {
@@ -370,7 +352,7 @@ pub fn run_campaign(
                         .ok()
                         .and_then(|t| serde_json::from_str::<Json>(&t).ok());
                     let (ok, outcome) = match &result {
-                        Ok(r) => (true, r.summary.outcome.clone()),
+                        Ok(r) => (true, r.summary.outcome.to_string()),
                         Err(e) => {
                             failures.fetch_add(1, Ordering::SeqCst);
                             let _ = std::fs::create_dir_all(&dir);
@@ -460,7 +442,7 @@ pub fn run_campaign(
                 // The figures are not the result: a figure that cannot be drawn is said, and
                 // the campaign stands.
                 if let Err(e) = super::plot::plot_campaign(campaign, &out_dir) {
-                    crate::tell!("plant campaign: warning: {e}");
+                    crate::stderr_line!("plant campaign: warning: {e}");
                 }
             } else {
                 // Statistics of a partial campaign would pass for the campaign's.

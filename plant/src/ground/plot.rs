@@ -202,7 +202,7 @@ pub fn plot_run(run_dir: &Path) -> Result<PathBuf, PlotError> {
             run_dir.display()
         )));
     }
-    let csv = Csv::read(&run_dir.join("telemetry.csv"))?;
+    let csv = Csv::read(&run_dir.join(crate::bench::summary::TELEMETRY_FILE))?;
     register_font();
     let t = csv.col("t_s")?;
     let deg = |v: Vec<f64>| v.into_iter().map(f64::to_degrees).collect::<Vec<_>>();
@@ -228,14 +228,9 @@ pub fn plot_run(run_dir: &Path) -> Result<PathBuf, PlotError> {
     let iip_d_valid = csv.col("iip_debris_valid")?;
     let iip_d_keep: Vec<bool> = iip_d_valid.iter().map(|v| *v > 0.5).collect();
     let mut window = Vec::new();
-    if let Ok(text) = std::fs::read_to_string(run_dir.join("summary.json"))
-        && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
-        && let Some(w) = v.get("iip_window_deg").and_then(|w| w.as_array())
-    {
-        for (x, name) in w.iter().zip(["window south", "window north"]) {
-            if let Some(x) = x.as_f64() {
-                window.push((x, name.to_string()));
-            }
+    if let Ok(summary) = crate::bench::summary::Summary::read(run_dir) {
+        for (x, name) in summary.iip_window_deg.iter().zip(["window south", "window north"]) {
+            window.push((*x, name.to_string()));
         }
     }
     let panels = vec![

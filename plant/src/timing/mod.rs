@@ -16,11 +16,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use serde::Serialize;
-use serde_json::Value as Json;
 
 use load::{CyclictestResult, Load};
 
 use crate::bench::judge::PercentilesUs;
+use crate::bench::summary::{Summary, TIMING_FILE};
 
 /// One configuration of the suite.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -174,10 +174,6 @@ pub struct TimingReport {
 }
 
 /// `summary.json` `timing` percentiles, as the run wrote them.
-fn spread(v: Option<&Json>) -> Option<PercentilesUs> {
-    v.and_then(|t| serde_json::from_value(t.clone()).ok())
-}
-
 /// Stalls of a `timing.csv`: `cycle, t_s, fsw_cycle, wake_lateness_us, ...`.
 pub fn stalls_of(timing_csv: &str, period_us: f64) -> Stalls {
     let mut s = Stalls::default();
@@ -207,15 +203,8 @@ pub fn stalls_of(timing_csv: &str, period_us: f64) -> Stalls {
     s
 }
 
-fn read_json(path: &Path) -> Result<Json, String> {
-    let text =
-        interfaces::host::files::read_input_text(path, interfaces::host::files::DATA_MAX_BYTES)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
-}
-
 /// Flies `plant run` as a child (its own process: real time makes it SCHED_FIFO).
-fn fly(scenario: &Path, out: &Path, duration_s: f64, extra: &[&str]) -> Result<Json, String> {
+fn fly(scenario: &Path, out: &Path, duration_s: f64, extra: &[&str]) -> Result<Summary, String> {
     let me = std::env::current_exe().map_err(|e| format!("the plant binary: {e}"))?;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let log = interfaces::host::files::create_output(&out.join("plant.log"))
@@ -238,7 +227,7 @@ fn fly(scenario: &Path, out: &Path, duration_s: f64, extra: &[&str]) -> Result<J
         .status()
         .map_err(|e| format!("cannot start plant run: {e}"))?;
     // A run that ends with a fault is a result of the suite (its summary says which).
-    let summary = read_json(&out.join("summary.json"));
+    let summary = Summary::read(out);
     match (summary, status.code()) {
         (Ok(s), _) => Ok(s),
         (Err(e), code) => Err(format!(
@@ -246,10 +235,6 @@ fn fly(scenario: &Path, out: &Path, duration_s: f64, extra: &[&str]) -> Result<J
             out.join("plant.log").display()
         )),
     }
-}
-
-fn text(v: &Json, key: &str) -> String {
-    v.get(key).and_then(Json::as_str).unwrap_or("").to_string()
 }
 
 fn machine() -> String {
@@ -277,19 +262,8 @@ pub fn run_suite(
     std::fs::create_dir_all(&scratch).map_err(|e| format!("{}: {e}", scratch.display()))?;
     progress(&format!("lockstep reference, {duration_s} s of flight"));
     let lockstep = fly(scenario, &out.join("lockstep"), duration_s, &[])?;
-    let period_us = 1e6
-        * lockstep
-            .get("sim_time_s")
-            .and_then(Json::as_f64)
-            .zip(lockstep.get("cycles").and_then(Json::as_f64))
-            .map_or(0.02, |(t, n)| t / n.max(1.0));
-    let verdict = |s: &Json| {
-        (
-            text(s, "outcome"),
-            text(s, "final_mode"),
-            s.get("impact_in_window").cloned(),
-        )
-    };
+    let period_us = 1e6 * (lockstep.sim_time_s / f64::from(lockstep.cycles).max(1.0));
+    let verdict = |s: &Summary| (s.outcome, s.final_mode.clone(), s.impact_in_window);
     let reference = verdict(&lockstep);
     let mut results = Vec::new();
     for c in configs {
@@ -319,25 +293,21 @@ pub fn run_suite(
         } else {
             None
         };
-        let timing = summary.get("timing");
-        let csv = std::fs::read_to_string(dir.join("timing.csv")).unwrap_or_default();
-        let num = |v: Option<&Json>| v.and_then(Json::as_u64).unwrap_or(0);
+        let timing = &summary.timing;
+        let csv = std::fs::read_to_string(dir.join(TIMING_FILE)).unwrap_or_default();
         results.push(ConfigResult {
             config: *c,
-            duration_s: summary
-                .get("sim_time_s")
-                .and_then(Json::as_f64)
-                .unwrap_or(0.0),
-            cycles: num(summary.get("cycles")),
-            wake_lateness_us: spread(timing.and_then(|t| t.get("wake_lateness_us"))),
-            compute_us: spread(timing.and_then(|t| t.get("fsw_cycle_compute_us"))),
-            frame_age_us: spread(timing.and_then(|t| t.get("frame_age_us"))),
-            overruns: num(timing.and_then(|t| t.get("overruns"))),
-            stale_frames: num(timing.and_then(|t| t.get("stale_frames"))),
-            frames_rejected: num(summary.get("frames_rejected")),
+            duration_s: summary.sim_time_s,
+            cycles: u64::from(summary.cycles),
+            wake_lateness_us: timing.wake_lateness_us,
+            compute_us: Some(timing.fsw_cycle_compute_us),
+            frame_age_us: timing.frame_age_us,
+            overruns: u64::from(timing.overruns.unwrap_or(0)),
+            stale_frames: u64::from(timing.stale_frames.unwrap_or(0)),
+            frames_rejected: u64::from(summary.frames_rejected),
             stalls: stalls_of(&csv, period_us),
-            outcome: text(&summary, "outcome"),
-            final_mode: text(&summary, "final_mode"),
+            outcome: summary.outcome.to_string(),
+            final_mode: summary.final_mode.clone(),
             same_as_lockstep: verdict(&summary) == reference,
             cyclictest: ct,
         });
@@ -348,7 +318,7 @@ pub fn run_suite(
         scenario: scenario.display().to_string(),
         duration_s,
         machine: machine(),
-        lockstep_outcome: reference.0,
+        lockstep_outcome: reference.0.to_string(),
         lockstep_final_mode: reference.1,
         configs: results,
     })
