@@ -340,95 +340,7 @@ fn main() -> ExitCode {
                 analyze(&scenario, json, plot, write_gains)
             }
         }
-        Command::Run { options: opts } => {
-            if let Err(e) = interfaces::host::signals::install() {
-                stderr_line!("plant: warning: {e}: SIGINT and SIGTERM will not stop the run cleanly");
-            }
-            if opts.target.firmware.is_some() && !opts.target.is_qemu() {
-                stderr_line!("plant run: --firmware has no use without --fsw-target qemu");
-                return ExitCode::from(exit_code::USAGE);
-            }
-            match run(&opts) {
-                Ok(result) => {
-                    let s = &result.summary;
-                    stdout_line!(
-                        "plant: {} ({}, {} ignition, {}) in {}",
-                        s.outcome,
-                        s.guidance,
-                        s.ignition,
-                        s.pacing,
-                        result.out_dir.display()
-                    );
-                    stdout_line!(
-                        "  sim {:.1} s in {:.2} s wall ({:.0}x), {} cycles, ignition at {}, cut-off at {}, tether cut at {}",
-                        s.sim_time_s,
-                        s.wall_time_s,
-                        s.sim_to_wall_ratio,
-                        s.cycles,
-                        opt_s(s.ignition_time_s),
-                        opt_s(s.cutoff_time_s),
-                        opt_s(s.tether_cut_time_s)
-                    );
-                    stdout_line!(
-                        "  delta-v {:.2} m/s, propellant {:.1} kg, max tension {:.0} N, slack {:.2} s",
-                        s.delta_v_mps,
-                        s.propellant_used_kg,
-                        s.max_tether_tension_n,
-                        s.tether_slack_time_s
-                    );
-                    stdout_line!(
-                        "  max tether angle {:.2} deg, max attitude error {:.2} deg, frames rejected {}",
-                        s.max_tether_angle_deg,
-                        s.max_attitude_error_deg,
-                        s.frames_rejected
-                    );
-                    let t = &s.timing;
-                    stdout_line!(
-                        "  fsw cycle compute p50 {:.1} us, p99 {:.1} us, max {:.1} us",
-                        t.fsw_cycle_compute_us.p50,
-                        t.fsw_cycle_compute_us.p99,
-                        t.fsw_cycle_compute_us.max
-                    );
-                    if let (Some(l), Some(a)) = (&t.wake_lateness_us, &t.frame_age_us) {
-                        stdout_line!(
-                            "  wake-up lateness p50 {:.1} / p99 {:.1} / p99.9 {:.1} / max {:.1} us; frame age p99 {:.1} us; overruns {}",
-                            l.p50,
-                            l.p99,
-                            l.p99_9,
-                            l.max,
-                            a.p99,
-                            t.overruns.unwrap_or(0)
-                        );
-                    }
-                    if let Some(i) = &s.impact {
-                        for (name, imp) in [("avum", &i.avum), ("debris", &i.debris)] {
-                            if let Some(m) = imp {
-                                stdout_line!(
-                                    "  {name} impact {:.2} deg, {:.2} deg at {:.0} s, {:.0} m/s, fpa(120 km) {:.2} deg, in window: {}",
-                                    m.lat_deg,
-                                    m.lon_deg,
-                                    m.time_s,
-                                    m.velocity_mps,
-                                    m.flight_path_angle_120km_deg,
-                                    m.in_window
-                                );
-                            }
-                        }
-                    }
-                    if let Some(e) = s.gnc.iip_error_at_cutoff_km {
-                        stdout_line!("  IIP at cut-off to the AVUM impact: {e:.2} km");
-                    }
-                    if let Some(e) = s.gnc.iip_debris_error_at_cutoff_km {
-                        stdout_line!("  debris IIP at cut-off to the debris impact: {e:.2} km");
-                    }
-                    ExitCode::SUCCESS
-                }
-                Err(e) => {
-                    stderr_line!("plant: {}", e.message());
-                    ExitCode::from(e.code())
-                }
-            }
-        }
+        Command::Run { options } => run_command(&options),
         Command::Campaign { command } => plant::campaign::cli::main(command),
         Command::Timing {
             scenario,
@@ -534,6 +446,102 @@ fn main() -> ExitCode {
                 ExitCode::from(exit_code::USAGE)
             }
         },
+    }
+}
+
+/// `plant run`: flies the run, prints its summary, exits with its code.
+fn run_command(opts: &RunOptions) -> ExitCode {
+    if let Err(e) = interfaces::host::signals::install() {
+        stderr_line!("plant: warning: {e}: SIGINT and SIGTERM will not stop the run cleanly");
+    }
+    if opts.target.firmware.is_some() && !opts.target.is_qemu() {
+        stderr_line!("plant run: --firmware has no use without --fsw-target qemu");
+        return ExitCode::from(exit_code::USAGE);
+    }
+    match run(opts) {
+        Ok(result) => {
+            print_summary(&result);
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            stderr_line!("plant: {}", e.message());
+            ExitCode::from(e.code())
+        }
+    }
+}
+
+/// The lines `plant run` prints of a run that ended.
+fn print_summary(result: &plant::bench::RunResult) {
+    let s = &result.summary;
+    stdout_line!(
+        "plant: {} ({}, {} ignition, {}) in {}",
+        s.outcome,
+        s.guidance,
+        s.ignition,
+        s.pacing,
+        result.out_dir.display()
+    );
+    stdout_line!(
+        "  sim {:.1} s in {:.2} s wall ({:.0}x), {} cycles, ignition at {}, cut-off at {}, tether cut at {}",
+        s.sim_time_s,
+        s.wall_time_s,
+        s.sim_to_wall_ratio,
+        s.cycles,
+        opt_s(s.ignition_time_s),
+        opt_s(s.cutoff_time_s),
+        opt_s(s.tether_cut_time_s)
+    );
+    stdout_line!(
+        "  delta-v {:.2} m/s, propellant {:.1} kg, max tension {:.0} N, slack {:.2} s",
+        s.delta_v_mps,
+        s.propellant_used_kg,
+        s.max_tether_tension_n,
+        s.tether_slack_time_s
+    );
+    stdout_line!(
+        "  max tether angle {:.2} deg, max attitude error {:.2} deg, frames rejected {}",
+        s.max_tether_angle_deg,
+        s.max_attitude_error_deg,
+        s.frames_rejected
+    );
+    let t = &s.timing;
+    stdout_line!(
+        "  fsw cycle compute p50 {:.1} us, p99 {:.1} us, max {:.1} us",
+        t.fsw_cycle_compute_us.p50,
+        t.fsw_cycle_compute_us.p99,
+        t.fsw_cycle_compute_us.max
+    );
+    if let (Some(l), Some(a)) = (&t.wake_lateness_us, &t.frame_age_us) {
+        stdout_line!(
+            "  wake-up lateness p50 {:.1} / p99 {:.1} / p99.9 {:.1} / max {:.1} us; frame age p99 {:.1} us; overruns {}",
+            l.p50,
+            l.p99,
+            l.p99_9,
+            l.max,
+            a.p99,
+            t.overruns.unwrap_or(0)
+        );
+    }
+    if let Some(i) = &s.impact {
+        for (name, imp) in [("avum", &i.avum), ("debris", &i.debris)] {
+            if let Some(m) = imp {
+                stdout_line!(
+                    "  {name} impact {:.2} deg, {:.2} deg at {:.0} s, {:.0} m/s, fpa(120 km) {:.2} deg, in window: {}",
+                    m.lat_deg,
+                    m.lon_deg,
+                    m.time_s,
+                    m.velocity_mps,
+                    m.flight_path_angle_120km_deg,
+                    m.in_window
+                );
+            }
+        }
+    }
+    if let Some(e) = s.gnc.iip_error_at_cutoff_km {
+        stdout_line!("  IIP at cut-off to the AVUM impact: {e:.2} km");
+    }
+    if let Some(e) = s.gnc.iip_debris_error_at_cutoff_km {
+        stdout_line!("  debris IIP at cut-off to the debris impact: {e:.2} km");
     }
 }
 

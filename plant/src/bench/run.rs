@@ -73,7 +73,14 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
         }
     }
     let fsw_cpu = placement.fsw_cpu;
-    let launched = launch(opts, firmware.as_deref(), fsw_exe, &run_id, &out_dir, fsw_cpu)?;
+    let launched = launch(
+        opts,
+        firmware.as_deref(),
+        fsw_exe,
+        &run_id,
+        &out_dir,
+        fsw_cpu,
+    )?;
     let mut bench = Bench::new(
         &scenario,
         seed,
@@ -85,8 +92,7 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     let started = Instant::now();
     let boot_timeout = Duration::from_secs(if opts.attach { 300 } else { 10 });
     let (cycles, coast_cycles) = cycle_counts(&scenario, opts.duration_s);
-    let (flown, fsw_booted) =
-        bench.fly(&table, &opts.scenario, boot_timeout, cycles, coast_cycles);
+    let (flown, fsw_booted) = bench.fly(&table, &opts.scenario, boot_timeout, cycles, coast_cycles);
     let fsw_exit = bench.shut_down(&flown, fsw_booted);
     let target = launched.pil.map(|t| t.finish(bench.fsw.exit_code()));
     let mut flown = flown;
@@ -167,9 +173,7 @@ struct RunFacts<'a> {
 /// The summary of the run that ended on `flown` with `bench`: its outcome, the re-entry of both
 /// bodies, the GNC figures and the classification ([`super::verdict`]), the judge's figures.
 fn summarize(facts: RunFacts, bench: &mut Bench, flown: &Result<EndReason, RunError>) -> Summary {
-    let RunFacts {
-        opts, scenario, ..
-    } = facts;
+    let RunFacts { opts, scenario, .. } = facts;
     let end = ending(flown, opts.duration_s.is_some());
     let ended = flown.as_ref().ok().copied();
     let reentry = reentry(scenario, &bench.world, ended, !bench.faults.is_empty());
@@ -185,7 +189,12 @@ fn summarize(facts: RunFacts, bench: &mut Bench, flown: &Result<EndReason, RunEr
         scenario: opts.scenario.display().to_string(),
         guidance: format!("{:?}", scenario.fsw.guidance).to_lowercase(),
         ignition: format!("{:?}", scenario.fsw.ignition).to_lowercase(),
-        pacing: if opts.realtime { "realtime" } else { "lockstep" }.into(),
+        pacing: if opts.realtime {
+            "realtime"
+        } else {
+            "lockstep"
+        }
+        .into(),
         run_id: facts.run_id,
         seed: facts.seed,
         sim_time_s: world.t_s,

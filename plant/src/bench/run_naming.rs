@@ -10,11 +10,7 @@ pub fn default_out_dir() -> PathBuf {
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())
         .unwrap_or(0);
-    PathBuf::from("runs").join(format!(
-        "{}-{}",
-        utc_stamp(secs),
-        std::process::id()
-    ))
+    PathBuf::from("runs").join(format!("{}-{}", utc_stamp(secs), std::process::id()))
 }
 
 /// `rPID-N`: this process and the monotonic clock's nanoseconds modulo 10^6.

@@ -10,7 +10,9 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use interfaces::host::{monotonic_ns, sleep_until_ns};
-use interfaces::{ActuatorFrame, ControlMessage, FlightMode, FswTelemetry, ParamTable, SensorFrame};
+use interfaces::{
+    ActuatorFrame, ControlMessage, FlightMode, FswTelemetry, ParamTable, SensorFrame,
+};
 
 use super::error::{RunError, check_interrupt};
 use super::fsw_process::FswProcess;

@@ -237,9 +237,11 @@ impl Summary {
     /// [`interfaces::host::files::DATA_MAX_BYTES`]); the error names the file.
     pub fn read(run_dir: &Path) -> Result<Self, String> {
         let path = run_dir.join(SUMMARY_FILE);
-        let text =
-            interfaces::host::files::read_input_text(&path, interfaces::host::files::DATA_MAX_BYTES)
-                .map_err(|e| format!("{}: {e}", path.display()))?;
+        let text = interfaces::host::files::read_input_text(
+            &path,
+            interfaces::host::files::DATA_MAX_BYTES,
+        )
+        .map_err(|e| format!("{}: {e}", path.display()))?;
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
     }
 }
@@ -260,7 +262,10 @@ mod tests {
     /// one or the other: impacts, orbits, faults).
     const FIXTURES: [(&str, &str); 2] = [
         ("nominal", include_str!("testdata/summary-nominal.json")),
-        ("faults-mix", include_str!("testdata/summary-faults-mix.json")),
+        (
+            "faults-mix",
+            include_str!("testdata/summary-faults-mix.json"),
+        ),
     ];
 
     #[test]
@@ -286,7 +291,11 @@ mod tests {
                     })
                     .collect()
             };
-            assert_eq!(shape(&json), shape(text), "{name}: written as main writes it");
+            assert_eq!(
+                shape(&json),
+                shape(text),
+                "{name}: written as main writes it"
+            );
         }
     }
 
@@ -303,7 +312,10 @@ mod tests {
             "max_duration"
         );
         for (text, class) in [
-            ("\"uncontrolled_reentry\"", Classification::UncontrolledReentry),
+            (
+                "\"uncontrolled_reentry\"",
+                Classification::UncontrolledReentry,
+            ),
             ("\"diverged\"", Classification::Ended(Outcome::Diverged)),
             (
                 "\"cut_off_and_tether_cut\"",

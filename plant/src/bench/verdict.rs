@@ -135,8 +135,8 @@ pub fn reentry(
     faults_injected: bool,
 ) -> Reentry {
     let propagation = Propagation { scenario, world };
-    let flew_to_end = ended == Some(EndReason::Complete)
-        || (ended == Some(EndReason::Safe) && faults_injected);
+    let flew_to_end =
+        ended == Some(EndReason::Complete) || (ended == Some(EndReason::Safe) && faults_injected);
     let mut out = Reentry {
         impact: None,
         orbit: [None, None],
@@ -159,7 +159,9 @@ pub fn reentry(
 /// at cut-off to each propagated impact.
 pub fn gnc_figures(judge: &Judge, impact: Option<&Impacts>) -> GncFigures {
     let km_to = |iip: Option<(f64, f64)>, body: Option<Impact>| match (iip, body) {
-        (Some((lat, lon)), Some(b)) => Some(surface_distance_m(lat, lon, b.lat_deg, b.lon_deg) / 1e3),
+        (Some((lat, lon)), Some(b)) => {
+            Some(surface_distance_m(lat, lon, b.lat_deg, b.lon_deg) / 1e3)
+        }
         _ => None,
     };
     GncFigures {
@@ -285,21 +287,36 @@ mod tests {
         let none = [None, None];
         let complete = Some(EndReason::Complete);
         let cases = [
-            (complete, Outcome::CutOffAndTetherCut, Some(&both), C::BothInWindow),
+            (
+                complete,
+                Outcome::CutOffAndTetherCut,
+                Some(&both),
+                C::BothInWindow,
+            ),
             (
                 complete,
                 Outcome::CutOffAndTetherCut,
                 None,
                 C::Ended(Outcome::CutOffAndTetherCut),
             ),
-            (Some(EndReason::Safe), Outcome::Safe, Some(&both), C::BothInWindow),
+            (
+                Some(EndReason::Safe),
+                Outcome::Safe,
+                Some(&both),
+                C::BothInWindow,
+            ),
             (
                 Some(EndReason::Duration),
                 Outcome::MaxDuration,
                 Some(&both),
                 C::Ended(Outcome::MaxDuration),
             ),
-            (None, Outcome::Diverged, Some(&both), C::Ended(Outcome::Diverged)),
+            (
+                None,
+                Outcome::Diverged,
+                Some(&both),
+                C::Ended(Outcome::Diverged),
+            ),
             (None, Outcome::Fault, None, C::Ended(Outcome::Fault)),
         ];
         for (ended, outcome, impact, expected) in cases {

@@ -181,7 +181,10 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                     .and_then(|()| {
                         crate::bench::out_dir::write_atomically(&path, text.as_bytes()).map_err(
                             |e| {
-                                stderr_line!("plant campaign: {}: cannot write: {e}", path.display());
+                                stderr_line!(
+                                    "plant campaign: {}: cannot write: {e}",
+                                    path.display()
+                                );
                                 ExitCode::from(exit_code::OUTPUT_IO)
                             },
                         )
@@ -206,7 +209,9 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                 Err(code) => return code,
             };
             if let Err(e) = interfaces::host::signals::install() {
-                stderr_line!("plant: warning: {e}: SIGINT and SIGTERM will not stop the campaign cleanly");
+                stderr_line!(
+                    "plant: warning: {e}: SIGINT and SIGTERM will not stop the campaign cleanly"
+                );
             }
             let opts = CampaignRunOptions {
                 out_dir: out.unwrap_or_else(|| default_out(&file)),
@@ -297,7 +302,9 @@ pub fn main(command: CampaignCommand) -> ExitCode {
         }
         CampaignCommand::Merge { dir } => {
             if let Err(e) = interfaces::host::signals::install() {
-                stderr_line!("plant: warning: {e}: SIGINT and SIGTERM will not stop the merge cleanly");
+                stderr_line!(
+                    "plant: warning: {e}: SIGINT and SIGTERM will not stop the merge cleanly"
+                );
             }
             merge(&dir)
         }

@@ -229,7 +229,11 @@ pub fn plot_run(run_dir: &Path) -> Result<PathBuf, PlotError> {
     let iip_d_keep: Vec<bool> = iip_d_valid.iter().map(|v| *v > 0.5).collect();
     let mut window = Vec::new();
     if let Ok(summary) = crate::bench::summary::Summary::read(run_dir) {
-        for (x, name) in summary.iip_window_deg.iter().zip(["window south", "window north"]) {
+        for (x, name) in summary
+            .iip_window_deg
+            .iter()
+            .zip(["window south", "window north"])
+        {
             window.push((*x, name.to_string()));
         }
     }

@@ -14,7 +14,8 @@ use interfaces::host::files::shown;
 
 /// (t s, wake lateness µs) of a run's `timing.csv`.
 fn lateness_series(dir: &Path) -> Vec<(f64, f64)> {
-    let text = std::fs::read_to_string(dir.join(crate::bench::summary::TIMING_FILE)).unwrap_or_default();
+    let text =
+        std::fs::read_to_string(dir.join(crate::bench::summary::TIMING_FILE)).unwrap_or_default();
     text.lines()
         .skip(1)
         .filter_map(|l| {
