@@ -28,7 +28,6 @@ use crate::sim::initial::initial_world;
 use crate::sim::sensors::{EquipmentEcho, Sensors};
 
 /// The plant side of a run in progress.
-
 pub(super) struct Bench {
     pub(super) world: World,
     sensors: Sensors,
