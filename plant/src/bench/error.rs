@@ -137,13 +137,13 @@ mod tests {
 
     #[test]
     fn each_error_has_its_own_exit_code_and_outcome() {
-        let m = String::new;
+        let empty = String::new;
         let errors = [
-            RunError::Usage(m()),
-            RunError::PeerFault(m()),
-            RunError::TableRefused(m()),
-            RunError::OutputIo(m()),
-            RunError::Physics(m()),
+            RunError::Usage(empty()),
+            RunError::PeerFault(empty()),
+            RunError::TableRefused(empty()),
+            RunError::OutputIo(empty()),
+            RunError::Physics(empty()),
             RunError::interrupted(interrupt::SIGINT),
             RunError::interrupted(interrupt::SIGTERM),
         ];

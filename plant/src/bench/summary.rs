@@ -17,7 +17,7 @@ pub const TELEMETRY_FILE: &str = "telemetry.csv";
 pub const TIMING_FILE: &str = "timing.csv";
 
 /// How a run ended (`summary.json` `outcome`, a campaign's `runs.csv` `outcome`): the first four
-/// are runs that ended (exit 0), the others name the [`super::error::RunError`] that stopped it.
+/// are runs that ended (exit 0), the others name the `RunError` that stopped it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
