@@ -7,6 +7,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Output, Stdio};
 
+pub use plant::bench::summary::{SUMMARY_FILE, TELEMETRY_FILE};
+
 /// The workspace root.
 pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -152,7 +154,7 @@ pub fn plant_run(scenario: &Path, out: &Path, id: &str, args: &[&str]) -> Output
 
 /// The run's `summary.json`.
 pub fn summary(out: &Path) -> serde_json::Value {
-    let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json");
+    let text = std::fs::read_to_string(out.join(SUMMARY_FILE)).expect(SUMMARY_FILE);
     serde_json::from_str(&text).expect("summary.json parses")
 }
 
@@ -165,7 +167,7 @@ pub fn num(summary: &serde_json::Value, key: &str) -> f64 {
 
 /// The rows of a run's `telemetry.csv`: the header, then each row's fields.
 pub fn telemetry(out: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let text = std::fs::read_to_string(out.join("telemetry.csv")).expect("telemetry.csv");
+    let text = std::fs::read_to_string(out.join(TELEMETRY_FILE)).expect(TELEMETRY_FILE);
     let mut lines = text.lines();
     let header = lines
         .next()
@@ -213,7 +215,7 @@ pub fn start_attached(id: &str, out: &Path) -> (Child, Child) {
 /// own peer watch ends a stuck run, and a bench that ends first fails the test with its output.
 pub fn wait_for_rows(plant: &mut Child, out: &Path, rows: usize) {
     loop {
-        if let Ok(text) = std::fs::read_to_string(out.join("telemetry.csv"))
+        if let Ok(text) = std::fs::read_to_string(out.join(TELEMETRY_FILE))
             && text.lines().count() > rows
         {
             return;
