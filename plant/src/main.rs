@@ -352,24 +352,7 @@ fn main() -> ExitCode {
             scenario,
             out,
             jobs,
-        } => match plant::bench::fault_matrix::fly(&scenario, &out, jobs, None) {
-            Ok(rows) => {
-                stdout_line!("{}", plant::bench::fault_matrix::table(&rows).trim_end());
-                stdout_line!("written to {}", out.join("faults.md").display());
-                let bad = rows
-                    .iter()
-                    .any(|r| !r.ok || r.outcome == "impact_outside_window");
-                if bad {
-                    ExitCode::from(1)
-                } else {
-                    ExitCode::SUCCESS
-                }
-            }
-            Err(e) => {
-                stderr_line!("plant faults: {e}");
-                ExitCode::from(exit_code::USAGE)
-            }
-        },
+        } => fault_matrix(&scenario, &out, jobs),
         Command::Keys => {
             stdout_line!("{}", plant::scenario::keys_reference().trim_end());
             ExitCode::SUCCESS
@@ -542,6 +525,27 @@ fn print_summary(result: &plant::bench::RunResult) {
     }
     if let Some(e) = s.gnc.iip_debris_error_at_cutoff_km {
         stdout_line!("  debris IIP at cut-off to the debris impact: {e:.2} km");
+    }
+}
+
+/// `plant faults`: the fault matrix, printed and written into `out`.
+fn fault_matrix(scenario: &Path, out: &Path, jobs: usize) -> ExitCode {
+    match plant::bench::fault_matrix::fly(scenario, out, jobs, None) {
+        Ok(rows) => {
+            stdout_line!("{}", plant::bench::fault_matrix::table(&rows).trim_end());
+            stdout_line!("written to {}", out.join("faults.md").display());
+            let outside = plant::bench::summary::Classification::ImpactOutsideWindow.to_string();
+            let bad = rows.iter().any(|r| !r.ok || r.outcome == outside);
+            if bad {
+                ExitCode::from(1)
+            } else {
+                ExitCode::SUCCESS
+            }
+        }
+        Err(e) => {
+            stderr_line!("plant faults: {e}");
+            ExitCode::from(exit_code::USAGE)
+        }
     }
 }
 
