@@ -18,8 +18,7 @@ pub mod exit_code {
     pub const OUTPUT_IO: u8 = 5;
     /// The simulation diverged (a state became non-finite).
     pub const PHYSICS: u8 = 6;
-    /// Stopped by a signal: 128 + its number (130 SIGINT, 143 SIGTERM).
-    pub const SIGNAL_BASE: u8 = 128;
+    // Stopped by a signal: `interfaces::host::signals::exit_code` (128 + its number).
 }
 
 /// Why a run did not complete; each variant has its own exit code ([`exit_code`]).
