@@ -1,7 +1,7 @@
 //! `summary.json`: what one run produced, written by the bench and read back (typed) by the
 //! campaigns, the timing suite, the fault matrix and the plots.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
@@ -15,6 +15,77 @@ pub const SUMMARY_FILE: &str = "summary.json";
 pub const TELEMETRY_FILE: &str = "telemetry.csv";
 /// The real-time cycle timing's file name in a run directory.
 pub const TIMING_FILE: &str = "timing.csv";
+
+/// How a run ended (`summary.json` `outcome`, a campaign's `runs.csv` `outcome`): the first four
+/// are runs that ended (exit 0), the others name the `RunError` that stopped it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The flight program cut the engine off and the tether (the coast after it flown).
+    CutOffAndTetherCut,
+    /// The flight program went safe (the coast after it flown).
+    Safe,
+    /// `--duration` reached first.
+    StoppedEarly,
+    /// The scenario's `run.max_duration_s` reached first.
+    MaxDuration,
+    /// Bad command line, scenario, run id or output directory.
+    Refused,
+    /// The flight program died, stopped answering, or the link failed.
+    Fault,
+    /// The flight program refused the parameter table.
+    TableRefused,
+    /// An output could not be written.
+    OutputError,
+    /// The simulation diverged.
+    Diverged,
+    /// Stopped by SIGINT or SIGTERM.
+    Interrupted,
+}
+
+/// What became of the stack (`summary.json` `classification`, DESIGN §12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Classification {
+    /// Both bodies came down in the IIP window.
+    BothInWindow,
+    /// The AVUM came down in the window, the debris stays in orbit past the lifetime horizon.
+    AvumOnlyDisposal,
+    /// The debris came down in the window, the AVUM stays in orbit past the horizon.
+    DebrisOnlyDisposal,
+    /// Both bodies stay in orbit past the lifetime horizon.
+    SafeInOrbit,
+    /// A body came down outside the window.
+    ImpactOutsideWindow,
+    /// A body left in orbit comes down within the lifetime horizon, anywhere under its track.
+    UncontrolledReentry,
+    /// No rule above applies (an impact or a fate is missing).
+    ImpactUnknown,
+    /// No fate judged: the run's outcome (a cut with the re-entry propagation off, or a run
+    /// that did not end: `fault`, `diverged`, `max_duration`, ...).
+    #[serde(untagged)]
+    Ended(Outcome),
+}
+
+/// The snake_case name serde writes for a unit variant.
+fn serde_name<T: Serialize>(value: &T) -> String {
+    match serde_json::to_value(value) {
+        Ok(serde_json::Value::String(s)) => s,
+        other => format!("{other:?}"),
+    }
+}
+
+impl std::fmt::Display for Outcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&serde_name(self))
+    }
+}
+
+impl std::fmt::Display for Classification {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&serde_name(self))
+    }
+}
 
 /// Impact points of both bodies after the tether cut (DESIGN §5).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -59,10 +130,10 @@ pub struct GncFigures {
 /// `summary.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
-    /// `cut_off_and_tether_cut`, `safe`, `stopped_early`, `max_duration`, `fault`,
-    /// `diverged`, `output_error` or `interrupted`.
-    pub outcome: String,
-    /// What went wrong when `outcome` is `fault`, `diverged` or `output_error`.
+    /// How the run ended.
+    pub outcome: Outcome,
+    /// What went wrong when `outcome` names an error (`fault`, `table_refused`, `diverged`,
+    /// `output_error`).
     pub fault: Option<String>,
     /// The signal that stopped the run (`SIGINT`, `SIGTERM`) when `outcome` is `interrupted`.
     pub interrupted_by: Option<String>,
@@ -150,12 +221,29 @@ pub struct Summary {
     pub reentry_error: Option<String>,
     /// GNC comparison figures.
     pub gnc: GncFigures,
-    /// What became of the stack (DESIGN §12): `both_in_window`, `avum_only_disposal`,
-    /// `safe_in_orbit`, `impact_outside_window`, or the outcome of a run that did not end
-    /// (`fault`, `diverged`, `max_duration`, ...).
-    pub classification: String,
+    /// What became of the stack (DESIGN §12).
+    pub classification: Classification,
     /// Every injected fault with its detection by the flight program.
     pub faults: Vec<FaultReport>,
+}
+
+impl Summary {
+    /// `summary.json`'s text: pretty-printed JSON and a final newline.
+    pub fn to_json(&self) -> Result<String, serde_json::Error> {
+        serde_json::to_string_pretty(self).map(|json| json + "\n")
+    }
+
+    /// The summary of the run in `run_dir` (its [`SUMMARY_FILE`], a regular file of at most
+    /// [`interfaces::host::files::DATA_MAX_BYTES`]); the error names the file.
+    pub fn read(run_dir: &Path) -> Result<Self, String> {
+        let path = run_dir.join(SUMMARY_FILE);
+        let text = interfaces::host::files::read_input_text(
+            &path,
+            interfaces::host::files::DATA_MAX_BYTES,
+        )
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
 }
 
 /// What a completed run produced.
@@ -164,4 +252,92 @@ pub struct RunResult {
     pub summary: Summary,
     /// Output directory.
     pub out_dir: PathBuf,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `summary.json` of main's nominal run and of its faults-mix run (every field filled in
+    /// one or the other: impacts, orbits, faults).
+    const FIXTURES: [(&str, &str); 2] = [
+        ("nominal", include_str!("testdata/summary-nominal.json")),
+        (
+            "faults-mix",
+            include_str!("testdata/summary-faults-mix.json"),
+        ),
+    ];
+
+    #[test]
+    fn a_summary_written_reads_back_equal() {
+        for (name, text) in FIXTURES {
+            let dir = std::env::temp_dir()
+                .join(format!("summary-round-trip-{name}-{}", std::process::id()));
+            std::fs::create_dir_all(&dir).expect("scratch directory");
+            std::fs::write(dir.join(SUMMARY_FILE), text).expect("write the fixture");
+            let summary = Summary::read(&dir).expect(name);
+            let json = summary.to_json().expect(name);
+            std::fs::write(dir.join(SUMMARY_FILE), &json).expect("write");
+            let read = Summary::read(&dir);
+            let _ = std::fs::remove_dir_all(&dir);
+            assert_eq!(read.as_ref(), Ok(&summary), "{name}");
+            // Same fields in the same order, with the same names and values apart from the
+            // last digit of a float (serde_json's parse of a float is not always the nearest).
+            let shape = |t: &str| -> Vec<String> {
+                t.lines()
+                    .map(|l| {
+                        let l = l.strip_suffix(',').unwrap_or(l);
+                        l.trim_end_matches(|c: char| c.is_ascii_digit()).to_string()
+                    })
+                    .collect()
+            };
+            assert_eq!(
+                shape(&json),
+                shape(text),
+                "{name}: written as main writes it"
+            );
+        }
+    }
+
+    #[test]
+    fn outcomes_and_classifications_are_written_by_their_snake_case_names() {
+        assert_eq!(
+            serde_json::to_string(&Outcome::CutOffAndTetherCut).unwrap(),
+            "\"cut_off_and_tether_cut\""
+        );
+        assert_eq!(Outcome::TableRefused.to_string(), "table_refused");
+        assert_eq!(Classification::BothInWindow.to_string(), "both_in_window");
+        assert_eq!(
+            Classification::Ended(Outcome::MaxDuration).to_string(),
+            "max_duration"
+        );
+        for (text, class) in [
+            (
+                "\"uncontrolled_reentry\"",
+                Classification::UncontrolledReentry,
+            ),
+            ("\"diverged\"", Classification::Ended(Outcome::Diverged)),
+            (
+                "\"cut_off_and_tether_cut\"",
+                Classification::Ended(Outcome::CutOffAndTetherCut),
+            ),
+        ] {
+            assert_eq!(serde_json::from_str::<Classification>(text).unwrap(), class);
+            assert_eq!(serde_json::to_string(&class).unwrap(), text);
+        }
+        assert!(serde_json::from_str::<Outcome>("\"landed\"").is_err());
+    }
+
+    #[test]
+    fn a_missing_or_bad_summary_is_an_error_naming_the_file() {
+        let dir = std::env::temp_dir().join(format!("summary-bad-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("scratch directory");
+        let missing = Summary::read(&dir).expect_err("no summary.json");
+        std::fs::write(dir.join(SUMMARY_FILE), "{\"outcome\": 3}").expect("write");
+        let bad = Summary::read(&dir).expect_err("not a summary");
+        let _ = std::fs::remove_dir_all(&dir);
+        for e in [missing, bad] {
+            assert!(e.contains(SUMMARY_FILE), "{e}");
+        }
+    }
 }
