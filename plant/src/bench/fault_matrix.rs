@@ -4,12 +4,9 @@
 //! the table kind | injected | detected after | response | outcome.
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-use serde_json::Value as Json;
 
 use super::run::{RunOptions, run};
+use super::summary::{SUMMARY_FILE, Summary, TELEMETRY_FILE};
 
 /// One kind at its representative time, duration and value (a mid-boost instant where the
 /// stack is still in orbit for the stopping faults; magnitudes the detectors are sized for).
@@ -94,72 +91,44 @@ pub fn fly(
         // Refused before anything flies, with its file and line.
         crate::scenario::Scenario::load(&path).map_err(|e| e.to_string())?;
     }
-    let rows: Mutex<Vec<Option<MatrixRow>>> = Mutex::new(vec![None; REPRESENTATIVE.len()]);
-    let next = AtomicUsize::new(0);
     let pid = std::process::id();
-    let job_seq = AtomicUsize::new(0);
-    std::thread::scope(|s| {
-        for _ in 0..jobs.max(1) {
-            s.spawn(|| {
-                let cpu = super::run::job_cpu(job_seq.fetch_add(1, Ordering::SeqCst));
-                loop {
-                    if interfaces::host::signals::pending().is_some() {
-                        return;
-                    }
-                    let i = next.fetch_add(1, Ordering::SeqCst);
-                    let Some((kind, at, dur, value)) = REPRESENTATIVE.get(i) else {
-                        return;
-                    };
-                    let dir = out_dir.join("runs").join(kind);
-                    let opts = RunOptions {
-                        scenario: scen_dir.join(format!("{kind}.toml")),
-                        out_dir: Some(dir.clone()),
-                        force: true,
-                        run_id: Some(format!("f{pid}-{i}")),
-                        fsw_exe: fsw_exe.clone(),
-                        quiet: true,
-                        cpu,
-                        ..RunOptions::default()
-                    };
-                    let result = run(&opts);
-                    let summary = std::fs::read_to_string(dir.join("summary.json"))
-                        .ok()
-                        .and_then(|t| serde_json::from_str::<Json>(&t).ok());
-                    let fault = summary
-                        .as_ref()
-                        .and_then(|s| s["faults"].get(0).cloned())
-                        .unwrap_or(Json::Null);
-                    let injected = match value {
-                        Some(v) => format!("{v} at {at} s for {dur} s"),
-                        None => format!("at {at} s for {dur} s"),
-                    };
-                    let row = MatrixRow {
-                        kind: (*kind).to_string(),
-                        injected,
-                        detected_after_s: fault["latency_s"].as_f64(),
-                        response: fault["response"].as_str().unwrap_or("-").to_string(),
-                        outcome: match &result {
-                            Ok(r) => r.summary.classification.clone(),
-                            Err(e) => format!("error: {e}"),
-                        },
-                        ok: result.is_ok(),
-                    };
-                    let _ = std::fs::remove_file(dir.join("telemetry.csv"));
-                    if let Ok(mut rows) = rows.lock()
-                        && let Some(slot) = rows.get_mut(i)
-                    {
-                        *slot = Some(row);
-                    }
-                }
-            });
-        }
+    let pooled = super::pool::run_jobs(REPRESENTATIVE.len(), jobs, |i, cpu| {
+        let Some((kind, at, dur, value)) = REPRESENTATIVE.get(i) else {
+            return Ok::<_, ()>(None);
+        };
+        let dir = out_dir.join("runs").join(kind);
+        let opts = RunOptions {
+            scenario: scen_dir.join(format!("{kind}.toml")),
+            out_dir: Some(dir.clone()),
+            force: true,
+            run_id: Some(format!("f{pid}-{i}")),
+            fsw_exe: fsw_exe.clone(),
+            quiet: true,
+            cpu,
+            ..RunOptions::default()
+        };
+        let result = run(&opts);
+        let summary = read_summary(&dir);
+        let fault = summary.as_ref().and_then(|s| s.faults.first());
+        let injected = match value {
+            Some(v) => format!("{v} at {at} s for {dur} s"),
+            None => format!("at {at} s for {dur} s"),
+        };
+        let row = MatrixRow {
+            kind: (*kind).to_string(),
+            injected,
+            detected_after_s: fault.and_then(|f| f.latency_s),
+            response: fault.map_or_else(|| "-".to_string(), |f| f.response.clone()),
+            outcome: match &result {
+                Ok(r) => r.summary.classification.clone(),
+                Err(e) => format!("error: {e}"),
+            },
+            ok: result.is_ok(),
+        };
+        let _ = std::fs::remove_file(dir.join(TELEMETRY_FILE));
+        Ok(Some(row))
     });
-    let rows: Vec<MatrixRow> = rows
-        .into_inner()
-        .map_err(|_| "a matrix worker panicked".to_string())?
-        .into_iter()
-        .flatten()
-        .collect();
+    let rows: Vec<MatrixRow> = pooled.results.into_iter().flatten().collect();
     if rows.len() < REPRESENTATIVE.len() {
         return Err("interrupted".into());
     }
@@ -170,6 +139,12 @@ pub fn fly(
     interfaces::host::files::write_output(out_dir.join("faults.json"), json + "\n")
         .map_err(|e| e.to_string())?;
     Ok(rows)
+}
+
+/// The summary a run wrote in `dir`, if it wrote one that reads as a [`Summary`].
+fn read_summary(dir: &Path) -> Option<Summary> {
+    let text = std::fs::read_to_string(dir.join(SUMMARY_FILE)).ok()?;
+    serde_json::from_str(&text).ok()
 }
 
 /// The matrix as a Markdown table.

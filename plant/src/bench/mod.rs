@@ -6,6 +6,7 @@ pub mod fsw_process;
 pub mod judge;
 pub mod link;
 pub mod out_dir;
+pub mod pool;
 pub mod run;
 pub mod stream_link;
 pub mod summary;

@@ -220,7 +220,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
             };
             match run_campaign(&c, &opts) {
                 Ok(r) => {
-                    let failed = r.rows.iter().filter(|row| !row.ok).count();
+                    let failed = r.rows.iter().filter(|row| !row.results.ok).count();
                     let flown = r.rows.len() - r.resumed;
                     say!(
                         "plant campaign: {} runs flown{} ({} failed{}) in {:.1} s ({:.1} runs/min, --jobs {}): {}",

@@ -8,6 +8,7 @@ pub mod cli;
 pub mod draw;
 pub mod file;
 pub mod plot;
+pub mod row;
 pub mod run;
 pub mod shard;
 pub mod slurm;

@@ -14,15 +14,13 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use serde_json::Value as Json;
-
-use super::{Campaign, CampaignError, Drawn, run_seed};
+use super::row::{self, RunKey, RunResults, RunRow};
+use super::{Campaign, CampaignError, run_seed};
 use crate::bench::out_dir::{DirLock, SUMMARY_FILE, TELEMETRY_FILE, write_atomically};
-use crate::bench::{RunError, RunOptions, exit_code};
+use crate::bench::{RunError, RunOptions, Summary, exit_code};
 
 /// What `plant campaign run` does.
 #[derive(Debug, Clone)]
@@ -47,32 +45,13 @@ pub struct CampaignRunOptions {
     pub shard: Option<(u64, u64)>,
 }
 
-/// One (run, arm) flown.
-#[derive(Debug, Clone)]
-pub struct Row {
-    /// Run index, 0-based.
-    pub run: u64,
-    /// Arm name.
-    pub arm: String,
-    /// Sensor seed of the run.
-    pub seed: u64,
-    /// Values of the dispersed keys.
-    pub draws: Vec<Drawn>,
-    /// `summary.json` `outcome`, or for a run that produced none what stopped it.
-    pub outcome: String,
-    /// Whether `plant run` would have exited 0.
-    pub ok: bool,
-    /// The run's summary, if it wrote one.
-    pub summary: Option<Json>,
-}
-
 /// What a campaign produced.
 #[derive(Debug)]
 pub struct CampaignResult {
     /// Directory written (`out_dir`, or its shard directory).
     pub dir: PathBuf,
     /// Rows, sorted by (run, arm index).
-    pub rows: Vec<Row>,
+    pub rows: Vec<RunRow>,
     /// Rows not flown (interrupted), if any.
     pub not_flown: usize,
     /// Rows taken from an earlier, stopped flight of the campaign (`--resume`).
@@ -141,25 +120,148 @@ impl From<CampaignError> for CampaignRunError {
     }
 }
 
-/// The first failure of the workers: once set, no worker starts another run.
-struct FirstFailure(Mutex<Option<CampaignRunError>>);
+/// What the workers of a campaign share to fly its (run, arm) pairs.
+struct Flight<'a> {
+    campaign: &'a Campaign,
+    opts: &'a CampaignRunOptions,
+    scen_dir: PathBuf,
+    runs_dir: PathBuf,
+    pid: u32,
+}
 
-impl FirstFailure {
-    fn set(&self, e: CampaignRunError) {
-        if let Ok(mut first) = self.0.lock()
-            && first.is_none()
-        {
-            *first = Some(e);
+impl Flight<'_> {
+    /// Flies run `run` of arm `arm` (index `a`) on `cpu`: its row, none for a run a signal
+    /// stopped (`--resume` flies it again), or the failure that stops the campaign.
+    fn fly(
+        &self,
+        run: u64,
+        a: usize,
+        arm: &super::Arm,
+        cpu: Option<usize>,
+    ) -> Result<Option<RunRow>, CampaignRunError> {
+        let (campaign, opts, pid) = (self.campaign, self.opts, self.pid);
+        let out_err =
+            |path: &Path, e: std::io::Error| CampaignRunError::Output(io_error(path, "write", e));
+        let draws = campaign.draws(run).map_err(|m| {
+            CampaignRunError::Refused(CampaignError {
+                path: campaign.path.clone(),
+                line: None,
+                message: m,
+            })
+        })?;
+        let name = run_name(run, &arm.name);
+        let dir = self.runs_dir.join(&name);
+        let scenario = self.scen_dir.join(format!("{name}.toml"));
+        campaign
+            .write_scenario(run, &arm.name, &scenario)
+            .map_err(CampaignRunError::Output)?;
+        let run_opts = RunOptions {
+            scenario,
+            out_dir: Some(dir.clone()),
+            force: true,
+            realtime: false,
+            duration_s: None,
+            seed: None,
+            attach: false,
+            run_id: Some(format!("c{pid}-{run}-{a}")),
+            fsw_exe: opts.fsw_exe.clone(),
+            spin: false,
+            block: false,
+            pin: false,
+            spread: false,
+            cpu,
+            record: None,
+            guidance: None,
+            ignition: None,
+            quiet: true,
+            target: None,
+            sched_other: false,
+        };
+        let result = crate::bench::run(&run_opts);
+        if let Err(RunError::OutputIo(m)) = &result {
+            // The disk, not the run: the campaign stops on it, and the run stays to be flown
+            // again (--resume).
+            return Err(CampaignRunError::Output(CampaignError {
+                path: dir.clone(),
+                line: None,
+                message: format!("run {name}: {m}"),
+            }));
         }
+        // Read back from the file (not the run's own value) so that the reals of runs.csv are
+        // those of summary.json as written and parsed; the run's own summary stands in only
+        // when the file does not parse.
+        let summary =
+            read_summary(&dir).or_else(|| result.as_ref().ok().map(|r| r.summary.clone()));
+        let (ok, outcome) = match &result {
+            Ok(r) => (true, r.summary.outcome.clone()),
+            Err(e) => {
+                let _ = std::fs::create_dir_all(&dir);
+                let path = dir.join(ERROR_FILE);
+                write_atomically(&path, format!("{e}\n").as_bytes())
+                    .map_err(|io| out_err(&path, io))?;
+                let outcome = summary
+                    .as_ref()
+                    .map_or_else(|| outcome_of_error(e).to_string(), |s| s.outcome.clone());
+                (false, outcome)
+            }
+        };
+        if ok && !opts.keep_telemetry {
+            let _ = std::fs::remove_file(dir.join(TELEMETRY_FILE));
+        }
+        if matches!(result, Err(RunError::Interrupted { .. })) {
+            // Not a result: --resume flies it again.
+            return Ok(None);
+        }
+        // The marker of a finished run, written whole or not at all.
+        let marker = RowMarker {
+            outcome: outcome.clone(),
+            ok,
+        };
+        let path = dir.join(ROW_MARKER);
+        write_json(&path, &marker).map_err(|e| out_err(&path, e))?;
+        Ok(Some(RunRow {
+            key: RunKey {
+                run,
+                arm: arm.name.clone(),
+                seed: run_seed(campaign.seed, run),
+            },
+            draws,
+            results: RunResults::new(outcome, ok, summary.as_ref()),
+        }))
     }
+}
 
-    fn is_set(&self) -> bool {
-        self.0.lock().map_or(true, |f| f.is_some())
+/// The progress bar of a campaign (hidden unless `shown`) over its `to_fly` runs.
+fn progress_bar(
+    shown: bool,
+    to_fly: usize,
+    failed_before: usize,
+    resumed: usize,
+) -> indicatif::ProgressBar {
+    if !shown {
+        return indicatif::ProgressBar::hidden();
     }
+    let bar = indicatif::ProgressBar::new(to_fly as u64);
+    let per_min = |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+        let _ = write!(w, "{:.0} runs/min", s.per_sec() * 60.0);
+    };
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{bar:30} {pos}/{len} runs, {msg}, {per_min}, ETA {eta}",
+    ) {
+        bar.set_style(style.with_key("per_min", per_min));
+    }
+    bar.set_message(progress_message(failed_before, resumed));
+    bar
+}
 
-    fn take(self) -> Option<CampaignRunError> {
-        self.0.into_inner().unwrap_or_else(|p| p.into_inner())
-    }
+/// The progress bar's message: runs failed, and those an earlier flight finished.
+fn progress_message(failed: usize, resumed: usize) -> String {
+    let resumed_text = if resumed > 0 {
+        format!(" ({resumed} done before)")
+    } else {
+        String::new()
+    };
+    format!("{failed} failed{resumed_text}")
 }
 
 /// Flies every (run, arm) of `campaign` and writes `runs.csv`.
@@ -241,7 +343,10 @@ pub fn run_campaign(
     // scenarios come when they are flown.
     let arms = campaign.arms.len().max(1);
     let runs: Vec<u64> = (0..campaign.runs)
-        .filter(|run| opts.shard.is_none_or(|(k, n)| run % n == k - 1))
+        .filter(|&run| {
+            opts.shard
+                .is_none_or(|shard| super::shard::in_shard(run, shard))
+        })
         .collect();
     let jobs = runs.len() * campaign.arms.len();
     let job = |i: usize| -> Option<(u64, usize, &super::Arm)> {
@@ -257,7 +362,7 @@ pub fn run_campaign(
     id.write(&id_path).map_err(CampaignRunError::Output)?;
 
     // The rows an earlier flight finished (--resume); the others are flown now.
-    let mut done: BTreeMap<usize, Row> = BTreeMap::new();
+    let mut done: BTreeMap<usize, RunRow> = BTreeMap::new();
     if opts.resume {
         for i in 0..jobs {
             if interfaces::host::signals::pending().is_some() {
@@ -272,170 +377,47 @@ pub fn run_campaign(
         }
     }
     let resumed = done.len();
-    let failed_before = done.values().filter(|r| !r.ok).count();
+    let failed_before = done.values().filter(|r| !r.results.ok).count();
 
     let start = Instant::now();
-    let next = AtomicUsize::new(0);
     let failures = AtomicUsize::new(failed_before);
-    let first_failure = FirstFailure(Mutex::new(None));
-    let flown: Mutex<BTreeMap<usize, Row>> = Mutex::new(BTreeMap::new());
-    let bar = if opts.progress {
-        let bar = indicatif::ProgressBar::new((jobs - resumed) as u64);
-        let per_min = |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-            let _ = write!(w, "{:.0} runs/min", s.per_sec() * 60.0);
-        };
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "{bar:30} {pos}/{len} runs, {msg}, {per_min}, ETA {eta}",
-        ) {
-            bar.set_style(style.with_key("per_min", per_min));
-        }
-        let resumed_text = if resumed > 0 {
-            format!(" ({resumed} done before)")
-        } else {
-            String::new()
-        };
-        bar.set_message(format!("{failed_before} failed{resumed_text}"));
-        bar
-    } else {
-        indicatif::ProgressBar::hidden()
+    let bar = progress_bar(opts.progress, jobs - resumed, failed_before, resumed);
+    let flight = Flight {
+        campaign,
+        opts,
+        scen_dir,
+        runs_dir,
+        pid,
     };
-    let job_seq = AtomicUsize::new(0);
-    std::thread::scope(|s| {
-        for _ in 0..opts.jobs.max(1) {
-            s.spawn(|| {
-                let cpu = crate::bench::run::job_cpu(job_seq.fetch_add(1, Ordering::SeqCst));
-                loop {
-                    if interfaces::host::signals::pending().is_some() || first_failure.is_set() {
-                        return;
-                    }
-                    let i = next.fetch_add(1, Ordering::SeqCst);
-                    if done.contains_key(&i) {
-                        continue;
-                    }
-                    let Some((run, a, arm)) = job(i) else {
-                        return;
-                    };
-                    let draws = match campaign.draws(run) {
-                        Ok(d) => d,
-                        Err(m) => {
-                            first_failure.set(CampaignRunError::Refused(CampaignError {
-                                path: campaign.path.clone(),
-                                line: None,
-                                message: m,
-                            }));
-                            return;
-                        }
-                    };
-                    let name = run_name(run, &arm.name);
-                    let dir = runs_dir.join(&name);
-                    let scenario = scen_dir.join(format!("{name}.toml"));
-                    if let Err(e) = campaign.write_scenario(run, &arm.name, &scenario) {
-                        first_failure.set(CampaignRunError::Output(e));
-                        return;
-                    }
-                    let run_opts = RunOptions {
-                        scenario,
-                        out_dir: Some(dir.clone()),
-                        force: true,
-                        realtime: false,
-                        duration_s: None,
-                        seed: None,
-                        attach: false,
-                        run_id: Some(format!("c{pid}-{run}-{a}")),
-                        fsw_exe: opts.fsw_exe.clone(),
-                        spin: false,
-                        block: false,
-                        pin: false,
-                        spread: false,
-                        cpu,
-                        record: None,
-                        guidance: None,
-                        ignition: None,
-                        quiet: true,
-                        target: None,
-                        sched_other: false,
-                    };
-                    let result = crate::bench::run(&run_opts);
-                    if let Err(RunError::OutputIo(m)) = &result {
-                        // The disk, not the run: the campaign stops on it, and the run stays
-                        // to be flown again (--resume).
-                        first_failure.set(CampaignRunError::Output(CampaignError {
-                            path: dir.clone(),
-                            line: None,
-                            message: format!("run {name}: {m}"),
-                        }));
-                        return;
-                    }
-                    let summary = std::fs::read_to_string(dir.join(SUMMARY_FILE))
-                        .ok()
-                        .and_then(|t| serde_json::from_str::<Json>(&t).ok());
-                    let (ok, outcome) = match &result {
-                        Ok(r) => (true, r.summary.outcome.clone()),
-                        Err(e) => {
-                            failures.fetch_add(1, Ordering::SeqCst);
-                            let _ = std::fs::create_dir_all(&dir);
-                            let path = dir.join(ERROR_FILE);
-                            if let Err(io) = write_atomically(&path, format!("{e}\n").as_bytes()) {
-                                first_failure.set(out_err(&path, io, "write"));
-                                return;
-                            }
-                            let outcome = summary
-                                .as_ref()
-                                .and_then(|s| s.get("outcome"))
-                                .and_then(Json::as_str)
-                                .map_or_else(|| outcome_of_error(e).to_string(), str::to_string);
-                            (false, outcome)
-                        }
-                    };
-                    if ok && !opts.keep_telemetry {
-                        let _ = std::fs::remove_file(dir.join(TELEMETRY_FILE));
-                    }
-                    if matches!(result, Err(RunError::Interrupted { .. })) {
-                        // Not a result: --resume flies it again.
-                        return;
-                    }
-                    // The marker of a finished run, written whole or not at all.
-                    let marker = RowMarker {
-                        outcome: outcome.clone(),
-                        ok,
-                    };
-                    let path = dir.join(ROW_MARKER);
-                    if let Err(e) = write_json(&path, &marker) {
-                        first_failure.set(out_err(&path, e, "write"));
-                        return;
-                    }
-                    let row = Row {
-                        run,
-                        arm: arm.name.clone(),
-                        seed: run_seed(campaign.seed, run),
-                        draws,
-                        outcome,
-                        ok,
-                        summary,
-                    };
-                    if let Ok(mut flown) = flown.lock() {
-                        flown.insert(i, row);
-                    }
-                    bar.set_message(format!(
-                        "{} failed{}",
-                        failures.load(Ordering::SeqCst),
-                        if resumed > 0 {
-                            format!(" ({resumed} done before)")
-                        } else {
-                            String::new()
-                        }
-                    ));
-                    bar.inc(1);
-                }
-            });
+    let pooled = crate::bench::pool::run_jobs(jobs, opts.jobs, |i, cpu| {
+        if done.contains_key(&i) {
+            return Ok(None);
         }
+        let Some((run, a, arm)) = job(i) else {
+            return Ok(None);
+        };
+        let row = flight.fly(run, a, arm, cpu)?;
+        if row.as_ref().is_some_and(|r| !r.results.ok) {
+            failures.fetch_add(1, Ordering::SeqCst);
+        }
+        if row.is_some() {
+            bar.set_message(progress_message(failures.load(Ordering::SeqCst), resumed));
+            bar.inc(1);
+        }
+        Ok(row)
     });
     bar.finish_and_clear();
     let mut rows = done;
-    rows.append(&mut flown.into_inner().unwrap_or_else(|p| p.into_inner()));
+    rows.extend(
+        pooled
+            .results
+            .into_iter()
+            .enumerate()
+            .filter_map(|(i, row)| Some((i, row?))),
+    );
     let not_flown = jobs - rows.len();
-    let rows: Vec<Row> = rows.into_values().collect();
-    let first_failure = first_failure.take();
+    let rows: Vec<RunRow> = rows.into_values().collect();
+    let first_failure = pooled.failure;
     let written = write_csv(campaign, &rows, &csv_path).map_err(CampaignRunError::Output);
     let interrupted_by = interfaces::host::signals::pending();
     let complete = not_flown == 0 && interrupted_by.is_none() && first_failure.is_none();
@@ -448,7 +430,8 @@ pub fn run_campaign(
     written?;
     match opts.shard {
         Some((k, n)) => {
-            let manifest = super::shard::ShardManifest::new(campaign, hash, k, n, &rows, complete);
+            let manifest =
+                super::shard::ShardManifest::new(campaign, hash, k, n, rows.len() as u64, complete);
             manifest
                 .write(&out_dir.join(super::shard::MANIFEST))
                 .map_err(CampaignRunError::Output)?;
@@ -571,116 +554,38 @@ fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> std::io::Result<()
 
 /// The row of (run, arm) as an earlier flight finished it, if it did: its `row.json`, and
 /// its `summary.json` when the run wrote one (a run that ended well always did).
-fn finished_row(campaign: &Campaign, dir: &Path, run: u64, arm: &super::Arm) -> Option<Row> {
+fn finished_row(campaign: &Campaign, dir: &Path, run: u64, arm: &super::Arm) -> Option<RunRow> {
     let marker: RowMarker =
         serde_json::from_str(&std::fs::read_to_string(dir.join(ROW_MARKER)).ok()?).ok()?;
-    let summary = std::fs::read_to_string(dir.join(SUMMARY_FILE))
-        .ok()
-        .and_then(|t| serde_json::from_str::<Json>(&t).ok());
+    let summary = read_summary(dir);
     if marker.ok && summary.is_none() {
         return None;
     }
-    Some(Row {
-        run,
-        arm: arm.name.clone(),
-        seed: run_seed(campaign.seed, run),
+    Some(RunRow {
+        key: RunKey {
+            run,
+            arm: arm.name.clone(),
+            seed: run_seed(campaign.seed, run),
+        },
         draws: campaign.draws(run).ok()?,
-        outcome: marker.outcome,
-        ok: marker.ok,
-        summary,
+        results: RunResults::new(marker.outcome, marker.ok, summary.as_ref()),
     })
 }
 
-/// The fixed columns of `runs.csv` after `run, arm, seed` and the dispersed keys.
-pub const RESULT_COLUMNS: [&str; 21] = [
-    "outcome",
-    "classification",
-    "avum_perigee_km",
-    "avum_lifetime_days",
-    "debris_perigee_km",
-    "debris_lifetime_days",
-    "avum_in_window",
-    "debris_in_window",
-    "avum_impact_lat_deg",
-    "avum_impact_lon_deg",
-    "debris_impact_lat_deg",
-    "debris_impact_lon_deg",
-    "iip_error_km",
-    "cutoff_time_s",
-    "delta_v_mps",
-    "propellant_used_kg",
-    "propellant_left_kg",
-    "delta_v_margin_mps",
-    "max_tether_tension_n",
-    "max_attitude_error_deg",
-    "ok",
-];
-
-/// The cell of a summary value at `path` (empty when absent or null).
-fn cell(summary: Option<&Json>, path: &[&str]) -> String {
-    let mut v = summary;
-    for p in path {
-        v = v.and_then(|x| x.get(p));
-    }
-    match v {
-        None | Some(Json::Null) => String::new(),
-        Some(Json::Number(n)) => n.as_f64().map(|x| format!("{x:?}")).unwrap_or_default(),
-        Some(Json::Bool(b)) => b.to_string(),
-        Some(Json::String(s)) => s.clone(),
-        Some(other) => other.to_string(),
-    }
-}
-
-/// The result cells of a row, in the order of [`RESULT_COLUMNS`].
-pub fn result_cells(row: &Row) -> Vec<String> {
-    let s = row.summary.as_ref();
-    vec![
-        row.outcome.clone(),
-        cell(s, &["classification"]),
-        cell(s, &["orbit", "avum", "perigee_alt_km"]),
-        cell(s, &["orbit", "avum", "lifetime_days"]),
-        cell(s, &["orbit", "debris", "perigee_alt_km"]),
-        cell(s, &["orbit", "debris", "lifetime_days"]),
-        cell(s, &["impact", "avum", "in_window"]),
-        cell(s, &["impact", "debris", "in_window"]),
-        cell(s, &["impact", "avum", "lat_deg"]),
-        cell(s, &["impact", "avum", "lon_deg"]),
-        cell(s, &["impact", "debris", "lat_deg"]),
-        cell(s, &["impact", "debris", "lon_deg"]),
-        cell(s, &["gnc", "iip_error_at_cutoff_km"]),
-        cell(s, &["cutoff_time_s"]),
-        cell(s, &["delta_v_mps"]),
-        cell(s, &["propellant_used_kg"]),
-        cell(s, &["propellant_left_kg"]),
-        cell(s, &["delta_v_margin_mps"]),
-        cell(s, &["max_tether_tension_n"]),
-        cell(s, &["max_attitude_error_deg"]),
-        row.ok.to_string(),
-    ]
-}
-
-fn write_csv(campaign: &Campaign, rows: &[Row], path: &Path) -> Result<(), CampaignError> {
-    let err = |e: csv::Error| CampaignError {
-        path: path.to_path_buf(),
-        line: None,
-        message: format!("cannot write: {e}"),
-    };
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let mut header: Vec<String> = vec!["run".into(), "arm".into(), "seed".into()];
-    header.extend(campaign.dispersions.iter().map(|d| d.key.clone()));
-    header.extend(RESULT_COLUMNS.iter().map(|c| c.to_string()));
-    w.write_record(&header).map_err(err)?;
-    for row in rows {
-        let mut rec = vec![row.run.to_string(), row.arm.clone(), row.seed.to_string()];
-        rec.extend(row.draws.iter().map(|d| match d {
-            Drawn::Real(x) => format!("{x:?}"),
-            Drawn::Count(n) => n.to_string(),
-        }));
-        rec.extend(result_cells(row));
-        w.write_record(&rec).map_err(err)?;
-    }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| io_error(path, "write", e.into_error()))?;
+fn write_csv(campaign: &Campaign, rows: &[RunRow], path: &Path) -> Result<(), CampaignError> {
+    let header = row::header(campaign.dispersions.iter().map(|d| d.key.as_str()));
+    let bytes = header
+        .and_then(|h| row::csv_bytes(&h, rows))
+        .map_err(|e| CampaignError {
+            path: path.to_path_buf(),
+            line: None,
+            message: format!("cannot write: {e}"),
+        })?;
     write_atomically(path, &bytes).map_err(|e| io_error(path, "write", e))
+}
+
+/// The summary a run wrote in `dir`, if it wrote one that reads as a [`Summary`].
+fn read_summary(dir: &Path) -> Option<Summary> {
+    let text = std::fs::read_to_string(dir.join(SUMMARY_FILE)).ok()?;
+    serde_json::from_str(&text).ok()
 }

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::draw::fnv1a64;
-use super::run::Row;
+use super::row::RunKey;
 use super::{Campaign, CampaignError};
 
 /// File name of a shard's manifest.
@@ -28,6 +28,11 @@ pub const MANIFEST_FORMAT: &str = "plant-campaign-shard-1";
 /// Directory of shard K of N inside the campaign directory.
 pub fn shard_dir_name(k: u64, n: u64) -> String {
     format!("shard-{k}-of-{n}")
+}
+
+/// Whether run `run` (0-based) belongs to shard (K, N) (K 1-based): `run % N == K - 1`.
+pub fn in_shard(run: u64, (k, n): (u64, u64)) -> bool {
+    run % n == k - 1
 }
 
 /// Checks a shard (K 1-based, 1 <= K <= N).
@@ -109,7 +114,7 @@ impl ShardManifest {
         campaign_hash: String,
         k: u64,
         n: u64,
-        rows: &[Row],
+        rows: u64,
         complete: bool,
     ) -> Self {
         Self {
@@ -121,7 +126,7 @@ impl ShardManifest {
             arms: campaign.arms.iter().map(|a| a.name.clone()).collect(),
             shard: k,
             shards: n,
-            rows: rows.len() as u64,
+            rows,
             complete,
         }
     }
@@ -144,7 +149,7 @@ impl ShardManifest {
     /// Runs of shard `shard` of `shards` over `runs`.
     pub fn expected_runs(&self) -> u64 {
         (0..self.runs)
-            .filter(|i| i % self.shards == self.shard - 1)
+            .filter(|&run| in_shard(run, (self.shard, self.shards)))
             .count() as u64
     }
 }
@@ -332,7 +337,7 @@ pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
             .map_err(|e| err(&csv_path, format!("cannot read the header: {e}")))?
             .clone();
         match &header {
-            None => header = Some((csv_path.clone(), h)),
+            None => header = Some((csv_path.clone(), h.clone())),
             Some((p, h0)) if *h0 != h => {
                 return Err(err(
                     &csv_path,
@@ -350,15 +355,11 @@ pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
                 message,
             };
             let rec = rec.map_err(|e| at(format!("{e}")))?;
-            let run = rec
-                .get(0)
-                .and_then(|s| s.parse::<u64>().ok())
-                .ok_or_else(|| at(format!("`run` = {:?}: not a run index", rec.get(0))))?;
-            let arm = rec.get(1).unwrap_or("").to_string();
+            let RunKey { run, arm, .. } = super::row::read_columns(&rec, &h).map_err(at)?;
             let a = *arm_index
                 .get(arm.as_str())
                 .ok_or_else(|| at(format!("arm {arm:?} is not an arm of the campaign")))?;
-            if run >= m.runs || run % n != m.shard - 1 {
+            if run >= m.runs || !in_shard(run, (m.shard, n)) {
                 return Err(at(format!(
                     "run {run} does not belong to shard {}/{n} of {} runs",
                     m.shard, m.runs

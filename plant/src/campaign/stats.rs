@@ -44,6 +44,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::CampaignError;
+use super::row::{self, RunKey, RunResults};
 
 /// Mean Earth radius, km, of the tangent-plane projection.
 pub const EARTH_RADIUS_KM: f64 = crate::sim::earth::MEAN_RADIUS_M / 1000.0;
@@ -80,6 +81,46 @@ pub struct StatRow {
     pub propellant_left_kg: Option<f64>,
     /// `delta_v_margin_mps`.
     pub delta_v_margin_mps: Option<f64>,
+}
+
+impl StatRow {
+    /// The row of `runs.csv` (its key and results) as the statistics read it: an impact point
+    /// needs both coordinates or neither.
+    pub fn new(key: RunKey, results: RunResults) -> Result<Self, String> {
+        let point = |lat: Option<f64>, lon: Option<f64>, body: &str| match (lat, lon) {
+            (Some(lat), Some(lon)) => Ok(Some((lat, lon))),
+            (None, None) => Ok(None),
+            _ => Err(format!(
+                "{body} impact: latitude and longitude must both be given or both empty"
+            )),
+        };
+        if key.arm.is_empty() {
+            return Err("`arm` is empty".into());
+        }
+        Ok(Self {
+            run: key.run,
+            arm: key.arm,
+            avum_impact_deg: point(
+                results.avum_impact_lat_deg,
+                results.avum_impact_lon_deg,
+                "avum",
+            )?,
+            debris_impact_deg: point(
+                results.debris_impact_lat_deg,
+                results.debris_impact_lon_deg,
+                "debris",
+            )?,
+            outcome: results.outcome,
+            classification: results.classification,
+            avum_in_window: results.avum_in_window.unwrap_or(false),
+            debris_in_window: results.debris_in_window.unwrap_or(false),
+            iip_error_km: results.iip_error_km,
+            delta_v_mps: results.delta_v_mps,
+            propellant_used_kg: results.propellant_used_kg,
+            propellant_left_kg: results.propellant_left_kg,
+            delta_v_margin_mps: results.delta_v_margin_mps,
+        })
+    }
 }
 
 /// A count over a number of rows, with its rate and 95 % Wilson interval.
@@ -854,9 +895,9 @@ pub fn json_text(stats: &CampaignStats) -> String {
 
 /// Parses the rows of a `runs.csv` text (read from `path`, named in errors).
 pub fn parse_rows(text: &str, path: &Path) -> Result<Vec<StatRow>, CampaignError> {
-    let err = |line: Option<usize>, message: String| CampaignError {
+    let err = |line: usize, message: String| CampaignError {
         path: path.to_path_buf(),
-        line,
+        line: Some(line),
         message,
     };
     let mut r = csv::ReaderBuilder::new()
@@ -864,97 +905,16 @@ pub fn parse_rows(text: &str, path: &Path) -> Result<Vec<StatRow>, CampaignError
         .from_reader(text.as_bytes());
     let header = r
         .headers()
-        .map_err(|e| err(Some(1), format!("cannot read the header: {e}")))?
+        .map_err(|e| err(1, format!("cannot read the header: {e}")))?
         .clone();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| err(Some(1), format!("no column `{name}`")))
-    };
-    let c_run = col("run")?;
-    let c_arm = col("arm")?;
-    let c_outcome = col("outcome")?;
-    // Optional: a runs.csv of an older campaign has no classification column.
-    let c_class = header.iter().position(|h| h == "classification");
-    let c_aw = col("avum_in_window")?;
-    let c_dw = col("debris_in_window")?;
-    let c_alat = col("avum_impact_lat_deg")?;
-    let c_alon = col("avum_impact_lon_deg")?;
-    let c_dlat = col("debris_impact_lat_deg")?;
-    let c_dlon = col("debris_impact_lon_deg")?;
-    let c_iip = col("iip_error_km")?;
-    let c_dv = col("delta_v_mps")?;
-    let c_prop = col("propellant_used_kg")?;
-    let c_left = col("propellant_left_kg")?;
-    let c_margin = col("delta_v_margin_mps")?;
+    row::check_header(&header).map_err(|m| err(1, m))?;
     let mut rows = Vec::new();
     for (i, rec) in r.records().enumerate() {
         let line = i + 2;
-        let rec = rec.map_err(|e| err(Some(line), format!("{e}")))?;
-        let get = |c: usize| rec.get(c).unwrap_or("");
-        let real = |c: usize, name: &str| -> Result<Option<f64>, CampaignError> {
-            let s = get(c);
-            if s.is_empty() {
-                return Ok(None);
-            }
-            s.parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .map(Some)
-                .ok_or_else(|| err(Some(line), format!("`{name}` = {s:?}: not a finite number")))
-        };
-        let flag = |c: usize, name: &str| -> Result<bool, CampaignError> {
-            match get(c) {
-                "true" => Ok(true),
-                "false" | "" => Ok(false),
-                s => Err(err(
-                    Some(line),
-                    format!("`{name}` = {s:?}: expected true, false or empty"),
-                )),
-            }
-        };
-        let point =
-            |la: usize, lo: usize, what: &str| -> Result<Option<(f64, f64)>, CampaignError> {
-                match (
-                    real(la, &format!("{what}_impact_lat_deg"))?,
-                    real(lo, &format!("{what}_impact_lon_deg"))?,
-                ) {
-                    (Some(a), Some(b)) => Ok(Some((a, b))),
-                    (None, None) => Ok(None),
-                    _ => Err(err(
-                        Some(line),
-                        format!(
-                            "{what} impact: latitude and longitude must both be given or both empty"
-                        ),
-                    )),
-                }
-            };
-        let run = get(c_run).parse::<u64>().map_err(|_| {
-            err(
-                Some(line),
-                format!("`run` = {:?}: not a run index", get(c_run)),
-            )
-        })?;
-        let arm = get(c_arm);
-        if arm.is_empty() {
-            return Err(err(Some(line), "`arm` is empty".into()));
-        }
-        rows.push(StatRow {
-            run,
-            arm: arm.to_string(),
-            outcome: get(c_outcome).to_string(),
-            classification: c_class.map(get).unwrap_or("").to_string(),
-            avum_in_window: flag(c_aw, "avum_in_window")?,
-            debris_in_window: flag(c_dw, "debris_in_window")?,
-            avum_impact_deg: point(c_alat, c_alon, "avum")?,
-            debris_impact_deg: point(c_dlat, c_dlon, "debris")?,
-            iip_error_km: real(c_iip, "iip_error_km")?,
-            delta_v_mps: real(c_dv, "delta_v_mps")?,
-            propellant_used_kg: real(c_prop, "propellant_used_kg")?,
-            propellant_left_kg: real(c_left, "propellant_left_kg")?,
-            delta_v_margin_mps: real(c_margin, "delta_v_margin_mps")?,
-        });
+        let rec = rec.map_err(|e| err(line, format!("{e}")))?;
+        let key: RunKey = row::read_columns(&rec, &header).map_err(|m| err(line, m))?;
+        let results: RunResults = row::read_columns(&rec, &header).map_err(|m| err(line, m))?;
+        rows.push(StatRow::new(key, results).map_err(|m| err(line, m))?);
     }
     Ok(rows)
 }
