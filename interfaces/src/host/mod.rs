@@ -132,6 +132,45 @@ pub fn process_alive(pid: u32) -> bool {
     unsafe { libc::kill(pid, 0) == 0 }
 }
 
+/// Nearest-rank percentiles of a sample set: the percentile at fraction `p` is the smallest
+/// sample with at least `p` of the samples at or below it, `x[ceil(p n) - 1]` of the samples
+/// sorted ascending (the smallest for `p` = 0). The one percentile rule of the workspace (the
+/// run's timing, a campaign's statistics).
+#[derive(Debug, Clone, Copy)]
+pub struct NearestRank<'a> {
+    sorted: &'a [f64],
+}
+
+impl<'a> NearestRank<'a> {
+    /// Sorts `samples` in place (ascending, [`f64::total_cmp`]) and ranks them.
+    pub fn sort(samples: &'a mut [f64]) -> Self {
+        samples.sort_by(f64::total_cmp);
+        Self { sorted: samples }
+    }
+
+    /// The percentile at fraction `p` (0 to 1), in the samples' unit; `None` without samples.
+    pub fn at(&self, p: f64) -> Option<f64> {
+        let n = self.sorted.len();
+        let i = ((p * n as f64).ceil() as usize).clamp(1, n.max(1)) - 1;
+        self.sorted.get(i).copied()
+    }
+
+    /// The largest sample; `None` without samples.
+    pub fn max(&self) -> Option<f64> {
+        self.sorted.last().copied()
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.sorted.len()
+    }
+
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.sorted.is_empty()
+    }
+}
+
 /// p50, p99, p99.9 and maximum of a sample set, in the samples' unit.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Percentiles {
@@ -148,23 +187,17 @@ pub struct Percentiles {
 }
 
 impl Percentiles {
-    /// Nearest-rank percentiles of `samples` (sorted in place); all zero when empty.
+    /// Nearest-rank percentiles ([`NearestRank`]) of `samples` (sorted in place); all zero when
+    /// empty.
     pub fn of(samples: &mut [f64]) -> Self {
-        if samples.is_empty() {
-            return Self::default();
-        }
-        samples.sort_by(f64::total_cmp);
-        let rank = |p: f64| {
-            let n = samples.len();
-            let i = ((p * n as f64).ceil() as usize).clamp(1, n) - 1;
-            samples.get(i).copied().unwrap_or_default()
-        };
+        let ranked = NearestRank::sort(samples);
+        let at = |p: f64| ranked.at(p).unwrap_or_default();
         Self {
-            p50: rank(0.50),
-            p99: rank(0.99),
-            p999: rank(0.999),
-            max: samples.last().copied().unwrap_or_default(),
-            count: samples.len(),
+            p50: at(0.50),
+            p99: at(0.99),
+            p999: at(0.999),
+            max: ranked.max().unwrap_or_default(),
+            count: ranked.len(),
         }
     }
 }
@@ -181,6 +214,18 @@ mod tests {
             (p.p50, p.p99, p.p999, p.max, p.count),
             (500.0, 990.0, 999.0, 1000.0, 1000)
         );
-        assert_eq!(Percentiles::of(&mut []).count, 0);
+        assert_eq!(Percentiles::of(&mut []), Percentiles::default());
+        let mut v = [3.0, 1.0, 2.0];
+        let ranked = NearestRank::sort(&mut v);
+        assert_eq!(
+            (
+                ranked.at(0.0),
+                ranked.at(0.5),
+                ranked.at(0.67),
+                ranked.at(1.0)
+            ),
+            (Some(1.0), Some(2.0), Some(3.0), Some(3.0))
+        );
+        assert_eq!(NearestRank::sort(&mut []).at(0.5), None);
     }
 }

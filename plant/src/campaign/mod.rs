@@ -7,12 +7,15 @@
 pub mod cli;
 pub mod draw;
 pub mod file;
+pub mod footprint;
+pub mod intervals;
 pub mod plot;
 pub mod row;
 pub mod run;
 pub mod shard;
 pub mod slurm;
 pub mod stats;
+pub mod window;
 
 #[cfg(test)]
 mod tests;

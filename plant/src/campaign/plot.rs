@@ -14,7 +14,9 @@ use plotters::coord::Shift;
 use plotters::element::DynElement;
 use plotters::prelude::*;
 
-use super::stats::{CampaignStats, EARTH_RADIUS_KM, Footprint, StatRow, parse_rows, statistics};
+use super::footprint::{EARTH_RADIUS_KM, Footprint};
+use super::row::StatRow;
+use super::stats::{CampaignStats, parse_rows, statistics};
 use super::{Campaign, CampaignError};
 use crate::ground::fonts::{FONT, register_font};
 use crate::ground::png::write_png;

@@ -137,6 +137,77 @@ impl RunResults {
     }
 }
 
+/// What the statistics read of one row of `runs.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StatRow {
+    /// Run index, 0-based.
+    pub run: u64,
+    /// Arm name.
+    pub arm: String,
+    /// `outcome`.
+    pub outcome: String,
+    /// `classification` (the judge's, DESIGN §12; empty in a `runs.csv` without the column).
+    pub classification: String,
+    /// `avum_in_window` is `true`.
+    pub avum_in_window: bool,
+    /// `debris_in_window` is `true`.
+    pub debris_in_window: bool,
+    /// AVUM impact (lat, lon), deg.
+    pub avum_impact_deg: Option<(f64, f64)>,
+    /// Debris impact (lat, lon), deg.
+    pub debris_impact_deg: Option<(f64, f64)>,
+    /// `iip_error_km`.
+    pub iip_error_km: Option<f64>,
+    /// `delta_v_mps`.
+    pub delta_v_mps: Option<f64>,
+    /// `propellant_used_kg`.
+    pub propellant_used_kg: Option<f64>,
+    /// `propellant_left_kg`.
+    pub propellant_left_kg: Option<f64>,
+    /// `delta_v_margin_mps`.
+    pub delta_v_margin_mps: Option<f64>,
+}
+
+impl StatRow {
+    /// The row of `runs.csv` (its key and results) as the statistics read it: an impact point
+    /// needs both coordinates or neither.
+    pub fn new(key: RunKey, results: RunResults) -> Result<Self, String> {
+        let point = |lat: Option<f64>, lon: Option<f64>, body: &str| match (lat, lon) {
+            (Some(lat), Some(lon)) => Ok(Some((lat, lon))),
+            (None, None) => Ok(None),
+            _ => Err(format!(
+                "{body} impact: latitude and longitude must both be given or both empty"
+            )),
+        };
+        if key.arm.is_empty() {
+            return Err("`arm` is empty".into());
+        }
+        Ok(Self {
+            run: key.run,
+            arm: key.arm,
+            avum_impact_deg: point(
+                results.avum_impact_lat_deg,
+                results.avum_impact_lon_deg,
+                "avum",
+            )?,
+            debris_impact_deg: point(
+                results.debris_impact_lat_deg,
+                results.debris_impact_lon_deg,
+                "debris",
+            )?,
+            outcome: results.outcome,
+            classification: results.classification,
+            avum_in_window: results.avum_in_window.unwrap_or(false),
+            debris_in_window: results.debris_in_window.unwrap_or(false),
+            iip_error_km: results.iip_error_km,
+            delta_v_mps: results.delta_v_mps,
+            propellant_used_kg: results.propellant_used_kg,
+            propellant_left_kg: results.propellant_left_kg,
+            delta_v_margin_mps: results.delta_v_margin_mps,
+        })
+    }
+}
+
 /// One (run, arm) of a campaign: a row of `runs.csv`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunRow {

@@ -9,6 +9,11 @@ use super::draw::{draw, fnv1a64, stream};
 use super::{Campaign, CampaignError, Dispersion, Distribution, Drawn, run_seed};
 use crate::scenario::Scenario;
 
+/// Asserts |a - b| <= tol.
+pub(super) fn close(a: f64, b: f64, tol: f64) {
+    assert!((a - b).abs() <= tol, "{a} vs {b} (tol {tol})");
+}
+
 fn nominal() -> PathBuf {
     Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
