@@ -187,9 +187,9 @@ impl Flight<'_> {
                 message: format!("run {name}: {m}"),
             }));
         }
-        // Read back from the file (not the run's own value) so that the reals of runs.csv are
-        // those of summary.json as written and parsed; the run's own summary stands in only
-        // when the file does not parse.
+        // Read back from summary.json rather than taken from the run's own value: serde_json
+        // parses a real back up to one ulp off what it wrote, and runs.csv holds the reals as
+        // read from the file. The run's own summary stands in only when the file does not parse.
         let summary =
             read_summary(&dir).or_else(|| result.as_ref().ok().map(|r| r.summary.clone()));
         let (ok, outcome) = match &result {
@@ -264,6 +264,107 @@ fn progress_message(failed: usize, resumed: usize) -> String {
     format!("{failed} failed{resumed_text}")
 }
 
+/// Takes `out_dir` for `campaign` ([`DirLock`], held while the lock lives): refuses an output
+/// that is one of the campaign's inputs, and a directory holding a campaign unless `--resume`
+/// (the same campaign, [`CampaignId::check_against`]) or `--force` (its runs removed).
+fn hold_out_dir(
+    campaign: &Campaign,
+    opts: &CampaignRunOptions,
+    out_dir: &Path,
+    id: &CampaignId,
+) -> Result<DirLock, CampaignRunError> {
+    let out_err = |path: &Path, e: std::io::Error, what: &str| {
+        CampaignRunError::Output(io_error(path, what, e))
+    };
+    let csv_path = out_dir.join(RUNS_CSV);
+    let id_path = out_dir.join(CAMPAIGN_ID);
+    let own_files = [&csv_path, &id_path, &out_dir.join("campaign.json")];
+    let outputs: Vec<(&str, &Path)> = own_files
+        .iter()
+        .map(|p| ("the campaign's output", p.as_path()))
+        .collect();
+    campaign.refuse_overlaps(&outputs)?;
+    let pid = std::process::id();
+    let lock = DirLock::take(
+        out_dir,
+        &format!(
+            "plant campaign pid {pid}, campaign {}",
+            campaign.path.display()
+        ),
+    )
+    .map_err(|e| {
+        let at = CampaignError {
+            path: out_dir.to_path_buf(),
+            line: None,
+            message: e.message().to_string(),
+        };
+        match e {
+            RunError::Usage(_) => CampaignRunError::Refused(at),
+            _ => CampaignRunError::Output(at),
+        }
+    })?;
+    let held = csv_path.exists() || id_path.exists();
+    if held && opts.resume {
+        id.check_against(&id_path)?;
+    } else if held && !opts.force {
+        return Err(CampaignError {
+            path: out_dir.to_path_buf(),
+            line: None,
+            message: "already holds a campaign (runs.csv): --resume to go on with it, --force \
+                      to fly it again, or another --out"
+                .into(),
+        }
+        .into());
+    } else if held {
+        // --force: the runs of the campaign there go, so that no later --resume takes them.
+        for d in ["runs", "scenarios"] {
+            let d = out_dir.join(d);
+            if d.exists() {
+                std::fs::remove_dir_all(&d).map_err(|e| out_err(&d, e, "remove"))?;
+            }
+        }
+    }
+    Ok(lock)
+}
+
+/// The files written once the runs are flown: a shard's manifest, or for the whole campaign
+/// when `complete` its `campaign.json` and figures (a partial campaign's `campaign.json` is
+/// removed: its statistics would pass for the campaign's).
+fn write_closing_files(
+    campaign: &Campaign,
+    shard: Option<(u64, u64)>,
+    out_dir: &Path,
+    hash: String,
+    rows: u64,
+    complete: bool,
+) -> Result<(), CampaignRunError> {
+    let csv_path = out_dir.join(RUNS_CSV);
+    let json = out_dir.join("campaign.json");
+    match shard {
+        Some((k, n)) => {
+            let manifest = super::shard::ShardManifest::new(campaign, hash, k, n, rows, complete);
+            manifest
+                .write(&out_dir.join(super::shard::MANIFEST))
+                .map_err(CampaignRunError::Output)?;
+        }
+        _ => {
+            if complete {
+                super::stats::write_campaign_json(&csv_path, &json)
+                    .map_err(CampaignRunError::Output)?;
+                // The figures are not the result: a figure that cannot be drawn is said, and
+                // the campaign stands.
+                if let Err(e) = super::plot::plot_campaign(campaign, out_dir) {
+                    crate::tell!("plant campaign: warning: {e}");
+                }
+            } else {
+                // Statistics of a partial campaign would pass for the campaign's.
+                let _ = std::fs::remove_file(&json);
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Flies every (run, arm) of `campaign` and writes `runs.csv`.
 ///
 /// The directory is held for the whole campaign ([`DirLock`]: a second campaign, `--resume`
@@ -288,57 +389,13 @@ pub fn run_campaign(
     let out_err = |path: &Path, e: std::io::Error, what: &str| {
         CampaignRunError::Output(io_error(path, what, e))
     };
-    let csv_path = out_dir.join("runs.csv");
+    let csv_path = out_dir.join(RUNS_CSV);
     // Hashed before any run: a campaign file that cannot be read again stops it here.
     let hash = super::shard::campaign_hash(campaign)?;
     let id = CampaignId::new(campaign, &hash, opts.shard);
     let id_path = out_dir.join(CAMPAIGN_ID);
-    let own_files = [&csv_path, &id_path, &out_dir.join("campaign.json")];
-    let outputs: Vec<(&str, &Path)> = own_files
-        .iter()
-        .map(|p| ("the campaign's output", p.as_path()))
-        .collect();
-    campaign.refuse_overlaps(&outputs)?;
+    let _lock = hold_out_dir(campaign, opts, &out_dir, &id)?;
     let pid = std::process::id();
-    let _lock = DirLock::take(
-        &out_dir,
-        &format!(
-            "plant campaign pid {pid}, campaign {}",
-            campaign.path.display()
-        ),
-    )
-    .map_err(|e| {
-        let at = CampaignError {
-            path: out_dir.clone(),
-            line: None,
-            message: e.message().to_string(),
-        };
-        match e {
-            RunError::Usage(_) => CampaignRunError::Refused(at),
-            _ => CampaignRunError::Output(at),
-        }
-    })?;
-    let held = csv_path.exists() || id_path.exists();
-    if held && opts.resume {
-        id.check_against(&id_path)?;
-    } else if held && !opts.force {
-        return Err(CampaignError {
-            path: out_dir.clone(),
-            line: None,
-            message: "already holds a campaign (runs.csv): --resume to go on with it, --force \
-                      to fly it again, or another --out"
-                .into(),
-        }
-        .into());
-    } else if held {
-        // --force: the runs of the campaign there go, so that no later --resume takes them.
-        for d in ["runs", "scenarios"] {
-            let d = out_dir.join(d);
-            if d.exists() {
-                std::fs::remove_dir_all(&d).map_err(|e| out_err(&d, e, "remove"))?;
-            }
-        }
-    }
     // The (run, arm) pairs: job i is run `runs[i / arms]` of arm `i % arms`; their draws and
     // scenarios come when they are flown.
     let arms = campaign.arms.len().max(1);
@@ -362,20 +419,11 @@ pub fn run_campaign(
     id.write(&id_path).map_err(CampaignRunError::Output)?;
 
     // The rows an earlier flight finished (--resume); the others are flown now.
-    let mut done: BTreeMap<usize, RunRow> = BTreeMap::new();
-    if opts.resume {
-        for i in 0..jobs {
-            if interfaces::host::signals::pending().is_some() {
-                break;
-            }
-            if let Some((run, _, arm)) = job(i)
-                && let Some(row) =
-                    finished_row(campaign, &runs_dir.join(run_name(run, &arm.name)), run, arm)
-            {
-                done.insert(i, row);
-            }
-        }
-    }
+    let done = if opts.resume {
+        finished_rows(campaign, &runs_dir, jobs, &job)
+    } else {
+        BTreeMap::new()
+    };
     let resumed = done.len();
     let failed_before = done.values().filter(|r| !r.results.ok).count();
 
@@ -408,13 +456,8 @@ pub fn run_campaign(
     });
     bar.finish_and_clear();
     let mut rows = done;
-    rows.extend(
-        pooled
-            .results
-            .into_iter()
-            .enumerate()
-            .filter_map(|(i, row)| Some((i, row?))),
-    );
+    let flown = pooled.results.into_iter().enumerate();
+    rows.extend(flown.filter_map(|(i, row)| Some((i, row?))));
     let not_flown = jobs - rows.len();
     let rows: Vec<RunRow> = rows.into_values().collect();
     let first_failure = pooled.failure;
@@ -428,29 +471,14 @@ pub fn run_campaign(
         return Err(e);
     }
     written?;
-    match opts.shard {
-        Some((k, n)) => {
-            let manifest =
-                super::shard::ShardManifest::new(campaign, hash, k, n, rows.len() as u64, complete);
-            manifest
-                .write(&out_dir.join(super::shard::MANIFEST))
-                .map_err(CampaignRunError::Output)?;
-        }
-        _ => {
-            if complete {
-                super::stats::write_campaign_json(&csv_path, &json)
-                    .map_err(CampaignRunError::Output)?;
-                // The figures are not the result: a figure that cannot be drawn is said, and
-                // the campaign stands.
-                if let Err(e) = super::plot::plot_campaign(campaign, &out_dir) {
-                    crate::tell!("plant campaign: warning: {e}");
-                }
-            } else {
-                // Statistics of a partial campaign would pass for the campaign's.
-                let _ = std::fs::remove_file(&json);
-            }
-        }
-    }
+    write_closing_files(
+        campaign,
+        opts.shard,
+        &out_dir,
+        hash,
+        rows.len() as u64,
+        complete,
+    )?;
     Ok(CampaignResult {
         dir: out_dir,
         rows,
@@ -461,6 +489,8 @@ pub fn run_campaign(
     })
 }
 
+/// The rows of the campaign, in the output directory.
+pub const RUNS_CSV: &str = "runs.csv";
 /// File of a failed run's directory saying what stopped it.
 pub const ERROR_FILE: &str = "error.txt";
 /// File of the output directory naming the campaign it holds.
@@ -550,6 +580,29 @@ struct RowMarker {
 fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> std::io::Result<()> {
     let text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
     write_atomically(path, (text + "\n").as_bytes())
+}
+
+/// The rows of jobs `0..jobs` (`job` gives the run, arm index and arm of each) that an
+/// earlier flight finished in `runs_dir` ([`finished_row`]), by job index.
+fn finished_rows<'a>(
+    campaign: &Campaign,
+    runs_dir: &Path,
+    jobs: usize,
+    job: &dyn Fn(usize) -> Option<(u64, usize, &'a super::Arm)>,
+) -> BTreeMap<usize, RunRow> {
+    let mut done = BTreeMap::new();
+    for i in 0..jobs {
+        if interfaces::host::signals::pending().is_some() {
+            break;
+        }
+        if let Some((run, _, arm)) = job(i)
+            && let Some(row) =
+                finished_row(campaign, &runs_dir.join(run_name(run, &arm.name)), run, arm)
+        {
+            done.insert(i, row);
+        }
+    }
+    done
 }
 
 /// The row of (run, arm) as an earlier flight finished it, if it did: its `row.json`, and
