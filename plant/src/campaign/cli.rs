@@ -239,7 +239,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                         r.wall_time_s,
                         flown as f64 * 60.0 / r.wall_time_s.max(1e-9),
                         jobs,
-                        r.dir.join("runs.csv").display()
+                        r.dir.join(super::row::RUNS_CSV).display()
                     );
                     match r.interrupted_by {
                         Some(sig) => ExitCode::from(interfaces::host::signals::exit_code(sig)),

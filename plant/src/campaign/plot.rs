@@ -413,7 +413,7 @@ where
 /// Draws `DIR/footprint.png` and `DIR/histograms.png` of the campaign whose `runs.csv` is in
 /// `dir`; returns their paths.
 pub fn plot_campaign(campaign: &Campaign, dir: &Path) -> Result<Vec<PathBuf>, CampaignError> {
-    let csv = dir.join("runs.csv");
+    let csv = dir.join(super::row::RUNS_CSV);
     let text =
         interfaces::host::files::read_input_text(&csv, interfaces::host::files::DATA_MAX_BYTES)
             .map_err(|e| at(&csv, format!("cannot read: {e}")))?;

@@ -13,6 +13,9 @@ use serde::{Deserialize, Serialize};
 use super::Drawn;
 use crate::bench::Summary;
 
+/// The file name of a campaign's rows in its output directory (and in each shard's).
+pub const RUNS_CSV: &str = "runs.csv";
+
 /// The columns of `runs.csv` before the dispersed keys: which run this row is.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct RunKey {

@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use super::row::{self, RunKey, RunResults, RunRow};
+use super::row::{self, RUNS_CSV, RunKey, RunResults, RunRow};
 use super::{Campaign, CampaignError, run_seed};
 use crate::bench::out_dir::{DirLock, SUMMARY_FILE, TELEMETRY_FILE, write_atomically};
 use crate::bench::{RunError, RunOptions, Summary, exit_code};
@@ -489,8 +489,6 @@ pub fn run_campaign(
     })
 }
 
-/// The rows of the campaign, in the output directory.
-pub const RUNS_CSV: &str = "runs.csv";
 /// File of a failed run's directory saying what stopped it.
 pub const ERROR_FILE: &str = "error.txt";
 /// File of the output directory naming the campaign it holds.

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::draw::fnv1a64;
-use super::row::RunKey;
+use super::row::{RUNS_CSV, RunKey};
 use super::{Campaign, CampaignError};
 
 /// File name of a shard's manifest.
@@ -184,17 +184,6 @@ pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
         crate::bench::out_dir::DirLock::take(d, &holder)
             .map_err(|e| err(d, e.message().to_string()))
     };
-    let interrupted = || {
-        interfaces::host::signals::pending().map_or(Ok(()), |sig| {
-            Err(err(
-                dir,
-                format!(
-                    "interrupted by {}: nothing written",
-                    interfaces::host::signals::name(sig)
-                ),
-            ))
-        })
-    };
     if !dir.is_dir() {
         return Err(err(dir, "not a directory".into()));
     }
@@ -220,105 +209,61 @@ pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
     let mut manifests: Vec<(PathBuf, ShardManifest)> = Vec::new();
     let mut _shard_locks = Vec::new();
     for (name, path) in &found {
-        interrupted()?;
+        interrupted(dir)?;
         _shard_locks.push(lock(path)?);
-        let mpath = path.join(MANIFEST);
-        let text = interfaces::host::files::read_input_text(
-            &mpath,
-            interfaces::host::files::TOML_MAX_BYTES,
-        )
-        .map_err(|e| err(&mpath, format!("cannot read the shard manifest: {e}")))?;
-        let m: ShardManifest = serde_json::from_str(&text)
-            .map_err(|e| err(&mpath, format!("not a shard manifest: {e}")))?;
-        if m.format != MANIFEST_FORMAT {
-            return Err(err(
-                &mpath,
-                format!("format {:?}, expected {MANIFEST_FORMAT:?}", m.format),
-            ));
-        }
-        check_shard(m.shard, m.shards).map_err(|e| err(&mpath, e))?;
-        if *name != shard_dir_name(m.shard, m.shards) {
-            return Err(err(
-                &mpath,
-                format!(
-                    "is the manifest of shard {}/{} but lies in {name}/",
-                    m.shard, m.shards
-                ),
-            ));
-        }
-        if !m.complete {
-            return Err(err(
-                &mpath,
-                format!(
-                    "shard {}/{} did not finish ({} of {} rows): fly it again",
-                    m.shard,
-                    m.shards,
-                    m.rows,
-                    m.expected_runs() * m.arms.len() as u64
-                ),
-            ));
-        }
-        manifests.push((mpath, m));
+        manifests.push(read_manifest(name, path)?);
     }
-    let (first_path, first) = &manifests[0];
-    for (path, m) in &manifests[1..] {
-        let describe = |m: &ShardManifest| {
-            [
-                (
-                    m.campaign_hash.clone(),
-                    format!("campaign hash {} (file {})", m.campaign_hash, m.campaign),
-                ),
-                (m.shards.to_string(), format!("{} shards", m.shards)),
-                (
-                    format!("{} {}", m.runs, m.seed),
-                    format!("runs {}, seed {}", m.runs, m.seed),
-                ),
-                (format!("{:?}", m.arms), format!("arms {:?}", m.arms)),
-            ]
-        };
-        let (this, there) = (describe(m), describe(first));
-        if let Some(i) = (0..this.len()).find(|&i| this[i].0 != there[i].0) {
-            return Err(err(
-                path,
-                format!(
-                    "not a shard of the campaign of {}: {} here, {} there",
-                    first_path.display(),
-                    this[i].1,
-                    there[i].1
-                ),
-            ));
-        }
+    let n = check_shards(dir, &manifests)?;
+    let first = &manifests[0].1;
+
+    let (header, rows) = read_rows(dir, &manifests, first, n)?;
+    let csv_out = dir.join(RUNS_CSV);
+    let werr = |e: csv::Error| err(&csv_out, format!("cannot write: {e}"));
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(&header).map_err(werr)?;
+    for rec in rows.values() {
+        w.write_record(rec).map_err(werr)?;
     }
-    let n = first.shards;
-    let mut by_k: BTreeMap<u64, &PathBuf> = BTreeMap::new();
-    for (path, m) in &manifests {
-        if let Some(other) = by_k.insert(m.shard, path) {
-            return Err(err(
-                path,
-                format!("shard {}/{n} twice (also {})", m.shard, other.display()),
-            ));
-        }
-    }
-    let missing: Vec<String> = (1..=n)
-        .filter(|k| !by_k.contains_key(k))
-        .map(|k| k.to_string())
-        .collect();
-    if !missing.is_empty() {
-        return Err(err(
+    let bytes = w
+        .into_inner()
+        .map_err(|e| err(&csv_out, format!("cannot write: {}", e.error())))?;
+    interrupted(dir)?;
+    crate::bench::out_dir::write_atomically(&csv_out, &bytes)
+        .map_err(|e| err(&csv_out, format!("cannot write: {e}")))?;
+    let json = dir.join("campaign.json");
+    super::stats::write_campaign_json(&csv_out, &json)?;
+    Ok(Merged {
+        shards: n,
+        rows: rows.len() as u64,
+        csv: csv_out,
+        json,
+    })
+}
+
+/// The rows of a campaign's shards, by (run, arm index): the unsharded campaign's order.
+type ShardRows = BTreeMap<(u64, usize), csv::StringRecord>;
+
+/// Refuses to go on once a signal is pending, before anything is written to `dir`.
+fn interrupted(dir: &Path) -> Result<(), CampaignError> {
+    interfaces::host::signals::pending().map_or(Ok(()), |sig| {
+        Err(err(
             dir,
             format!(
-                "shard{} {} of {n} missing (found {})",
-                if missing.len() > 1 { "s" } else { "" },
-                missing.join(", "),
-                by_k.keys()
-                    .map(|k| k.to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                "interrupted by {}: nothing written",
+                interfaces::host::signals::name(sig)
             ),
-        ));
-    }
+        ))
+    })
+}
 
-    // The rows: headers equal, each row in its shard, each (run, arm) once, all there.
+/// The header and the rows of the shards' `runs.csv`, by (run, arm index): the headers equal,
+/// each row in its shard, each (run, arm) once, all there.
+fn read_rows(
+    dir: &Path,
+    manifests: &[(PathBuf, ShardManifest)],
+    first: &ShardManifest,
+    n: u64,
+) -> Result<(csv::StringRecord, ShardRows), CampaignError> {
     let arm_index: BTreeMap<&str, usize> = first
         .arms
         .iter()
@@ -327,9 +272,9 @@ pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
         .collect();
     let mut header: Option<(PathBuf, csv::StringRecord)> = None;
     let mut rows: BTreeMap<(u64, usize), csv::StringRecord> = BTreeMap::new();
-    for (mpath, m) in &manifests {
-        interrupted()?;
-        let csv_path = mpath.with_file_name("runs.csv");
+    for (mpath, m) in manifests {
+        interrupted(dir)?;
+        let csv_path = mpath.with_file_name(RUNS_CSV);
         let mut r = csv::Reader::from_path(&csv_path)
             .map_err(|e| err(&csv_path, format!("cannot read: {e}")))?;
         let h = r
@@ -384,25 +329,108 @@ pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
     let Some((_, header)) = header else {
         return Err(err(dir, "no shard runs.csv".into()));
     };
-    let csv_out = dir.join("runs.csv");
-    let werr = |e: csv::Error| err(&csv_out, format!("cannot write: {e}"));
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(&header).map_err(werr)?;
-    for rec in rows.values() {
-        w.write_record(rec).map_err(werr)?;
+    Ok((header, rows))
+}
+
+/// The manifest of the shard in `path` (directory `name`): refused unless it is a finished
+/// shard's, of the shard its directory names.
+fn read_manifest(name: &str, path: &Path) -> Result<(PathBuf, ShardManifest), CampaignError> {
+    let mpath = path.join(MANIFEST);
+    let text =
+        interfaces::host::files::read_input_text(&mpath, interfaces::host::files::TOML_MAX_BYTES)
+            .map_err(|e| err(&mpath, format!("cannot read the shard manifest: {e}")))?;
+    let m: ShardManifest = serde_json::from_str(&text)
+        .map_err(|e| err(&mpath, format!("not a shard manifest: {e}")))?;
+    if m.format != MANIFEST_FORMAT {
+        return Err(err(
+            &mpath,
+            format!("format {:?}, expected {MANIFEST_FORMAT:?}", m.format),
+        ));
     }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| err(&csv_out, format!("cannot write: {}", e.error())))?;
-    interrupted()?;
-    crate::bench::out_dir::write_atomically(&csv_out, &bytes)
-        .map_err(|e| err(&csv_out, format!("cannot write: {e}")))?;
-    let json = dir.join("campaign.json");
-    super::stats::write_campaign_json(&csv_out, &json)?;
-    Ok(Merged {
-        shards: n,
-        rows: rows.len() as u64,
-        csv: csv_out,
-        json,
-    })
+    check_shard(m.shard, m.shards).map_err(|e| err(&mpath, e))?;
+    if *name != shard_dir_name(m.shard, m.shards) {
+        return Err(err(
+            &mpath,
+            format!(
+                "is the manifest of shard {}/{} but lies in {name}/",
+                m.shard, m.shards
+            ),
+        ));
+    }
+    if !m.complete {
+        return Err(err(
+            &mpath,
+            format!(
+                "shard {}/{} did not finish ({} of {} rows): fly it again",
+                m.shard,
+                m.shards,
+                m.rows,
+                m.expected_runs() * m.arms.len() as u64
+            ),
+        ));
+    }
+    Ok((mpath, m))
+}
+
+/// Checks that `manifests` (non-empty) are the shards 1..N of one campaign, each once: N.
+fn check_shards(dir: &Path, manifests: &[(PathBuf, ShardManifest)]) -> Result<u64, CampaignError> {
+    let (first_path, first) = &manifests[0];
+    for (path, m) in &manifests[1..] {
+        let describe = |m: &ShardManifest| {
+            [
+                (
+                    m.campaign_hash.clone(),
+                    format!("campaign hash {} (file {})", m.campaign_hash, m.campaign),
+                ),
+                (m.shards.to_string(), format!("{} shards", m.shards)),
+                (
+                    format!("{} {}", m.runs, m.seed),
+                    format!("runs {}, seed {}", m.runs, m.seed),
+                ),
+                (format!("{:?}", m.arms), format!("arms {:?}", m.arms)),
+            ]
+        };
+        let (this, there) = (describe(m), describe(first));
+        if let Some(i) = (0..this.len()).find(|&i| this[i].0 != there[i].0) {
+            return Err(err(
+                path,
+                format!(
+                    "not a shard of the campaign of {}: {} here, {} there",
+                    first_path.display(),
+                    this[i].1,
+                    there[i].1
+                ),
+            ));
+        }
+    }
+    let n = first.shards;
+    let mut by_k: BTreeMap<u64, &PathBuf> = BTreeMap::new();
+    for (path, m) in manifests {
+        if let Some(other) = by_k.insert(m.shard, path) {
+            return Err(err(
+                path,
+                format!("shard {}/{n} twice (also {})", m.shard, other.display()),
+            ));
+        }
+    }
+    let missing: Vec<String> = (1..=n)
+        .filter(|k| !by_k.contains_key(k))
+        .map(|k| k.to_string())
+        .collect();
+    if !missing.is_empty() {
+        return Err(err(
+            dir,
+            format!(
+                "shard{} {} of {n} missing (found {})",
+                if missing.len() > 1 { "s" } else { "" },
+                missing.join(", "),
+                by_k.keys()
+                    .map(|k| k.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
+
+    Ok(n)
 }

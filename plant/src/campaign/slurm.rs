@@ -90,7 +90,7 @@ pub fn slurm_scripts(
         qlogs = q(&logs),
         qarray = q(&logs.join("campaign.sbatch")),
         qmerge = q(&logs.join("merge.sbatch")),
-        qcsv = q(&dir.join("runs.csv")),
+        qcsv = q(&dir.join(super::row::RUNS_CSV)),
         qjson = q(&dir.join("campaign.json")),
     );
     SlurmScripts {
