@@ -303,10 +303,10 @@ fn hold_out_dir(
             _ => CampaignRunError::Output(at),
         }
     })?;
-    let held = csv_path.exists() || id_path.exists();
-    if held && opts.resume {
+    let holds_a_campaign = csv_path.exists() || id_path.exists();
+    if holds_a_campaign && opts.resume {
         id.check_against(&id_path)?;
-    } else if held && !opts.force {
+    } else if holds_a_campaign && !opts.force {
         return Err(CampaignError {
             path: out_dir.to_path_buf(),
             line: None,
@@ -315,7 +315,7 @@ fn hold_out_dir(
                 .into(),
         }
         .into());
-    } else if held {
+    } else if holds_a_campaign {
         // --force: the runs of the campaign there go, so that no later --resume takes them.
         for d in ["runs", "scenarios"] {
             let d = out_dir.join(d);

@@ -271,8 +271,8 @@ pub fn statistics(rows: &[StatRow]) -> CampaignStats {
     let arms: Vec<ArmStats> = names
         .iter()
         .map(|name| {
-            let of: Vec<&StatRow> = rows.iter().filter(|r| r.arm == *name).collect();
-            arm_stats(name, &of, pole, frame)
+            let arm_rows: Vec<&StatRow> = rows.iter().filter(|r| r.arm == *name).collect();
+            arm_stats(name, &arm_rows, pole, frame)
         })
         .collect();
     let paired = (arms.len() >= 2).then(|| {

@@ -124,8 +124,8 @@ pub(super) fn excluded_allowed(n: usize) -> usize {
 pub(super) fn window_length_km(spans: &[Option<(f64, f64)>]) -> Option<f64> {
     let budget = excluded_allowed(spans.len());
     let missing = spans.iter().filter(|s| s.is_none()).count();
-    let held: Vec<(f64, f64)> = spans.iter().flatten().copied().collect();
-    let (from, to) = shortest_window(&held, budget.checked_sub(missing)?)?;
+    let with_both_impacts: Vec<(f64, f64)> = spans.iter().flatten().copied().collect();
+    let (from, to) = shortest_window(&with_both_impacts, budget.checked_sub(missing)?)?;
     Some(to - from)
 }
 
@@ -169,10 +169,10 @@ pub(super) fn bootstrap95(n: usize, f: &dyn Fn(&[usize]) -> Option<f64>) -> Opti
 pub(super) fn required_window(spans: &[Option<(f64, f64)>]) -> RequiredWindow {
     let budget = excluded_allowed(spans.len());
     let missing = spans.iter().filter(|s| s.is_none()).count();
-    let held: Vec<(f64, f64)> = spans.iter().flatten().copied().collect();
+    let with_both_impacts: Vec<(f64, f64)> = spans.iter().flatten().copied().collect();
     let w = budget
         .checked_sub(missing)
-        .and_then(|b| shortest_window(&held, b));
+        .and_then(|b| shortest_window(&with_both_impacts, b));
     RequiredWindow {
         runs: spans.len() as u64,
         excluded_allowed: budget as u64,
