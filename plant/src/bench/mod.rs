@@ -15,6 +15,7 @@ mod launch;
 pub mod link;
 pub mod options;
 pub mod out_dir;
+pub mod pool;
 pub mod run;
 pub mod run_naming;
 mod session;

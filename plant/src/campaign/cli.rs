@@ -225,7 +225,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
             };
             match run_campaign(&c, &opts) {
                 Ok(r) => {
-                    let failed = r.rows.iter().filter(|row| !row.ok).count();
+                    let failed = r.rows.iter().filter(|row| !row.results.ok).count();
                     let flown = r.rows.len() - r.resumed;
                     stdout_line!(
                         "plant campaign: {} runs flown{} ({} failed{}) in {:.1} s ({:.1} runs/min, --jobs {}): {}",
@@ -244,7 +244,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                         r.wall_time_s,
                         flown as f64 * 60.0 / r.wall_time_s.max(1e-9),
                         jobs,
-                        r.dir.join("runs.csv").display()
+                        r.dir.join(super::row::RUNS_CSV).display()
                     );
                     match r.interrupted_by {
                         Some(sig) => ExitCode::from(interfaces::host::signals::exit_code(sig)),

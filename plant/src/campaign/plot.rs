@@ -14,7 +14,9 @@ use plotters::coord::Shift;
 use plotters::element::DynElement;
 use plotters::prelude::*;
 
-use super::stats::{CampaignStats, EARTH_RADIUS_KM, Footprint, StatRow, parse_rows, statistics};
+use super::footprint::{EARTH_RADIUS_KM, Footprint};
+use super::row::StatRow;
+use super::stats::{CampaignStats, parse_rows, statistics};
 use super::{Campaign, CampaignError};
 use crate::ground::fonts::FONT;
 use crate::ground::plot_out::{DrawError, write_png};
@@ -394,7 +396,7 @@ where
 /// Draws `DIR/footprint.png` and `DIR/histograms.png` of the campaign whose `runs.csv` is in
 /// `dir`; returns their paths.
 pub fn plot_campaign(campaign: &Campaign, dir: &Path) -> Result<Vec<PathBuf>, CampaignError> {
-    let csv = dir.join("runs.csv");
+    let csv = dir.join(super::row::RUNS_CSV);
     let text =
         interfaces::host::files::read_input_text(&csv, interfaces::host::files::DATA_MAX_BYTES)
             .map_err(|e| at(&csv, format!("cannot read: {e}")))?;

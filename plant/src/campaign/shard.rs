@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::draw::fnv1a64;
-use super::run::Row;
+use super::row::{RUNS_CSV, RunKey};
 use super::{Campaign, CampaignError};
 
 /// File name of a shard's manifest.
@@ -28,6 +28,11 @@ pub const MANIFEST_FORMAT: &str = "plant-campaign-shard-1";
 /// Directory of shard K of N inside the campaign directory.
 pub fn shard_dir_name(k: u64, n: u64) -> String {
     format!("shard-{k}-of-{n}")
+}
+
+/// Whether run `run` (0-based) belongs to shard (K, N) (K 1-based): `run % N == K - 1`.
+pub fn in_shard(run: u64, (k, n): (u64, u64)) -> bool {
+    run % n == k - 1
 }
 
 /// Checks a shard (K 1-based, 1 <= K <= N).
@@ -109,7 +114,7 @@ impl ShardManifest {
         campaign_hash: String,
         k: u64,
         n: u64,
-        rows: &[Row],
+        rows: u64,
         complete: bool,
     ) -> Self {
         Self {
@@ -121,7 +126,7 @@ impl ShardManifest {
             arms: campaign.arms.iter().map(|a| a.name.clone()).collect(),
             shard: k,
             shards: n,
-            rows: rows.len() as u64,
+            rows,
             complete,
         }
     }
@@ -144,7 +149,7 @@ impl ShardManifest {
     /// Runs of shard `shard` of `shards` over `runs`.
     pub fn expected_runs(&self) -> u64 {
         (0..self.runs)
-            .filter(|i| i % self.shards == self.shard - 1)
+            .filter(|&run| in_shard(run, (self.shard, self.shards)))
             .count() as u64
     }
 }
@@ -179,17 +184,6 @@ pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
         crate::bench::out_dir::DirLock::take(d, &holder)
             .map_err(|e| err(d, e.message().to_string()))
     };
-    let interrupted = || {
-        interfaces::host::signals::pending().map_or(Ok(()), |sig| {
-            Err(err(
-                dir,
-                format!(
-                    "interrupted by {}: nothing written",
-                    interfaces::host::signals::name(sig)
-                ),
-            ))
-        })
-    };
     if !dir.is_dir() {
         return Err(err(dir, "not a directory".into()));
     }
@@ -215,46 +209,171 @@ pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
     let mut manifests: Vec<(PathBuf, ShardManifest)> = Vec::new();
     let mut _shard_locks = Vec::new();
     for (name, path) in &found {
-        interrupted()?;
+        interrupted(dir)?;
         _shard_locks.push(lock(path)?);
-        let mpath = path.join(MANIFEST);
-        let text = interfaces::host::files::read_input_text(
-            &mpath,
-            interfaces::host::files::TOML_MAX_BYTES,
-        )
-        .map_err(|e| err(&mpath, format!("cannot read the shard manifest: {e}")))?;
-        let m: ShardManifest = serde_json::from_str(&text)
-            .map_err(|e| err(&mpath, format!("not a shard manifest: {e}")))?;
-        if m.format != MANIFEST_FORMAT {
-            return Err(err(
-                &mpath,
-                format!("format {:?}, expected {MANIFEST_FORMAT:?}", m.format),
-            ));
-        }
-        check_shard(m.shard, m.shards).map_err(|e| err(&mpath, e))?;
-        if *name != shard_dir_name(m.shard, m.shards) {
-            return Err(err(
-                &mpath,
-                format!(
-                    "is the manifest of shard {}/{} but lies in {name}/",
-                    m.shard, m.shards
-                ),
-            ));
-        }
-        if !m.complete {
-            return Err(err(
-                &mpath,
-                format!(
-                    "shard {}/{} did not finish ({} of {} rows): fly it again",
-                    m.shard,
-                    m.shards,
-                    m.rows,
-                    m.expected_runs() * m.arms.len() as u64
-                ),
-            ));
-        }
-        manifests.push((mpath, m));
+        manifests.push(read_manifest(name, path)?);
     }
+    let n = check_shards(dir, &manifests)?;
+    let first = &manifests[0].1;
+
+    let (header, rows) = read_rows(dir, &manifests, first, n)?;
+    let csv_out = dir.join(RUNS_CSV);
+    let werr = |e: csv::Error| err(&csv_out, format!("cannot write: {e}"));
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(&header).map_err(werr)?;
+    for rec in rows.values() {
+        w.write_record(rec).map_err(werr)?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| err(&csv_out, format!("cannot write: {}", e.error())))?;
+    interrupted(dir)?;
+    crate::bench::out_dir::write_atomically(&csv_out, &bytes)
+        .map_err(|e| err(&csv_out, format!("cannot write: {e}")))?;
+    let json = dir.join("campaign.json");
+    super::stats::write_campaign_json(&csv_out, &json)?;
+    Ok(Merged {
+        shards: n,
+        rows: rows.len() as u64,
+        csv: csv_out,
+        json,
+    })
+}
+
+/// The rows of a campaign's shards, by (run, arm index): the unsharded campaign's order.
+type ShardRows = BTreeMap<(u64, usize), csv::StringRecord>;
+
+/// Refuses to go on once a signal is pending, before anything is written to `dir`.
+fn interrupted(dir: &Path) -> Result<(), CampaignError> {
+    interfaces::host::signals::pending().map_or(Ok(()), |sig| {
+        Err(err(
+            dir,
+            format!(
+                "interrupted by {}: nothing written",
+                interfaces::host::signals::name(sig)
+            ),
+        ))
+    })
+}
+
+/// The header and the rows of the shards' `runs.csv`, by (run, arm index): the headers equal,
+/// each row in its shard, each (run, arm) once, all there.
+fn read_rows(
+    dir: &Path,
+    manifests: &[(PathBuf, ShardManifest)],
+    first: &ShardManifest,
+    n: u64,
+) -> Result<(csv::StringRecord, ShardRows), CampaignError> {
+    let arm_index: BTreeMap<&str, usize> = first
+        .arms
+        .iter()
+        .enumerate()
+        .map(|(i, a)| (a.as_str(), i))
+        .collect();
+    let mut header: Option<(PathBuf, csv::StringRecord)> = None;
+    let mut rows: BTreeMap<(u64, usize), csv::StringRecord> = BTreeMap::new();
+    for (mpath, m) in manifests {
+        interrupted(dir)?;
+        let csv_path = mpath.with_file_name(RUNS_CSV);
+        let mut r = csv::Reader::from_path(&csv_path)
+            .map_err(|e| err(&csv_path, format!("cannot read: {e}")))?;
+        let h = r
+            .headers()
+            .map_err(|e| err(&csv_path, format!("cannot read the header: {e}")))?
+            .clone();
+        match &header {
+            None => header = Some((csv_path.clone(), h.clone())),
+            Some((p, h0)) if *h0 != h => {
+                return Err(err(
+                    &csv_path,
+                    format!("header differs from {}'s", p.display()),
+                ));
+            }
+            Some(_) => {}
+        }
+        let mut count = 0u64;
+        for (i, rec) in r.records().enumerate() {
+            let line = i + 2;
+            let at = |message: String| CampaignError {
+                path: csv_path.clone(),
+                line: Some(line),
+                message,
+            };
+            let rec = rec.map_err(|e| at(format!("{e}")))?;
+            let RunKey { run, arm, .. } = super::row::read_columns(&rec, &h).map_err(at)?;
+            let a = *arm_index
+                .get(arm.as_str())
+                .ok_or_else(|| at(format!("arm {arm:?} is not an arm of the campaign")))?;
+            if run >= m.runs || !in_shard(run, (m.shard, n)) {
+                return Err(at(format!(
+                    "run {run} does not belong to shard {}/{n} of {} runs",
+                    m.shard, m.runs
+                )));
+            }
+            if rows.insert((run, a), rec).is_some() {
+                return Err(at(format!("run {run} arm {arm:?} twice")));
+            }
+            count += 1;
+        }
+        let expected = m.expected_runs() * m.arms.len() as u64;
+        if count != expected || count != m.rows {
+            return Err(err(
+                &csv_path,
+                format!(
+                    "{count} rows, shard {}/{n} has {expected} (manifest: {})",
+                    m.shard, m.rows
+                ),
+            ));
+        }
+    }
+    let Some((_, header)) = header else {
+        return Err(err(dir, "no shard runs.csv".into()));
+    };
+    Ok((header, rows))
+}
+
+/// The manifest of the shard in `path` (directory `name`): refused unless it is a finished
+/// shard's, of the shard its directory names.
+fn read_manifest(name: &str, path: &Path) -> Result<(PathBuf, ShardManifest), CampaignError> {
+    let mpath = path.join(MANIFEST);
+    let text =
+        interfaces::host::files::read_input_text(&mpath, interfaces::host::files::TOML_MAX_BYTES)
+            .map_err(|e| err(&mpath, format!("cannot read the shard manifest: {e}")))?;
+    let m: ShardManifest = serde_json::from_str(&text)
+        .map_err(|e| err(&mpath, format!("not a shard manifest: {e}")))?;
+    if m.format != MANIFEST_FORMAT {
+        return Err(err(
+            &mpath,
+            format!("format {:?}, expected {MANIFEST_FORMAT:?}", m.format),
+        ));
+    }
+    check_shard(m.shard, m.shards).map_err(|e| err(&mpath, e))?;
+    if *name != shard_dir_name(m.shard, m.shards) {
+        return Err(err(
+            &mpath,
+            format!(
+                "is the manifest of shard {}/{} but lies in {name}/",
+                m.shard, m.shards
+            ),
+        ));
+    }
+    if !m.complete {
+        return Err(err(
+            &mpath,
+            format!(
+                "shard {}/{} did not finish ({} of {} rows): fly it again",
+                m.shard,
+                m.shards,
+                m.rows,
+                m.expected_runs() * m.arms.len() as u64
+            ),
+        ));
+    }
+    Ok((mpath, m))
+}
+
+/// Checks that `manifests` (non-empty) are the shards 1..N of one campaign, each once: N.
+fn check_shards(dir: &Path, manifests: &[(PathBuf, ShardManifest)]) -> Result<u64, CampaignError> {
     let (first_path, first) = &manifests[0];
     for (path, m) in &manifests[1..] {
         let describe = |m: &ShardManifest| {
@@ -286,7 +405,7 @@ pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
     }
     let n = first.shards;
     let mut by_k: BTreeMap<u64, &PathBuf> = BTreeMap::new();
-    for (path, m) in &manifests {
+    for (path, m) in manifests {
         if let Some(other) = by_k.insert(m.shard, path) {
             return Err(err(
                 path,
@@ -313,95 +432,5 @@ pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
         ));
     }
 
-    // The rows: headers equal, each row in its shard, each (run, arm) once, all there.
-    let arm_index: BTreeMap<&str, usize> = first
-        .arms
-        .iter()
-        .enumerate()
-        .map(|(i, a)| (a.as_str(), i))
-        .collect();
-    let mut header: Option<(PathBuf, csv::StringRecord)> = None;
-    let mut rows: BTreeMap<(u64, usize), csv::StringRecord> = BTreeMap::new();
-    for (mpath, m) in &manifests {
-        interrupted()?;
-        let csv_path = mpath.with_file_name("runs.csv");
-        let mut r = csv::Reader::from_path(&csv_path)
-            .map_err(|e| err(&csv_path, format!("cannot read: {e}")))?;
-        let h = r
-            .headers()
-            .map_err(|e| err(&csv_path, format!("cannot read the header: {e}")))?
-            .clone();
-        match &header {
-            None => header = Some((csv_path.clone(), h)),
-            Some((p, h0)) if *h0 != h => {
-                return Err(err(
-                    &csv_path,
-                    format!("header differs from {}'s", p.display()),
-                ));
-            }
-            Some(_) => {}
-        }
-        let mut count = 0u64;
-        for (i, rec) in r.records().enumerate() {
-            let line = i + 2;
-            let at = |message: String| CampaignError {
-                path: csv_path.clone(),
-                line: Some(line),
-                message,
-            };
-            let rec = rec.map_err(|e| at(format!("{e}")))?;
-            let run = rec
-                .get(0)
-                .and_then(|s| s.parse::<u64>().ok())
-                .ok_or_else(|| at(format!("`run` = {:?}: not a run index", rec.get(0))))?;
-            let arm = rec.get(1).unwrap_or("").to_string();
-            let a = *arm_index
-                .get(arm.as_str())
-                .ok_or_else(|| at(format!("arm {arm:?} is not an arm of the campaign")))?;
-            if run >= m.runs || run % n != m.shard - 1 {
-                return Err(at(format!(
-                    "run {run} does not belong to shard {}/{n} of {} runs",
-                    m.shard, m.runs
-                )));
-            }
-            if rows.insert((run, a), rec).is_some() {
-                return Err(at(format!("run {run} arm {arm:?} twice")));
-            }
-            count += 1;
-        }
-        let expected = m.expected_runs() * m.arms.len() as u64;
-        if count != expected || count != m.rows {
-            return Err(err(
-                &csv_path,
-                format!(
-                    "{count} rows, shard {}/{n} has {expected} (manifest: {})",
-                    m.shard, m.rows
-                ),
-            ));
-        }
-    }
-    let Some((_, header)) = header else {
-        return Err(err(dir, "no shard runs.csv".into()));
-    };
-    let csv_out = dir.join("runs.csv");
-    let werr = |e: csv::Error| err(&csv_out, format!("cannot write: {e}"));
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(&header).map_err(werr)?;
-    for rec in rows.values() {
-        w.write_record(rec).map_err(werr)?;
-    }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| err(&csv_out, format!("cannot write: {}", e.error())))?;
-    interrupted()?;
-    crate::bench::out_dir::write_atomically(&csv_out, &bytes)
-        .map_err(|e| err(&csv_out, format!("cannot write: {e}")))?;
-    let json = dir.join("campaign.json");
-    super::stats::write_campaign_json(&csv_out, &json)?;
-    Ok(Merged {
-        shards: n,
-        rows: rows.len() as u64,
-        csv: csv_out,
-        json,
-    })
+    Ok(n)
 }
