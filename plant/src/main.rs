@@ -69,7 +69,7 @@ enum Command {
         /// Write the designed gain into the scenario's `fsw.tvc_gain_paper`.
         #[arg(long)]
         write_gains: bool,
-        /// Robustness of both laws as flown instead (issue 26): sweeps of the unknowns, margins
+        /// Robustness of both laws as flown instead: sweeps of the unknowns, margins
         /// against 6 dB / 30 deg, verdict lines; --json writes that report, --plot its maps.
         #[arg(long, conflicts_with = "write_gains")]
         robustness: bool,

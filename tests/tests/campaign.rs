@@ -198,6 +198,10 @@ fn a_run_whose_flight_program_dies_is_a_row_not_an_abort() {
         assert!(r.contains(",fault,") && r.ends_with(",false"), "{r}");
     }
     assert!(out.join("runs/r0000-paper-iip/error.txt").exists());
+    // A run whose telemetry is not kept writes none, but a failed one is flown again with it.
+    let telemetry = std::fs::read_to_string(out.join("runs/r0000-paper-iip/telemetry.csv"))
+        .expect("a failed run's telemetry.csv");
+    assert!(telemetry.starts_with("t_s,"), "{telemetry}");
 }
 
 fn merge(dir: &Path) -> Output {

@@ -76,6 +76,13 @@ impl RunError {
         }
     }
 
+    /// Whether the run itself ended this way (the flight program, the link, the table or the
+    /// physics), rather than its outputs' disk or a signal to the bench: what flying the same
+    /// run again reproduces.
+    pub fn is_of_the_run(&self) -> bool {
+        !matches!(self, Self::OutputIo(_) | Self::Interrupted { .. })
+    }
+
     /// The outcome (`summary.json`, a campaign's `runs.csv`) of a run that ended on this error.
     pub fn outcome(&self) -> Outcome {
         match self {

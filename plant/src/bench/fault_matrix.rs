@@ -1,4 +1,4 @@
-//! `plant faults SCENARIO`: the fault matrix (DESIGN §12, issue 12). Flies every fault kind
+//! `plant faults SCENARIO`: the fault matrix (DESIGN §12). Flies every fault kind
 //! once, at a representative time and magnitude ([`REPRESENTATIVE`]), on top of the scenario,
 //! each a full two-process run (`plant run`'s code path), `jobs` at a time; prints and writes
 //! the table kind | injected | detected after | response | outcome.
@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use super::run::{RunOptions, run};
-use super::summary::{Summary, TELEMETRY_FILE};
+use super::summary::Summary;
 
 /// One kind at its representative time, duration and value (a mid-boost instant where the
 /// stack is still in orbit for the stopping faults; magnitudes the detectors are sized for).
@@ -105,6 +105,8 @@ pub fn fly(
             fsw_exe: fsw_exe.clone(),
             quiet: true,
             cpu,
+            // The matrix keeps each kind's summary, not its telemetry.
+            discard_telemetry: true,
             ..RunOptions::default()
         };
         let result = run(&opts);
@@ -125,7 +127,6 @@ pub fn fly(
             },
             ok: result.is_ok(),
         };
-        let _ = std::fs::remove_file(dir.join(TELEMETRY_FILE));
         Ok(Some(row))
     });
     let rows: Vec<MatrixRow> = pooled.results.into_iter().flatten().collect();

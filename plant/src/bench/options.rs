@@ -108,6 +108,10 @@ pub struct RunOptions {
     /// `gains_match_analysis`.
     #[arg(skip)]
     pub quiet: bool,
+    /// No `telemetry.csv`: the rows are not formatted nor written. For the runs of a campaign
+    /// (or the fault matrix) that nobody keeps the telemetry of; `summary.json` is the same.
+    #[arg(skip)]
+    pub discard_telemetry: bool,
 }
 
 /// `--duration`: a finite number of seconds > 0 (the run checks it against the minor cycle).

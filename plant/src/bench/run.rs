@@ -65,7 +65,11 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     let _run_id_lock = RunIdLock::take(&run_id, &out_dir)?;
     let out = OutDir::claim(&out_dir, opts.force, &run_id)?;
     let out_dir = out.path().to_path_buf();
-    let log = open_telemetry(&out_dir, placement.writer_cpus)?;
+    let log = if opts.discard_telemetry {
+        TelemetryLog::discard()
+    } else {
+        open_telemetry(&out_dir, placement.writer_cpus)?
+    };
     let seed = opts.seed.unwrap_or(scenario.run.seed);
     if opts.realtime && !opts.sched_other {
         for w in enter_realtime(50) {

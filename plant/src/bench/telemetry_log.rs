@@ -309,6 +309,8 @@ enum Sink {
     Inline(RowWriter),
     /// Formatted and written by a thread of their own, in order.
     Background(Background),
+    /// Neither formatted nor written: a run whose telemetry nobody keeps.
+    Discard,
 }
 
 /// The CSV writer.
@@ -356,9 +358,18 @@ impl TelemetryLog {
         })
     }
 
+    /// A log that keeps nothing and creates no file (a campaign's run whose telemetry is not
+    /// kept: writing 58 MB to delete it was most of such a run's cost).
+    pub fn discard() -> Self {
+        Self {
+            sink: Sink::Discard,
+        }
+    }
+
     /// Appends the row of one cycle (see [`RowValues::of`]).
     pub fn row(&mut self, values: RowValues) -> std::io::Result<()> {
         match &mut self.sink {
+            Sink::Discard => Ok(()),
             Sink::Inline(w) => w.write(&values),
             Sink::Background(b) if b.full.is_none() => Err(std::io::Error::other(
                 "a row after the end of the telemetry log",
@@ -377,6 +388,7 @@ impl TelemetryLog {
     /// a background writer is stopped, and later rows are refused.
     pub fn flush(&mut self) -> std::io::Result<()> {
         match &mut self.sink {
+            Sink::Discard => Ok(()),
             Sink::Inline(w) => w.out.flush(),
             Sink::Background(b) => {
                 if b.full.is_some() && !b.batch.is_empty() {

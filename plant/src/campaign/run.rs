@@ -19,7 +19,7 @@ use std::time::Instant;
 
 use super::row::{self, RUNS_CSV, RunKey, RunResults, RunRow};
 use super::{Campaign, CampaignError, run_seed};
-use crate::bench::out_dir::{DirLock, TELEMETRY_FILE, write_atomically};
+use crate::bench::out_dir::{DirLock, write_atomically};
 use crate::bench::{RunError, RunOptions, Summary, exit_code};
 
 /// What `plant campaign run` does.
@@ -149,7 +149,7 @@ impl Flight<'_> {
         campaign
             .write_scenario(run, &arm.name, &scenario)
             .map_err(CampaignRunError::Output)?;
-        let run_opts = RunOptions {
+        let mut run_opts = RunOptions {
             scenario,
             out_dir: Some(dir.clone()),
             force: true,
@@ -157,9 +157,16 @@ impl Flight<'_> {
             fsw_exe: opts.fsw_exe.clone(),
             cpu,
             quiet: true,
+            discard_telemetry: !opts.keep_telemetry,
             ..RunOptions::default()
         };
-        let result = crate::bench::run(&run_opts);
+        let mut result = crate::bench::run(&run_opts);
+        if run_opts.discard_telemetry && result.as_ref().is_err_and(RunError::is_of_the_run) {
+            // A failed run keeps its whole telemetry: runs are deterministic, so it is flown
+            // again, writing it, and that flight is its row.
+            run_opts.discard_telemetry = false;
+            result = crate::bench::run(&run_opts);
+        }
         if let Err(RunError::OutputIo(m)) = &result {
             // The disk, not the run: the campaign stops on it, and the run stays to be flown
             // again (--resume).
@@ -189,9 +196,6 @@ impl Flight<'_> {
                 (false, outcome)
             }
         };
-        if ok && !opts.keep_telemetry {
-            let _ = std::fs::remove_file(dir.join(TELEMETRY_FILE));
-        }
         if matches!(result, Err(RunError::Interrupted { .. })) {
             // Not a result: --resume flies it again.
             return Ok(None);

@@ -18,7 +18,7 @@ pub const BOOTSTRAP_RESAMPLES: usize = 2000;
 pub const BOOTSTRAP_SEED: u64 = 0x1a22_2026;
 
 /// The shortest along-track window holding both bodies' impacts in [`WINDOW_COVERAGE`] of an
-/// arm's runs: how narrow a window the arm's GNC can be given (issue 22). Along the great
+/// arm's runs: how narrow a window the arm's GNC can be given. Along the great
 /// circle of the AVUM-to-debris track ([`track_pole`]), km, downrange positive, from the
 /// mean impact of all rows of the campaign projected on it. A run without both impacts cannot
 /// be held by any window and counts against the coverage.

@@ -63,6 +63,11 @@ fn parse_wait_s(s: &str) -> Result<f64, String> {
     }
 }
 
+/// Exit status of a bad command line or run id, or a link that cannot be opened: nothing ran.
+const EXIT_USAGE: u8 = 2;
+/// Exit status of a session that ended on a fault of the link or of the bench.
+const EXIT_PEER_FAULT: u8 = 3;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     if let (Some(input), Some(output)) = (&cli.replay, &cli.replay_out) {
@@ -80,14 +85,14 @@ fn main() -> ExitCode {
     let Some(run_id) = cli.run_id.as_deref() else {
         // clap requires --run-id unless --replay (which requires --replay-out) is given.
         interfaces::host::console::err_line(format_args!("fsw: --run-id is required"));
-        return ExitCode::from(2);
+        return ExitCode::from(EXIT_USAGE);
     };
     if !interfaces::ipc::valid_run_id(run_id) {
         interfaces::host::console::err_line(format_args!(
             "fsw: --run-id {run_id:?}: {}",
             interfaces::ipc::RUN_ID_RULE
         ));
-        return ExitCode::from(2);
+        return ExitCode::from(EXIT_USAGE);
     }
     if let Err(e) = interfaces::host::signals::install() {
         interfaces::host::console::err_line(format_args!("fsw: warning: {e}"));
@@ -105,14 +110,14 @@ fn main() -> ExitCode {
             interfaces::host::console::err_line(format_args!(
                 "fsw: cannot open the link of run {run_id}: {e}"
             ));
-            return ExitCode::from(2);
+            return ExitCode::from(EXIT_USAGE);
         }
     };
     match lockstep::serve(link, &cli, run_id) {
         Ok(()) => ExitCode::SUCCESS,
         Err(session::ServeError::Fault(e)) => {
             interfaces::host::console::err_line(format_args!("fsw: {e}"));
-            ExitCode::from(3)
+            ExitCode::from(EXIT_PEER_FAULT)
         }
         Err(session::ServeError::Interrupted { signal, cycle }) => {
             interfaces::host::console::err_line(format_args!(
