@@ -956,6 +956,8 @@ fn a_full_disk_exits_5_naming_the_first_failed_write_and_leaves_nothing_half_wri
             dir.join("disk-campaign/c").as_os_str(),
             "--jobs".as_ref(),
             "1".as_ref(),
+            // A campaign's run writes telemetry only when it is kept: kept, it fills the disk.
+            "--keep-telemetry".as_ref(),
         ],
     ) else {
         return;
