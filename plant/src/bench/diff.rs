@@ -306,7 +306,11 @@ fn diff_telemetry(
     }
     let header = ra.header().to_vec();
     let col = |name: &str| header.iter().position(|h| h == name);
-    let (t_col, cycle_col, mode_col) = (col("t_s"), col("cycle"), col(MODE_COLUMN));
+    let keys = KeyColumns {
+        t: col("t_s"),
+        cycle: col("cycle"),
+        mode: col(MODE_COLUMN),
+    };
     let mut stats = vec![ColumnStat::default(); header.len()];
     let mut first: Option<String> = None;
     let (mut rows_a, mut rows_b) = (0u64, 0u64);
@@ -326,7 +330,7 @@ fn diff_telemetry(
                         "row {} (line {}): only {longer} has it (the other run ends before){}",
                         rows_a.max(rows_b),
                         rest.line,
-                        where_of(&rest, t_col, cycle_col)
+                        where_of(&rest, keys)
                     ));
                 }
                 if a_longer {
@@ -337,11 +341,9 @@ fn diff_telemetry(
                 break;
             }
         };
-        let differing = compare_row(&x, &y, t_col, mode_col, opts, &mut stats);
+        let differing = compare_row(&x, &y, keys, opts, &mut stats);
         if first.is_none() && !differing.is_empty() {
-            first = Some(first_difference(
-                &header, &x, &y, rows_a, &differing, t_col, cycle_col, mode_col,
-            ));
+            first = Some(first_difference(&header, &x, &y, rows_a, &differing, keys));
         }
     }
     let Some(first) = first else {
@@ -359,7 +361,7 @@ fn diff_telemetry(
         if s.rows_beyond == 0 && s.max_abs == 0.0 {
             continue;
         }
-        if Some(name) == mode_col.and_then(|i| header.get(i)) {
+        if Some(name) == keys.mode.and_then(|i| header.get(i)) {
             lines.push(format!("  {name}: differs in {} rows", s.rows_beyond));
         } else {
             lines.push(format!(
@@ -373,22 +375,33 @@ fn diff_telemetry(
     Ok(false)
 }
 
+/// The columns a row is located and compared by (absent in a header without them).
+#[derive(Debug, Clone, Copy)]
+struct KeyColumns {
+    /// `t_s`.
+    t: Option<usize>,
+    /// `cycle`.
+    cycle: Option<usize>,
+    /// The flight mode, compared as text.
+    mode: Option<usize>,
+}
+
 /// Compares one row pair column by column, updating each column's largest difference
 /// (`stats`); returns the columns beyond the tolerance.
 fn compare_row(
     x: &Row,
     y: &Row,
-    t_col: Option<usize>,
-    mode_col: Option<usize>,
+    keys: KeyColumns,
     opts: &DiffOptions,
     stats: &mut [ColumnStat],
 ) -> Vec<usize> {
-    let t = t_col
+    let t = keys
+        .t
         .and_then(|i| x.values.get(i).copied())
         .unwrap_or(f64::NAN);
     let mut differing = Vec::new();
     for (i, s) in stats.iter_mut().enumerate() {
-        let beyond = if Some(i) == mode_col {
+        let beyond = if Some(i) == keys.mode {
             x.mode != y.mode
         } else {
             let (va, vb) = (
@@ -417,16 +430,13 @@ fn compare_row(
 }
 
 /// The report of the first row pair that differs: where it is and its first columns.
-#[allow(clippy::too_many_arguments)]
 fn first_difference(
     header: &[String],
     x: &Row,
     y: &Row,
     row: u64,
     differing: &[usize],
-    t_col: Option<usize>,
-    cycle_col: Option<usize>,
-    mode_col: Option<usize>,
+    keys: KeyColumns,
 ) -> String {
     let shown: Vec<String> = differing
         .iter()
@@ -435,8 +445,8 @@ fn first_difference(
             format!(
                 "{} (A {} | B {})",
                 header.get(i).map_or("?", String::as_str),
-                fmt_value(x, i, mode_col),
-                fmt_value(y, i, mode_col)
+                fmt_value(x, i, keys.mode),
+                fmt_value(y, i, keys.mode)
             )
         })
         .collect();
@@ -444,7 +454,7 @@ fn first_difference(
     format!(
         "row {row} (line {}){}: {} column{} differ: {}{}",
         x.line,
-        where_of(x, t_col, cycle_col),
+        where_of(x, keys),
         differing.len(),
         if differing.len() == 1 { "" } else { "s" },
         shown.join(", "),
@@ -456,12 +466,12 @@ fn first_difference(
     )
 }
 
-fn where_of(row: &Row, t_col: Option<usize>, cycle_col: Option<usize>) -> String {
+fn where_of(row: &Row, keys: KeyColumns) -> String {
     let mut parts = Vec::new();
-    if let Some(c) = cycle_col.and_then(|i| row.values.get(i)) {
+    if let Some(c) = keys.cycle.and_then(|i| row.values.get(i)) {
         parts.push(format!("cycle {c}"));
     }
-    if let Some(t) = t_col.and_then(|i| row.values.get(i)) {
+    if let Some(t) = keys.t.and_then(|i| row.values.get(i)) {
         parts.push(format!("t_s = {}", time(*t)));
     }
     if parts.is_empty() {
