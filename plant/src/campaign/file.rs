@@ -1,7 +1,9 @@
 //! Reading a campaign file (DESIGN §11): `[campaign] scenario, runs, seed`, the
-//! `[[arm]]`s (a name and a `set` of scenario keys) and the `[dispersions]` (a scenario key and
-//! its distribution), every key checked against its declaration in `interfaces::params` before
-//! any run, errors naming the file, the line and the key.
+//! `[[arm]]`s (a name and a `set` of scenario keys), the `[dispersions]` (a scenario key and
+//! its distribution; or `campaign.dispersions_from`, another campaign file whose
+//! `[dispersions]` are taken) and the `[faults]` drawn per run ([`super::fault_draw`]), every
+//! key checked against its declaration in `interfaces::params` before any run, errors naming
+//! the file, the line and the key.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::ops::Range;
@@ -11,6 +13,7 @@ use interfaces::params::{ParamKind, ParamSpec, scenario_spec};
 use serde::Deserialize;
 use toml::{Spanned, Value};
 
+use super::fault_draw::FaultPlan;
 use crate::scenario::{Scenario, check_value, range_message};
 
 /// Longest arm name (it goes into run ids and directory names).
@@ -88,6 +91,11 @@ pub struct Campaign {
     pub arms: Vec<Arm>,
     /// Dispersed keys, by key name.
     pub dispersions: Vec<Dispersion>,
+    /// The campaign file the dispersions were read from (`campaign.dispersions_from`), when not
+    /// this one.
+    pub dispersions_file: Option<PathBuf>,
+    /// Faults drawn per run (`[faults]`; none when absent).
+    pub faults: FaultPlan,
 }
 
 #[derive(Deserialize)]
@@ -98,6 +106,8 @@ struct RawFile {
     arm: Vec<Spanned<RawArm>>,
     #[serde(default)]
     dispersions: BTreeMap<Spanned<String>, Spanned<Value>>,
+    #[serde(default)]
+    faults: BTreeMap<Spanned<String>, Spanned<Value>>,
 }
 
 #[derive(Deserialize)]
@@ -106,6 +116,16 @@ struct RawHeader {
     scenario: Spanned<String>,
     runs: Spanned<i64>,
     seed: Spanned<i64>,
+    #[serde(default)]
+    dispersions_from: Option<Spanned<String>>,
+}
+
+/// The `[dispersions]` of another campaign file (`campaign.dispersions_from`), the rest of it
+/// unread.
+#[derive(Deserialize)]
+struct DispersionsOnly {
+    #[serde(default)]
+    dispersions: BTreeMap<Spanned<String>, Spanned<Value>>,
 }
 
 #[derive(Deserialize)]
@@ -215,20 +235,52 @@ impl Campaign {
             message: e.message,
         })?;
 
-        let mut dispersions = Vec::new();
-        for (key, value) in &raw.dispersions {
-            let line = line_of(text, key.span().start);
-            let d = dispersion(key.get_ref(), value.get_ref(), &merged.table)
-                .map_err(|m| at(key.span(), m))?;
-            dispersions.push(Dispersion {
-                key: key.get_ref().clone(),
-                spec: d.0,
-                distribution: d.1,
-                nominal: d.2,
-                line,
-            });
-        }
+        let (dispersions_file, dispersions) = match &header.dispersions_from {
+            None => (
+                None,
+                dispersions(&raw.dispersions, text, path, &merged.table)?,
+            ),
+            Some(from) if !raw.dispersions.is_empty() => {
+                return Err(at(
+                    from.span(),
+                    "campaign.dispersions_from: this file has a [dispersions] too: give one of \
+                     them"
+                        .into(),
+                ));
+            }
+            Some(from) => {
+                let file = dir.join(from.get_ref());
+                let from_text = interfaces::host::files::read_input_text(
+                    &file,
+                    interfaces::host::files::TOML_MAX_BYTES,
+                )
+                .map_err(|e| {
+                    at(
+                        from.span(),
+                        format!(
+                            "campaign.dispersions_from = {:?}: cannot read {}: {e}",
+                            from.get_ref(),
+                            file.display()
+                        ),
+                    )
+                })?;
+                let other: DispersionsOnly =
+                    toml::from_str(&from_text).map_err(|e| CampaignError {
+                        path: file.clone(),
+                        line: e.span().map(|s| line_of(&from_text, s.start)),
+                        message: e.message().trim_end().replace('\n', "\n    "),
+                    })?;
+                let list = dispersions(&other.dispersions, &from_text, &file, &merged.table)?;
+                (Some(file.canonicalize().unwrap_or(file)), list)
+            }
+        };
         let dispersed: BTreeSet<&str> = dispersions.iter().map(|d| d.key.as_str()).collect();
+        let faults = if raw.faults.is_empty() {
+            FaultPlan::default()
+        } else {
+            super::fault_draw::parse(&raw.faults, |offset| line_of(text, offset))
+                .map_err(|(offset, m)| at(offset..offset, m))?
+        };
 
         if raw.arm.is_empty() {
             return Err(CampaignError {
@@ -284,6 +336,8 @@ impl Campaign {
             seed,
             arms,
             dispersions,
+            dispersions_file,
+            faults,
         };
         // Each arm's undispersed scenario passes the bench's rules (a guidance without its
         // gain, an ignition without its trigger ...).
@@ -348,6 +402,34 @@ fn arm_value(
         }
         _ => value.clone(),
     })
+}
+
+/// The dispersed keys of a `[dispersions]` section of `text` (read from `path`, named with the
+/// line in errors) over the base scenario's merged table.
+fn dispersions(
+    section: &BTreeMap<Spanned<String>, Spanned<Value>>,
+    text: &str,
+    path: &Path,
+    base: &toml::Table,
+) -> Result<Vec<Dispersion>, CampaignError> {
+    let mut out = Vec::new();
+    for (key, value) in section {
+        let line = line_of(text, key.span().start);
+        let d =
+            dispersion(key.get_ref(), value.get_ref(), base).map_err(|message| CampaignError {
+                path: path.to_path_buf(),
+                line: Some(line),
+                message,
+            })?;
+        out.push(Dispersion {
+            key: key.get_ref().clone(),
+            spec: d.0,
+            distribution: d.1,
+            nominal: d.2,
+            line,
+        });
+    }
+    Ok(out)
 }
 
 /// The declaration, distribution and nominal of a dispersed key.

@@ -6,10 +6,12 @@
 
 pub mod cli;
 pub mod draw;
+pub mod fault_draw;
 pub mod file;
 pub mod footprint;
 pub mod intervals;
 pub mod plot;
+pub mod reliability;
 pub mod row;
 pub mod run;
 pub mod shard;
@@ -113,6 +115,9 @@ impl Campaign {
         let draws = self.draws(run).map_err(at)?;
         let mut text = self.overlay_text(arm, &draws, Some(run_seed(self.seed, run)));
         text.insert_str(0, &format!("# Run {run} of {}.\n", self.runs));
+        text.push_str(&fault_draw::FaultPlan::scenario_text(
+            &self.faults.draws(self.seed, run),
+        ));
         Ok(text)
     }
 
@@ -167,6 +172,11 @@ impl Campaign {
             ("the campaign's scenario", self.scenario.as_path()),
         ];
         inputs.extend(read.iter().map(|(what, p)| (*what, p.as_path())));
+        inputs.extend(
+            self.dispersions_file
+                .iter()
+                .map(|p| ("the campaign's dispersions file", p.as_path())),
+        );
         refuse_overlaps(outputs, &inputs).map_err(|message| CampaignError {
             path: self.path.clone(),
             line: None,

@@ -1,6 +1,7 @@
 //! One row of `runs.csv`, written and read through the same serde types: the columns are the
 //! fields of [`RunKey`], then one column per dispersed key (named by the key, in the campaign
-//! file's order), then the fields of [`RunResults`], in declaration order.
+//! file's order), then the fields of [`RunResults`], in declaration order, then for each fault
+//! kind of the campaign's `[faults]` (in the file's order) the columns of [`FaultCells`].
 //!
 //! Reals are written as Rust's `{:?}` of the `f64` (the shortest text that reads back as the
 //! same value) and an absent value as an empty cell, so that a merge of shards and a campaign
@@ -11,6 +12,7 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use super::Drawn;
+use super::fault_draw::DrawnFault;
 use crate::bench::Summary;
 
 /// The file name of a campaign's rows in its output directory (and in each shard's).
@@ -169,6 +171,41 @@ pub struct StatRow {
     pub propellant_left_kg: Option<f64>,
     /// `delta_v_margin_mps`.
     pub delta_v_margin_mps: Option<f64>,
+    /// The drawn faults the run met (columns `fault.KIND.*`, [`FaultCells`]).
+    pub faults: Vec<FaultSeen>,
+}
+
+/// What one drawn fault kind did in a run, as `runs.csv` says.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FaultSeen {
+    /// Kind name.
+    pub kind: String,
+    /// A detection latency was recorded.
+    pub detected: bool,
+}
+
+impl FaultSeen {
+    /// The faults a row of `runs.csv` met: each kind whose `fault.KIND.at_s` cell is filled in.
+    pub fn of_record(record: &StringRecord, header: &StringRecord) -> Vec<Self> {
+        let suffix = |field: &str| format!(".{field}");
+        let (at, latency) = (suffix(FAULT_FIELDS[0]), suffix(FAULT_FIELDS[3]));
+        let cell = |name: &str| {
+            header
+                .iter()
+                .position(|h| h == name)
+                .and_then(|i| record.get(i))
+                .filter(|c| !c.is_empty())
+        };
+        header
+            .iter()
+            .filter_map(|h| h.strip_prefix("fault.")?.strip_suffix(at.as_str()))
+            .filter(|kind| cell(&fault_column(kind, FAULT_FIELDS[0])).is_some())
+            .map(|kind| Self {
+                kind: kind.to_string(),
+                detected: cell(&format!("fault.{kind}{latency}")).is_some(),
+            })
+            .collect()
+    }
 }
 
 impl StatRow {
@@ -207,6 +244,7 @@ impl StatRow {
             propellant_used_kg: results.propellant_used_kg,
             propellant_left_kg: results.propellant_left_kg,
             delta_v_margin_mps: results.delta_v_margin_mps,
+            faults: Vec::new(),
         })
     }
 }
@@ -220,6 +258,54 @@ pub struct RunRow {
     pub draws: Vec<Drawn>,
     /// What it gave.
     pub results: RunResults,
+    /// Each fault kind of the campaign's `[faults]`, in the file's order.
+    pub faults: Vec<FaultCells>,
+}
+
+/// The fields of one fault kind's columns, `fault.KIND.FIELD`.
+pub const FAULT_FIELDS: [&str; 5] = ["at_s", "duration_s", "value", "latency_s", "response"];
+
+/// What became of one fault kind in a run: the drawn fault (its start, duration and value, s
+/// and the kind's unit) and, from `summary.json`, the flight program's detection latency (s,
+/// empty when not detected) and the response the judge saw (`not_detected`, `not_injected`
+/// when the run ended before the fault began, or what detection stands for). All five cells are
+/// empty when the run did not meet the kind.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FaultCells {
+    /// The drawn fault, if the run met the kind.
+    pub drawn: Option<DrawnFault>,
+    /// Detection latency, s.
+    pub latency_s: Option<f64>,
+    /// The judge's response.
+    pub response: String,
+}
+
+impl FaultCells {
+    /// The cells of `kind` for a run that met `drawn` (or not), read from its summary: the
+    /// last report of the kind (the drawn entries come after the base scenario's own).
+    pub fn new(kind: &str, drawn: Option<DrawnFault>, summary: Option<&Summary>) -> Self {
+        let report = drawn
+            .and(summary)
+            .and_then(|s| s.faults.iter().rev().find(|f| f.kind == kind));
+        Self {
+            drawn,
+            latency_s: report.and_then(|r| r.latency_s),
+            response: report.map(|r| r.response.clone()).unwrap_or_default(),
+        }
+    }
+
+    fn cells(&self) -> [String; 5] {
+        let real = |x: Option<f64>| x.filter(|x| x.is_finite()).map(|x| format!("{x:?}"));
+        let d = self.drawn.as_ref();
+        [
+            real(d.map(|f| f.at_s)),
+            real(d.map(|f| f.duration_s)),
+            real(d.and_then(|f| f.value)),
+            real(self.latency_s),
+            Some(self.response.clone()),
+        ]
+        .map(Option::unwrap_or_default)
+    }
 }
 
 /// A dispersed value as its cell: a real by `{:?}`, a count as an integer.
@@ -269,14 +355,27 @@ fn column_names<T: Serialize + Default>() -> csv::Result<StringRecord> {
         .cloned()
 }
 
-/// The header of `runs.csv` for these dispersed keys.
-pub fn header<'a>(dispersed_keys: impl IntoIterator<Item = &'a str>) -> csv::Result<StringRecord> {
+/// The header of `runs.csv` for these dispersed keys and fault kinds.
+pub fn header<'a>(
+    dispersed_keys: impl IntoIterator<Item = &'a str>,
+    fault_kinds: impl IntoIterator<Item = &'a str>,
+) -> csv::Result<StringRecord> {
     let mut header = column_names::<RunKey>()?;
     for key in dispersed_keys {
         header.push_field(key);
     }
     header.extend(&column_names::<RunResults>()?);
+    for kind in fault_kinds {
+        for field in FAULT_FIELDS {
+            header.push_field(&fault_column(kind, field));
+        }
+    }
     Ok(header)
+}
+
+/// The column of `field` of fault kind `kind`.
+pub fn fault_column(kind: &str, field: &str) -> String {
+    format!("fault.{kind}.{field}")
 }
 
 /// The whole `runs.csv` text of these rows under `header` ([`header`]).
@@ -287,7 +386,8 @@ pub fn csv_bytes(header: &StringRecord, rows: &[RunRow]) -> csv::Result<Vec<u8>>
     w.write_record(header)?;
     for row in rows {
         let draws: Vec<DrawnCell> = row.draws.iter().map(|d| DrawnCell(*d)).collect();
-        w.serialize((&row.key, draws, &row.results))?;
+        let faults: Vec<String> = row.faults.iter().flat_map(FaultCells::cells).collect();
+        w.serialize((&row.key, draws, &row.results, faults))?;
     }
     w.into_inner().map_err(|e| csv::Error::from(e.into_error()))
 }
@@ -407,12 +507,13 @@ mod tests {
                 ok: true,
                 ..RunResults::default()
             },
+            faults: Vec::new(),
         }
     }
 
     #[test]
     fn campaign_runs_csv_row_writes_the_columns_in_order_and_reads_back() {
-        let h = header(["avum.thrust_n", "debris.fragments"]).expect("header");
+        let h = header(["avum.thrust_n", "debris.fragments"], []).expect("header");
         let text = String::from_utf8(csv_bytes(&h, &[row(0, "a,b"), row(1, "c")]).expect("csv"))
             .expect("utf-8");
         let mut lines = text.lines();
@@ -448,7 +549,7 @@ mod tests {
 
     #[test]
     fn campaign_runs_csv_reader_names_the_missing_column_and_the_bad_cell() {
-        let h = header(["k", "n"]).expect("header");
+        let h = header(["k", "n"], []).expect("header");
         let without = |name: &str| -> StringRecord { h.iter().filter(|c| *c != name).collect() };
         // Columns older campaigns lacked may be missing; the others may not.
         assert_eq!(check_header(&without("classification")), Ok(()));

@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use super::row::{self, RUNS_CSV, RunKey, RunResults, RunRow};
+use super::row::{self, FaultCells, RUNS_CSV, RunKey, RunResults, RunRow};
 use super::{Campaign, CampaignError, run_seed};
 use crate::bench::out_dir::{DirLock, write_atomically};
 use crate::bench::{RunError, RunOptions, Summary, exit_code};
@@ -214,6 +214,7 @@ impl Flight<'_> {
                 seed: run_seed(campaign.seed, run),
             },
             draws,
+            faults: fault_cells(campaign, run, summary.as_ref()),
             results: RunResults::new(outcome, ok, summary.as_ref()),
         }))
     }
@@ -607,12 +608,31 @@ fn finished_row(campaign: &Campaign, dir: &Path, run: u64, arm: &super::Arm) -> 
             seed: run_seed(campaign.seed, run),
         },
         draws: campaign.draws(run).ok()?,
+        faults: fault_cells(campaign, run, summary.as_ref()),
         results: RunResults::new(marker.outcome, marker.ok, summary.as_ref()),
     })
 }
 
+/// The fault columns of run `run` ([`FaultCells`]): each kind of the campaign's `[faults]`, met
+/// or not, with what its `summary` says of it.
+fn fault_cells(campaign: &Campaign, run: u64, summary: Option<&Summary>) -> Vec<FaultCells> {
+    let drawn = campaign.faults.draws(campaign.seed, run);
+    campaign
+        .faults
+        .kinds
+        .iter()
+        .map(|k| {
+            let met = drawn.iter().copied().find(|f| f.kind == k.kind.name);
+            FaultCells::new(k.kind.name, met, summary)
+        })
+        .collect()
+}
+
 fn write_csv(campaign: &Campaign, rows: &[RunRow], path: &Path) -> Result<(), CampaignError> {
-    let header = row::header(campaign.dispersions.iter().map(|d| d.key.as_str()));
+    let header = row::header(
+        campaign.dispersions.iter().map(|d| d.key.as_str()),
+        campaign.faults.kinds.iter().map(|k| k.kind.name),
+    );
     let bytes = header
         .and_then(|h| row::csv_bytes(&h, rows))
         .map_err(|e| CampaignError {

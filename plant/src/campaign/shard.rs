@@ -71,6 +71,7 @@ pub fn campaign_hash(campaign: &Campaign) -> Result<String, CampaignError> {
     };
     let scenario = crate::scenario::Scenario::load(&campaign.scenario)?;
     let mut files = vec![campaign.path.clone()];
+    files.extend(campaign.dispersions_file.iter().cloned());
     files.extend(scenario.origins.chain.iter().cloned());
     files.extend(scenario.iip_table_path());
     let mut bytes = Vec::new();

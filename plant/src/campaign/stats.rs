@@ -26,6 +26,7 @@ use serde::Serialize;
 use super::CampaignError;
 use super::footprint::{Footprints, footprint, track_pole};
 use super::intervals::{Rate, newcombe10_95, rate};
+use super::reliability::{FaultOutcomes, by_fault, ends};
 use super::row::{self, RunKey, RunResults, StatRow};
 use super::window::{
     RequiredWindow, TrackFrame, WindowDifference, bootstrap95, required_window, window_length_km,
@@ -80,6 +81,13 @@ pub struct ArmStats {
     /// Rows per classification (what became of the stack: `both_in_window`,
     /// `uncontrolled_reentry`, `safe_in_orbit`, ...).
     pub classifications: BTreeMap<String, u64>,
+    /// Each end (classification) as a probability over the arm's runs, with its 95 % Wilson
+    /// interval.
+    pub ends: BTreeMap<String, Rate>,
+    /// Per fault kind drawn (`[faults]`), the runs that met it and their ends (absent for a
+    /// campaign that draws none).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub faults: BTreeMap<String, FaultOutcomes>,
     /// In-window rates.
     pub in_window: InWindow,
     /// The shortest along-track window that holds both bodies' impacts in
@@ -228,6 +236,8 @@ fn arm_stats(
         runs: n,
         outcomes,
         classifications,
+        ends: ends(rows),
+        faults: by_fault(rows),
         required_window: frame.map(|f| {
             let spans: Vec<_> = rows.iter().map(|r| f.span(r)).collect();
             required_window(&spans)
@@ -369,7 +379,9 @@ pub fn parse_rows(text: &str, path: &Path) -> Result<Vec<StatRow>, CampaignError
         let rec = rec.map_err(|e| err(line, format!("{e}")))?;
         let key: RunKey = row::read_columns(&rec, &header).map_err(|m| err(line, m))?;
         let results: RunResults = row::read_columns(&rec, &header).map_err(|m| err(line, m))?;
-        rows.push(StatRow::new(key, results).map_err(|m| err(line, m))?);
+        let mut stat_row = StatRow::new(key, results).map_err(|m| err(line, m))?;
+        stat_row.faults = row::FaultSeen::of_record(&rec, &header);
+        rows.push(stat_row);
     }
     Ok(rows)
 }
@@ -402,21 +414,7 @@ mod tests {
     use crate::campaign::tests::close;
 
     fn row(run: u64, arm: &str, avum: bool, debris: bool) -> StatRow {
-        StatRow {
-            run,
-            arm: arm.into(),
-            outcome: "disposed".into(),
-            classification: String::new(),
-            avum_in_window: avum,
-            debris_in_window: debris,
-            avum_impact_deg: None,
-            debris_impact_deg: None,
-            iip_error_km: None,
-            delta_v_mps: None,
-            propellant_used_kg: None,
-            propellant_left_kg: None,
-            delta_v_margin_mps: None,
-        }
+        crate::campaign::tests::stat_row(run, arm, avum, debris)
     }
 
     #[test]
