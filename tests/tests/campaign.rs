@@ -567,3 +567,101 @@ fn a_huge_campaign_writes_each_scenario_when_flown_and_stops_on_a_signal() {
     );
     assert!(!out.join(".plant-run.lock").exists());
 }
+
+#[test]
+fn drawn_faults_are_flown_listed_with_their_detection_and_re_fly_alone() {
+    let dir = scratch("campaign-faults");
+    // A TVC hard-over strikes every run (probability 1) at a drawn time of the first minute;
+    // an IRS loss never does (probability 0) but has its columns all the same.
+    let faults = "\n[faults]\n[faults.tvc_hardover]\nprobability = 1.0\n\
+                  at_s = { uniform = [20.0, 30.0] }\nduration_s = 5000.0\nvalue = 0.1\n\
+                  [faults.irs_loss]\nprobability = 0.0\nat_s = 30.0\n";
+    let file = campaign_file(&dir, &format!("{DISPERSIONS}\n{faults}"));
+    let out = dir.join("c");
+    ok(
+        &campaign_run(&file, &out, &["--jobs", "2", "--keep-telemetry"]),
+        "campaign",
+    );
+    let text = std::fs::read_to_string(out.join("runs.csv")).expect("runs.csv");
+    let mut r = csv::Reader::from_reader(text.as_bytes());
+    let header = r.headers().expect("header").clone();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no column {name}: {header:?}"))
+    };
+    let fields = ["at_s", "duration_s", "value", "latency_s", "response"];
+    let tail: Vec<String> = ["tvc_hardover", "irs_loss"]
+        .iter()
+        .flat_map(|k| fields.iter().map(move |f| format!("fault.{k}.{f}")))
+        .collect();
+    let n = header.len();
+    assert_eq!(
+        header.iter().skip(n - tail.len()).collect::<Vec<_>>(),
+        tail,
+        "five columns per kind, in the file's order, after the others"
+    );
+    let rows: Vec<csv::StringRecord> = r.records().map(|x| x.expect("record")).collect();
+    assert_eq!(rows.len(), 4);
+    for row in &rows {
+        let at: f64 = row[col("fault.tvc_hardover.at_s")].parse().expect("drawn");
+        assert!((20.0..30.0).contains(&at), "{at}");
+        assert_eq!(&row[col("fault.tvc_hardover.value")], "0.1");
+        assert_eq!(&row[col("fault.irs_loss.at_s")], "", "never drawn");
+        // The row says what the run's summary says of the fault.
+        let run: u64 = row[0].parse().expect("run");
+        let name = format!("r{run:04}-{}", &row[1]);
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("runs").join(&name).join("summary.json"))
+                .expect("summary"),
+        )
+        .expect("json");
+        let report = summary["faults"]
+            .as_array()
+            .and_then(|f| f.iter().find(|f| f["kind"] == "tvc_hardover"))
+            .unwrap_or_else(|| panic!("{name}: no report"));
+        assert_eq!(
+            row[col("fault.tvc_hardover.response")],
+            *report["response"].as_str().expect("response")
+        );
+        assert_eq!(
+            row[col("fault.tvc_hardover.latency_s")].parse::<f64>().ok(),
+            report["latency_s"].as_f64(),
+            "{name}"
+        );
+    }
+    // Both arms of a run meet the same fault.
+    assert_eq!(
+        rows[0][col("fault.tvc_hardover.at_s")],
+        rows[1][col("fault.tvc_hardover.at_s")]
+    );
+    let stats: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("campaign.json")).expect("campaign.json"),
+    )
+    .expect("json");
+    let table = &stats["arms"][0]["faults"]["tvc_hardover"];
+    assert_eq!(table["runs"], 2, "{table}");
+    assert!(stats["arms"][0]["ends"].is_object());
+    // A faulted run re-flown alone from its scenario gives the campaign's summary.
+    let scen = out.join("scenarios/r0001-paper-iip.toml");
+    let refly = dir.join("refly");
+    ok(
+        &plant_run(&scen, &refly, &run_id("refly-fault"), &[]),
+        "plant run",
+    );
+    let d = plant(&[
+        "diff".as_ref(),
+        out.join("runs/r0001-paper-iip").as_os_str(),
+        refly.as_os_str(),
+        "--ignore".as_ref(),
+        "scenario".as_ref(),
+    ]);
+    assert_eq!(
+        d.status.code(),
+        Some(0),
+        "re-flown faulted run differs:\n{}{}",
+        String::from_utf8_lossy(&d.stdout),
+        String::from_utf8_lossy(&d.stderr)
+    );
+}
