@@ -7,10 +7,14 @@
 //! - parameter table: [`FlightProgram::load_params`], then a [`ParamAck`] is emitted;
 //! - sensor frame (fresh or rejected): one [`FlightProgram::run_cycle`], then its
 //!   [`interfaces::ActuatorFrame`] and [`interfaces::FswTelemetry`] (navigation, IIP, control
-//!   terms) are emitted, stamped with the sensor frame's sim time; timing fields stay 0;
+//!   terms) are emitted, stamped with the sensor frame's sim time; timing fields stay 0
+//!   unless the [`CycleMeter`] stamps them (the bench's in-process flight program stamps the
+//!   compute time, as the host binary does);
 //! - shutdown: a `Goodbye` is emitted and the replay ends; anything else is ignored.
 //!
-//! Emitted frames are numbered from 1 and written as records ([`interfaces::record`]).
+//! Emitted frames are numbered from 1 and written as records ([`interfaces::record`]); a host
+//! that announces its boot first ([`Replay::announce_boot`], the host binary's `Booted`) has
+//! that message numbered 1.
 
 use interfaces::frame::{self, max_frame_len};
 use interfaces::record::{LEN_BYTES, encode_record};
@@ -74,6 +78,9 @@ pub trait CycleMeter {
     fn start(&mut self);
     /// Right after it; `guidance` is true when the guidance task ran in that cycle.
     fn stop(&mut self, guidance: bool);
+    /// Stamps the cycle's telemetry before it is emitted (e.g. its `compute_time_ns`, ns);
+    /// by default it stays as the core made it.
+    fn stamp(&self, _telemetry: &mut FswTelemetry) {}
 }
 
 impl CycleMeter for () {
@@ -170,6 +177,16 @@ impl Replay {
         &self.program
     }
 
+    /// Emits the boot message a host sends before anything else ([`ControlMessage::Booted`]
+    /// with the pid of the process the program runs in).
+    pub fn announce_boot<E>(
+        &mut self,
+        pid: u32,
+        sink: &mut impl FnMut(&[u8]) -> Result<(), E>,
+    ) -> Result<(), ReplayError<E>> {
+        self.emit(&ControlMessage::Booted { pid }, 0, sink)
+    }
+
     /// Feeds one recorded frame; each frame the flight program answers with goes to `sink` as
     /// one record (`[u16 LE length][frame]`).
     pub fn feed<E>(
@@ -241,7 +258,8 @@ impl Replay {
         if let Some(cmd) = ports.command {
             self.emit(&cmd, sim_time_ns, sink)?;
         }
-        if let Some(tm) = ports.telemetry {
+        if let Some(mut tm) = ports.telemetry {
+            meter.stamp(&mut tm);
             self.emit(&tm, sim_time_ns, sink)?;
         }
         Ok(())

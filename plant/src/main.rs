@@ -163,6 +163,10 @@ enum Command {
         /// Runs flown at once.
         #[arg(long, default_value_t = 2)]
         jobs: usize,
+        /// How each run's flight program is reached: `in-process` (stepped in this process,
+        /// every frame still encoded and checked) or `ipc` (a process of its own per run).
+        #[arg(long, value_name = "ipc|in-process", default_value = "in-process")]
+        transport: plant::bench::run::FswTransport,
     },
     /// Monte Carlo campaigns: dispersed runs of a scenario, arm by arm (DESIGN §11).
     Campaign {
@@ -352,7 +356,8 @@ fn main() -> ExitCode {
             scenario,
             out,
             jobs,
-        } => fault_matrix(&scenario, &out, jobs),
+            transport,
+        } => fault_matrix(&scenario, &out, jobs, transport),
         Command::Keys => {
             stdout_line!("{}", plant::scenario::keys_reference().trim_end());
             ExitCode::SUCCESS
@@ -529,8 +534,13 @@ fn print_summary(result: &plant::bench::RunResult) {
 }
 
 /// `plant faults`: the fault matrix, printed and written into `out`.
-fn fault_matrix(scenario: &Path, out: &Path, jobs: usize) -> ExitCode {
-    match plant::bench::fault_matrix::fly(scenario, out, jobs, None) {
+fn fault_matrix(
+    scenario: &Path,
+    out: &Path,
+    jobs: usize,
+    transport: plant::bench::run::FswTransport,
+) -> ExitCode {
+    match plant::bench::fault_matrix::fly(scenario, out, jobs, None, transport) {
         Ok(rows) => {
             stdout_line!("{}", plant::bench::fault_matrix::table(&rows).trim_end());
             stdout_line!("written to {}", out.join("faults.md").display());

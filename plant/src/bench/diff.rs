@@ -11,7 +11,7 @@ use serde_json::Value;
 use super::telemetry_csv::{CsvError, MODE_COLUMN, Row, TelemetryReader};
 
 /// Summary fields that differ between two runs of the same scenario and seed (wall clock,
-/// processes, run id), ignored unless `--compare-all`. A name covers its sub-fields (`timing`
+/// processes, run id, the transport to the flight program), ignored unless `--compare-all`. A name covers its sub-fields (`timing`
 /// is every percentile).
 pub const DEFAULT_IGNORED: &[&str] = &[
     "wall_time_s",
@@ -20,6 +20,7 @@ pub const DEFAULT_IGNORED: &[&str] = &[
     "plant_pid",
     "run_id",
     "timing",
+    "transport",
 ];
 
 /// Most columns listed in the first diverging row before "and N more".

@@ -1,11 +1,18 @@
 //! `plant faults SCENARIO`: the fault matrix (DESIGN §12). Flies every fault kind
 //! once, at a representative time and magnitude ([`REPRESENTATIVE`]), on top of the scenario,
-//! each a full two-process run (`plant run`'s code path), `jobs` at a time; prints and writes
-//! the table kind | injected | detected after | response | outcome.
+//! each a full run (`plant run`'s code path, the flight program in-process or in a process of
+//! its own: `transport`), `jobs` at a time; prints and writes the table kind | injected |
+//! detected after | response | outcome.
+//!
+//! Every kind acts on the sensors, the plant's hardware or the frames on the bus, all applied
+//! by the bench before a frame is encoded or after it is decoded, so each flies alike over
+//! either transport. Process faults (the fsw killed or hung) are no kind of this matrix: they
+//! need the fsw's own process (`--transport ipc`) and are flown by `tests/tests/faults.rs`
+//! and `tests/tests/liveness.rs` (README "Process faults").
 
 use std::path::{Path, PathBuf};
 
-use super::run::{RunOptions, run};
+use super::run::{FswTransport, RunOptions, run};
 use super::summary::Summary;
 
 /// One kind at its representative time, duration and value (a mid-boost instant where the
@@ -75,12 +82,14 @@ fn overlay(scenario: &Path, kind: &str, at_s: f64, duration_s: f64, value: Optio
 }
 
 /// Flies the matrix of `scenario` into `out_dir` (`scenarios/`, `runs/`, `faults.md`,
-/// `faults.json`), `jobs` runs at a time; returns the rows in [`REPRESENTATIVE`]'s order.
+/// `faults.json`), `jobs` runs at a time, the flight program reached over `transport`;
+/// returns the rows in [`REPRESENTATIVE`]'s order.
 pub fn fly(
     scenario: &Path,
     out_dir: &Path,
     jobs: usize,
     fsw_exe: Option<PathBuf>,
+    transport: FswTransport,
 ) -> Result<Vec<MatrixRow>, String> {
     let scen_dir = out_dir.join("scenarios");
     std::fs::create_dir_all(&scen_dir).map_err(|e| format!("{}: {e}", scen_dir.display()))?;
@@ -103,6 +112,7 @@ pub fn fly(
             force: true,
             run_id: Some(format!("f{pid}-{i}")),
             fsw_exe: fsw_exe.clone(),
+            transport,
             quiet: true,
             cpu,
             // The matrix keeps each kind's summary, not its telemetry.

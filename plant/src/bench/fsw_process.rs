@@ -1,5 +1,6 @@
-//! The flight program's process as the bench sees it: a child it started, or one started by
-//! hand in another terminal (`--attach`).
+//! The flight program's process as the bench sees it: a child it started, one started by
+//! hand in another terminal (`--attach`), or none: the flight program in the bench's own
+//! process (`--transport in-process`).
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -15,6 +16,9 @@ pub enum FswProcess {
         /// Pid from the boot message.
         pid: Option<u32>,
     },
+    /// No process of its own: the flight program is stepped in the bench's process, alive as
+    /// long as the bench is.
+    InProcess,
 }
 
 /// Where the `fsw` binary is: `explicit`, else next to the running `plant` binary.
@@ -53,11 +57,13 @@ impl FswProcess {
         Ok(Self::Child(child))
     }
 
-    /// Pid, if known.
+    /// Pid, if known; none in-process (there is no flight program process: `summary.json`'s
+    /// `plant_pid` is the one process).
     pub fn pid(&self) -> Option<u32> {
         match self {
             Self::Child(c) => Some(c.id()),
             Self::Attached { pid } => *pid,
+            Self::InProcess => None,
         }
     }
 
@@ -76,7 +82,7 @@ impl FswProcess {
                     Err("exited".into())
                 }
             }
-            Self::Attached { pid: None } => Ok(()),
+            Self::Attached { pid: None } | Self::InProcess => Ok(()),
         }
     }
 
@@ -84,7 +90,7 @@ impl FswProcess {
     pub fn exit_code(&mut self) -> Option<i32> {
         match self {
             Self::Child(c) => c.try_wait().ok().flatten().and_then(|s| s.code()),
-            Self::Attached { .. } => None,
+            Self::Attached { .. } | Self::InProcess => None,
         }
     }
 

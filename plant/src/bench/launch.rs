@@ -1,5 +1,6 @@
 //! What flies the scenario beside the bench: the host fsw (started by the bench or by hand) over
-//! iceoryx2, or the firmware under QEMU over a byte stream (processor in the loop).
+//! iceoryx2, the same flight program in the bench's process (`--transport in-process`), or the
+//! firmware under QEMU over a byte stream (processor in the loop).
 
 // `RunError` is returned by value beside the link and the process it names.
 #![allow(clippy::result_large_err)]
@@ -10,7 +11,7 @@ use std::time::Duration;
 use super::error::RunError;
 use super::fsw_process::FswProcess;
 use super::link::BenchLink;
-use super::options::RunOptions;
+use super::options::{FswTransport, RunOptions};
 use super::out_dir::TARGET_CONSOLE_FILE;
 use super::stream_link::{StreamLink, StreamPaths};
 use super::target::{TargetReport, parse_report, spawn_qemu};
@@ -25,8 +26,9 @@ pub(super) struct Launched {
     pub pil: Option<PilTarget>,
 }
 
-/// Starts what flies the run `run_id`: the firmware `firmware` under QEMU, else the host fsw
-/// `fsw_exe` (on `fsw_cpu`), or waits for one started by hand when there is none.
+/// Starts what flies the run `run_id`: the firmware `firmware` under QEMU, else the flight
+/// program in this process (`--transport in-process`), else the host fsw `fsw_exe` (on
+/// `fsw_cpu`), or waits for one started by hand when there is none.
 pub(super) fn launch(
     opts: &RunOptions,
     firmware: Option<&Path>,
@@ -44,6 +46,11 @@ pub(super) fn launch(
                 pil: Some(target),
             }
         }
+        None if opts.transport == FswTransport::InProcess => Launched {
+            link: BenchLink::in_process().map_err(RunError::from)?,
+            fsw: FswProcess::InProcess,
+            pil: None,
+        },
         None => Launched {
             link: BenchLink::open(run_id, opts.spin, opts.block).map_err(RunError::from)?,
             fsw: spawn_host_fsw(fsw_exe, opts, run_id, fsw_cpu)?,

@@ -1,5 +1,6 @@
 //! The bench's end of the link: typed frames in, with the dead- and silent-peer watch, over
-//! iceoryx2 (the host fsw) or a byte stream (the firmware under QEMU, [`super::stream_link`]).
+//! iceoryx2 (the host fsw), a byte stream (the firmware under QEMU, [`super::stream_link`]) or
+//! an in-memory queue to the flight program in this process ([`super::in_process`]).
 
 use std::time::{Duration, Instant};
 
@@ -11,6 +12,7 @@ use interfaces::{
 };
 
 use super::fsw_process::FswProcess;
+use super::in_process::InProcessFsw;
 use super::stream_link::StreamLink;
 
 /// What carries the frames.
@@ -19,6 +21,8 @@ enum Transport {
     Ipc(Box<Link>),
     /// Named pipes, to the processor-in-the-loop target.
     Stream(StreamLink),
+    /// The flight program in this process (`--transport in-process`).
+    InProcess(Box<InProcessFsw>),
 }
 
 impl Transport {
@@ -26,6 +30,7 @@ impl Transport {
         match self {
             Self::Ipc(l) => Ok(l.send(payload, sim_time_ns)?),
             Self::Stream(s) => s.send(payload, sim_time_ns).map_err(LinkFault::Peer),
+            Self::InProcess(p) => p.send(payload, sim_time_ns).map_err(LinkFault::Peer),
         }
     }
 
@@ -33,6 +38,7 @@ impl Transport {
         match self {
             Self::Ipc(l) => Ok(l.send_raw(bytes)?),
             Self::Stream(s) => s.send_raw(bytes).map_err(LinkFault::Peer),
+            Self::InProcess(p) => p.send_raw(bytes).map_err(LinkFault::Peer),
         }
     }
 
@@ -46,6 +52,7 @@ impl Transport {
         match self {
             Self::Ipc(l) => l.wait_frames(timeout).map(|_| ()).map_err(LinkFault::from),
             Self::Stream(s) => s.wait(timeout).map_err(LinkFault::Peer),
+            Self::InProcess(p) => p.wait().map_err(LinkFault::Peer),
         }
     }
 
@@ -53,6 +60,7 @@ impl Transport {
         match self {
             Self::Ipc(l) => l.last_sent(),
             Self::Stream(s) => s.last_sent(),
+            Self::InProcess(p) => p.last_sent(),
         }
     }
 
@@ -60,6 +68,7 @@ impl Transport {
         match self {
             Self::Ipc(l) => Ok(l.receive(f)?),
             Self::Stream(s) => s.receive(f).map_err(LinkFault::Peer),
+            Self::InProcess(p) => p.receive(f).map_err(LinkFault::Peer),
         }
     }
 }
@@ -167,10 +176,22 @@ impl BenchLink {
         }
     }
 
-    /// Whether the peer announces its boot (the host fsw does; the target is booted once it
-    /// has opened the stream).
+    /// The bench end of a flight program booted in this process.
+    pub fn in_process() -> Result<Self, LinkFault> {
+        Ok(Self {
+            link: Transport::InProcess(Box::new(InProcessFsw::boot().map_err(LinkFault::Peer)?)),
+            gate: SequenceGate::default(),
+            rejected: 0,
+            spin: false,
+            interruptible: true,
+            recorder: None,
+        })
+    }
+
+    /// Whether the peer announces its boot (the host fsw does, and so does the one in this
+    /// process; the target is booted once it has opened the stream).
     pub fn peer_announces_boot(&self) -> bool {
-        matches!(self.link, Transport::Ipc(_))
+        matches!(self.link, Transport::Ipc(_) | Transport::InProcess(_))
     }
 
     /// Records every frame sent to the fsw into `path`, in the format of [`interfaces::record`]

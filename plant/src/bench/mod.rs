@@ -10,6 +10,7 @@ pub mod diff;
 pub mod error;
 pub mod fault_matrix;
 pub mod fsw_process;
+mod in_process;
 pub mod judge;
 mod launch;
 pub mod link;

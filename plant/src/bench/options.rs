@@ -16,6 +16,25 @@ pub enum FswTarget {
     Qemu,
 }
 
+/// How the host flight program is reached (`--transport`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum FswTransport {
+    // The variants carry no doc comment: clap would print it in `plant run --help`.
+    #[default]
+    Ipc,
+    InProcess,
+}
+
+impl FswTransport {
+    /// Its name in `summary.json` (`transport`).
+    pub fn summary_name(self) -> &'static str {
+        match self {
+            Self::Ipc => "ipc",
+            Self::InProcess => "in_process",
+        }
+    }
+}
+
 /// The flight program's target: the host fsw, or the firmware under QEMU.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct TargetChoice {
@@ -99,6 +118,11 @@ pub struct RunOptions {
     /// The host fsw or the firmware under QEMU (processor in the loop).
     #[command(flatten)]
     pub target: TargetChoice,
+    /// How the host fsw is reached: `ipc` (its own process, over iceoryx2) or `in-process`
+    /// (stepped in this process in lockstep, every frame still encoded and checked; the same
+    /// telemetry.csv and summary.json, apart from pids, wall time, timing and `transport`).
+    #[arg(long, value_name = "ipc|in-process", default_value = "ipc")]
+    pub transport: FswTransport,
     /// Lockstep: the CPU the bench and the fsw share (default: none on an idle machine, else
     /// the one the bench runs on); a campaign gives each of its parallel runs its own.
     #[arg(skip)]
@@ -159,7 +183,32 @@ pub fn check_options(opts: &RunOptions) -> Result<(), RunError> {
         )));
     }
     check_waiting(opts)?;
-    check_target(opts)
+    check_target(opts)?;
+    check_transport(opts)
+}
+
+/// Options that need the flight program in a process of its own, refused in-process.
+fn check_transport(opts: &RunOptions) -> Result<(), RunError> {
+    if opts.transport != FswTransport::InProcess {
+        return Ok(());
+    }
+    let conflict = [
+        (opts.realtime, "--realtime"),
+        (opts.attach, "--attach"),
+        (opts.spin, "--spin"),
+        (opts.block, "--block"),
+        (opts.pin, "--pin"),
+        (opts.spread, "--spread"),
+        (opts.fsw_exe.is_some(), "--fsw"),
+        (opts.target.is_qemu(), "--fsw-target qemu"),
+    ];
+    match conflict.iter().find(|(on, _)| *on) {
+        Some((_, name)) => Err(RunError::Usage(format!(
+            "{name} has no use with --transport in-process (the flight program is stepped in \
+             the bench's process, in lockstep; --transport ipc gives it a process of its own)"
+        ))),
+        None => Ok(()),
+    }
 }
 
 /// How the processes wait and where they run: choices that exclude each other.
@@ -329,5 +378,31 @@ mod tests {
         assert_eq!(code, 2);
         assert!(msg.contains("--realtime") && msg.contains("qemu"), "{msg}");
         assert!(bad(base()).is_none(), "the defaults are a valid run");
+        let in_process = || RunOptions {
+            transport: FswTransport::InProcess,
+            ..base()
+        };
+        let qemu = TargetChoice {
+            fsw_target: FswTarget::Qemu,
+            firmware: None,
+        };
+        for (name, opts) in [
+            ("--realtime", RunOptions { realtime: true, ..in_process() }),
+            ("--attach", RunOptions { attach: true, ..in_process() }),
+            ("--spin", RunOptions { spin: true, ..in_process() }),
+            ("--block", RunOptions { block: true, ..in_process() }),
+            ("--pin", RunOptions { pin: true, ..in_process() }),
+            ("--spread", RunOptions { spread: true, ..in_process() }),
+            ("--fsw", RunOptions { fsw_exe: Some("fsw".into()), ..in_process() }),
+            ("--fsw-target qemu", RunOptions { target: qemu, ..in_process() }),
+        ] {
+            let (code, msg) = bad(opts).expect("refused");
+            assert_eq!(code, 2);
+            assert!(
+                msg.starts_with(name) && msg.contains("--transport in-process"),
+                "{msg}"
+            );
+        }
+        assert!(bad(in_process()).is_none(), "in-process lockstep is a valid run");
     }
 }

@@ -29,7 +29,7 @@ use crate::scenario::Scenario;
 
 /// The options of [`run`] and the CPU of a parallel job, where the callers of [`run`] find them.
 pub use super::cpu::job_cpu;
-pub use super::options::{RunOptions, TargetChoice};
+pub use super::options::{FswTransport, RunOptions, TargetChoice};
 
 /// Runs a scenario; writes `telemetry.csv` and `summary.json` into the output directory.
 ///
@@ -50,7 +50,8 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     } else {
         None
     };
-    let fsw_exe = if opts.attach || firmware.is_some() {
+    let in_process = opts.transport == FswTransport::InProcess;
+    let fsw_exe = if opts.attach || firmware.is_some() || in_process {
         None
     } else {
         Some(locate_fsw(opts.fsw_exe.as_deref()).map_err(RunError::Usage)?)
@@ -199,6 +200,7 @@ fn summarize(facts: RunFacts, bench: &mut Bench, flown: &Result<EndReason, RunEr
             "lockstep"
         }
         .into(),
+        transport: opts.transport.summary_name().into(),
         run_id: facts.run_id,
         seed: facts.seed,
         sim_time_s: world.t_s,

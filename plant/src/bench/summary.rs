@@ -145,6 +145,10 @@ pub struct Summary {
     pub ignition: String,
     /// `lockstep` or `realtime`.
     pub pacing: String,
+    /// How the host flight program was reached: `ipc` (its own process) or `in_process`
+    /// (stepped in the bench's process); `ipc` in a summary written before this field.
+    #[serde(default = "ipc_transport")]
+    pub transport: String,
     /// Run id (iceoryx2 service prefix).
     pub run_id: String,
     /// Seed.
@@ -225,6 +229,11 @@ pub struct Summary {
     pub classification: Classification,
     /// Every injected fault with its detection by the flight program.
     pub faults: Vec<FaultReport>,
+}
+
+/// The transport of a summary written before `transport` was: the only one there was.
+fn ipc_transport() -> String {
+    super::options::FswTransport::Ipc.summary_name().into()
 }
 
 impl Summary {

@@ -34,7 +34,8 @@ pub enum CampaignCommand {
         #[arg(long, value_name = "PATH")]
         out: Option<PathBuf>,
     },
-    /// Fly every run of every arm as a two-process SIL run (lockstep) and write runs.csv
+    /// Fly every run of every arm as a SIL run (lockstep; the flight program in this process
+    /// unless --transport ipc gives each run two processes) and write runs.csv
     /// and campaign.json (the statistics per arm and the paired comparison of the two first).
     ///
     /// A run that fails is a row with its outcome. SIGINT or SIGTERM stops the runs in flight
@@ -44,7 +45,8 @@ pub enum CampaignCommand {
     Run {
         /// Campaign file (TOML).
         file: PathBuf,
-        /// Runs flown at once (each is two processes).
+        /// Runs flown at once (threads of this process; with --transport ipc, each run is
+        /// two processes).
         #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..=64))]
         jobs: u16,
         /// Output directory (default runs/campaign-<file stem>).
@@ -61,9 +63,14 @@ pub enum CampaignCommand {
         /// its scenario chain or its table changed since); with nothing there, a fresh start.
         #[arg(long)]
         resume: bool,
-        /// Path of the fsw binary (default: next to plant).
+        /// Path of the fsw binary (default: next to plant; with --transport ipc).
         #[arg(long)]
         fsw: Option<PathBuf>,
+        /// How each run's flight program is reached: `in-process` (stepped in this process,
+        /// every frame still encoded and checked; the same rows) or `ipc` (a process of its
+        /// own per run, over iceoryx2).
+        #[arg(long, value_name = "ipc|in-process", default_value = "in-process")]
+        transport: crate::bench::run::FswTransport,
         /// Fly only shard K of N (K 1-based, as Slurm's --array=1-N): the runs i with
         /// i % N == K-1, all arms, into OUT/shard-K-of-N/ with a shard.json manifest;
         /// `plant campaign merge OUT` joins the shards.
@@ -202,8 +209,13 @@ pub fn main(command: CampaignCommand) -> ExitCode {
             force,
             resume,
             fsw,
+            transport,
             shard,
         } => {
+            if fsw.is_some() && transport == crate::bench::run::FswTransport::InProcess {
+                stderr_line!("plant campaign run: --fsw has no use with --transport in-process");
+                return ExitCode::from(exit_code::USAGE);
+            }
             let c = match load(&file) {
                 Ok(c) => c,
                 Err(code) => return code,
@@ -220,6 +232,7 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                 force,
                 resume,
                 fsw_exe: fsw,
+                transport,
                 progress: true,
                 shard,
             };

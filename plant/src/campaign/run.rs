@@ -38,6 +38,8 @@ pub struct CampaignRunOptions {
     pub resume: bool,
     /// Path of the fsw binary (default: next to plant).
     pub fsw_exe: Option<PathBuf>,
+    /// How each run's flight program is reached (in-process, or a process of its own).
+    pub transport: crate::bench::run::FswTransport,
     /// Draw a progress bar on a terminal.
     pub progress: bool,
     /// Fly only shard (K, N) (1-based K): the runs i with i % N == K - 1, into
@@ -155,6 +157,7 @@ impl Flight<'_> {
             force: true,
             run_id: Some(format!("c{pid}-{run}-{a}")),
             fsw_exe: opts.fsw_exe.clone(),
+            transport: opts.transport,
             cpu,
             quiet: true,
             discard_telemetry: !opts.keep_telemetry,
