@@ -189,7 +189,11 @@ fn a_run_whose_flight_program_dies_is_a_row_not_an_abort() {
     let dir = scratch("campaign-fault");
     let file = campaign_file(&dir, DISPERSIONS);
     let out = dir.join("out");
-    let o = campaign_run(&file, &out, &["--fsw", "/bin/false", "--jobs", "1"]);
+    let o = campaign_run(
+        &file,
+        &out,
+        &["--fsw", "/bin/false", "--transport", "ipc", "--jobs", "1"],
+    );
     ok(&o, "campaign with a dying fsw");
     let csv = std::fs::read_to_string(out.join("runs.csv")).expect("runs.csv");
     let rows: Vec<&str> = csv.lines().skip(1).collect();
