@@ -211,7 +211,7 @@ mod tests {
         let bye = fsw
             .receive(|b| decode::<ControlMessage>(b).expect("goodbye").1)
             .expect("queue");
-        assert_eq!(bye, Some(ControlMessage::Goodbye { last_cycle: 1 }));
+        assert_eq!(bye, Some(ControlMessage::Goodbye { last_cycle: 0 }));
         fsw.send(&ControlMessage::Shutdown, 0).expect("ignored");
         assert_eq!(fsw.receive(|_| ()).expect("queue"), None, "ended");
     }

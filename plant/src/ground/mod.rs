@@ -1,6 +1,8 @@
 //! The ground tools (DESIGN §7): what is designed or checked before a flight. These may call
 //! the flight program's pure functions (the IIP of `plant ignition-target`); the simulator and
-//! the bench may not, which the test below checks in their sources.
+//! the bench may not, which the test below checks in their sources. The one exception is the
+//! bench's host of the flight program in its own process (`bench/in_process.rs`), which may
+//! reach the flight program through its serving step only (`fsw::replay`).
 
 pub mod aim;
 pub mod analysis;
@@ -30,6 +32,12 @@ mod tests {
         }
     }
 
+    /// The bench's host of the in-process flight program, and the one path it may use there.
+    /// Hosting the program (every frame through its serving step, as the host fsw's lockstep
+    /// loop and the firmware serve it) is flying it, not calling flight functions for the
+    /// plant's physics or the judge's figures, which must stay the simulator's own.
+    const FLIGHT_HOST: (&str, &str) = ("bench/in_process.rs", "fsw::replay::");
+
     #[test]
     fn the_simulator_and_the_bench_never_call_flight_code() {
         let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
@@ -38,18 +46,29 @@ mod tests {
             rust_files(&src.join(part), &mut files);
         }
         assert!(files.len() > 10, "{files:?}");
+        let host = src.join(FLIGHT_HOST.0);
+        assert!(files.contains(&host), "{} is checked", host.display());
+        let mut hosted = 0;
         for f in files {
             let text = std::fs::read_to_string(&f).expect("readable");
             for (i, line) in text.lines().enumerate() {
                 let code = line.split("//").next().unwrap_or("");
+                let calls = code.matches("fsw::").count();
+                let allowed = if f == host {
+                    code.matches(FLIGHT_HOST.1).count()
+                } else {
+                    0
+                };
+                hosted += allowed;
                 assert!(
-                    !code.contains("fsw::"),
+                    calls == allowed,
                     "{}:{}: flight code called outside the ground tools: {line}",
                     f.display(),
                     i + 1
                 );
             }
         }
+        assert!(hosted > 0, "{} hosts the flight program", host.display());
     }
 
     /// The judge's perigee (the simulator's own code) and the flight program's, which the
