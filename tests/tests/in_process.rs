@@ -36,7 +36,12 @@ fn comparable(out: &Path, transport: &str, also: &[&str]) -> Value {
     );
     // The compute time of every cycle is stamped, as the host fsw stamps it.
     let compute = &s["timing"]["fsw_cycle_compute_us"];
-    assert_eq!(compute["samples"], s["cycles"], "{}: {compute}", out.display());
+    assert_eq!(
+        compute["samples"],
+        s["cycles"],
+        "{}: {compute}",
+        out.display()
+    );
     assert!(
         compute["p50"].as_f64().is_some_and(|p| p > 0.0),
         "{}: the compute time is not stamped: {compute}",
@@ -56,7 +61,11 @@ fn assert_same_run(ipc: &Path, in_process: &Path, also: &[&str]) {
     let b = std::fs::read(in_process.join("telemetry.csv")).expect("in-process telemetry.csv");
     assert!(a.len() > 1000, "{}: {} bytes", ipc.display(), a.len());
     if a != b {
-        let at = a.iter().zip(&b).position(|(x, y)| x != y).unwrap_or(a.len().min(b.len()));
+        let at = a
+            .iter()
+            .zip(&b)
+            .position(|(x, y)| x != y)
+            .unwrap_or(a.len().min(b.len()));
         let line = a[..at].iter().filter(|c| **c == b'\n').count() + 1;
         panic!(
             "telemetry.csv of {} and {} differ from line {line} ({} and {} bytes)",
@@ -138,8 +147,9 @@ fn injected_faults_fly_alike_in_process() {
 #[test]
 fn ten_dispersed_runs_fly_alike_in_process() {
     let dir = scratch("inproc-campaign");
-    let footprint = std::fs::read_to_string(workspace_root().join("config/campaign-footprint.toml"))
-        .expect("config/campaign-footprint.toml");
+    let footprint =
+        std::fs::read_to_string(workspace_root().join("config/campaign-footprint.toml"))
+            .expect("config/campaign-footprint.toml");
     let dispersions = footprint
         .split_once("[dispersions]")
         .map(|(_, d)| d)

@@ -13,10 +13,10 @@
 use std::convert::Infallible;
 
 use fsw::replay::{CycleMeter, Fed, Replay, ReplayError};
+use interfaces::FswTelemetry;
 use interfaces::frame::{self, Frame, WIRE_CAPACITY};
 use interfaces::host::monotonic_ns;
 use interfaces::record::{LEN_BYTES, records};
-use interfaces::FswTelemetry;
 
 /// Bytes the answer queue holds before it first grows: a boot message and a parameter
 /// acknowledgement, or a cycle's actuator and telemetry frames, many times over. The bench
@@ -111,8 +111,7 @@ impl InProcessFsw {
         let Some(record) = records(pending).next() else {
             return Ok(None);
         };
-        let frame =
-            record.map_err(|e| format!("the in-process flight program's answers: {e}"))?;
+        let frame = record.map_err(|e| format!("the in-process flight program's answers: {e}"))?;
         self.read += LEN_BYTES + frame.len();
         Ok(Some(f(frame)))
     }
@@ -206,7 +205,10 @@ mod tests {
             .expect("queue")
             .expect("telemetry frame");
         assert_eq!((tm.0.sequence, tm.0.sim_time_ns), (4, 20_000_000));
-        assert!(tm.1.compute_time_ns > 0, "the cycle's compute time is stamped");
+        assert!(
+            tm.1.compute_time_ns > 0,
+            "the cycle's compute time is stamped"
+        );
         fsw.send(&ControlMessage::Shutdown, 0).expect("served");
         let bye = fsw
             .receive(|b| decode::<ControlMessage>(b).expect("goodbye").1)

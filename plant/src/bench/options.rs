@@ -387,14 +387,62 @@ mod tests {
             firmware: None,
         };
         for (name, opts) in [
-            ("--realtime", RunOptions { realtime: true, ..in_process() }),
-            ("--attach", RunOptions { attach: true, ..in_process() }),
-            ("--spin", RunOptions { spin: true, ..in_process() }),
-            ("--block", RunOptions { block: true, ..in_process() }),
-            ("--pin", RunOptions { pin: true, ..in_process() }),
-            ("--spread", RunOptions { spread: true, ..in_process() }),
-            ("--fsw", RunOptions { fsw_exe: Some("fsw".into()), ..in_process() }),
-            ("--fsw-target qemu", RunOptions { target: qemu, ..in_process() }),
+            (
+                "--realtime",
+                RunOptions {
+                    realtime: true,
+                    ..in_process()
+                },
+            ),
+            (
+                "--attach",
+                RunOptions {
+                    attach: true,
+                    ..in_process()
+                },
+            ),
+            (
+                "--spin",
+                RunOptions {
+                    spin: true,
+                    ..in_process()
+                },
+            ),
+            (
+                "--block",
+                RunOptions {
+                    block: true,
+                    ..in_process()
+                },
+            ),
+            (
+                "--pin",
+                RunOptions {
+                    pin: true,
+                    ..in_process()
+                },
+            ),
+            (
+                "--spread",
+                RunOptions {
+                    spread: true,
+                    ..in_process()
+                },
+            ),
+            (
+                "--fsw",
+                RunOptions {
+                    fsw_exe: Some("fsw".into()),
+                    ..in_process()
+                },
+            ),
+            (
+                "--fsw-target qemu",
+                RunOptions {
+                    target: qemu,
+                    ..in_process()
+                },
+            ),
         ] {
             let (code, msg) = bad(opts).expect("refused");
             assert_eq!(code, 2);
@@ -403,6 +451,9 @@ mod tests {
                 "{msg}"
             );
         }
-        assert!(bad(in_process()).is_none(), "in-process lockstep is a valid run");
+        assert!(
+            bad(in_process()).is_none(),
+            "in-process lockstep is a valid run"
+        );
     }
 }
