@@ -48,19 +48,23 @@ pub fn set_vec3(y: &mut [f64], at: usize, v: &Vector3<f64>) {
 
 impl BodyBlock {
     /// Centre-of-mass position, ECI, m.
+    #[inline]
     pub fn pos_eci_m(self, y: &[f64]) -> Vector3<f64> {
         vec3(y, self.0)
     }
     /// Centre-of-mass velocity, ECI, m/s.
+    #[inline]
     pub fn vel_eci_mps(self, y: &[f64]) -> Vector3<f64> {
         vec3(y, self.0 + 3)
     }
     /// Attitude, body to ECI (normalized on read).
+    #[inline]
     pub fn q_eci_from_body(self, y: &[f64]) -> UnitQuaternion<f64> {
         let o = self.0 + 6;
         UnitQuaternion::from_quaternion(Quaternion::new(y[o], y[o + 1], y[o + 2], y[o + 3]))
     }
     /// Angular rate, body axes, rad/s.
+    #[inline]
     pub fn rate_body_rad_s(self, y: &[f64]) -> Vector3<f64> {
         vec3(y, self.0 + 10)
     }
@@ -124,8 +128,9 @@ impl Rk4 {
         }
         f(stage, k4);
         let h6 = h / 6.0;
-        for (i, yi) in y.iter_mut().enumerate() {
-            *yi += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        let ks = k1.iter().zip(k2.iter()).zip(k3.iter()).zip(k4.iter());
+        for (yi, (((a, b), c), e)) in y.iter_mut().zip(ks) {
+            *yi += h6 * (a + 2.0 * b + 2.0 * c + e);
         }
     }
 }

@@ -4,7 +4,9 @@
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 use super::gravity::{GravityModel, gravity_gradient_torque_body_nm};
-use super::state::{self, AVUM, BEADS, BodyBlock, DEBRIS, Rk4, StateVector, set_vec3, vec3};
+use super::state::{
+    self, AVUM, BEADS, BodyBlock, DEBRIS, N_CORE, Rk4, StateVector, set_vec3, vec3,
+};
 use super::tether::{TetherModel, tether_force};
 use interfaces::{RACS_LAYOUT, RACS_THRUSTERS};
 
@@ -140,6 +142,22 @@ fn quat_derivative(y: &[f64], b: BodyBlock, out: &mut [f64]) {
     out[o..o + 4].copy_from_slice(&[qd.w, qd.i, qd.j, qd.k]);
 }
 
+/// Position (ECI, m) and velocity (ECI, m/s) of the point `r_body` (body axes, m, from the
+/// centre of mass) of body `b` with attitude `q` (body to ECI).
+#[inline]
+fn attachment_point(
+    y: &[f64],
+    b: BodyBlock,
+    q: &UnitQuaternion<f64>,
+    r_body: Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let w = b.rate_body_rad_s(y);
+    (
+        b.pos_eci_m(y) + q * r_body,
+        b.vel_eci_mps(y) + q * w.cross(&r_body),
+    )
+}
+
 /// Euler's equation: body angular acceleration, rad/s^2.
 fn euler(inertia: &Matrix3<f64>, w: &Vector3<f64>, torque: &Vector3<f64>) -> Vector3<f64> {
     let inv = Matrix3::from_diagonal(&inertia.diagonal().map(|j| 1.0 / j));
@@ -160,7 +178,11 @@ impl World {
     /// AVUM inertia about its centre of mass, interpolated in propellant between the full and
     /// dry values, body axes, kg m^2.
     pub fn avum_inertia(&self, y: &[f64]) -> Matrix3<f64> {
-        let s = self.propellant_fraction(y);
+        self.avum_inertia_at(self.propellant_fraction(y))
+    }
+
+    /// [`Self::avum_inertia`] at the propellant fraction `s` (0..1), body axes, kg m^2.
+    fn avum_inertia_at(&self, s: f64) -> Matrix3<f64> {
         let (full, dry) = (
             self.params.avum_inertia_kg_m2,
             self.params.avum_dry_inertia_kg_m2,
@@ -170,8 +192,13 @@ impl World {
 
     /// Centre of mass to pivot and tether attachment (l1) now, interpolated in propellant, m.
     pub fn pivot_arm_m(&self, y: &[f64]) -> f64 {
+        self.pivot_arm_at_m(self.propellant_fraction(y))
+    }
+
+    /// [`Self::pivot_arm_m`] at the propellant fraction `s` (0..1), m.
+    fn pivot_arm_at_m(&self, s: f64) -> f64 {
         let p = &self.params;
-        p.pivot_arm_dry_m + self.propellant_fraction(y) * (p.pivot_arm_m - p.pivot_arm_dry_m)
+        p.pivot_arm_dry_m + s * (p.pivot_arm_m - p.pivot_arm_dry_m)
     }
 
     /// Attachment points and their velocities (AVUM pivot, debris attachment), ECI.
@@ -196,16 +223,10 @@ impl World {
         q_d: &UnitQuaternion<f64>,
         l1_m: f64,
     ) -> [(Vector3<f64>, Vector3<f64>); 2] {
-        let point = |b: BodyBlock, q: &UnitQuaternion<f64>, r_body: Vector3<f64>| {
-            let w = b.rate_body_rad_s(y);
-            (
-                b.pos_eci_m(y) + q * r_body,
-                b.vel_eci_mps(y) + q * w.cross(&r_body),
-            )
-        };
         [
-            point(AVUM, q_a, Vector3::new(-l1_m, 0.0, 0.0)),
-            point(
+            attachment_point(y, AVUM, q_a, Vector3::new(-l1_m, 0.0, 0.0)),
+            attachment_point(
+                y,
                 DEBRIS,
                 q_d,
                 Vector3::new(self.params.debris_attach_arm_m, 0.0, 0.0),
@@ -245,12 +266,21 @@ impl World {
         if self.tether_cut {
             return (Vector3::zeros(), 0.0);
         }
-        let ends = self.attachments(y);
+        self.tether_between(y, &self.attachments(y))
+    }
+
+    /// [`Self::tether`] (not cut) with the attachment points `ends` ([`Self::attachments`])
+    /// already computed.
+    pub(super) fn tether_between(
+        &self,
+        y: &[f64],
+        ends: &[(Vector3<f64>, Vector3<f64>); 2],
+    ) -> (Vector3<f64>, f64) {
         if self.beads() == 0 {
-            let [(p1, v1), (p2, v2)] = ends;
+            let [(p1, v1), (p2, v2)] = *ends;
             return tether_force(&self.params.tether, &p1, &v1, &p2, &v2);
         }
-        let (p2, v2) = self.line_point(y, &ends, 1);
+        let (p2, v2) = self.line_point(y, ends, 1);
         tether_force(
             &self.params.tether.segment(),
             &ends[0].0,
@@ -355,6 +385,9 @@ impl World {
     /// Time derivative of the state under held commands with the engine at `engine_fraction`
     /// of its thrust (before the depletion cut), written into `d`.
     fn derivative_at(&self, y: &[f64], cmd: &HeldCommands, engine_fraction: f64, d: &mut [f64]) {
+        // One length check up front (a short vector fails here as it would at its first
+        // index below) lets the compiler drop the checks of the rigid part's fixed indices.
+        assert!(y.len() >= N_CORE && d.len() >= N_CORE);
         let p = &self.params;
         let q_a = AVUM.q_eci_from_body(y);
         let q_d = DEBRIS.q_eci_from_body(y);
@@ -363,7 +396,8 @@ impl World {
         let m_a = y[state::MASS];
         let r_a = AVUM.pos_eci_m(y);
         let r_d = DEBRIS.pos_eci_m(y);
-        let l1 = self.pivot_arm_m(y);
+        let propellant = self.propellant_fraction(y);
+        let l1 = self.pivot_arm_at_m(propellant);
 
         // Engine: the chamber is advanced in closed form by `integrate` (EngineLag), and the
         // thrust stops at depletion; the mass flow is the thrust's, so the rocket equation holds.
@@ -433,7 +467,7 @@ impl World {
         let tether_body_d = q_d.inverse() * tether_on_debris;
         let mut torque_d = attach_d.cross(&tether_body_d);
 
-        let inertia_a = self.avum_inertia(y);
+        let inertia_a = self.avum_inertia_at(propellant);
         let inertia_d = diag(p.debris_inertia_kg_m2);
         torque_a += gravity_gradient_torque_body_nm(&(q_a.inverse() * r_a), &inertia_a);
         torque_d += gravity_gradient_torque_body_nm(&(q_d.inverse() * r_d), &inertia_d);

@@ -74,11 +74,12 @@ impl World {
         };
         // The tether first: a stiff tether is what diverges first and drags the bodies along.
         if !self.tether_cut {
-            let tension_n = self.tether(y).1;
+            let ends = self.attachments(y);
+            let tension_n = self.tether_between(y, &ends).1;
             if !tension_n.is_finite() {
                 return err(format!("tether tension non-finite ({tension_n} N)"));
             }
-            let [(p1, _), (p2, _)] = self.attachments(y);
+            let [(p1, _), (p2, _)] = ends;
             let strain =
                 ((p2 - p1).norm() - self.params.tether.length_m) / self.params.tether.length_m;
             if strain.is_finite() && strain > ABSURD_TETHER_STRAIN {
