@@ -144,7 +144,7 @@ fn quat_derivative(y: &[f64], b: BodyBlock, out: &mut [f64]) {
 
 /// Position (ECI, m) and velocity (ECI, m/s) of the point `r_body` (body axes, m, from the
 /// centre of mass) of body `b` with attitude `q` (body to ECI).
-#[inline]
+#[inline(always)]
 fn attachment_point(
     y: &[f64],
     b: BodyBlock,
