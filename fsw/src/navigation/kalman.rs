@@ -224,7 +224,15 @@ impl GnssKalman {
 
     /// Whether the covariance and the bias estimate are finite.
     pub fn finite(&self) -> bool {
-        self.p.iter().all(|x| x.is_finite()) && finite3(&self.accel_bias_body_mps2())
+        // Over the contiguous storage and without an early exit (all 81 entries are read in
+        // the usual all-finite case anyway): a loop the compiler can unroll and vectorize,
+        // where nalgebra's strided iterator with `all` is a branch per entry.
+        let p_finite = self
+            .p
+            .as_slice()
+            .iter()
+            .fold(true, |ok, x| ok & x.is_finite());
+        p_finite && finite3(&self.accel_bias_body_mps2())
     }
 
     /// Propagates the covariance over `dt_s` about the position `r_eci_m`, the increment of
@@ -709,6 +717,23 @@ mod tests {
             "{}",
             (p - dense).norm()
         );
+    }
+
+    #[test]
+    fn one_non_finite_covariance_entry_anywhere_makes_the_filter_non_finite() {
+        let mut kf = GnssKalman::new();
+        kf.start(&GATED);
+        assert!(kf.finite());
+        for at in 0..STATES * STATES {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut k = kf;
+                k.p.as_mut_slice()[at] = bad;
+                assert!(!k.finite(), "entry {at} = {bad}");
+            }
+        }
+        let mut k = kf;
+        k.bias_body_mps2[2] = f64::NAN;
+        assert!(!k.finite());
     }
 
     #[test]
