@@ -982,8 +982,9 @@ fn a_diverging_integration_is_a_physics_error_naming_the_state() {
 /// ellipsoid. The reference: the conic `r(nu) = p / (1 + e cos nu)` from the start state's
 /// elements, its first crossing of altitude 0 after the start found by bisection in the true
 /// anomaly, the time by Kepler's equation, the longitude with the Earth's rotation at that
-/// time. Tolerance 10 m and 10 ms: 1 % of the 1 km the IIP is judged to; RK4 at 1 s over the
-/// 2000 s arc and the crossing's bisection to a nanosecond are good to millimetres here.
+/// time. Tolerance 10 m and 10 ms: 1 % of the 1 km the IIP is judged to; the step control at
+/// the nominal's 1 mm over the 2000 s arc and the crossing's root to a millimetre are good to
+/// centimetres here.
 #[test]
 fn vacuum_reentry_lands_on_the_kepler_ellipse() {
     use plant::sim::earth::{
@@ -997,7 +998,7 @@ fn vacuum_reentry_lands_on_the_kepler_ellipse() {
     let cfg = ReentryConfig {
         drag: false,
         j2: false,
-        ..ReentryConfig::nominal(125.0, 1.0, era0)
+        ..ReentryConfig::nominal(125.0, 1.0e-3, era0)
     };
     let start = PointMass {
         t_s: 100.0,

@@ -614,12 +614,12 @@ pub const BENCH_KEYS: &[ParamSpec] = &[
     ),
     // [reentry]
     key(
-        "reentry.step_s",
+        "reentry.tolerance_m",
         ParamKind::Real,
-        "s",
-        [0.01, 10.0],
-        ParamDefault::Real(1.0),
-        "RK4 step of the re-entry propagation.",
+        "m",
+        [1.0e-6, 10.0],
+        ParamDefault::Real(1.0e-3),
+        "Local error tolerance of a step of the re-entry propagation (Dormand-Prince 5(4)).",
     ),
     key(
         "reentry.propagate",

@@ -85,7 +85,7 @@ impl Propagation<'_> {
             density_scale: r.density_scale,
             ..ReentryConfig::nominal(
                 self.scenario.true_ballistic_coeff_kg_m2(body),
-                r.step_s,
+                r.tolerance_m,
                 r.earth_rotation_angle_t0_deg.to_radians(),
             )
         }

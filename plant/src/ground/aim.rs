@@ -55,7 +55,7 @@ fn impacts_lat_deg(s: &Scenario, delta_v_mps: f64) -> Result<Option<(f64, f64)>,
         .iter_mut()
         .zip([(c.avum, c.avum_bc_kg_m2), (c.debris, c.debris_bc_kg_m2)])
     {
-        let cfg = ReentryConfig::nominal(bc, s.reentry.step_s, era);
+        let cfg = ReentryConfig::nominal(bc, s.reentry.tolerance_m, era);
         let tr = match propagate(&state, &cfg) {
             Ok(tr) => tr,
             Err(ReentryError::NoImpact) => return Ok(None),

@@ -121,7 +121,7 @@ pub fn ignition_target(s: &Scenario) -> Result<IgnitionTarget, TargetError> {
     .map_err(TargetError::Flight)?;
     let cfg = ReentryConfig::nominal(
         s.reentry.avum_ballistic_coeff_kg_m2,
-        s.reentry.step_s,
+        s.reentry.tolerance_m,
         s.reentry.earth_rotation_angle_t0_deg.to_radians(),
     );
     let tr = reentry::propagate(&after, &cfg).map_err(TargetError::Reentry)?;

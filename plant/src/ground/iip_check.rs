@@ -71,7 +71,7 @@ pub fn sweep(s: &Scenario) -> Vec<CheckRow> {
                         let cfg = ReentryConfig {
                             drag: s.reentry.drag,
                             density_scale: s.reentry.density_scale,
-                            ..ReentryConfig::nominal(bc, s.reentry.step_s, era)
+                            ..ReentryConfig::nominal(bc, s.reentry.tolerance_m, era)
                         };
                         let Ok(tr) = propagate(&state, &cfg) else {
                             continue;

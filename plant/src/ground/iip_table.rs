@@ -132,7 +132,7 @@ fn samples(s: &Scenario, cases: impl Iterator<Item = Case>) -> Vec<Sample> {
             let Some(vars) = fsw::iip::correction_variables(&ei, bc) else {
                 continue;
             };
-            let cfg = ReentryConfig::nominal(bc, s.reentry.step_s, era);
+            let cfg = ReentryConfig::nominal(bc, s.reentry.tolerance_m, era);
             let Ok(tr) = propagate(&state, &cfg) else {
                 continue;
             };

@@ -87,8 +87,8 @@ pub struct ReentrySection {
     pub avum_ballistic_coeff_kg_m2: f64,
     /// Debris ballistic coefficient, kg/m^2.
     pub debris_ballistic_coeff_kg_m2: f64,
-    /// RK4 step of the re-entry propagation, s.
-    pub step_s: f64,
+    /// Local error tolerance of a step of the re-entry propagation, m.
+    pub tolerance_m: f64,
     /// Propagate both bodies to the ground after the run.
     pub propagate: bool,
     /// IIP correction table written by `plant iip-table`, relative to the file that sets it.

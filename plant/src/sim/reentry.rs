@@ -8,10 +8,13 @@
 //! the WGS-84 ellipsoid. For validation term by term the drag can be switched off
 //! (`reentry.drag = false`: the body then falls on its conic, checked against the analytic
 //! Kepler ellipse in `plant/tests/physics_validation.rs`), and J2 too (not a scenario key:
-//! that check's own). Fixed-step RK4; the crossings of the entry interface (for its
-//! flight-path angle) and of the ground are found by re-integrating the crossing step with a
-//! bisected step length, so they land exactly. The step is chosen by a convergence test
-//! (`impact_point_converges_in_step`, validation 7(g)).
+//! that check's own). Integrated by Dormand-Prince 5(4) with step control: each step's local
+//! error estimate is held under `reentry.tolerance_m` (position, and velocity weighted by
+//! [`VELOCITY_ERROR_TIME_S`]), the steps between 1 ms and [`MAX_STEP_S`]. The crossings of the
+//! entry interface (for its flight-path angle) and of the ground are found by re-integrating
+//! the crossing step with a shorter one found by regula falsi, so they land on the altitude
+//! to a millimetre. The tolerance is chosen by a convergence test against a fine fixed-step
+//! RK4 (`impact_point_converges_in_tolerance`, validation 7(g)).
 
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -27,8 +30,6 @@ pub const ENTRY_INTERFACE_M: f64 = 120.0e3;
 /// Longest flight propagated, s (six hours: dozens of grazing passes would be a failure of
 /// the de-orbit, reported as no impact).
 pub const MAX_FLIGHT_S: f64 = 6.0 * 3600.0;
-/// Bisections of a crossing step: 1 s / 2^30, a nanosecond.
-const CROSSING_BISECTIONS: u32 = 30;
 
 /// A point-mass state, ECI.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,8 +47,8 @@ pub struct PointMass {
 pub struct ReentryConfig {
     /// Ballistic coefficient `m / (Cd A)`, kg/m^2.
     pub ballistic_coeff_kg_m2: f64,
-    /// RK4 step, s.
-    pub step_s: f64,
+    /// Local error tolerance of a step, m (`reentry.tolerance_m`).
+    pub tolerance_m: f64,
     /// Earth rotation angle at t = 0, rad.
     pub era_t0_rad: f64,
     /// Drag on (`reentry.drag`); off, the body flies its vacuum arc to the ground.
@@ -60,11 +61,11 @@ pub struct ReentryConfig {
 
 impl ReentryConfig {
     /// The bench's model (drag, nominal atmosphere, J2) with ballistic coefficient `bc`,
-    /// step `step_s` and epoch `era_t0_rad`.
-    pub fn nominal(bc: f64, step_s: f64, era_t0_rad: f64) -> Self {
+    /// step tolerance `tolerance_m` and epoch `era_t0_rad`.
+    pub fn nominal(bc: f64, tolerance_m: f64, era_t0_rad: f64) -> Self {
         Self {
             ballistic_coeff_kg_m2: bc,
-            step_s,
+            tolerance_m,
             era_t0_rad,
             drag: true,
             density_scale: 1.0,
@@ -116,6 +117,8 @@ pub struct Trajectory {
     pub entry: PointMass,
     /// State at the impact.
     pub impact: PointMass,
+    /// Evaluations of the equations of motion the propagation took (its cost).
+    pub evaluations: u64,
 }
 
 /// Why no impact was found.
@@ -147,58 +150,243 @@ fn accel(r: &Vector3<f64>, v: &Vector3<f64>, cfg: &ReentryConfig) -> Vector3<f64
     g - v_rel * (0.5 * rho * v_rel.norm() / cfg.ballistic_coeff_kg_m2)
 }
 
-fn rk4(s: &PointMass, h: f64, cfg: &ReentryConfig) -> PointMass {
-    let f = |r: &Vector3<f64>, v: &Vector3<f64>| (*v, accel(r, v, cfg));
+/// Time derivative of a state: (velocity, acceleration), ECI.
+type Deriv = (Vector3<f64>, Vector3<f64>);
+
+fn deriv(r: &Vector3<f64>, v: &Vector3<f64>, cfg: &ReentryConfig) -> Deriv {
+    (*v, accel(r, v, cfg))
+}
+
+/// Dormand-Prince 5(4) tableau (Dormand & Prince 1980, J. Comput. Appl. Math. 6(1) 19-26;
+/// Hairer, Norsett & Wanner, *Solving ODEs I*, table 5.2): the stages' weights (the last row
+/// is the 5th-order solution's: first same as last) and the weights of the error estimate
+/// (5th minus 4th order). The equations of motion do not depend on time (the atmosphere
+/// co-rotates with a fixed rate), so the nodes are not needed.
+const DP_A: [[f64; 6]; 6] = [
+    [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
+];
+const DP_E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+
+/// The velocity error's weight in the step's error norm, s: a velocity error `dv` counts as
+/// the position error `dv * VELOCITY_ERROR_TIME_S` it becomes over that time (the minutes
+/// left of a re-entry from the entry interface are thousands of seconds; the step's
+/// tolerance then bounds what the impact moves, measured in `impact_within_10_m_of_the_fine_reference`).
+pub const VELOCITY_ERROR_TIME_S: f64 = 100.0;
+/// First trial step of a propagation, s (the controller grows it by up to [`STEP_GROWTH`]
+/// a step).
+const FIRST_STEP_S: f64 = 1.0;
+/// Longest step, s: the crossings of the entry interface and the ground are looked for at
+/// the step ends, and a minute is short against a pass through the atmosphere (a grazing
+/// dip under 120 km shorter than that is not an entry).
+pub const MAX_STEP_S: f64 = 60.0;
+/// Shortest step, s: a step the controller would cut below it is taken as it is (bounds the
+/// number of steps whatever the state).
+const MIN_STEP_S: f64 = 1.0e-3;
+/// Bounds of the controller's factor on the step, and its safety factor (HNW II.4).
+const STEP_GROWTH: f64 = 5.0;
+const STEP_SHRINK: f64 = 0.2;
+const STEP_SAFETY: f64 = 0.9;
+
+/// One Dormand-Prince step of length `h` from `s`, whose derivative is `k1`: the 5th-order
+/// state, its derivative (the next step's `k1`) and the error estimate's norm over the
+/// tolerance `tol_m` (accepted when at most 1). Seven derivative evaluations but the first
+/// is the previous step's last: six.
+fn dp_step(
+    s: &PointMass,
+    k1: &Deriv,
+    h: f64,
+    tol_m: f64,
+    cfg: &ReentryConfig,
+) -> (PointMass, Deriv, f64) {
     let (r, v) = (s.pos_eci_m, s.vel_eci_mps);
-    let k1 = f(&r, &v);
-    let k2 = f(&(r + k1.0 * (0.5 * h)), &(v + k1.1 * (0.5 * h)));
-    let k3 = f(&(r + k2.0 * (0.5 * h)), &(v + k2.1 * (0.5 * h)));
-    let k4 = f(&(r + k3.0 * h), &(v + k3.1 * h));
-    PointMass {
-        t_s: s.t_s + h,
-        pos_eci_m: r + (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0) * (h / 6.0),
-        vel_eci_mps: v + (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1) * (h / 6.0),
+    let mut k = [*k1; 7];
+    let mut next = *s;
+    for (i, row) in DP_A.iter().enumerate() {
+        let (mut dr, mut dv) = (Vector3::zeros(), Vector3::zeros());
+        for (a, kj) in row.iter().zip(k.iter()).take(i + 1) {
+            dr += kj.0 * *a;
+            dv += kj.1 * *a;
+        }
+        // The last row's stage is at the 5th-order solution.
+        next = PointMass {
+            t_s: s.t_s + h,
+            pos_eci_m: r + dr * h,
+            vel_eci_mps: v + dv * h,
+        };
+        k[i + 1] = deriv(&next.pos_eci_m, &next.vel_eci_mps, cfg);
+    }
+    let (mut er, mut ev) = (Vector3::zeros(), Vector3::zeros());
+    for (e, kj) in DP_E.iter().zip(k.iter()) {
+        er += kj.0 * *e;
+        ev += kj.1 * *e;
+    }
+    let err = (er.norm() * h).max(ev.norm() * h * VELOCITY_ERROR_TIME_S) / tol_m;
+    (next, k[6], err)
+}
+
+fn finite(s: &PointMass) -> bool {
+    s.pos_eci_m.iter().all(|x| x.is_finite()) && s.vel_eci_mps.iter().all(|x| x.is_finite())
+}
+
+/// The adaptive propagation: the state, its derivative, the next trial step and the count of
+/// derivative evaluations so far.
+struct Stepper<'a> {
+    cfg: &'a ReentryConfig,
+    tol_m: f64,
+    max_step_s: f64,
+    s: PointMass,
+    k1: Deriv,
+    h: f64,
+    evaluations: u64,
+}
+
+impl<'a> Stepper<'a> {
+    fn new(start: &PointMass, cfg: &'a ReentryConfig, tol_m: f64, max_step_s: f64) -> Self {
+        Self {
+            cfg,
+            tol_m,
+            max_step_s,
+            s: *start,
+            k1: deriv(&start.pos_eci_m, &start.vel_eci_mps, cfg),
+            h: FIRST_STEP_S.min(max_step_s),
+            evaluations: 1,
+        }
+    }
+
+    /// Takes the next accepted step (retrying shorter ones while the error is above the
+    /// tolerance); returns the state before it and the step's length.
+    fn advance(&mut self) -> Result<(PointMass, f64), ReentryError> {
+        loop {
+            let h = self.h;
+            let (next, k_next, err) = dp_step(&self.s, &self.k1, h, self.tol_m, self.cfg);
+            self.evaluations += 6;
+            if !(finite(&next) && err.is_finite()) {
+                return Err(ReentryError::NonFinite);
+            }
+            let factor = if err > 0.0 {
+                (STEP_SAFETY * err.powf(-0.2)).clamp(STEP_SHRINK, STEP_GROWTH)
+            } else {
+                STEP_GROWTH
+            };
+            self.h = (h * factor).clamp(MIN_STEP_S, self.max_step_s);
+            if err <= 1.0 || h <= MIN_STEP_S {
+                let before = self.s;
+                self.s = next;
+                self.k1 = k_next;
+                return Ok((before, h));
+            }
+        }
+    }
+
+    /// The state where the step of length `h` from `before` (derivative `k1`) crosses `alt`
+    /// downward, by re-integrating it with a shorter step found by the Illinois variant of
+    /// regula falsi on the altitude (to a millimetre), so the crossing lands on `alt`.
+    fn crossing(&mut self, before: &PointMass, k1: &Deriv, h: f64, alt: f64) -> PointMass {
+        let at = |tau: f64| {
+            let s = dp_step(before, k1, tau, self.tol_m, self.cfg).0;
+            (s, altitude_m(&s.pos_eci_m) - alt)
+        };
+        let (mut lo, mut f_lo) = (0.0, altitude_m(&before.pos_eci_m) - alt);
+        let (mut hi, mut best) = (h, at(h));
+        let mut f_hi = best.1;
+        let mut side = 0;
+        let mut calls = 1;
+        for _ in 0..CROSSING_ITERATIONS {
+            if best.1.abs() < CROSSING_TOLERANCE_M || hi - lo < 1.0e-9 {
+                break;
+            }
+            let mid = if f_lo > f_hi {
+                (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+            } else {
+                0.5 * (lo + hi)
+            };
+            let mid = if mid > lo && mid < hi { mid } else { 0.5 * (lo + hi) };
+            best = at(mid);
+            calls += 1;
+            if best.1 >= 0.0 {
+                (lo, f_lo) = (mid, best.1);
+                if side == -1 {
+                    f_hi *= 0.5;
+                }
+                side = -1;
+            } else {
+                (hi, f_hi) = (mid, best.1);
+                if side == 1 {
+                    f_lo *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        self.evaluations += 6 * calls;
+        best.0
     }
 }
 
-/// The state where the step from `s` of length `h` crosses `alt` downward.
-fn crossing(s: &PointMass, h: f64, cfg: &ReentryConfig, alt: f64) -> PointMass {
-    let (mut lo, mut hi) = (0.0, h);
-    for _ in 0..CROSSING_BISECTIONS {
-        let mid = 0.5 * (lo + hi);
-        if altitude_m(&rk4(s, mid, cfg).pos_eci_m) >= alt {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    rk4(s, 0.5 * (lo + hi), cfg)
-}
+/// Iterations of a crossing's root finding (regula falsi converges in a handful; the bound is
+/// the bisection's to a nanosecond of a [`MAX_STEP_S`] step).
+const CROSSING_ITERATIONS: u32 = 40;
+/// A crossing is found when the re-integrated state is this close to the altitude, m.
+const CROSSING_TOLERANCE_M: f64 = 1.0e-3;
 
 /// Propagates `start` to the ground.
 pub fn propagate(start: &PointMass, cfg: &ReentryConfig) -> Result<Trajectory, ReentryError> {
-    let mut s = *start;
+    let mut st = Stepper::new(start, cfg, cfg.tolerance_m, MAX_STEP_S);
     let mut entry = None;
-    let steps = (MAX_FLIGHT_S / cfg.step_s).ceil() as u64;
-    for _ in 0..steps {
-        let n = rk4(&s, cfg.step_s, cfg);
-        if !(n.pos_eci_m.iter().all(|x| x.is_finite())
-            && n.vel_eci_mps.iter().all(|x| x.is_finite()))
-        {
-            return Err(ReentryError::NonFinite);
+    let end_s = start.t_s + MAX_FLIGHT_S;
+    // Bounded: no step is shorter than MIN_STEP_S.
+    let max_steps = (MAX_FLIGHT_S / MIN_STEP_S).ceil() as u64;
+    for _ in 0..max_steps {
+        if st.s.t_s >= end_s {
+            break;
         }
-        let (h0, h1) = (altitude_m(&s.pos_eci_m), altitude_m(&n.pos_eci_m));
+        let k1 = st.k1;
+        let (before, h) = st.advance()?;
+        let (h0, h1) = (altitude_m(&before.pos_eci_m), altitude_m(&st.s.pos_eci_m));
         if h0 >= ENTRY_INTERFACE_M && h1 < ENTRY_INTERFACE_M {
-            entry = Some(crossing(&s, cfg.step_s, cfg, ENTRY_INTERFACE_M));
+            entry = Some(st.crossing(&before, &k1, h, ENTRY_INTERFACE_M));
         }
         if h1 < 0.0 {
-            let impact = crossing(&s, cfg.step_s, cfg, 0.0);
+            let impact = st.crossing(&before, &k1, h, 0.0);
             return Ok(Trajectory {
                 entry: entry.unwrap_or(*start),
                 impact,
+                evaluations: st.evaluations,
             });
         }
-        s = n;
     }
     Err(ReentryError::NoImpact)
 }
@@ -210,12 +398,12 @@ pub const LIFETIME_HORIZON_S: f64 = 30.0 * 86_400.0;
 /// orbital speed the drag is above 2 g for the ballistic coefficients here (the density is
 /// 3e-4 kg/m^3), no arc climbs back out.
 pub const REENTERED_ALT_M: f64 = 60.0e3;
-/// RK4 steps of the lifetime propagation, s: the coarse one above
-/// [`LIFETIME_FINE_BELOW_M`], the fine one below it, where the drag acts. Both are far under
-/// the time scale of the decay; `lifetime_converges_in_step` measures what they change.
-pub const LIFETIME_STEPS_S: (f64, f64) = (60.0, 10.0);
-/// Altitude under which the lifetime propagation takes its fine step, m.
-pub const LIFETIME_FINE_BELOW_M: f64 = 250.0e3;
+/// Step tolerance of the lifetime propagation, m: the lifetime needs hours, not the
+/// impact's metre; `lifetime_converges_in_tolerance` measures what it changes.
+pub const LIFETIME_TOLERANCE_M: f64 = 10.0;
+/// Longest step of the lifetime propagation, s: the re-entry (below [`REENTERED_ALT_M`]) is
+/// looked for at the step ends.
+pub const LIFETIME_MAX_STEP_S: f64 = 60.0;
 
 /// What becomes of a body left in orbit: its perigee and its lifetime under drag.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
@@ -259,41 +447,33 @@ pub fn perigee_altitude_m(r: &Vector3<f64>, v: &Vector3<f64>) -> Option<f64> {
 }
 
 /// Propagates `start` (drag, gravity with J2, `cfg`'s ballistic coefficient and density scale)
-/// until it re-enters or [`LIFETIME_HORIZON_S`] passes, at the steps of [`LIFETIME_STEPS_S`]
-/// (`cfg.step_s` is not used: the lifetime needs hours, not the impact's metre).
+/// until it re-enters or [`LIFETIME_HORIZON_S`] passes, at the tolerance
+/// [`LIFETIME_TOLERANCE_M`] (`cfg.tolerance_m` is not used).
 pub fn orbit_fate(start: &PointMass, cfg: &ReentryConfig) -> Result<OrbitFate, ReentryError> {
-    let (coarse, fine) = LIFETIME_STEPS_S;
-    let mut s = *start;
-    let end_s = start.t_s + LIFETIME_HORIZON_S;
-    let mut lifetime_days = None;
-    // Bounded: at most the horizon at the fine step.
-    let max_steps = (LIFETIME_HORIZON_S / fine).ceil() as u64;
-    for _ in 0..max_steps {
-        if s.t_s >= end_s {
-            break;
-        }
-        let alt = altitude_m(&s.pos_eci_m);
-        if alt < REENTERED_ALT_M {
-            lifetime_days = Some((s.t_s - start.t_s) / 86_400.0);
-            break;
-        }
-        let h = if alt < LIFETIME_FINE_BELOW_M {
-            fine
-        } else {
-            coarse
-        };
-        s = rk4(&s, h, cfg);
-        if !(s.pos_eci_m.iter().all(|x| x.is_finite())
-            && s.vel_eci_mps.iter().all(|x| x.is_finite()))
-        {
-            return Err(ReentryError::NonFinite);
-        }
-    }
     Ok(OrbitFate {
         perigee_alt_km: perigee_altitude_m(&start.pos_eci_m, &start.vel_eci_mps).map(|h| h / 1e3),
-        lifetime_days,
+        lifetime_days: lifetime_s(start, cfg, LIFETIME_TOLERANCE_M)?.map(|t| t / 86_400.0),
         horizon_days: LIFETIME_HORIZON_S / 86_400.0,
     })
+}
+
+/// Time from `start` to the first step end below [`REENTERED_ALT_M`], s, at the step
+/// tolerance `tol_m`; `None` if still up after [`LIFETIME_HORIZON_S`].
+fn lifetime_s(start: &PointMass, cfg: &ReentryConfig, tol_m: f64) -> Result<Option<f64>, ReentryError> {
+    let mut st = Stepper::new(start, cfg, tol_m, LIFETIME_MAX_STEP_S);
+    let end_s = start.t_s + LIFETIME_HORIZON_S;
+    // Bounded: no step is shorter than MIN_STEP_S.
+    let max_steps = (LIFETIME_HORIZON_S / MIN_STEP_S).ceil() as u64;
+    for _ in 0..max_steps {
+        if st.s.t_s >= end_s {
+            break;
+        }
+        if altitude_m(&st.s.pos_eci_m) < REENTERED_ALT_M {
+            return Ok(Some(st.s.t_s - start.t_s));
+        }
+        st.advance()?;
+    }
+    Ok(None)
 }
 
 /// Inertial flight-path angle of a state, rad.
@@ -396,56 +576,126 @@ pub(crate) mod tests {
         }
     }
 
-    /// Validation (g) of the plant (DESIGN §5): a ballistic re-entry's impact point converged
-    /// in step size to within 1 km. The budget: the IIP has to be judged to 1 km, so the run's
-    /// step (1 s) is held to a tenth of it against a quarter of it.
+    /// The reference the step-controlled propagation is judged against: classical RK4 at the
+    /// fixed step `h` to the ground, the ground crossing found by bisecting the crossing
+    /// step to a nanosecond; returns the impact state and its derivative evaluations.
+    pub(crate) fn rk4_impact(start: &PointMass, h: f64, cfg: &ReentryConfig) -> (PointMass, u64) {
+        let mut s = *start;
+        let mut evaluations = 0;
+        let steps = (MAX_FLIGHT_S / h).ceil() as u64;
+        for _ in 0..steps {
+            let n = rk4(&s, h, cfg);
+            evaluations += 4;
+            if altitude_m(&n.pos_eci_m) < 0.0 {
+                let (mut lo, mut hi) = (0.0, h);
+                while hi - lo > 1.0e-9 {
+                    let mid = 0.5 * (lo + hi);
+                    evaluations += 4;
+                    if altitude_m(&rk4(&s, mid, cfg).pos_eci_m) >= 0.0 {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                return (rk4(&s, 0.5 * (lo + hi), cfg), evaluations + 4);
+            }
+            s = n;
+        }
+        panic!("no impact in the reference propagation");
+    }
+
+    pub(crate) fn rk4(s: &PointMass, h: f64, cfg: &ReentryConfig) -> PointMass {
+        let f = |r: &Vector3<f64>, v: &Vector3<f64>| deriv(r, v, cfg);
+        let (r, v) = (s.pos_eci_m, s.vel_eci_mps);
+        let k1 = f(&r, &v);
+        let k2 = f(&(r + k1.0 * (0.5 * h)), &(v + k1.1 * (0.5 * h)));
+        let k3 = f(&(r + k2.0 * (0.5 * h)), &(v + k2.1 * (0.5 * h)));
+        let k4 = f(&(r + k3.0 * h), &(v + k3.1 * h));
+        PointMass {
+            t_s: s.t_s + h,
+            pos_eci_m: r + (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0) * (h / 6.0),
+            vel_eci_mps: v + (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1) * (h / 6.0),
+        }
+    }
+
+    /// Geodetic (lat, lon) of an impact state, deg.
+    fn lat_lon_deg(s: &PointMass, cfg: &ReentryConfig) -> (f64, f64) {
+        let era = earth_rotation_angle_rad(cfg.era_t0_rad, s.t_s);
+        let g = geodetic_from_ecef(&eci_to_ecef(&s.pos_eci_m, era));
+        (g.lat_rad.to_degrees(), g.lon_rad.to_degrees())
+    }
+
+    /// The nominal scenario's `reentry.tolerance_m`, read from the file the runs fly.
+    pub(crate) fn nominal_tolerance_m() -> f64 {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/nominal.toml");
+        crate::scenario::Scenario::load(std::path::Path::new(path))
+            .expect("nominal scenario")
+            .reentry
+            .tolerance_m
+    }
+
+    /// Validation (g) of the plant (DESIGN §5): a ballistic re-entry's impact point converged.
+    /// The step-controlled propagation at the scenario's tolerance lands within 10 m (1 % of
+    /// the 1 km the IIP is judged to) of fixed-step RK4 at 1/16 s (the independent reference)
+    /// on entries from -2 to -6 deg and ballistic coefficients from 60 to 300 kg/m^2, and
+    /// within 10 m of RK4 at 1 s (what the bench flew before). Printed: the distances and the
+    /// derivative evaluations of each.
     #[test]
-    fn impact_point_converges_in_step() {
-        let start = entry_state(3.5, (-3.0_f64).to_radians());
-        // Start well above the entry interface: 600 s back along a vacuum arc.
+    fn impact_point_converges_in_tolerance() {
+        let tol_m = nominal_tolerance_m();
         let vacuum = ReentryConfig {
             drag: false,
-            ..ReentryConfig::nominal(150.0, 1.0, 0.0)
+            ..ReentryConfig::nominal(150.0, tol_m, 0.0)
         };
-        let back = {
-            let mut s = start;
+        for (fpa_deg, bc) in [(-3.0, 150.0), (-2.0, 300.0), (-6.0, 60.0), (-4.5, 125.0)] {
+            let start = entry_state(3.5, f64::to_radians(fpa_deg));
+            // Start well above the entry interface: 600 s back along a vacuum arc.
+            let mut back = start;
             for _ in 0..600 {
-                s = rk4(&s, -1.0, &vacuum);
+                back = rk4(&back, -1.0, &vacuum);
             }
-            PointMass { t_s: 0.0, ..s }
-        };
-        let impact = |h: f64| {
-            let cfg = ReentryConfig::nominal(150.0, h, 0.3);
+            let back = PointMass { t_s: 0.0, ..back };
+            let cfg = ReentryConfig::nominal(bc, tol_m, 0.3);
             let tr = propagate(&back, &cfg).unwrap();
-            impact_report(&tr, &cfg, (-90.0, 90.0), interfaces::IipPass::Either)
-        };
-        let (a, b, c) = (impact(2.0), impact(1.0), impact(0.25));
-        let d_run = surface_distance_m(b.lat_deg, b.lon_deg, c.lat_deg, c.lon_deg);
-        let d_coarse = surface_distance_m(a.lat_deg, a.lon_deg, c.lat_deg, c.lon_deg);
-        println!(
-            "impact step convergence: 1 s vs 0.25 s {d_run:.1} m, 2 s vs 0.25 s {d_coarse:.1} m"
-        );
-        assert!(d_run < 100.0, "{d_run} m");
-        assert!(d_coarse < 1000.0, "{d_coarse} m");
-        assert!((b.time_s - c.time_s).abs() < 1.0);
-        assert!(
-            b.velocity_mps > 20.0 && b.velocity_mps < 400.0,
-            "terminal {}",
-            b.velocity_mps
-        );
-        assert!(
-            (b.flight_path_angle_120km_deg + 3.0).abs() < 0.01,
-            "{}",
-            b.flight_path_angle_120km_deg
-        );
-        // The 120 km crossing reported is the entry's.
-        assert!((b.entry_120km.flight_path_angle_deg + 3.0).abs() < 0.01);
-        assert!(
-            (b.entry_120km.time_s - 600.0).abs() < 0.5,
-            "{}",
-            b.entry_120km.time_s
-        );
-        assert!((b.entry_120km.speed_mps - start.vel_eci_mps.norm()).abs() < 1.0);
+            let b = impact_report(&tr, &cfg, (-90.0, 90.0), interfaces::IipPass::Either);
+            let (fine, fine_evals) = rk4_impact(&back, 1.0 / 16.0, &cfg);
+            let (old, old_evals) = rk4_impact(&back, 1.0, &cfg);
+            let (f, o) = (lat_lon_deg(&fine, &cfg), lat_lon_deg(&old, &cfg));
+            let d_fine = surface_distance_m(b.lat_deg, b.lon_deg, f.0, f.1);
+            let d_old = surface_distance_m(b.lat_deg, b.lon_deg, o.0, o.1);
+            let d_old_fine = surface_distance_m(o.0, o.1, f.0, f.1);
+            println!(
+                "fpa {fpa_deg} deg, {bc} kg/m^2: vs RK4 1/16 s {d_fine:.3} m, vs RK4 1 s \
+                 {d_old:.3} m (RK4 1 s vs 1/16 s {d_old_fine:.3} m); evaluations {} against \
+                 {old_evals} (1 s) and {fine_evals} (1/16 s)",
+                tr.evaluations
+            );
+            assert!(d_fine < 10.0, "{fpa_deg} deg {bc}: {d_fine} m from the reference");
+            assert!(d_old < 10.0, "{fpa_deg} deg {bc}: {d_old} m from RK4 at 1 s");
+            assert!((b.time_s - fine.t_s).abs() < 0.1, "{} {}", b.time_s, fine.t_s);
+            assert!(tr.evaluations < old_evals, "{} {old_evals}", tr.evaluations);
+            // The crossings land on their altitudes.
+            assert!(altitude_m(&tr.impact.pos_eci_m).abs() < 1.0e-2);
+            assert!((altitude_m(&tr.entry.pos_eci_m) - ENTRY_INTERFACE_M).abs() < 1.0e-2);
+            assert!(
+                b.velocity_mps > 20.0 && b.velocity_mps < 400.0,
+                "terminal {}",
+                b.velocity_mps
+            );
+            assert!(
+                (b.flight_path_angle_120km_deg - fpa_deg).abs() < 0.01,
+                "{}",
+                b.flight_path_angle_120km_deg
+            );
+            // The 120 km crossing reported is the entry's.
+            assert!((b.entry_120km.flight_path_angle_deg - fpa_deg).abs() < 0.01);
+            assert!(
+                (b.entry_120km.time_s - 600.0).abs() < 0.5,
+                "{}",
+                b.entry_120km.time_s
+            );
+            assert!((b.entry_120km.speed_mps - start.vel_eci_mps.norm()).abs() < 1.0);
+        }
     }
 
     /// The state at the apogee of an orbit of apogee 800 km and perigee `hp_m` (altitudes on
@@ -497,31 +747,19 @@ pub(crate) mod tests {
         assert_eq!(safe.horizon_days, 30.0);
     }
 
-    /// The lifetime's step: halving both steps moves the lifetime of an 18-day orbit by 1.0 %
-    /// (measured: 18.39 d against 18.58 d), held under 2 %; the class is decided by days.
+    /// The lifetime's tolerance: a hundredth of it moves the lifetime of an 18-day orbit by
+    /// under 2 %; the class is decided by days.
     #[test]
-    fn lifetime_converges_in_step() {
+    fn lifetime_converges_in_tolerance() {
         let cfg = ReentryConfig::nominal(125.0, 1.0, 0.0);
         let start = apogee_state(150.0e3);
         let d = orbit_fate(&start, &cfg).unwrap().lifetime_days.unwrap();
-        // The same propagation at half the steps, written out.
-        let (coarse, fine) = LIFETIME_STEPS_S;
-        let mut s = start;
-        let half = loop {
-            let alt = altitude_m(&s.pos_eci_m);
-            if alt < REENTERED_ALT_M {
-                break s.t_s / 86_400.0;
-            }
-            let h = if alt < LIFETIME_FINE_BELOW_M {
-                fine
-            } else {
-                coarse
-            };
-            s = rk4(&s, 0.5 * h, &cfg);
-            assert!(s.t_s < LIFETIME_HORIZON_S);
-        };
-        println!("lifetime at perigee 150 km: {d:.4} d, at half the steps {half:.4} d");
-        assert!((d - half).abs() < 0.02 * half, "{d} {half}");
+        let fine = lifetime_s(&start, &cfg, 0.01 * LIFETIME_TOLERANCE_M)
+            .unwrap()
+            .unwrap()
+            / 86_400.0;
+        println!("lifetime at perigee 150 km: {d:.4} d, at a hundredth of the tolerance {fine:.4} d");
+        assert!((d - fine).abs() < 0.02 * fine, "{d} {fine}");
     }
 
     #[test]
@@ -531,7 +769,7 @@ pub(crate) mod tests {
             let tr = propagate(&e, &cfg).unwrap();
             impact_from_entry(&e.pos_eci_m, &e.vel_eci_mps, e.t_s, &tr.impact)
         };
-        let nominal = ReentryConfig::nominal(150.0, 1.0, 0.0);
+        let nominal = ReentryConfig::nominal(150.0, nominal_tolerance_m(), 0.0);
         let (d_vacuum, _, _) = range(ReentryConfig {
             drag: false,
             ..nominal
