@@ -269,6 +269,18 @@ fn two_shards_merged_equal_the_unsharded_campaign_byte_for_byte() {
             String::from_utf8_lossy(&cmp.stdout)
         );
     }
+    // The stages' cost, which differs between the two, beside campaign.json: every run's.
+    for d in [&whole, &sharded] {
+        let text = std::fs::read_to_string(d.join("campaign-cost.json")).expect("cost file");
+        let cost: serde_json::Value = serde_json::from_str(&text).expect("cost JSON");
+        for arm in cost["arms"].as_array().expect("arms") {
+            assert_eq!(arm["runs"], 3, "{text}");
+            assert!(
+                arm["flight"]["wall_s"]["p50"].as_f64() > Some(0.0),
+                "{text}"
+            );
+        }
+    }
 
     // A manifest out of place (or a shard of another split) is refused, naming it.
     let stray = sharded.join("shard-1-of-3");

@@ -57,6 +57,7 @@ fn two_runs_of_the_same_scenario_and_seed_are_equal() {
         "plant_pid",
         "run_id",
         "timing",
+        "cost",
     ] {
         assert!(out.contains(f), "{f} listed as ignored: {out}");
     }

@@ -20,6 +20,7 @@ pub const DEFAULT_IGNORED: &[&str] = &[
     "plant_pid",
     "run_id",
     "timing",
+    "cost",
 ];
 
 /// Most columns listed in the first diverging row before "and N more".

@@ -21,7 +21,9 @@ use super::options::{check_options, check_outputs, load_scenario};
 use super::out_dir::{OutDir, RunIdLock, write_atomically};
 use super::run_naming::{default_out_dir, default_run_id};
 use super::session::Bench;
-use super::summary::{Orbits, RunResult, SUMMARY_FILE, Summary, TELEMETRY_FILE, TIMING_FILE};
+use super::summary::{
+    Orbits, RunCost, RunResult, SUMMARY_FILE, StageCost, Summary, TELEMETRY_FILE, TIMING_FILE,
+};
 use super::target::{TargetReport, locate_firmware};
 use super::telemetry_log::TelemetryLog;
 use super::verdict::{EndReason, classification, ending, gnc_figures, impact_in_window, reentry};
@@ -96,11 +98,14 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     let started = Instant::now();
     let boot_timeout = Duration::from_secs(if opts.attach { 300 } else { 10 });
     let (cycles, coast_cycles) = cycle_counts(&scenario, opts.duration_s);
-    let (flown, fsw_booted) = bench.fly(&table, &opts.scenario, boot_timeout, cycles, coast_cycles);
+    let ((flown, fsw_booted), flight) = StageCost::measure(|| {
+        bench.fly(&table, &opts.scenario, boot_timeout, cycles, coast_cycles)
+    });
     let fsw_exit = bench.shut_down(&flown, fsw_booted);
     let target = launched.pil.map(|t| t.finish(bench.fsw.exit_code()));
     let mut flown = flown;
-    if let (Err(e), Ok(_)) = (bench.flush_outputs(&out_dir), &flown) {
+    let (flushed, outputs) = StageCost::measure(|| bench.flush_outputs(&out_dir));
+    if let (Err(e), Ok(_)) = (flushed, &flown) {
         flown = Err(e);
     }
     let facts = RunFacts {
@@ -118,7 +123,10 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
             crate::stderr_line!("plant: warning: cannot write {}: {e}", path.display());
         }
     }
-    let summary = summarize(facts, &mut bench, &flown);
+    let mut summary = summarize(facts, &mut bench, &flown);
+    if let Some(cost) = summary.cost.as_mut() {
+        (cost.flight, cost.outputs) = (flight, outputs);
+    }
     // Whole or not at all; when the run already failed (a full disk: its telemetry write),
     // that first failure is the one reported.
     match (write_summary(&summary, &out_dir), &mut flown) {
@@ -180,7 +188,8 @@ fn summarize(facts: RunFacts, bench: &mut Bench, flown: &Result<EndReason, RunEr
     let RunFacts { opts, scenario, .. } = facts;
     let end = ending(flown, opts.duration_s.is_some());
     let ended = flown.as_ref().ok().copied();
-    let reentry = reentry(scenario, &bench.world, ended, !bench.faults.is_empty());
+    let (reentry, reentry_cost) =
+        StageCost::measure(|| reentry(scenario, &bench.world, ended, !bench.faults.is_empty()));
     let judge = &mut bench.judge;
     let gnc = gnc_figures(judge, reentry.impact.as_ref());
     let classification = classification(ended, end.outcome, reentry.impact.as_ref(), reentry.orbit);
@@ -225,6 +234,10 @@ fn summarize(facts: RunFacts, bench: &mut Bench, flown: &Result<EndReason, RunEr
         plant_pid: std::process::id(),
         wall_time_s: facts.wall_time_s,
         sim_to_wall_ratio: world.t_s / facts.wall_time_s.max(1e-9),
+        cost: Some(RunCost {
+            reentry: reentry_cost,
+            ..RunCost::default()
+        }),
         gains_match_analysis: facts.gain_mismatch.is_none(),
         gain_mismatch: facts.gain_mismatch,
         timing: judge.timing(opts.realtime, bench.stale_frames_rt),

@@ -198,6 +198,10 @@ pub struct Summary {
     pub wall_time_s: f64,
     /// Simulated time over wall time.
     pub sim_to_wall_ratio: f64,
+    /// What each stage of the run cost (absent from a summary written before it was
+    /// measured).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cost: Option<RunCost>,
     /// Whether `fsw.tvc_gain_paper` is the gain the scenario's analysis designs.
     pub gains_match_analysis: bool,
     /// Why not, when they do not match.
@@ -244,6 +248,59 @@ impl Summary {
         .map_err(|e| format!("{}: {e}", path.display()))?;
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
     }
+}
+
+/// Wall-clock and thread CPU time of one stage of a run, s.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct StageCost {
+    /// Wall-clock time, s.
+    pub wall_s: f64,
+    /// CPU time of the bench's own thread (`CLOCK_THREAD_CPUTIME_ID`), s: not the flight
+    /// program's process nor a background telemetry writer's thread.
+    pub cpu_s: f64,
+}
+
+impl StageCost {
+    /// Runs `stage` and measures it.
+    pub fn measure<T>(stage: impl FnOnce() -> T) -> (T, Self) {
+        let (wall, cpu) = (std::time::Instant::now(), thread_cpu_s());
+        let out = stage();
+        let cost = Self {
+            wall_s: wall.elapsed().as_secs_f64(),
+            cpu_s: thread_cpu_s() - cpu,
+        };
+        (out, cost)
+    }
+}
+
+/// The calling thread's CPU time, s (0 where the clock cannot be read).
+fn thread_cpu_s() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec for the duration of the call.
+    let r = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if r == 0 {
+        ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+    } else {
+        0.0
+    }
+}
+
+/// What each stage of a run cost (`summary.json` `cost`; like `wall_time_s`, it differs from
+/// run to run and `plant diff` ignores it).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunCost {
+    /// The flight: the lockstep (or real-time) loop with the flight program, boot to the end
+    /// of the coast, telemetry rows handed to the log included.
+    pub flight: StageCost,
+    /// The re-entry propagation of both bodies (and the orbit fates) after the flight.
+    pub reentry: StageCost,
+    /// The outputs: flushing `telemetry.csv` (the rows written during the flight are the
+    /// flight's); neither a real-time run's `timing.csv` nor `summary.json` itself, which
+    /// holds this figure, is in it.
+    pub outputs: StageCost,
 }
 
 /// What a completed run produced.

@@ -342,7 +342,12 @@ pub fn statistics(rows: &[StatRow]) -> CampaignStats {
 /// `campaign.json` text of these statistics (pretty, fields in declaration order, ends with a
 /// newline).
 pub fn json_text(stats: &CampaignStats) -> String {
-    let mut t = serde_json::to_string_pretty(stats)
+    pretty_json(stats)
+}
+
+/// `value` as pretty JSON ending with a newline (an `error` object if it cannot be written).
+fn pretty_json<T: Serialize>(value: &T) -> String {
+    let mut t = serde_json::to_string_pretty(value)
         .unwrap_or_else(|e| format!("{{\"error\": {:?}}}", e.to_string()));
     t.push('\n');
     t
@@ -384,15 +389,148 @@ pub fn write_campaign_json(
         line: None,
         message: format!("cannot read: {e}"),
     })?;
-    let stats = statistics(&parse_rows(&text, csv_path)?);
-    crate::bench::out_dir::write_atomically(json_path, json_text(&stats).as_bytes()).map_err(
-        |e| CampaignError {
-            path: json_path.to_path_buf(),
+    let rows = parse_rows(&text, csv_path)?;
+    let stats = statistics(&rows);
+    let write = |path: &Path, text: String| {
+        crate::bench::out_dir::write_atomically(path, text.as_bytes()).map_err(|e| CampaignError {
+            path: path.to_path_buf(),
             line: None,
             message: format!("cannot write: {e}"),
-        },
-    )?;
+        })
+    };
+    write(json_path, json_text(&stats))?;
+    if let Some(dir) = json_path.parent() {
+        let runs = csv_path.parent().map(run_roots).unwrap_or_default();
+        write(
+            &dir.join(COST_FILE),
+            cost_json_text(&cost_statistics(&rows, &runs)),
+        )?;
+    }
     Ok(stats)
+}
+
+/// The per-run cost of a campaign's stages, written beside `campaign.json`: the wall-clock
+/// times differ from flight to flight, so they are kept out of `campaign.json`, which is a
+/// function of `runs.csv` alone and the same bytes for an unsharded campaign and its merged
+/// shards.
+pub const COST_FILE: &str = "campaign-cost.json";
+/// Format tag of [`COST_FILE`].
+pub const COST_FORMAT: &str = "plant-campaign-cost-1";
+
+/// Mean and nearest-rank percentiles of a stage's times over the runs of an arm, s.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TimeStats {
+    /// Mean, s.
+    pub mean: f64,
+    /// Median (nearest rank), s.
+    pub p50: f64,
+    /// 99th percentile (nearest rank), s.
+    pub p99: f64,
+}
+
+/// Wall-clock and thread CPU times of one stage ([`crate::bench::summary::StageCost`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StageStats {
+    /// Wall-clock time, s.
+    pub wall_s: Option<TimeStats>,
+    /// CPU time of the bench's thread, s.
+    pub cpu_s: Option<TimeStats>,
+}
+
+/// The cost of an arm's runs, per stage of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ArmCost {
+    /// Arm name.
+    pub name: String,
+    /// Runs whose `summary.json` holds a `cost` (the others are left out).
+    pub runs: u64,
+    /// The flight (the loop with the flight program).
+    pub flight: StageStats,
+    /// The re-entry of both bodies.
+    pub reentry: StageStats,
+    /// The outputs (telemetry flushed).
+    pub outputs: StageStats,
+}
+
+/// [`COST_FILE`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CampaignCost {
+    /// Format tag.
+    pub format: String,
+    /// Per arm, in the order of `campaign.json`.
+    pub arms: Vec<ArmCost>,
+}
+
+fn time_stats(values: &[f64]) -> Option<TimeStats> {
+    let mut v = values.to_vec();
+    let ranked = NearestRank::sort(&mut v);
+    Some(TimeStats {
+        mean: values.iter().sum::<f64>() / (values.len().max(1)) as f64,
+        p50: ranked.at(0.50)?,
+        p99: ranked.at(0.99)?,
+    })
+}
+
+/// The directories a campaign in `dir` keeps its runs in: `dir/runs`, and each shard's
+/// `dir/SHARD/runs` (a merged campaign's).
+fn run_roots(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut roots = vec![dir.join("runs")];
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        let mut shards: Vec<_> = entries
+            .flatten()
+            .map(|e| e.path().join("runs"))
+            .filter(|p| p.is_dir())
+            .collect();
+        shards.sort();
+        roots.extend(shards);
+    }
+    roots
+}
+
+/// The cost statistics of `rows`' runs, each read from its `summary.json` in the first of
+/// `roots` that holds its run directory.
+pub fn cost_statistics(rows: &[StatRow], roots: &[std::path::PathBuf]) -> CampaignCost {
+    use crate::bench::summary::{RunCost, StageCost, Summary};
+    let mut arms: Vec<(String, Vec<RunCost>)> = Vec::new();
+    for r in rows {
+        let name = super::run::run_name(r.run, &r.arm);
+        let cost = roots
+            .iter()
+            .map(|root| root.join(&name))
+            .find(|d| d.is_dir())
+            .and_then(|d| Summary::read(&d).ok())
+            .and_then(|s| s.cost);
+        let i = match arms.iter().position(|(a, _)| *a == r.arm) {
+            Some(i) => i,
+            None => {
+                arms.push((r.arm.clone(), Vec::new()));
+                arms.len() - 1
+            }
+        };
+        arms[i].1.extend(cost);
+    }
+    let stage = |costs: &[RunCost], pick: fn(&RunCost) -> StageCost| StageStats {
+        wall_s: time_stats(&costs.iter().map(|c| pick(c).wall_s).collect::<Vec<_>>()),
+        cpu_s: time_stats(&costs.iter().map(|c| pick(c).cpu_s).collect::<Vec<_>>()),
+    };
+    CampaignCost {
+        format: COST_FORMAT.into(),
+        arms: arms
+            .iter()
+            .map(|(name, costs)| ArmCost {
+                name: name.clone(),
+                runs: costs.len() as u64,
+                flight: stage(costs, |c| c.flight),
+                reentry: stage(costs, |c| c.reentry),
+                outputs: stage(costs, |c| c.outputs),
+            })
+            .collect(),
+    }
+}
+
+/// [`COST_FILE`]'s text (pretty, ends with a newline).
+pub fn cost_json_text(cost: &CampaignCost) -> String {
+    pretty_json(cost)
 }
 
 #[cfg(test)]
@@ -544,6 +682,57 @@ mod tests {
         assert!(
             e.contains("x/runs.csv:1: no column `avum_in_window`"),
             "{e}"
+        );
+    }
+
+    /// The cost file's statistics come from the runs' `summary.json` (in `runs/` or a
+    /// shard's), per arm; a run without a summary or a `cost` is left out.
+    #[test]
+    fn campaign_cost_is_read_from_the_run_summaries() {
+        let dir = std::env::temp_dir().join(format!("plant-cost-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let template: serde_json::Value =
+            serde_json::from_str(include_str!("../bench/testdata/summary-nominal.json"))
+                .expect("summary");
+        let write = |root: &str, run: u64, arm: &str, flight_s: Option<f64>| {
+            let d = dir.join(root).join(super::super::run::run_name(run, arm));
+            std::fs::create_dir_all(&d).expect("dir");
+            let mut s = template.clone();
+            let stage = |t: f64| serde_json::json!({"wall_s": t, "cpu_s": 0.5 * t});
+            s["cost"] = flight_s.map_or(serde_json::Value::Null, |t| {
+                serde_json::json!({"flight": stage(t), "reentry": stage(0.01), "outputs": stage(0.0)})
+            });
+            std::fs::write(d.join("summary.json"), s.to_string()).expect("written");
+        };
+        write("runs", 0, "a", Some(0.3));
+        write("shard-1-of-2/runs", 1, "a", Some(0.5));
+        write("runs", 2, "a", None);
+        write("runs", 0, "b", Some(0.2));
+        let rows = [
+            row(0, "a", true, true),
+            row(1, "a", true, true),
+            row(2, "a", true, true),
+            row(0, "b", true, true),
+            row(3, "b", true, true),
+        ];
+        let cost = cost_statistics(&rows, &run_roots(&dir));
+        let a = &cost.arms[0];
+        assert_eq!((a.name.as_str(), a.runs), ("a", 2));
+        let wall = a.flight.wall_s.as_ref().expect("flight wall");
+        close(wall.mean, 0.4, 1e-12);
+        assert!(wall.p50 == 0.3 && wall.p99 == 0.5, "{wall:?}");
+        assert_eq!(a.flight.cpu_s.as_ref().map(|c| c.p99), Some(0.25));
+        assert_eq!(a.reentry.wall_s.as_ref().map(|c| c.p50), Some(0.01));
+        let b = &cost.arms[1];
+        assert_eq!((b.name.as_str(), b.runs), ("b", 1));
+        assert_eq!(b.flight.wall_s.as_ref().map(|c| c.mean), Some(0.2));
+        assert!(cost_json_text(&cost).contains("\"format\": \"plant-campaign-cost-1\""));
+        // No summaries: no runs, no figures.
+        let none = cost_statistics(&rows, &[dir.join("nowhere")]);
+        assert!(
+            none.arms
+                .iter()
+                .all(|a| a.runs == 0 && a.flight.wall_s.is_none())
         );
     }
 }

@@ -334,7 +334,11 @@ impl<'a> Stepper<'a> {
             } else {
                 0.5 * (lo + hi)
             };
-            let mid = if mid > lo && mid < hi { mid } else { 0.5 * (lo + hi) };
+            let mid = if mid > lo && mid < hi {
+                mid
+            } else {
+                0.5 * (lo + hi)
+            };
             best = at(mid);
             calls += 1;
             if best.1 >= 0.0 {
@@ -459,7 +463,11 @@ pub fn orbit_fate(start: &PointMass, cfg: &ReentryConfig) -> Result<OrbitFate, R
 
 /// Time from `start` to the first step end below [`REENTERED_ALT_M`], s, at the step
 /// tolerance `tol_m`; `None` if still up after [`LIFETIME_HORIZON_S`].
-fn lifetime_s(start: &PointMass, cfg: &ReentryConfig, tol_m: f64) -> Result<Option<f64>, ReentryError> {
+fn lifetime_s(
+    start: &PointMass,
+    cfg: &ReentryConfig,
+    tol_m: f64,
+) -> Result<Option<f64>, ReentryError> {
     let mut st = Stepper::new(start, cfg, tol_m, LIFETIME_MAX_STEP_S);
     let end_s = start.t_s + LIFETIME_HORIZON_S;
     // Bounded: no step is shorter than MIN_STEP_S.
@@ -670,9 +678,20 @@ pub(crate) mod tests {
                  {old_evals} (1 s) and {fine_evals} (1/16 s)",
                 tr.evaluations
             );
-            assert!(d_fine < 10.0, "{fpa_deg} deg {bc}: {d_fine} m from the reference");
-            assert!(d_old < 10.0, "{fpa_deg} deg {bc}: {d_old} m from RK4 at 1 s");
-            assert!((b.time_s - fine.t_s).abs() < 0.1, "{} {}", b.time_s, fine.t_s);
+            assert!(
+                d_fine < 10.0,
+                "{fpa_deg} deg {bc}: {d_fine} m from the reference"
+            );
+            assert!(
+                d_old < 10.0,
+                "{fpa_deg} deg {bc}: {d_old} m from RK4 at 1 s"
+            );
+            assert!(
+                (b.time_s - fine.t_s).abs() < 0.1,
+                "{} {}",
+                b.time_s,
+                fine.t_s
+            );
             assert!(tr.evaluations < old_evals, "{} {old_evals}", tr.evaluations);
             // The crossings land on their altitudes.
             assert!(altitude_m(&tr.impact.pos_eci_m).abs() < 1.0e-2);
@@ -758,7 +777,9 @@ pub(crate) mod tests {
             .unwrap()
             .unwrap()
             / 86_400.0;
-        println!("lifetime at perigee 150 km: {d:.4} d, at a hundredth of the tolerance {fine:.4} d");
+        println!(
+            "lifetime at perigee 150 km: {d:.4} d, at a hundredth of the tolerance {fine:.4} d"
+        );
         assert!((d - fine).abs() < 0.02 * fine, "{d} {fine}");
     }
 
