@@ -13,6 +13,11 @@ use serde::{Deserialize, Serialize};
 use super::Drawn;
 use crate::bench::Summary;
 
+/// Name of the scenario file and run directory of (run, arm).
+pub fn run_name(run: u64, arm: &str) -> String {
+    format!("r{run:04}-{arm}")
+}
+
 /// The file name of a campaign's rows in its output directory (and in each shard's).
 pub const RUNS_CSV: &str = "runs.csv";
 

@@ -62,10 +62,7 @@ pub struct CampaignResult {
     pub interrupted_by: Option<i32>,
 }
 
-/// Name of the scenario file and run directory of (run, arm).
-pub fn run_name(run: u64, arm: &str) -> String {
-    format!("r{run:04}-{arm}")
-}
+pub use super::row::run_name;
 
 /// The outcome of a run that stopped on `e` and wrote no summary.
 fn outcome_of_error(e: &RunError) -> crate::bench::summary::Outcome {

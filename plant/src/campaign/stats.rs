@@ -493,7 +493,7 @@ pub fn cost_statistics(rows: &[StatRow], roots: &[std::path::PathBuf]) -> Campai
     use crate::bench::summary::{RunCost, StageCost, Summary};
     let mut arms: Vec<(String, Vec<RunCost>)> = Vec::new();
     for r in rows {
-        let name = super::run::run_name(r.run, &r.arm);
+        let name = row::run_name(r.run, &r.arm);
         let cost = roots
             .iter()
             .map(|root| root.join(&name))
@@ -695,7 +695,7 @@ mod tests {
             serde_json::from_str(include_str!("../bench/testdata/summary-nominal.json"))
                 .expect("summary");
         let write = |root: &str, run: u64, arm: &str, flight_s: Option<f64>| {
-            let d = dir.join(root).join(super::super::run::run_name(run, arm));
+            let d = dir.join(root).join(row::run_name(run, arm));
             std::fs::create_dir_all(&d).expect("dir");
             let mut s = template.clone();
             let stage = |t: f64| serde_json::json!({"wall_s": t, "cpu_s": 0.5 * t});
