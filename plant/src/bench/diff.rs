@@ -11,8 +11,8 @@ use serde_json::Value;
 use super::telemetry_csv::{CsvError, MODE_COLUMN, Row, TelemetryReader};
 
 /// Summary fields that differ between two runs of the same scenario and seed (wall clock,
-/// processes, run id, the transport to the flight program), ignored unless `--compare-all`. A name covers its sub-fields (`timing`
-/// is every percentile).
+/// processes, run id, the transport to the flight program, the cost of each stage), ignored
+/// unless `--compare-all`. A name covers its sub-fields (`timing` is every percentile).
 pub const DEFAULT_IGNORED: &[&str] = &[
     "wall_time_s",
     "sim_to_wall_ratio",
@@ -21,6 +21,7 @@ pub const DEFAULT_IGNORED: &[&str] = &[
     "run_id",
     "timing",
     "transport",
+    "cost",
 ];
 
 /// Most columns listed in the first diverging row before "and N more".
