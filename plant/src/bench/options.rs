@@ -378,6 +378,12 @@ mod tests {
         assert_eq!(code, 2);
         assert!(msg.contains("--realtime") && msg.contains("qemu"), "{msg}");
         assert!(bad(base()).is_none(), "the defaults are a valid run");
+    }
+
+    #[test]
+    fn options_of_a_second_process_are_refused_in_process() {
+        let bad = |o: RunOptions| check_options(&o).err().map(|e| (e.code(), e.to_string()));
+        let base = RunOptions::default;
         let in_process = || RunOptions {
             transport: FswTransport::InProcess,
             ..base()
