@@ -112,6 +112,10 @@ pub struct RunOptions {
     /// (or the fault matrix) that nobody keeps the telemetry of; `summary.json` is the same.
     #[arg(skip)]
     pub discard_telemetry: bool,
+    /// Channels kept in memory at a lower rate, whether or not `telemetry.csv` is written (a
+    /// campaign's `[retain]`); none: nothing kept.
+    #[arg(skip)]
+    pub retain: Option<super::telemetry_log::Retention>,
 }
 
 /// `--duration`: a finite number of seconds > 0 (the run checks it against the minor cycle).

@@ -70,6 +70,7 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, RunError> {
     } else {
         open_telemetry(&out_dir, placement.writer_cpus)?
     };
+    let log = log.retaining(opts.retain.clone());
     let seed = opts.seed.unwrap_or(scenario.run.seed);
     if opts.realtime && !opts.sched_other {
         for w in enter_realtime(50) {

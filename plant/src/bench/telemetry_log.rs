@@ -8,6 +8,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
 use interfaces::host::files::create_output;
@@ -21,7 +22,8 @@ use crate::sim::dynamics::{Derived, World};
 ///
 /// `setup` binds what several cells read (each body's state is read once per row); then each
 /// `"name" => kind(value)` is one cell: `lead_float` (the first cell, no separator before it),
-/// `float`, `int` or `text`. It makes [`COLUMNS`] and `Line::format`.
+/// `float`, `int` or `text`. It makes [`COLUMNS`], [`FLOAT_COLUMNS`], `Line::format` and
+/// `RowValues::floats` (the f64 of each real cell, the very value `format` writes).
 macro_rules! telemetry_columns {
     (
         setup($v:ident) { $($setup:tt)* }
@@ -29,6 +31,19 @@ macro_rules! telemetry_columns {
     ) => {
         /// Column names, in row order.
         pub const COLUMNS: &[&str] = &[$($name),+];
+        /// Whether each column of [`COLUMNS`] holds a real (an f64 written as such), in row
+        /// order: the columns a retention may keep.
+        pub const FLOAT_COLUMNS: &[bool] = &[$(float_kind!($kind)),+];
+
+        impl RowValues {
+            /// The f64 of every real cell of the row of `self`, in [`COLUMNS`] order (NaN in
+            /// the integer and text cells, see [`FLOAT_COLUMNS`]).
+            fn floats(&self) -> [f64; COLUMNS.len()] {
+                let $v = self;
+                $($setup)*
+                [$(float_value!($kind, $value)),+]
+            }
+        }
 
         impl Line {
             /// Lays out the row of `v`, in [`COLUMNS`] order, newline included.
@@ -39,6 +54,32 @@ macro_rules! telemetry_columns {
                 self.push(b"\n");
             }
         }
+    };
+}
+
+/// Whether a cell kind of [`telemetry_columns`] is a real.
+macro_rules! float_kind {
+    (lead_float) => {
+        true
+    };
+    (float) => {
+        true
+    };
+    ($other:ident) => {
+        false
+    };
+}
+
+/// The f64 of a real cell of [`telemetry_columns`], NaN for the other kinds (not evaluated).
+macro_rules! float_value {
+    (lead_float, $value:expr) => {
+        $value
+    };
+    (float, $value:expr) => {
+        $value
+    };
+    ($other:ident, $value:expr) => {
+        f64::NAN
     };
 }
 
@@ -313,9 +354,58 @@ enum Sink {
     Discard,
 }
 
+/// Channels of the telemetry kept in memory at a lower rate (a campaign's `[retain]`), whether
+/// or not `telemetry.csv` is written: the f64 of the cells, never formatted.
+#[derive(Debug, Clone, Default)]
+pub struct Retention {
+    /// Indexes in [`COLUMNS`] of the kept channels, each a real column ([`FLOAT_COLUMNS`]).
+    pub columns: Vec<usize>,
+    /// One row kept every this many rows (minor cycles), the first row included; at least 1.
+    pub every_rows: u32,
+    /// Sim time `[t0, t1]` (s, inclusive) outside which no row is kept; none: every time.
+    pub window_s: Option<[f64; 2]>,
+    /// The kept rows once the log is flushed, row after row: `t_s`, then each channel of
+    /// `columns` in order.
+    pub kept: Arc<Mutex<Vec<f64>>>,
+}
+
+/// A log's [`Retention`] and the rows kept so far.
+struct Retainer {
+    retention: Retention,
+    rows_seen: u64,
+    kept: Vec<f64>,
+}
+
+impl Retainer {
+    fn row(&mut self, values: &RowValues) {
+        let every = u64::from(self.retention.every_rows.max(1));
+        let due = self.rows_seen % every == 0;
+        self.rows_seen += 1;
+        let inside = self
+            .retention
+            .window_s
+            .is_none_or(|[t0, t1]| (t0..=t1).contains(&values.t_s));
+        if due && inside {
+            let cells = values.floats();
+            self.kept.push(values.t_s);
+            let chosen = self.retention.columns.iter();
+            self.kept
+                .extend(chosen.map(|&c| cells.get(c).copied().unwrap_or(f64::NAN)));
+        }
+    }
+
+    /// Hands the rows kept so far over to [`Retention::kept`].
+    fn hand_over(&mut self) {
+        if let Ok(mut out) = self.retention.kept.lock() {
+            out.append(&mut self.kept);
+        }
+    }
+}
+
 /// The CSV writer.
 pub struct TelemetryLog {
     sink: Sink,
+    retainer: Option<Retainer>,
 }
 
 impl TelemetryLog {
@@ -323,6 +413,7 @@ impl TelemetryLog {
     pub fn create(path: &Path) -> std::io::Result<Self> {
         Ok(Self {
             sink: Sink::Inline(RowWriter::create(path)?),
+            retainer: None,
         })
     }
 
@@ -355,6 +446,7 @@ impl TelemetryLog {
                 empty,
                 thread: Some(thread),
             }),
+            retainer: None,
         })
     }
 
@@ -363,11 +455,25 @@ impl TelemetryLog {
     pub fn discard() -> Self {
         Self {
             sink: Sink::Discard,
+            retainer: None,
         }
+    }
+
+    /// This log, also keeping the channels of `retention` in memory (none: nothing kept).
+    pub fn retaining(mut self, retention: Option<Retention>) -> Self {
+        self.retainer = retention.map(|retention| Retainer {
+            retention,
+            rows_seen: 0,
+            kept: Vec::new(),
+        });
+        self
     }
 
     /// Appends the row of one cycle (see [`RowValues::of`]).
     pub fn row(&mut self, values: RowValues) -> std::io::Result<()> {
+        if let Some(r) = &mut self.retainer {
+            r.row(&values);
+        }
         match &mut self.sink {
             Sink::Discard => Ok(()),
             Sink::Inline(w) => w.write(&values),
@@ -384,9 +490,13 @@ impl TelemetryLog {
         }
     }
 
-    /// Hands every row written so far to the kernel (at the end of a run, whatever ended it);
-    /// a background writer is stopped, and later rows are refused.
+    /// Hands every row written so far to the kernel (at the end of a run, whatever ended it),
+    /// and the rows retained so far to their [`Retention::kept`]; a background writer is
+    /// stopped, and later rows are refused.
     pub fn flush(&mut self) -> std::io::Result<()> {
+        if let Some(r) = &mut self.retainer {
+            r.hand_over();
+        }
         match &mut self.sink {
             Sink::Discard => Ok(()),
             Sink::Inline(w) => w.out.flush(),

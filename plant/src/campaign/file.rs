@@ -1,6 +1,6 @@
 //! Reading a campaign file (DESIGN §11): `[campaign] scenario, runs, seed`, the
-//! `[[arm]]`s (a name and a `set` of scenario keys) and the `[dispersions]` (a scenario key and
-//! its distribution), every key checked against its declaration in `interfaces::params` before
+//! `[[arm]]`s (a name and a `set` of scenario keys), the `[dispersions]` (a scenario key and
+//! its distribution) and the optional `[retain]` ([`super::retain`]), every key checked against its declaration in `interfaces::params` before
 //! any run, errors naming the file, the line and the key.
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -88,6 +88,8 @@ pub struct Campaign {
     pub arms: Vec<Arm>,
     /// Dispersed keys, by key name.
     pub dispersions: Vec<Dispersion>,
+    /// The channels kept of every run (`[retain]`); none: nothing kept.
+    pub retain: Option<super::retain::Retain>,
 }
 
 #[derive(Deserialize)]
@@ -98,6 +100,8 @@ struct RawFile {
     arm: Vec<Spanned<RawArm>>,
     #[serde(default)]
     dispersions: BTreeMap<Spanned<String>, Spanned<Value>>,
+    #[serde(default)]
+    retain: Option<super::retain::RawRetain>,
 }
 
 #[derive(Deserialize)]
@@ -191,7 +195,7 @@ impl Campaign {
             )
         })?;
         // The base scenario is valid on its own, and its merged table gives the nominals.
-        Scenario::load(&scenario).map_err(|e| CampaignError {
+        let base = Scenario::load(&scenario).map_err(|e| CampaignError {
             path: e.path.clone(),
             line: e.line,
             message: format!(
@@ -228,6 +232,11 @@ impl Campaign {
                 line,
             });
         }
+        let retain = raw
+            .retain
+            .as_ref()
+            .map(|r| super::retain::Retain::parse(r, base.fsw.minor_cycle_s, &at))
+            .transpose()?;
         let dispersed: BTreeSet<&str> = dispersions.iter().map(|d| d.key.as_str()).collect();
 
         if raw.arm.is_empty() {
@@ -284,6 +293,7 @@ impl Campaign {
             seed,
             arms,
             dispersions,
+            retain,
         };
         // Each arm's undispersed scenario passes the bench's rules (a guidance without its
         // gain, an ignition without its trigger ...).

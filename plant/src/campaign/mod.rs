@@ -2,14 +2,17 @@
 //! common random numbers ([`draw`]) and the dispersed scenario of one (run, arm), written as a
 //! small overlay on the campaign's scenario that `plant run` flies as it is; flying them
 //! ([`run`]), their statistics ([`stats`]) and figures ([`plot`]), shards and their merge ([`shard`]) and the Slurm
-//! scripts that run the shards as a job array ([`slurm`]).
+//! scripts that run the shards as a job array ([`slurm`]); the channels kept of every run
+//! ([`retain`]) and their envelopes ([`envelope`]).
 
 pub mod cli;
 pub mod draw;
+pub mod envelope;
 pub mod file;
 pub mod footprint;
 pub mod intervals;
 pub mod plot;
+pub mod retain;
 pub mod row;
 pub mod run;
 pub mod shard;

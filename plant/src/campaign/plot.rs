@@ -4,7 +4,9 @@
 //!   with each arm's mean impact and 3-sigma ellipse (from `campaign.json`), and beside it
 //!   each body's impacts zoomed, in km east and north of that body's mean impact over all
 //!   arms;
-//! - `histograms.png`: the IIP error at cut-off (km) and the cut-off delta-v (m/s), per arm.
+//! - `histograms.png`: the IIP error at cut-off (km) and the cut-off delta-v (m/s), per arm;
+//! - `envelopes.png` of a campaign with a `[retain]`, from `DIR/retained.parquet`
+//!   ([`super::envelope`]).
 //!
 //! `campaign run` and `campaign merge` draw them once the campaign is complete.
 
@@ -31,7 +33,7 @@ const ARM_COLORS: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
-fn arm_color(i: usize) -> RGBColor {
+pub(super) fn arm_color(i: usize) -> RGBColor {
     ARM_COLORS[i % ARM_COLORS.len()]
 }
 
@@ -86,7 +88,7 @@ fn local_km(lat0: f64, lon0: f64, (lat, lon): (f64, f64)) -> (f64, f64) {
     (e, (lat - lat0).to_radians() * EARTH_RADIUS_KM)
 }
 
-fn padded(lo: f64, hi: f64, frac: f64, min_pad: f64) -> (f64, f64) {
+pub(super) fn padded(lo: f64, hi: f64, frac: f64, min_pad: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) {
         return (-1.0, 1.0);
     }
@@ -393,8 +395,8 @@ where
     Ok(())
 }
 
-/// Draws `DIR/footprint.png` and `DIR/histograms.png` of the campaign whose `runs.csv` is in
-/// `dir`; returns their paths.
+/// Draws `DIR/footprint.png`, `DIR/histograms.png` and, with a `[retain]`,
+/// `DIR/envelopes.png` of the campaign whose outputs are in `dir`; returns their paths.
 pub fn plot_campaign(campaign: &Campaign, dir: &Path) -> Result<Vec<PathBuf>, CampaignError> {
     let csv = dir.join(super::row::RUNS_CSV);
     let text =
@@ -455,7 +457,9 @@ pub fn plot_campaign(campaign: &Campaign, dir: &Path) -> Result<Vec<PathBuf>, Ca
         Ok(())
     });
     drawn.map_err(|e| at(&histograms, format!("cannot draw: {e}")))?;
-    Ok(vec![footprint, histograms])
+    let mut paths = vec![footprint, histograms];
+    paths.extend(super::envelope::plot_envelopes(campaign, dir)?);
+    Ok(paths)
 }
 
 #[cfg(test)]

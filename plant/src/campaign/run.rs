@@ -5,7 +5,9 @@
 //! Layout of the output directory: `scenarios/rNNNN-ARM.toml` (the dispersed scenario, as
 //! `plant campaign scenario` writes it), `runs/rNNNN-ARM/` (the run's `summary.json`, its
 //! `telemetry.csv` when the run failed or `--keep-telemetry`, `error.txt` when it failed),
-//! `runs.csv`, and `campaign.json` ([`super::stats`]) once every run was flown;
+//! `runs.csv`, and `campaign.json` ([`super::stats`]) once every run was flown; with a
+//! `[retain]`, each finished run's `retained.bin` and, once every run was flown,
+//! `retained.parquet` and `envelopes.png` ([`super::retain`], [`super::envelope`]);
 //! `campaign-id.json` names the campaign the directory holds (its hash, runs, seed, arms,
 //! shard) and each finished run's `row.json` its outcome, so that `--resume` flies only the
 //! runs not finished and refuses a directory of another campaign. A shard
@@ -158,6 +160,10 @@ impl Flight<'_> {
             cpu,
             quiet: true,
             discard_telemetry: !opts.keep_telemetry,
+            retain: campaign
+                .retain
+                .as_ref()
+                .map(super::retain::Retain::retention),
             ..RunOptions::default()
         };
         let mut result = crate::bench::run(&run_opts);
@@ -165,6 +171,10 @@ impl Flight<'_> {
             // A failed run keeps its whole telemetry: runs are deterministic, so it is flown
             // again, writing it, and that flight is its row.
             run_opts.discard_telemetry = false;
+            run_opts.retain = campaign
+                .retain
+                .as_ref()
+                .map(super::retain::Retain::retention);
             result = crate::bench::run(&run_opts);
         }
         if let Err(RunError::OutputIo(m)) = &result {
@@ -199,6 +209,17 @@ impl Flight<'_> {
         if matches!(result, Err(RunError::Interrupted { .. })) {
             // Not a result: --resume flies it again.
             return Ok(None);
+        }
+        if let (Some(retain), Some(retention)) = (&campaign.retain, &run_opts.retain) {
+            // Before the marker: a run with a row.json has its retained rows.
+            let kept = retention
+                .kept
+                .lock()
+                .map(|mut k| std::mem::take(&mut *k))
+                .unwrap_or_default();
+            std::fs::create_dir_all(&dir).map_err(|e| out_err(&dir, e))?;
+            super::retain::write_run_file(&dir, &retain.columns, &kept)
+                .map_err(|e| out_err(&dir.join(super::retain::RUN_FILE), e))?;
         }
         // The marker of a finished run, written whole or not at all.
         let marker = RowMarker {
@@ -315,19 +336,39 @@ fn hold_out_dir(
     Ok(lock)
 }
 
-/// The files written once the runs are flown: a shard's manifest, or for the whole campaign
-/// when `complete` its `campaign.json` and figures (a partial campaign's `campaign.json` is
-/// removed: its statistics would pass for the campaign's).
+/// The files written once the runs are flown: when `complete`, the retained channels of
+/// `rows` (theirs, from `runs_dir`); a shard's manifest, or for the whole campaign when
+/// `complete` its `campaign.json` and figures (a partial campaign's `campaign.json` and
+/// `retained.parquet` are removed: they would pass for the campaign's).
 fn write_closing_files(
     campaign: &Campaign,
     shard: Option<(u64, u64)>,
     out_dir: &Path,
     hash: String,
-    rows: u64,
+    rows: &[RunRow],
     complete: bool,
 ) -> Result<(), CampaignRunError> {
     let csv_path = out_dir.join(RUNS_CSV);
     let json = out_dir.join("campaign.json");
+    let parquet = out_dir.join(super::retain::PARQUET_FILE);
+    let runs_dir = out_dir.join("runs");
+    match &campaign.retain {
+        Some(retain) if complete => {
+            let runs: Vec<(u64, String, PathBuf)> = rows
+                .iter()
+                .map(|r| {
+                    let dir = runs_dir.join(run_name(r.key.run, &r.key.arm));
+                    (r.key.run, r.key.arm.clone(), dir)
+                })
+                .collect();
+            super::retain::write_parquet(&parquet, &retain.columns, &runs)
+                .map_err(CampaignRunError::Output)?;
+        }
+        _ => {
+            let _ = std::fs::remove_file(&parquet);
+        }
+    }
+    let rows = rows.len() as u64;
     match shard {
         Some((k, n)) => {
             let manifest = super::shard::ShardManifest::new(campaign, hash, k, n, rows, complete);
@@ -459,14 +500,7 @@ pub fn run_campaign(
         return Err(e);
     }
     written?;
-    write_closing_files(
-        campaign,
-        opts.shard,
-        &out_dir,
-        hash,
-        rows.len() as u64,
-        complete,
-    )?;
+    write_closing_files(campaign, opts.shard, &out_dir, hash, &rows, complete)?;
     Ok(CampaignResult {
         dir: out_dir,
         rows,
@@ -599,6 +633,10 @@ fn finished_row(campaign: &Campaign, dir: &Path, run: u64, arm: &super::Arm) -> 
     let summary = Summary::read(dir).ok();
     if marker.ok && summary.is_none() {
         return None;
+    }
+    if let Some(retain) = &campaign.retain {
+        // Flown again unless its retained rows are whole.
+        super::retain::read_run_file(dir, &retain.columns).ok()?;
     }
     Some(RunRow {
         key: RunKey {

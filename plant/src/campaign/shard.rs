@@ -7,7 +7,8 @@
 //! ([`campaign_hash`]), runs, seed, arms, K, N, the rows written and whether the shard
 //! finished. `merge DIR` reads every `DIR/shard-*-of-*/`, checks they are the shards 1..N of
 //! one campaign, each complete, and writes `DIR/runs.csv` (the rows sorted by (run, arm order),
-//! the unsharded campaign's order) and `DIR/campaign.json` from it: both identical byte for
+//! the unsharded campaign's order), `DIR/campaign.json` from it and, when the shards retained
+//! channels, `DIR/retained.parquet` from their runs' `retained.bin`: each identical byte for
 //! byte to the unsharded campaign's.
 
 use std::collections::BTreeMap;
@@ -230,6 +231,7 @@ pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
     interrupted(dir)?;
     crate::bench::out_dir::write_atomically(&csv_out, &bytes)
         .map_err(|e| err(&csv_out, format!("cannot write: {e}")))?;
+    merge_retained(dir, &manifests, first, n, &rows)?;
     let json = dir.join("campaign.json");
     super::stats::write_campaign_json(&csv_out, &json)?;
     Ok(Merged {
@@ -238,6 +240,62 @@ pub fn merge(dir: &Path) -> Result<Merged, CampaignError> {
         csv: csv_out,
         json,
     })
+}
+
+/// With shards that retained channels (each has its `retained.parquet`), assembles
+/// `dir/retained.parquet` from their runs' retained rows in (run, arm index) order, as the
+/// unsharded campaign does; removes a stale one otherwise.
+fn merge_retained(
+    dir: &Path,
+    manifests: &[(PathBuf, ShardManifest)],
+    first: &ShardManifest,
+    n: u64,
+    rows: &ShardRows,
+) -> Result<(), CampaignError> {
+    use super::retain::{PARQUET_FILE, parquet_channels, write_parquet};
+    let out = dir.join(PARQUET_FILE);
+    let files: Vec<PathBuf> = manifests
+        .iter()
+        .map(|(m, _)| m.with_file_name(PARQUET_FILE))
+        .collect();
+    let with = files.iter().filter(|f| f.exists()).count();
+    if with == 0 {
+        let _ = std::fs::remove_file(&out);
+        return Ok(());
+    }
+    let mut channels: Option<(PathBuf, Vec<String>)> = None;
+    for f in &files {
+        if !f.exists() {
+            return Err(err(
+                f,
+                "missing: the other shards retained channels (`[retain]`)".into(),
+            ));
+        }
+        let these = parquet_channels(f)?;
+        match &channels {
+            Some((p, c)) if *c != these => {
+                return Err(err(
+                    f,
+                    format!("channels {these:?} differ from {}'s {c:?}", p.display()),
+                ));
+            }
+            Some(_) => {}
+            None => channels = Some((f.clone(), these)),
+        }
+    }
+    let channels = channels.map(|(_, c)| c).unwrap_or_default();
+    let runs: Vec<(u64, String, PathBuf)> = rows
+        .keys()
+        .map(|&(run, a)| {
+            let arm = first.arms.get(a).cloned().unwrap_or_default();
+            let shard = dir.join(shard_dir_name(run % n + 1, n));
+            let run_dir = shard.join("runs").join(super::run::run_name(run, &arm));
+            (run, arm, run_dir)
+        })
+        .collect();
+    interrupted(dir)?;
+    write_parquet(&out, &channels, &runs)?;
+    Ok(())
 }
 
 /// The rows of a campaign's shards, by (run, arm index): the unsharded campaign's order.
