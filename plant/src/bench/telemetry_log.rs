@@ -611,6 +611,65 @@ mod tests {
     }
 
     #[test]
+    fn retained_values_are_the_f64_of_the_csv_rows_at_the_rate_and_in_the_window() {
+        let dir = std::env::temp_dir().join(format!("tlog-retain-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("scratch dir");
+        let csv = dir.join("telemetry.csv");
+        let names = [
+            "tether_tension_n",
+            "debris_alpha_z_rad",
+            "avum_q_x",
+            "nav_nis",
+        ];
+        let columns: Vec<usize> = names
+            .iter()
+            .map(|n| COLUMNS.iter().position(|c| c == n).expect("a column"))
+            .collect();
+        let retention = || Retention {
+            columns: columns.clone(),
+            every_rows: 7,
+            window_s: Some([0.1, 4.0]),
+            kept: Arc::default(),
+        };
+        let (kept, discarded) = (retention(), retention());
+        let values = rows(300);
+        let mut written = TelemetryLog::create(&csv)
+            .expect("log")
+            .retaining(Some(kept.clone()));
+        let mut unwritten = TelemetryLog::discard().retaining(Some(discarded.clone()));
+        for v in &values {
+            written.row(*v).expect("row");
+            unwritten.row(*v).expect("row");
+        }
+        written.flush().expect("flush");
+        drop(unwritten);
+        let text = std::fs::read_to_string(&csv).expect("csv");
+        let mut expected: Vec<f64> = Vec::new();
+        for (k, line) in text.lines().skip(1).enumerate() {
+            let cells: Vec<f64> = line
+                .split(',')
+                .map(|c| c.parse().unwrap_or(f64::NAN))
+                .collect();
+            if k % 7 == 0 && (0.1..=4.0).contains(&cells[0]) {
+                expected.push(cells[0]);
+                expected.extend(columns.iter().map(|&c| cells[c]));
+            }
+        }
+        let kept = kept.kept.lock().expect("kept").clone();
+        // 0.14 s to 3.92 s every 0.14 s: 28 rows of time and 4 channels.
+        assert_eq!(expected.len(), 28 * 5);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&kept), bits(&expected), "the very f64 of the csv");
+        let discarded = discarded.kept.lock().expect("kept").clone();
+        assert_eq!(
+            bits(&discarded),
+            bits(&kept),
+            "with no telemetry written too"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn a_write_error_of_the_background_writer_reaches_the_bench() {
         // /dev/full: every write fails with "no space left on device".
         let mut log =

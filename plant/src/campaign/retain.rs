@@ -482,3 +482,72 @@ pub fn read_parquet(path: &Path) -> Result<RetainedTable, CampaignError> {
     }
     Ok(table)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("plant-retain-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&d).expect("scratch dir");
+        d
+    }
+
+    #[test]
+    fn run_files_assemble_into_a_parquet_file_that_reads_back_row_for_row() {
+        let dir = scratch("parquet");
+        let channels = vec!["tether_tension_n".to_string(), "drift_y_m".to_string()];
+        // Three runs whose rows cross a row-group boundary (the second group starts in run 1).
+        let lengths = [40_000usize, 30_000, 5];
+        let mut runs = Vec::new();
+        let mut expected = RetainedTable::new(&channels);
+        for (run, n) in lengths.iter().enumerate() {
+            let arm = if run == 1 { "baseline-dv" } else { "paper-iip" };
+            let d = dir.join(format!("r{run}"));
+            std::fs::create_dir_all(&d).expect("run dir");
+            let flat: Vec<f64> = (0..*n)
+                .flat_map(|k| {
+                    let t = k as f64 * 0.5;
+                    [t, 1000.0 + t.sin(), -(run as f64) - 1.0 / (1.0 + t)]
+                })
+                .collect();
+            write_run_file(&d, &channels, &flat).expect("run file");
+            expected.push_run(run as u64, arm, &flat);
+            runs.push((run as u64, arm.to_string(), d));
+        }
+        let path = dir.join(PARQUET_FILE);
+        let rows = write_parquet(&path, &channels, &runs).expect("written");
+        assert_eq!(rows, 70_005);
+        let back = read_parquet(&path).expect("read back");
+        assert_eq!(back.channels, channels);
+        assert_eq!(back.len(), 70_005);
+        assert_eq!(back, expected, "every row and value as written");
+        assert_eq!(
+            (back.run[40_000], back.arm[40_000].as_str()),
+            (1, "baseline-dv")
+        );
+        assert_eq!(back.values[1][70_004], -2.0 - 1.0 / 3.0);
+        let reader =
+            SerializedFileReader::new(std::fs::File::open(&path).expect("file")).expect("parquet");
+        let groups: Vec<i64> = (0..reader.num_row_groups())
+            .map(|g| reader.metadata().row_group(g).num_rows())
+            .collect();
+        assert_eq!(
+            groups,
+            [ROW_GROUP_ROWS as i64, 70_005 - ROW_GROUP_ROWS as i64]
+        );
+        // The same rows give the same bytes.
+        let again = dir.join("again.parquet");
+        write_parquet(&again, &channels, &runs).expect("written");
+        assert_eq!(std::fs::read(&path).ok(), std::fs::read(&again).ok());
+        // A run file of other channels, or one cut within a row, is refused.
+        let other = ["drift_y_m".to_string()];
+        assert!(read_run_file(&runs[2].2, &other).is_err_and(|e| e.contains("not the retained")));
+        let cut = runs[2].2.join(RUN_FILE);
+        let bytes = std::fs::read(&cut).expect("run file");
+        std::fs::write(&cut, &bytes[..bytes.len() - 8]).expect("cut");
+        assert!(read_run_file(&runs[2].2, &channels).is_err_and(|e| e.contains("partial row")));
+        assert!(write_parquet(&again, &channels, &runs).is_err());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

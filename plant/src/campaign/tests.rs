@@ -648,3 +648,96 @@ fn a_newline_in_the_campaign_directory_keeps_the_generated_scenario_valid() {
         "{text}"
     );
 }
+
+/// A campaign of the arms above with this `[retain]` body (the section at line 14, the body
+/// from line 15).
+fn with_retain(body: &str) -> String {
+    format!("{}{ARMS}\n[retain]\n{body}\n", header("3"))
+}
+
+#[test]
+fn retain_is_read_with_its_columns_rate_and_window() {
+    let c = parse(&with_retain(
+        "columns = [\"tether_tension_n\", \"drift_y_m\"]\nrate_hz = 2\nwindow_s = [10, 500.5]",
+    ))
+    .expect("valid");
+    let r = c.retain.expect("a [retain]");
+    assert_eq!(r.columns, ["tether_tension_n", "drift_y_m"]);
+    let at = |n: &str| {
+        crate::bench::telemetry_log::COLUMNS
+            .iter()
+            .position(|c| *c == n)
+    };
+    assert_eq!(
+        r.indexes,
+        [at("tether_tension_n"), at("drift_y_m")].map(Option::unwrap)
+    );
+    assert_eq!((r.rate_hz, r.every_rows), (2.0, 25));
+    assert_eq!(r.window_s, Some([10.0, 500.5]));
+    let r = parse(&with_retain("columns = [\"nav_nis\"]\nrate_hz = 50.0"))
+        .expect("valid")
+        .retain
+        .expect("a [retain]");
+    assert_eq!((r.every_rows, r.window_s), (1, None));
+    assert!(
+        parse(&format!("{}{ARMS}", header("3")))
+            .expect("valid")
+            .retain
+            .is_none()
+    );
+}
+
+#[test]
+fn retain_errors_name_the_line_the_key_and_what_is_allowed() {
+    // Unknown, integer, text and time columns: refused listing the real columns.
+    for (col, line) in [("tension", 15), ("cycle", 15), ("mode", 15), ("t_s", 15)] {
+        refused(
+            &with_retain(&format!("columns = [\"{col}\"]\nrate_hz = 1")),
+            line,
+            &[
+                "retain.columns",
+                col,
+                "allowed",
+                "tether_tension_n",
+                "iip_lat_rad",
+            ],
+        );
+    }
+    refused(
+        &with_retain("columns = []\nrate_hz = 1"),
+        15,
+        &["retain.columns", "allowed", "drift_y_m"],
+    );
+    refused(
+        &with_retain("columns = [\"drift_y_m\", \"drift_y_m\"]\nrate_hz = 1"),
+        15,
+        &["\"drift_y_m\" twice"],
+    );
+    // A rate the 50 Hz cycle cannot give: the nearest it can.
+    refused(
+        &with_retain("columns = [\"drift_y_m\"]\nrate_hz = 3"),
+        16,
+        &["retain.rate_hz = 3", "50/k", "2.9411764705882355", "3.125"],
+    );
+    for bad in ["0", "-1", "60", "\"fast\"", "nan"] {
+        refused(
+            &with_retain(&format!("columns = [\"drift_y_m\"]\nrate_hz = {bad}")),
+            16,
+            &["retain.rate_hz", "(0, 50] Hz"],
+        );
+    }
+    for bad in ["[5, 5]", "[-1, 5]", "[1]", "\"all\""] {
+        refused(
+            &with_retain(&format!(
+                "columns = [\"drift_y_m\"]\nrate_hz = 1\nwindow_s = {bad}"
+            )),
+            17,
+            &["retain.window_s", "0 <= T0 < T1"],
+        );
+    }
+    refused(
+        &with_retain("columns = [\"drift_y_m\"]\nrate_hz = 1\nevery = 2"),
+        17,
+        &["every", "columns", "rate_hz", "window_s"],
+    );
+}
