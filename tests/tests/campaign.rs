@@ -32,6 +32,16 @@ const DISPERSIONS: &str = "\"avum.thrust_n\" = { normal_sigma = 24.0, truncate_s
                            \"debris.mass_kg\" = { uniform = [7600.0, 8400.0] }\n\
                            \"avum.isp_s\" = { normal_sigma = 1.0, truncate_sigma = 3.0 }";
 
+/// A `[retain]` of three channels at 5 Hz from 10 s to 50 s of sim time.
+const RETAIN: &str = "\n[retain]\ncolumns = [\"tether_tension_n\", \"drift_y_m\", \"iip_lat_rad\"]\n\
+                      rate_hz = 5\nwindow_s = [10, 50]\n";
+
+/// Adds [`RETAIN`] to the campaign `file`.
+fn retaining(file: &Path) {
+    let text = std::fs::read_to_string(file).expect("campaign");
+    std::fs::write(file, text + RETAIN).expect("campaign written");
+}
+
 fn plant(args: &[&std::ffi::OsStr]) -> Output {
     Command::new(bin("plant"))
         .args(args)
@@ -118,6 +128,14 @@ fn a_campaign_is_reproducible_and_each_run_re_flies_alone() {
             (margin - rocket).abs() < 1e-9 * rocket,
             "{margin} vs {rocket}"
         );
+    }
+    // No [retain]: nothing retained.
+    for f in [
+        "retained.parquet",
+        "envelopes.png",
+        "runs/r0000-paper-iip/retained.bin",
+    ] {
+        assert!(!a.join(f).exists() && !b.join(f).exists(), "{f}");
     }
     // The telemetry is gone unless asked for.
     assert!(a.join("runs/r0001-baseline-dv/telemetry.csv").exists());
@@ -212,6 +230,7 @@ fn merge(dir: &Path) -> Output {
 fn two_shards_merged_equal_the_unsharded_campaign_byte_for_byte() {
     let dir = scratch("campaign-shards");
     let file = campaign_file_of(&dir, 3, DISPERSIONS);
+    retaining(&file);
     let (whole, sharded) = (dir.join("whole"), dir.join("sharded"));
     ok(&campaign_run(&file, &whole, &["--jobs", "2"]), "unsharded");
     let json = std::fs::read_to_string(whole.join("campaign.json")).expect("campaign.json");
@@ -257,7 +276,7 @@ fn two_shards_merged_equal_the_unsharded_campaign_byte_for_byte() {
         "shard 2/2",
     );
     ok(&merge(&sharded), "merge");
-    for f in ["runs.csv", "campaign.json"] {
+    for f in ["runs.csv", "campaign.json", "retained.parquet"] {
         let cmp = Command::new("cmp")
             .arg(whole.join(f))
             .arg(sharded.join(f))
@@ -352,6 +371,81 @@ fn two_shards_merged_equal_the_unsharded_campaign_byte_for_byte() {
     }
 }
 
+#[test]
+fn retained_channels_are_the_telemetrys_values_in_one_parquet_file_with_their_envelopes() {
+    use plant::campaign::retain::{PARQUET_FILE, read_parquet};
+    let dir = scratch("campaign-retain");
+    let file = campaign_file_of(&dir, 2, DISPERSIONS);
+    retaining(&file);
+    let out = dir.join("out");
+    ok(
+        &campaign_run(&file, &out, &["--jobs", "2", "--keep-telemetry"]),
+        "campaign",
+    );
+    let t = read_parquet(&out.join(PARQUET_FILE)).expect("retained.parquet reads back");
+    assert_eq!(t.channels, ["tether_tension_n", "drift_y_m", "iip_lat_rad"]);
+    // 10 s to 50 s at 5 Hz: 201 rows of each of 2 runs x 2 arms, sorted by (run, arm, time).
+    assert_eq!(t.len(), 4 * 201);
+    let mut at = 0;
+    for (run, arm) in [
+        (0, "paper-iip"),
+        (0, "baseline-dv"),
+        (1, "paper-iip"),
+        (1, "baseline-dv"),
+    ] {
+        let csv = out.join(format!("runs/r{run:04}-{arm}/telemetry.csv"));
+        let text = std::fs::read_to_string(&csv).expect("telemetry.csv");
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+        let col = |n: &str| header.iter().position(|c| *c == n).expect(n);
+        let cols = [
+            col("t_s"),
+            col("tether_tension_n"),
+            col("drift_y_m"),
+            col("iip_lat_rad"),
+        ];
+        for (k, line) in lines.enumerate() {
+            let cells: Vec<&str> = line.split(',').collect();
+            let v = |c: usize| cells[c].parse::<f64>().expect("a real");
+            let time = v(cols[0]);
+            if k % 10 != 0 || !(10.0..=50.0).contains(&time) {
+                continue;
+            }
+            assert_eq!((t.run[at], t.arm[at].as_str()), (run, arm), "row {at}");
+            assert_eq!(t.time_s[at].to_bits(), time.to_bits(), "row {at}");
+            for (c, &ci) in cols[1..].iter().enumerate() {
+                assert_eq!(
+                    t.values[c][at].to_bits(),
+                    v(ci).to_bits(),
+                    "row {at} {}",
+                    header[ci]
+                );
+            }
+            at += 1;
+        }
+    }
+    assert_eq!(at, t.len(), "every row is one of the csv's");
+    assert!(
+        t.values[0].iter().any(|v| *v > 100.0),
+        "tension is flown, not zeros"
+    );
+    let png = std::fs::read(out.join("envelopes.png")).expect("envelopes.png");
+    assert!(png.starts_with(b"\x89PNG"));
+    // `campaign plot` draws it again from the files.
+    std::fs::remove_file(out.join("envelopes.png")).expect("removed");
+    ok(
+        &plant(&[
+            "campaign".as_ref(),
+            "plot".as_ref(),
+            file.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ]),
+        "campaign plot",
+    );
+    assert!(out.join("envelopes.png").exists());
+}
+
 fn cmp_equal(a: &Path, b: &Path) {
     let cmp = Command::new("cmp")
         .arg(a)
@@ -371,6 +465,7 @@ fn cmp_equal(a: &Path, b: &Path) {
 fn a_stopped_campaign_resumes_to_the_same_result_and_refuses_another_campaigns_directory() {
     let dir = scratch("campaign-resume");
     let file = campaign_file_of(&dir, 4, DISPERSIONS);
+    retaining(&file);
     let (whole, part) = (dir.join("whole"), dir.join("part"));
     ok(&campaign_run(&file, &whole, &["--jobs", "2"]), "whole");
 
@@ -402,8 +497,8 @@ fn a_stopped_campaign_resumes_to_the_same_result_and_refuses_another_campaigns_d
     let flown = rows.lines().count() - 1;
     assert!((1..8).contains(&flown), "{flown} rows of 8 flown:\n{rows}");
     assert!(
-        !part.join("campaign.json").exists(),
-        "no statistics of a part"
+        !part.join("campaign.json").exists() && !part.join("retained.parquet").exists(),
+        "no statistics nor retained channels of a part"
     );
 
     // Without --resume or --force the directory is refused; with --resume the rest is flown.
@@ -417,7 +512,7 @@ fn a_stopped_campaign_resumes_to_the_same_result_and_refuses_another_campaigns_d
         said.contains(&format!("{} runs flown and {flown} resumed", 8 - flown)),
         "{said}"
     );
-    for f in ["runs.csv", "campaign.json"] {
+    for f in ["runs.csv", "campaign.json", "retained.parquet"] {
         cmp_equal(&whole.join(f), &part.join(f));
     }
     // Resuming a finished campaign flies nothing and gives the same files again.
