@@ -269,7 +269,11 @@ pub fn main(command: CampaignCommand) -> ExitCode {
                 Err(code) => return code,
             };
             let dir = out.unwrap_or_else(|| default_out(&file));
-            match super::plot::plot_campaign(&c, &dir) {
+            let drawn = super::plot::plot_campaign(&c, &dir).and_then(|mut paths| {
+                paths.extend(super::envelope::plot_envelopes(&c, &dir)?);
+                Ok(paths)
+            });
+            match drawn {
                 Ok(paths) => {
                     for p in paths {
                         stdout_line!("plant campaign plot: {}", p.display());

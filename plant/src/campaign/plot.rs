@@ -4,9 +4,9 @@
 //!   with each arm's mean impact and 3-sigma ellipse (from `campaign.json`), and beside it
 //!   each body's impacts zoomed, in km east and north of that body's mean impact over all
 //!   arms;
-//! - `histograms.png`: the IIP error at cut-off (km) and the cut-off delta-v (m/s), per arm;
-//! - `envelopes.png` of a campaign with a `[retain]`, from `DIR/retained.parquet`
-//!   ([`super::envelope`]).
+//! - `histograms.png`: the IIP error at cut-off (km) and the cut-off delta-v (m/s), per arm.
+//!
+//! `envelopes.png` of a campaign with a `[retain]` is drawn beside them ([`super::envelope`]).
 //!
 //! `campaign run` and `campaign merge` draw them once the campaign is complete.
 
@@ -395,8 +395,8 @@ where
     Ok(())
 }
 
-/// Draws `DIR/footprint.png`, `DIR/histograms.png` and, with a `[retain]`,
-/// `DIR/envelopes.png` of the campaign whose outputs are in `dir`; returns their paths.
+/// Draws `DIR/footprint.png` and `DIR/histograms.png` of the campaign whose `runs.csv` is in
+/// `dir`; returns their paths.
 pub fn plot_campaign(campaign: &Campaign, dir: &Path) -> Result<Vec<PathBuf>, CampaignError> {
     let csv = dir.join(super::row::RUNS_CSV);
     let text =
@@ -457,9 +457,7 @@ pub fn plot_campaign(campaign: &Campaign, dir: &Path) -> Result<Vec<PathBuf>, Ca
         Ok(())
     });
     drawn.map_err(|e| at(&histograms, format!("cannot draw: {e}")))?;
-    let mut paths = vec![footprint, histograms];
-    paths.extend(super::envelope::plot_envelopes(campaign, dir)?);
-    Ok(paths)
+    Ok(vec![footprint, histograms])
 }
 
 #[cfg(test)]

@@ -385,6 +385,9 @@ fn write_closing_files(
                 if let Err(e) = super::plot::plot_campaign(campaign, out_dir) {
                     crate::stderr_line!("plant campaign: warning: {e}");
                 }
+                if let Err(e) = super::envelope::plot_envelopes(campaign, out_dir) {
+                    crate::stderr_line!("plant campaign: warning: {e}");
+                }
             } else {
                 // Statistics of a partial campaign would pass for the campaign's.
                 let _ = std::fs::remove_file(&json);
