@@ -379,7 +379,7 @@ struct Retainer {
 impl Retainer {
     fn row(&mut self, values: &RowValues) {
         let every = u64::from(self.retention.every_rows.max(1));
-        let due = self.rows_seen % every == 0;
+        let due = self.rows_seen.is_multiple_of(every);
         self.rows_seen += 1;
         let inside = self
             .retention

@@ -438,13 +438,8 @@ pub fn read_parquet(path: &Path) -> Result<RetainedTable, CampaignError> {
     for g in 0..reader.num_row_groups() {
         let group = reader.get_row_group(g).map_err(pq)?;
         let n = usize::try_from(group.metadata().num_rows()).unwrap_or(0);
-        for c in 0..names.len() {
-            let short = || {
-                fail(format!(
-                    "row group {g}, column {}: fewer rows than {n}",
-                    names[c]
-                ))
-            };
+        for (c, name) in names.iter().enumerate() {
+            let short = || fail(format!("row group {g}, column {name}: fewer rows than {n}"));
             let got = match group.get_column_reader(c).map_err(pq)? {
                 ColumnReader::Int64ColumnReader(mut r) => {
                     let mut v = Vec::with_capacity(n);
