@@ -1,9 +1,9 @@
 //! Reading a campaign file (DESIGN §11): `[campaign] scenario, runs, seed`, the
 //! `[[arm]]`s (a name and a `set` of scenario keys), the `[dispersions]` (a scenario key and
 //! its distribution; or `campaign.dispersions_from`, another campaign file whose
-//! `[dispersions]` are taken) and the `[faults]` drawn per run ([`super::fault_draw`]), every
-//! key checked against its declaration in `interfaces::params` before any run, errors naming
-//! the file, the line and the key.
+//! `[dispersions]` are taken), the `[faults]` drawn per run ([`super::fault_draw`]) and the
+//! optional `[retain]` ([`super::retain`]), every key checked against its declaration in
+//! `interfaces::params` before any run, errors naming the file, the line and the key.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::ops::Range;
@@ -96,6 +96,8 @@ pub struct Campaign {
     pub dispersions_file: Option<PathBuf>,
     /// Faults drawn per run (`[faults]`; none when absent).
     pub faults: FaultPlan,
+    /// The channels kept of every run (`[retain]`); none: nothing kept.
+    pub retain: Option<super::retain::Retain>,
 }
 
 #[derive(Deserialize)]
@@ -108,6 +110,7 @@ struct RawFile {
     dispersions: BTreeMap<Spanned<String>, Spanned<Value>>,
     #[serde(default)]
     faults: BTreeMap<Spanned<String>, Spanned<Value>>,
+    retain: Option<super::retain::RawRetain>,
 }
 
 #[derive(Deserialize)]
@@ -211,7 +214,7 @@ impl Campaign {
             )
         })?;
         // The base scenario is valid on its own, and its merged table gives the nominals.
-        Scenario::load(&scenario).map_err(|e| CampaignError {
+        let base = Scenario::load(&scenario).map_err(|e| CampaignError {
             path: e.path.clone(),
             line: e.line,
             message: format!(
@@ -274,6 +277,11 @@ impl Campaign {
                 (Some(file.canonicalize().unwrap_or(file)), list)
             }
         };
+        let retain = raw
+            .retain
+            .as_ref()
+            .map(|r| super::retain::Retain::parse(r, base.fsw.minor_cycle_s, &at))
+            .transpose()?;
         let dispersed: BTreeSet<&str> = dispersions.iter().map(|d| d.key.as_str()).collect();
         let faults = if raw.faults.is_empty() {
             FaultPlan::default()
@@ -338,6 +346,7 @@ impl Campaign {
             dispersions,
             dispersions_file,
             faults,
+            retain,
         };
         // Each arm's undispersed scenario passes the bench's rules (a guidance without its
         // gain, an ignition without its trigger ...).

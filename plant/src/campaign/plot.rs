@@ -6,6 +6,8 @@
 //!   arms;
 //! - `histograms.png`: the IIP error at cut-off (km) and the cut-off delta-v (m/s), per arm.
 //!
+//! `envelopes.png` of a campaign with a `[retain]` is drawn beside them ([`super::envelope`]).
+//!
 //! `campaign run` and `campaign merge` draw them once the campaign is complete.
 
 use std::path::{Path, PathBuf};
@@ -31,7 +33,7 @@ const ARM_COLORS: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
-fn arm_color(i: usize) -> RGBColor {
+pub(super) fn arm_color(i: usize) -> RGBColor {
     ARM_COLORS[i % ARM_COLORS.len()]
 }
 
@@ -86,7 +88,7 @@ fn local_km(lat0: f64, lon0: f64, (lat, lon): (f64, f64)) -> (f64, f64) {
     (e, (lat - lat0).to_radians() * EARTH_RADIUS_KM)
 }
 
-fn padded(lo: f64, hi: f64, frac: f64, min_pad: f64) -> (f64, f64) {
+pub(super) fn padded(lo: f64, hi: f64, frac: f64, min_pad: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) {
         return (-1.0, 1.0);
     }
