@@ -12,7 +12,8 @@ use std::process::{Command, Output};
 use serde_json::Value;
 use system_tests::{bin, plant_run, run_id, scratch, summary, workspace_root};
 
-/// Summary fields a transport may change: who ran where, how long it took on the wall clock.
+/// Summary fields a transport may change: who ran where, how long it took on the wall clock
+/// (each stage's cost too).
 const TRANSPORT_FIELDS: &[&str] = &[
     "fsw_pid",
     "plant_pid",
@@ -20,6 +21,7 @@ const TRANSPORT_FIELDS: &[&str] = &[
     "sim_to_wall_ratio",
     "timing",
     "transport",
+    "cost",
 ];
 
 /// `summary` without the fields a transport may change (and `also`), after checking what the

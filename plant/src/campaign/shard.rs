@@ -290,7 +290,7 @@ fn merge_retained(
         .map(|&(run, a)| {
             let arm = first.arms.get(a).cloned().unwrap_or_default();
             let shard = dir.join(shard_dir_name(run % n + 1, n));
-            let run_dir = shard.join("runs").join(super::run::run_name(run, &arm));
+            let run_dir = shard.join("runs").join(super::row::run_name(run, &arm));
             (run, arm, run_dir)
         })
         .collect();
