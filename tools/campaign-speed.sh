@@ -1,40 +1,47 @@
 #!/usr/bin/env bash
 # Campaign throughput of this checkout against another revision, side by side in one window:
-# the two fly the same campaign in turn (A B A B ...), so a change of the machine's load hits both
-# alike. hyperfine runs all rounds of one command before the other's, which is why this loop is
+# the two fly the campaign in turn (A B A B ...), so a change of the machine's load hits both
+# alike; each flies the campaign file of its own checkout (the same path in both), with the
+# scenarios of that checkout. hyperfine runs all rounds of one command before the other's, which is why this loop is
 # ours. Each round flies the whole campaign into a fresh directory with `--jobs 2`; the script
 # prints each round's wall time and runs/min, the median of each side and their ratio, the load
 # average and the CPU steal over the window, and whether the two runs.csv agree (cmp, then the
 # columns both have).
 #
-# Usage: tools/campaign-speed.sh BASE_BIN_DIR [CAMPAIGN] [ROUNDS] [WORK_DIR]
-#   BASE_BIN_DIR  a directory holding the other revision's `plant` and `fsw` (built by you,
-#                 e.g. `git worktree add /tmp/base REV && cargo build --release --bins`)
-#   CAMPAIGN      default config/campaign-footprint.toml;  ROUNDS default 3
+# Usage: tools/campaign-speed.sh BASE_CHECKOUT BASE_BIN_DIR [CAMPAIGN] [ROUNDS] [WORK_DIR]
+#   BASE_CHECKOUT a checkout of the other revision (`git worktree add /tmp/base REV`)
+#   BASE_BIN_DIR  a directory holding its `plant` and `fsw` (e.g. its target/release after
+#                 `cargo build --release --workspace --bins`)
+#   CAMPAIGN      relative to each checkout, default config/campaign-footprint.toml;
+#   ROUNDS        default 3
 # Exit 0 measured (whatever the figures), 1 a flight failed, 2 usage.
 set -u
-base_bin=${1:?usage: tools/campaign-speed.sh BASE_BIN_DIR [CAMPAIGN] [ROUNDS] [WORK_DIR]}
-campaign=${2:-config/campaign-footprint.toml}
-rounds=${3:-3}
-work=${4:-$(mktemp -d /tmp/campaign-speed.XXXXXX)}
+usage="usage: tools/campaign-speed.sh BASE_CHECKOUT BASE_BIN_DIR [CAMPAIGN] [ROUNDS] [WORK_DIR]"
+base_dir=${1:?$usage}
+base_bin=${2:?$usage}
+campaign=${3:-config/campaign-footprint.toml}
+rounds=${4:-3}
+work=${5:-$(mktemp -d /tmp/campaign-speed.XXXXXX)}
 here=$(cd "$(dirname "$0")/.." && pwd)
 [ -x "$base_bin/plant" ] && [ -x "$base_bin/fsw" ] || { echo "campaign-speed: no plant and fsw in $base_bin" >&2; exit 2; }
 [ -x "$here/target/release/plant" ] || { echo "campaign-speed: build this checkout first (cargo build --release --workspace --bins)" >&2; exit 2; }
-[ -f "$campaign" ] || { echo "campaign-speed: no campaign file $campaign" >&2; exit 2; }
+for d in "$base_dir" "$here"; do
+  [ -f "$d/$campaign" ] || { echo "campaign-speed: no campaign file $d/$campaign" >&2; exit 2; }
+done
 mkdir -p "$work"
 
 steal() { awk '/^cpu /{print $9}' /proc/stat; }
 runs_of() { # OUT_DIR: rows of runs.csv (header excluded)
   echo $(($(wc -l <"$1/runs.csv") - 1))
 }
-fly() { # NAME BIN_DIR ROUND
-  local out="$work/$1-$3" t0 t1
+fly() { # NAME CHECKOUT BIN_DIR ROUND
+  local out="$work/$1-$4" t0 t1
   rm -rf "$out"
   t0=$(date +%s.%N)
-  "$2/plant" campaign run "$campaign" --out "$out" --jobs 2 >"$out.log" 2>&1 || { echo "campaign-speed: $1 round $3 failed (see $out.log)" >&2; return 1; }
+  (cd "$2" && "$3/plant" campaign run "$campaign" --out "$out" --jobs 2) >"$out.log" 2>&1 || { echo "campaign-speed: $1 round $4 failed (see $out.log)" >&2; return 1; }
   t1=$(date +%s.%N)
   local n; n=$(runs_of "$out")
-  awk -v a="$t0" -v b="$t1" -v n="$n" -v who="$1" -v r="$3" \
+  awk -v a="$t0" -v b="$t1" -v n="$n" -v who="$1" -v r="$4" \
     'BEGIN { w = b - a; printf "%-5s round %d  %4d runs  %7.1f s  %6.1f runs/min\n", who, r, n, w, 60 * n / w }' | tee -a "$work/rounds.txt"
 }
 
@@ -42,8 +49,8 @@ fly() { # NAME BIN_DIR ROUND
 steal0=$(steal); start=$(date +%s)
 read -r la0 _ </proc/loadavg
 for r in $(seq 1 "$rounds"); do
-  fly base "$base_bin" "$r" || exit 1
-  fly here "$here/target/release" "$r" || exit 1
+  fly base "$base_dir" "$base_bin" "$r" || exit 1
+  fly here "$here" "$here/target/release" "$r" || exit 1
 done
 read -r la1 _ </proc/loadavg
 steal_s=$(( ($(steal) - steal0) / $(getconf CLK_TCK) ))
