@@ -61,6 +61,27 @@ fn campaign_run(file: &Path, out: &Path, extra: &[&str]) -> Output {
     plant(&args)
 }
 
+/// `plant run` of the scenario `scen` a campaign flew into `flown` gives the same run
+/// (`plant diff` of the two equal, the scenario's path apart), flown into `refly` as run `id`.
+fn re_flies_alike(scen: &Path, flown: &Path, refly: &Path, id: &str) {
+    ok(&plant_run(scen, refly, &run_id(id), &[]), "plant run");
+    let d = plant(&[
+        "diff".as_ref(),
+        flown.as_os_str(),
+        refly.as_os_str(),
+        "--ignore".as_ref(),
+        "scenario".as_ref(),
+    ]);
+    assert_eq!(
+        d.status.code(),
+        Some(0),
+        "re-flown run {} differs:\n{}{}",
+        flown.display(),
+        String::from_utf8_lossy(&d.stdout),
+        String::from_utf8_lossy(&d.stderr)
+    );
+}
+
 fn ok(o: &Output, what: &str) {
     assert!(
         o.status.success(),
@@ -162,24 +183,11 @@ fn a_campaign_is_reproducible_and_each_run_re_flies_alone() {
         std::fs::read_to_string(&scen).expect("written"),
         std::fs::read_to_string(a.join("scenarios/r0001-baseline-dv.toml")).expect("flown"),
     );
-    let refly = dir.join("refly");
-    ok(
-        &plant_run(&scen, &refly, &run_id("refly"), &[]),
-        "plant run",
-    );
-    let d = plant(&[
-        "diff".as_ref(),
-        a.join("runs/r0001-baseline-dv").as_os_str(),
-        refly.as_os_str(),
-        "--ignore".as_ref(),
-        "scenario".as_ref(),
-    ]);
-    assert_eq!(
-        d.status.code(),
-        Some(0),
-        "re-flown run differs:\n{}{}",
-        String::from_utf8_lossy(&d.stdout),
-        String::from_utf8_lossy(&d.stderr)
+    re_flies_alike(
+        &scen,
+        &a.join("runs/r0001-baseline-dv"),
+        &dir.join("refly"),
+        "refly",
     );
     // An existing campaign is not overwritten without --force.
     let o = campaign_run(&file, &b, &[]);
@@ -755,24 +763,10 @@ fn drawn_faults_are_flown_listed_with_their_detection_and_re_fly_alone() {
     assert_eq!(table["runs"], 2, "{table}");
     assert!(stats["arms"][0]["ends"].is_object());
     // A faulted run re-flown alone from its scenario gives the campaign's summary.
-    let scen = out.join("scenarios/r0001-paper-iip.toml");
-    let refly = dir.join("refly");
-    ok(
-        &plant_run(&scen, &refly, &run_id("refly-fault"), &[]),
-        "plant run",
-    );
-    let d = plant(&[
-        "diff".as_ref(),
-        out.join("runs/r0001-paper-iip").as_os_str(),
-        refly.as_os_str(),
-        "--ignore".as_ref(),
-        "scenario".as_ref(),
-    ]);
-    assert_eq!(
-        d.status.code(),
-        Some(0),
-        "re-flown faulted run differs:\n{}{}",
-        String::from_utf8_lossy(&d.stdout),
-        String::from_utf8_lossy(&d.stderr)
+    re_flies_alike(
+        &out.join("scenarios/r0001-paper-iip.toml"),
+        &out.join("runs/r0001-paper-iip"),
+        &dir.join("refly"),
+        "refly-fault",
     );
 }
