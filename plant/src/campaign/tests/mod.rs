@@ -76,7 +76,8 @@ fn refused(text: &str, line: usize, words: &[&str]) {
 }
 
 fn with_dispersion(line: &str) -> String {
-    // [campaign] 4 lines, ARMS 7 lines, then [dispersions] at line 12, the key at line 13.
+    // [campaign] 4 lines, ARMS 8 lines (from an empty one), an empty line, then [dispersions]
+    // at line 14 and the key at line 15.
     format!("{}{ARMS}\n[dispersions]\n{line}\n", header("3"))
 }
 
